@@ -1,0 +1,59 @@
+"""``clampband params``: the parameter set, its sources and the derived coefficients."""
+
+from __future__ import annotations
+
+import click
+
+from ..coefficients import derive
+from ..parameters import FIELDS
+from .options import emit_json, parameter_options
+
+DERIVED_KEYS = ("A", "I_r", "I_p", "beta", "m", "m_r", "k_s", "k_r", "k_p", "r0", "t_r", "t_f",
+                "c", "c_r_open", "c_r_closed")
+DERIVED_UNITS = {"A": "m^2", "I_r": "m^4", "I_p": "m^4", "beta": "1/m", "m": "kg/m",
+                 "m_r": "kg", "k_s": "N/m^2", "k_r": "N/m", "k_p": "N/m", "r0": "m", "t_r": "m",
+                 "t_f": "m", "c": "N s/m^2", "c_r_open": "N s/m", "c_r_closed": "N s/m"}
+
+
+def summary(params) -> dict:
+    c = derive(params)
+    d = c.to_dict()
+    return {
+        "parameters": params.to_dict(),
+        "units": {k: f.unit for k, f in FIELDS.items()},
+        "sources": {k: f.source for k, f in FIELDS.items()},
+        "derived": {k: d[k] for k in DERIVED_KEYS},
+        "checks": {
+            "self_lock_angle_deg": c.self_lock_angle_deg,
+            "slip_capacity_N": c.slip_capacity_N,
+            "linear_resonance_hz": c.linear_resonance_hz,
+            "linear_resonance_paper_convention_hz": c.linear_resonance_paper_hz,
+        },
+    }
+
+
+@click.command("params")
+@parameter_options
+def params_command(params, as_json, quiet):
+    """Print the parameters (units, sources) and the derived coefficients."""
+    s = summary(params)
+    if as_json:
+        emit_json(s)
+        return
+    click.echo("Parameters (SI units; alpha in degrees)")
+    for k, v in s["parameters"].items():
+        f = FIELDS[k]
+        click.echo(f"  {k:<5} = {v:<12.6g} {f.unit:<7} {f.description}  [{f.source}]")
+    click.echo("Derived coefficients (per unit circumference)")
+    for k, v in s["derived"].items():
+        click.echo(f"  {k:<10} = {v:.6g} {DERIVED_UNITS[k]}")
+    ch = s["checks"]
+    click.echo("Checks")
+    click.echo(f"  self-locking angle arctan(mu) = {ch['self_lock_angle_deg']:.3f} deg")
+    click.echo(f"  slip capacity T_max            = {ch['slip_capacity_N']:.6g} N")
+    click.echo(f"  linear resonance, Eq. (24)     = {ch['linear_resonance_hz']:.2f} Hz "
+               f"(k_s/2 as printed; the paper's 242 Hz is k_s: "
+               f"{ch['linear_resonance_paper_convention_hz']:.2f} Hz, see ERRATA)")
+
+
+COMMANDS = [params_command]
