@@ -4,7 +4,8 @@ All quantities are per unit length of circumference where the paper makes
 them so (Sec. 2.3). The payload equation is a force balance per unit length
 (N/m), so ``m`` is kg/m and ``k_s`` N/m^2; the flange equation (8) is a
 moment balance per unit length (N m/m = N), so ``m_r`` is kg and ``k_r``,
-``k_p`` are N/m (N per metre of ``z_r``). Units are in each docstring. :func:`derive` collects everything in a
+``k_p`` are N/m (N per metre of ``z_r``). Units are in each docstring.
+:func:`derive` collects everything in a
 :class:`Coefficients` record.
 """
 
@@ -68,7 +69,10 @@ def flange_stiffness_k_r(p: JointParameters) -> float:
 
 
 def lever_r0(p: JointParameters) -> float:
-    """``r_0 = R1 - R0 - nu R0 A (beta t0 + 1) / (2 beta^2 R0^2 A + 2 beta Rbar^2 t_s)`` (m), Eq. (8)."""
+    """Lever ``r_0`` (m), Eq. (8).
+
+    ``r_0 = R1 - R0 - nu R0 A (beta t0 + 1) / (2 beta^2 R0^2 A + 2 beta Rbar^2 t_s)``.
+    """
     b = attenuation_beta(p)
     A = section.area(p)
     return p.R1 - p.R0 - p.nu * p.R0 * A * (b * p.t0 + 1.0) / _shell_denominator(p)
@@ -96,12 +100,12 @@ def payload_mass_per_length(p: JointParameters) -> float:
 
 
 def shell_stiffness_total(p: JointParameters) -> float:
-    """Axial stiffness of one cylindrical shell ``E A_s / l_s``, ``A_s = 2 pi R0 t_s`` (N/m), Sec. 2.3."""
+    """Axial stiffness of one shell ``E A_s / l_s``, ``A_s = 2 pi R0 t_s`` (N/m), Sec. 2.3."""
     return p.E * 2.0 * math.pi * p.R0 * p.t_s / p.l_s
 
 
 def shell_stiffness_k_s(p: JointParameters) -> float:
-    """Shell stiffness per unit circumference ``k_s = E A_s / l_s / (2 pi Rbar)`` (N/m^2), Sec. 2.3."""
+    """Shell stiffness per unit circumference ``k_s = E A_s / (l_s 2 pi Rbar)`` N/m^2, Sec. 2.3."""
     return shell_stiffness_total(p) / (2.0 * math.pi * mean_flange_radius(p))
 
 

@@ -113,9 +113,9 @@ class JointParameters:
                    low_inclusive=True)
     Z_H: float = _f(1e-3, "m", "amplitude of the base displacement excitation", 0.0, INF,
                     "Sec. 5.1")
-    eps: float = _f(1e-3, "m/s", "velocity scale of the arc-tangent friction smoothing", 0.0,
-                    INF, "assumed: Sec. 3.3 smooths sgn() without a value; results are "
-                    "shown converged in eps")
+    eps: float = _f(1e-4, "m/s", "velocity scale of the arc-tangent friction smoothing", 0.0,
+                    INF, "assumed: Sec. 3.3 smooths sgn() without a value; 1e-4 m/s is "
+                    "converged to 0.2 % in amplitude (eps -> 1e-5, tests and report)")
 
     # ------------------------------------------------------------------------
     def __post_init__(self) -> None:
@@ -156,8 +156,8 @@ def _check_range(name: str, value: float) -> None:
     if not isinstance(value, int | float) or isinstance(value, bool):
         raise ParameterError(f"parameter {name} = {value!r} is not a number")
     if not math.isfinite(value):
-        raise ParameterError(f"parameter {name} = {value} must be finite, allowed {info.range_text()}"
-                             f" {info.unit}")
+        raise ParameterError(f"parameter {name} = {value} must be finite, allowed "
+                             f"{info.range_text()} {info.unit}")
     ok_low = value >= info.low if info.low_inclusive else value > info.low
     if not ok_low or value >= info.high:
         raise ParameterError(

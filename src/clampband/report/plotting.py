@@ -36,3 +36,99 @@ def plot_static(result, ax=None, extensometer: bool = True, label: str | None = 
 def mark_jumps(ax, jumps_hz, **kw):
     for f in np.atleast_1d(jumps_hz):
         ax.axvline(f, color="tab:red", ls="--", lw=0.9, **kw)
+
+
+def plot_frf(frf, ax=None, log: bool = True):
+    """Payload amplitude against excitation frequency, with and without the joint (Fig. 13)."""
+    ax = _axes(ax, figsize=(7.5, 4.6))
+    f = frf.frequency_hz
+    if frf.up is not None:
+        ax.plot(f, frf.ascending("up", "amplitude") * 1e3, "-", color="tab:blue", lw=1.4,
+                label="clamp band joint, sweep up")
+    if frf.down is not None:
+        ax.plot(f, frf.ascending("down", "amplitude") * 1e3, "--", color="tab:orange", lw=1.2,
+                label="clamp band joint, sweep down")
+    ax.plot(f, frf.linear_amplitude * 1e3, ":", color="k", lw=1.2,
+            label="rings fixed together, Eq. (24) (k_s/2)")
+    ax.plot(f, frf.linear_amplitude_paper * 1e3, ":", color="0.55", lw=1.0,
+            label="Eq. (24) with k_s (paper's 242 Hz)")
+    for d in ("up", "down"):
+        sw = getattr(frf, d)
+        if sw is None:
+            continue
+        pm = frf.ascending(d, "period_multiple")
+        sub = pm > 1
+        if np.any(sub):
+            ax.plot(f[sub], frf.ascending(d, "amplitude")[sub] * 1e3, ".", ms=3,
+                    color="tab:green", label=f"subharmonic (k > 1), {d}" if d == "up" else None)
+    mark_jumps(ax, frf.jumps_hz)
+    if len(frf.jumps_hz):
+        ax.plot([], [], color="tab:red", ls="--", lw=0.9, label="jumps")
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel("excitation frequency f (Hz)")
+    ax.set_ylabel("payload amplitude (mm)")
+    ax.set_title(f"Z_H = {frf.params.Z_H * 1e3:g} mm, method: {frf.method}", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    return ax
+
+
+def plot_time_response(resp, fig=None, periods_shown: int | None = None):
+    """Joint surface and payload responses over the steady period, with spectra (Fig. 12)."""
+    import matplotlib.pyplot as plt
+
+    ss, sm = resp.steady, resp.summary
+    if fig is None:
+        fig = plt.figure(figsize=(8.0, 5.2), layout="constrained")
+    axs = fig.subplots(2, 2, width_ratios=[2.2, 1])
+    # repeat the steady period to show a few excitation periods
+    k = max(ss.period_multiple, 1)
+    reps = max(1, (periods_shown or 4) // k)
+    T = ss.t[-1] + (ss.t[1] - ss.t[0]) if len(ss.t) > 1 else 0.0
+    t = np.concatenate([ss.t + i * T for i in range(reps)])
+    z = np.tile(ss.x[:, 0], reps)
+    zr = np.tile(ss.x[:, 1], reps)
+    axs[0, 0].plot(t * 1e3, z * 1e3, color="tab:blue")
+    axs[0, 0].axhline(sm.mean * 1e3, color="tab:blue", ls=":", lw=0.8)
+    axs[0, 0].set_ylabel("payload z (mm)")
+    axs[1, 0].plot(t * 1e3, zr * 1e3, color="tab:red")
+    axs[1, 0].axhline(0.0, color="0.6", lw=0.6)
+    axs[1, 0].set_ylabel("joint surface z_r (mm)")
+    axs[1, 0].set_xlabel("time (ms)")
+    for ax, lines, col in ((axs[0, 1], sm.harmonics_z, "tab:blue"),
+                           (axs[1, 1], sm.harmonics_zr, "tab:red")):
+        if lines:
+            o = [float(ln.order) for ln in lines]
+            a = [ln.amplitude * 1e3 for ln in lines]
+            ax.bar(o, a, width=0.08, color=col)
+            ax.set_yscale("log")
+            for ln in sorted(lines, key=lambda ln: -ln.amplitude)[:3]:
+                ax.annotate(ln.label, (float(ln.order), ln.amplitude * 1e3), fontsize=7,
+                            ha="center", va="bottom")
+        ax.set_xlim(0, 6)
+        ax.set_ylabel("amplitude (mm)")
+    axs[1, 1].set_xlabel("order (multiple of f)")
+    fig.suptitle(f"f = {sm.frequency_hz:g} Hz: period {sm.period_multiple} T, "
+                 f"amplitude {sm.amplitude * 1e3:.3g} mm, mean {sm.mean * 1e3:.3g} mm",
+                 fontsize=9)
+    for ax in axs.flat:
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_jump(sim, ax=None):
+    """Payload displacement through a frequency step f1 -> f2 -> f1 (Fig. 14)."""
+    ax = _axes(ax, figsize=(8.0, 3.8))
+    ax.plot(sim.t, sim.x[:, 0] * 1e3, lw=0.4, color="tab:blue", label="payload z")
+    ax.plot(sim.period_t, sim.period_amplitude * 1e3, color="k", lw=1.0,
+            label="amplitude per period")
+    t = 0.0
+    for f, d in sim.schedule:
+        ax.axvspan(t, t + d, color="0.9" if f == sim.schedule[0][0] else "0.8", zorder=-1)
+        ax.text(t + d / 2, ax.get_ylim()[1], f"{f:g} Hz", ha="center", va="top", fontsize=8)
+        t += d
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("payload displacement (mm)")
+    ax.legend(fontsize=8, loc="lower right")
+    return ax

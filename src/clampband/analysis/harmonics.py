@@ -1,0 +1,114 @@
+"""Harmonic content of a steady state (Fig. 12): lines labelled n/k of f, mean, amplitude."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from ..solvers.base import SteadyState
+
+
+@dataclass
+class Line:
+    """One spectral line of a periodic response."""
+
+    order: Fraction  # multiple of the excitation frequency, n/k
+    frequency_hz: float
+    amplitude: float  # m
+
+    @property
+    def label(self) -> str:
+        o = self.order
+        return f"{o.numerator}f" if o.denominator == 1 else f"{o.numerator}/{o.denominator} f"
+
+    def to_json(self) -> dict:
+        return {"order": float(self.order), "label": self.label,
+                "frequency_hz": self.frequency_hz, "amplitude_m": self.amplitude}
+
+
+def spectrum(signal: np.ndarray, frequency_hz: float, k: int, max_order: float = 10.0,
+             rel_floor: float = 1e-3) -> list[Line]:
+    """Lines of a ``k``-periodic signal sampled uniformly over one period ``k/f``.
+
+    Line ``j`` of the FFT sits at ``j f / k`` (order ``j/k``); its amplitude is
+    ``2 |X_j| / n``. Lines below ``rel_floor`` times the largest are dropped.
+    """
+    n = len(signal)
+    X = np.fft.rfft(signal - signal.mean()) / n
+    amp = 2.0 * np.abs(X)
+    amp[0] = 0.0
+    jmax = min(len(amp) - 1, int(max_order * k))
+    top = amp[1:jmax + 1].max(initial=0.0)
+    lines = []
+    for j in range(1, jmax + 1):
+        if top > 0 and amp[j] >= rel_floor * top:
+            o = Fraction(j, k)
+            lines.append(Line(order=o, frequency_hz=float(o) * frequency_hz,
+                              amplitude=float(amp[j])))
+    return lines
+
+
+@dataclass
+class ResponseSummary:
+    """What Fig. 12 shows of one steady state, as numbers."""
+
+    frequency_hz: float
+    period_multiple: int
+    status: str
+    message: str
+    amplitude: float  # half peak-to-peak of z (m)
+    mean: float  # balance position of z (m)
+    zr_min: float
+    zr_max: float
+    harmonics_z: list[Line] = field(default_factory=list)
+    harmonics_zr: list[Line] = field(default_factory=list)
+    transient_time: float = 0.0
+    stable: bool | None = None
+    floquet_max_abs: float | None = None
+
+    def to_json(self) -> dict:
+        return {
+            "frequency_hz": self.frequency_hz,
+            "period_multiple": self.period_multiple,
+            "status": self.status,
+            "message": self.message,
+            "amplitude_m": self.amplitude,
+            "mean_m": self.mean,
+            "zr_min_m": self.zr_min,
+            "zr_max_m": self.zr_max,
+            "harmonics": [h.to_json() for h in self.harmonics_z],
+            "harmonics_zr": [h.to_json() for h in self.harmonics_zr],
+            "transient_time_s": self.transient_time,
+            "stable": self.stable,
+            "floquet_max_abs": self.floquet_max_abs,
+        }
+
+
+def summarise(ss: SteadyState, max_order: float = 10.0) -> ResponseSummary:
+    """Amplitude, mean, gap extremes and labelled harmonics of a steady state."""
+    if len(ss.x) == 0:
+        nan = float("nan")
+        return ResponseSummary(ss.frequency_hz, 0, ss.status.value, ss.message, nan, nan, nan,
+                               nan, transient_time=ss.transient_time)
+    z, zr = ss.x[:, 0], ss.x[:, 1]
+    if ss.ok:
+        k = ss.period_multiple
+    else:  # not periodic: the sampled window spans len(t) dt f excitation periods
+        k = max(1, int(round(len(ss.t) * (ss.t[1] - ss.t[0]) * ss.frequency_hz)))
+    return ResponseSummary(
+        frequency_hz=ss.frequency_hz,
+        period_multiple=ss.period_multiple,
+        status=ss.status.value,
+        message=ss.message,
+        amplitude=0.5 * float(z.max() - z.min()),
+        mean=float(z.mean()),
+        zr_min=float(zr.min()),
+        zr_max=float(zr.max()),
+        harmonics_z=spectrum(z, ss.frequency_hz, k, max_order),
+        harmonics_zr=spectrum(zr, ss.frequency_hz, k, max_order),
+        transient_time=ss.transient_time,
+        stable=ss.stable,
+        floquet_max_abs=ss.floquet_max_abs,
+    )

@@ -1,0 +1,209 @@
+"""``clampband simulate``, ``frf`` and ``jump``: the dynamic response of Eq. (22)."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+from ..solvers.base import REGISTRY, get_solver
+from .options import emit_json, info, parameter_options, save_figure, show_progress
+
+
+def _method_option(fn):
+    return click.option("--method", default="time", show_default=True,
+                        help="Steady-state solver: 'time' (compiled Rosenbrock time integration"
+                             " of the smoothed law) or 'exact' (piecewise-exact, set-valued "
+                             "friction, shooting with Floquet stability).")(fn)
+
+
+def _check_method(method: str) -> None:
+    try:
+        get_solver(method)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--method") from None
+
+
+def _settings(rtol, tol):
+    s = {}
+    if rtol is not None:
+        if not (0 < rtol < 1e-2):
+            raise click.BadParameter(f"--rtol {rtol}: allowed (0, 1e-2)")
+        s["rtol"] = rtol
+    if tol is not None:
+        if not (0 < tol < 1e-1):
+            raise click.BadParameter(f"--tol {tol}: allowed (0, 0.1)")
+        s["tol"] = tol
+    return s
+
+
+def _accuracy_options(fn):
+    fn = click.option("--rtol", type=float, default=None,
+                      help="Integrator relative tolerance (time method; default 1e-5).")(fn)
+    fn = click.option("--tol", type=float, default=None,
+                      help="Steady-state (return map) tolerance relative to Z_H "
+                           "(default 1e-5).")(fn)
+    return fn
+
+
+def _matplotlib():
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
+@click.command("simulate")
+@parameter_options
+@click.option("--freq", type=float, required=True, help="Excitation frequency f (Hz).")
+@_method_option
+@_accuracy_options
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+              help="Write the Fig. 12 analogue (time response and spectra).")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+              help="Write the steady period as data (.nc, .csv or .json).")
+def simulate_command(params, as_json, quiet, freq, method, rtol, tol, plot_path, out_path):
+    """Steady-state time response at one frequency, its period and harmonic content."""
+    from ..analysis.response import steady_response
+    from ..io import save_dataset
+
+    if not (freq > 0 and math.isfinite(freq)):
+        raise click.BadParameter(f"--freq {freq}: must be > 0 Hz and finite")
+    _check_method(method)
+    _validate_out(out_path)
+    resp = steady_response(params, freq, method, _settings(rtol, tol))
+    if out_path:
+        save_dataset(resp.to_xarray(), out_path)
+    if plot_path:
+        _matplotlib()
+        save_figure(resp.plot(), plot_path)
+    if as_json:
+        emit_json(resp.to_json())
+        return
+    s = resp.summary
+    click.echo(f"f = {s.frequency_hz:g} Hz  [{s.status}]  period = {s.period_multiple} T"
+               + (f"  ({s.message})" if s.message else ""))
+    click.echo(f"  payload amplitude {s.amplitude:.6g} m, mean (balance) {s.mean:.6g} m")
+    click.echo(f"  flange opening z_r in [{s.zr_min:.4g}, {s.zr_max:.4g}] m")
+    click.echo(f"  transient {s.transient_time:.4g} s ({resp.steady.periods_used} periods)")
+    click.echo("  harmonics of z:  " + ", ".join(
+        f"{h.label}: {h.amplitude:.3g} m" for h in sorted(s.harmonics_z,
+                                                         key=lambda h: -h.amplitude)[:6]))
+
+
+def _validate_out(path):
+    if path and path.rsplit(".", 1)[-1].lower() not in ("nc", "csv", "json"):
+        raise click.BadParameter(f"--out {path}: use a .nc, .csv or .json file name")
+
+
+@click.command("frf")
+@parameter_options
+@click.option("--freqs", required=True,
+              help="START:STOP:STEP or F1,F2,... in Hz, e.g. 20:600:1.")
+@click.option("--direction", type=click.Choice(["up", "down", "both"]), default="both",
+              show_default=True)
+@_method_option
+@_accuracy_options
+@click.option("--serial", is_flag=True, help="Run up and down sweeps in this process.")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+              help="Write the sweep as data (.nc, .csv or .json).")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+              help="Write the Fig. 13 analogue.")
+@click.option("--linear-scale", is_flag=True, help="Linear amplitude axis in the plot.")
+def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, serial, out_path,
+                plot_path, linear_scale):
+    """Stepped-sine frequency response, up and/or down, with jumps and the linear reference."""
+    from ..analysis.frf import frequency_sweep, parse_frequencies
+    from ..io import save_dataset
+
+    grid = parse_frequencies(freqs)
+    _check_method(method)
+    _validate_out(out_path)
+    frf = frequency_sweep(params, grid, direction, method, _settings(rtol, tol),
+                          progress=show_progress(quiet), parallel=not serial)
+    if method == "exact" and "exact" in REGISTRY:
+        _add_bifurcations(frf, quiet)
+    failed = [(d, p.frequency_hz, p.status) for d in ("up", "down") if getattr(frf, d)
+              for p in getattr(frf, d).points if p.status != "periodic"]
+    for d, f, st in failed[:10]:
+        info(quiet, f"note: {d} sweep at {f:g} Hz: {st}")
+    if out_path:
+        save_dataset(frf.to_xarray(), out_path)
+    if plot_path:
+        _matplotlib()
+        save_figure(frf.plot(log=not linear_scale).figure, plot_path)
+    if as_json:
+        emit_json(frf.to_json())
+        return
+    f_res, a_res = frf.primary_resonance("up" if frf.up is not None else "down")
+    click.echo(f"{len(grid)} frequencies, {direction}, method {method}: "
+               f"{frf.wall_time_s:.2f} s")
+    click.echo(f"  primary resonance {f_res:g} Hz, amplitude {a_res:.4g} m")
+    click.echo(f"  jumps (Hz): {', '.join(f'{j:g}' for j in frf.jumps_hz) or 'none'}")
+    click.echo(f"  period changes (Hz): "
+               f"{', '.join(f'{j:g}' for j in frf.period_changes_hz) or 'none'}")
+    click.echo(f"  up/down hysteresis (Hz): "
+               f"{', '.join(f'{a:g}-{b:g}' for a, b in frf.hysteresis_hz) or 'none'}")
+    if failed:
+        click.echo(f"  {len(failed)} points not periodic or failed (see status in --json)")
+
+
+def _add_bifurcations(frf, quiet):
+    """Folds and period doublings of an exact sweep (issue 4's locate_bifurcations)."""
+    from ..dynamics import DynamicSystem
+    from ..solvers import exact
+
+    locate = getattr(exact, "locate_bifurcations", None)
+    if locate is None:
+        return
+    system = DynamicSystem.from_params(frf.params)
+    folds, pds = set(), set()
+    for d in ("up", "down"):
+        sw = getattr(frf, d)
+        if sw is None or not getattr(sw, "steady_states", None):
+            continue
+        res = locate(system, sw.frequency_hz, sw.steady_states, settings=frf.settings)
+        folds.update(res.get("folds_hz", []))
+        pds.update(res.get("period_doublings_hz", []))
+    frf.bifurcations = {"folds_hz": sorted(folds), "period_doublings_hz": sorted(pds)}
+
+
+@click.command("jump")
+@parameter_options
+@click.option("--f1", type=float, required=True, help="First and last frequency (Hz).")
+@click.option("--f2", type=float, required=True, help="Frequency stepped to (Hz).")
+@click.option("--hold", type=float, default=0.2, show_default=True,
+              help="Time at each frequency (s).")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+              help="Write the Fig. 14 analogue.")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+              help="Write the time history (.nc, .csv or .json).")
+def jump_command(params, as_json, quiet, f1, f2, hold, plot_path, out_path):
+    """Time simulation stepping the frequency f1 -> f2 -> f1 across a jump (Fig. 14)."""
+    from ..analysis.response import jump_in_time
+    from ..io import save_dataset
+
+    for name, v in (("--f1", f1), ("--f2", f2), ("--hold", hold)):
+        if not (v > 0 and math.isfinite(v)):
+            raise click.BadParameter(f"{name} {v}: must be > 0 and finite")
+    if hold * max(f1, f2) > 20_000:
+        raise click.BadParameter(f"--hold {hold}: at most 20000 excitation periods per step")
+    _validate_out(out_path)
+    info(quiet, f"simulating {f1:g} -> {f2:g} -> {f1:g} Hz, {hold:g} s each ...")
+    sim = jump_in_time(params, f1, f2, hold)
+    if out_path:
+        save_dataset(sim.to_xarray(), out_path)
+    if plot_path:
+        _matplotlib()
+        save_figure(sim.plot().figure, plot_path)
+    j = sim.to_json()
+    if as_json:
+        emit_json(j)
+        return
+    a = j["segment_end_amplitude_m"]
+    click.echo(f"amplitude at the end of each step: {f1:g} Hz {a[0]:.4g} m, {f2:g} Hz "
+               f"{a[1]:.4g} m, back at {f1:g} Hz {a[2]:.4g} m")
+    click.echo("hysteresis: the response stays on the other branch" if j["hysteresis"] else
+               "no hysteresis: the response returns to its first branch")
+
+
+COMMANDS = [simulate_command, frf_command, jump_command]
