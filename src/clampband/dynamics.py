@@ -44,6 +44,7 @@ class DynamicSystem:
 
     params: JointParameters
     P: np.ndarray  # packed coefficients, see the I_* indices
+    rest: np.ndarray  # rest state with z_H = 0 (frictionless, as after preloading)
 
     @classmethod
     def from_params(cls, p: JointParameters) -> DynamicSystem:
@@ -68,7 +69,12 @@ class DynamicSystem:
         P[I_EPS] = p.eps
         P[I_ZH] = p.Z_H
         P.setflags(write=False)
-        return cls(params=p, P=P)
+        from .static import zero_load_state
+
+        zr = zero_load_state(p, c) / 2.0
+        rest = np.array([2.0 * zr, zr, 0.0, 0.0])
+        rest.setflags(write=False)
+        return cls(params=p, P=P, rest=rest)
 
     # --- linear pieces (one per contact state) --------------------------------
     def matrices(self, closed: bool, symmetric: bool = False):
@@ -103,11 +109,8 @@ class DynamicSystem:
         return np.sqrt(eigh(K, M, eigvals_only=True)) / (2.0 * math.pi)
 
     def static_state(self) -> np.ndarray:
-        """Rest state with ``z_H = 0`` (frictionless, as after preloading)."""
-        from .static import zero_load_state
-
-        zr = zero_load_state(self.params) / 2.0
-        return np.array([2.0 * zr, zr, 0.0, 0.0])
+        """Rest state with ``z_H = 0`` (frictionless, as after preloading), a copy."""
+        return self.rest.copy()
 
 
 @numba.njit(cache=True)

@@ -344,12 +344,31 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     hyst = []
     if up is not None and down is not None:
         hyst = hysteresis_regions(freqs, up.array("amplitude"), down.array("amplitude")[::-1])
+    bifurcations = {}
+    if keep and method == "exact":
+        bifurcations = _bifurcations(params, (up, down), settings)
     return FrequencyResponse(
         params=params, method=method, settings=settings, frequency_hz=freqs, up=up, down=down,
+        bifurcations=bifurcations,
         linear_amplitude=linear_reference_amplitude(params, freqs, 0.5),
         linear_amplitude_paper=linear_reference_amplitude(params, freqs, 1.0),
         jumps_hz=jumps, hysteresis_hz=hyst, period_changes_hz=changes, wall_time_s=wall,
     )
+
+
+def _bifurcations(params, sweeps, settings) -> dict:
+    """Folds and period doublings located from the exact solver's Floquet data."""
+    from ..analysis.bifurcations import locate_bifurcations
+
+    system = DynamicSystem.from_params(params)
+    folds, pds = set(), set()
+    for sw in sweeps:
+        if sw is None or not sw.steady_states:
+            continue
+        res = locate_bifurcations(system, sw.frequency_hz, sw.steady_states, settings=settings)
+        folds.update(round(f, 4) for f in res.get("folds_hz", []))
+        pds.update(round(f, 4) for f in res.get("period_doublings_hz", []))
+    return {"folds_hz": sorted(folds), "period_doublings_hz": sorted(pds)}
 
 
 def _bar(total, progress):

@@ -60,7 +60,9 @@ _register()
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning errors into one line and an exit code."""
     try:
-        cli.main(args=argv, prog_name="clampband", standalone_mode=False)
+        rv = cli.main(args=argv, prog_name="clampband", standalone_mode=False)
+        if isinstance(rv, int) and not isinstance(rv, bool):
+            return rv  # click returns the code of an Exit raised by a command
     except click.exceptions.Exit as exc:
         return exc.exit_code
     except click.exceptions.Abort:

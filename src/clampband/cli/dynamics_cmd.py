@@ -6,7 +6,7 @@ import math
 
 import click
 
-from ..solvers.base import REGISTRY, get_solver
+from ..solvers.base import get_solver
 from .options import emit_json, info, parameter_options, save_figure, show_progress
 
 
@@ -120,8 +120,6 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, ser
     _validate_out(out_path)
     frf = frequency_sweep(params, grid, direction, method, _settings(rtol, tol),
                           progress=show_progress(quiet), parallel=not serial)
-    if method == "exact" and "exact" in REGISTRY:
-        _add_bifurcations(frf, quiet)
     failed = [(d, p.frequency_hz, p.status) for d in ("up", "down") if getattr(frf, d)
               for p in getattr(frf, d).points if p.status != "periodic"]
     for d, f, st in failed[:10]:
@@ -141,30 +139,14 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, ser
     click.echo(f"  jumps (Hz): {', '.join(f'{j:g}' for j in frf.jumps_hz) or 'none'}")
     click.echo(f"  period changes (Hz): "
                f"{', '.join(f'{j:g}' for j in frf.period_changes_hz) or 'none'}")
+    for key in ("folds_hz", "period_doublings_hz"):
+        if key in frf.bifurcations:
+            click.echo(f"  {key.replace('_hz', '').replace('_', ' ')} (Hz): "
+                       f"{', '.join(f'{v:g}' for v in frf.bifurcations[key]) or 'none'}")
     click.echo(f"  up/down hysteresis (Hz): "
                f"{', '.join(f'{a:g}-{b:g}' for a, b in frf.hysteresis_hz) or 'none'}")
     if failed:
         click.echo(f"  {len(failed)} points not periodic or failed (see status in --json)")
-
-
-def _add_bifurcations(frf, quiet):
-    """Folds and period doublings of an exact sweep (issue 4's locate_bifurcations)."""
-    from ..dynamics import DynamicSystem
-    from ..solvers import exact
-
-    locate = getattr(exact, "locate_bifurcations", None)
-    if locate is None:
-        return
-    system = DynamicSystem.from_params(frf.params)
-    folds, pds = set(), set()
-    for d in ("up", "down"):
-        sw = getattr(frf, d)
-        if sw is None or not getattr(sw, "steady_states", None):
-            continue
-        res = locate(system, sw.frequency_hz, sw.steady_states, settings=frf.settings)
-        folds.update(res.get("folds_hz", []))
-        pds.update(res.get("period_doublings_hz", []))
-    frf.bifurcations = {"folds_hz": sorted(folds), "period_doublings_hz": sorted(pds)}
 
 
 @click.command("jump")

@@ -383,8 +383,9 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0=None,
     frequency_hz : excitation frequency f (Hz)
     x0 : state at phase 0 to start from (default: the rest state)
     settings : overrides of :data:`DEFAULTS`: ``rtol`` and ``atol`` (relative to
-        ``Z_H``; velocities to ``Z_H f``) of the integrator; ``tol`` of the return map (relative to ``Z_H``, and
-        ``Z_H w`` for velocities); ``kmax``; ``max_periods``; ``samples_per_period``.
+        ``Z_H``; velocities to ``Z_H f``) of the integrator; ``tol`` of the return
+        map (relative to ``Z_H``, and ``Z_H w`` for velocities); ``kmax``;
+        ``max_periods``; ``samples_per_period``.
     """
     s = {**DEFAULTS, **(settings or {})}
     if not (frequency_hz > 0 and math.isfinite(frequency_hz)):

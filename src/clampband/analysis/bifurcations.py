@@ -1,0 +1,136 @@
+"""Folds and period doublings of a frequency sweep, located by shooting on the branch.
+
+A stepped-sine sweep (:func:`clampband.solvers.exact.steady_state` point by
+point) follows a stable branch until it ends, then jumps. Between two
+neighbouring points of a sweep this module recognises
+
+* a **fold** (saddle-node, a Floquet multiplier crossing +1, where the jumps
+  of Fig. 13 happen): the period multiple stays, the amplitude jumps, or the
+  period multiple changes by other than a factor 2;
+* a **period doubling** (a multiplier crossing -1, where the 1/2 subharmonic
+  is born or dies): the period multiple doubles or halves;
+
+and refines each by bisection in frequency: at the midpoint the orbit of
+the branch that ends is continued by Newton shooting on the exact ``k T``
+return map from the nearest branch point (no settling, so the solver stays
+on the branch); the branch "continues" where the orbit converges, stays
+close to the branch and is stable (all multipliers inside the unit circle).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _amp(ss):
+    z = ss.x[:, 0]
+    return 0.5 * (z.max() - z.min())
+
+
+def _runs(freqs):
+    """Split indices into runs of monotonic frequency (an up+down sweep gives two)."""
+    runs, cur = [], [0]
+    for i in range(1, len(freqs)):
+        if len(cur) >= 2 and np.sign(freqs[i] - freqs[cur[-1]]) != np.sign(
+                freqs[cur[-1]] - freqs[cur[-2]]):
+            runs.append(cur)
+            cur = [cur[-1]]
+        cur.append(i)
+    runs.append(cur)
+    return runs
+
+
+def _continue_branch(model, f, x, k, s, amp_ref):
+    """Shoot the period-k orbit at f from guess x; (ok, x*, mult, amp)."""
+    from ..solvers import exact as E
+
+    fd = model.freq(f)
+    T = 1.0 / f
+    try:
+        st = E._new_stats()
+        xe, M = E._map(model, x, k, fd, T, s, st)
+        scale = E._scales(np.vstack([x, xe]), model, fd[0])
+        xk, M, conv, _its, _res = E._newton(model, np.array(x, float), k, fd, T, s, scale, st)
+        sample = E._sample(model, xk, k, fd, T, s, E._new_stats(), True)
+        res = float(np.max(np.abs(sample[3] - xk) / scale))
+        if conv is None or conv:
+            conv = res < 1e3 * float(s["newton_tol"])
+    except E.KernelError:
+        return False, x, None, None
+    if not conv:
+        return False, x, None, None
+    mult = np.linalg.eigvals(sample[4])
+    z = sample[1][:, 0]
+    amp = 0.5 * (z.max() - z.min())
+    return True, xk, mult, amp
+
+
+def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
+                        settings: dict | None = None, jump_rel: float = 0.15) -> dict:
+    """Folds and period doublings of a sweep, each refined to ``tol_hz``.
+
+    Parameters
+    ----------
+    system : DynamicSystem
+    freqs_hz : sequence of float
+        Sweep frequencies in sweep order (an up sweep, a down sweep, or both
+        concatenated; monotonic runs are treated separately).
+    steady_states : sequence of SteadyState
+        The sweep's results (from the exact solver: ``x0``, ``period_multiple``,
+        ``floquet_max_abs`` are used). Failed points are skipped.
+    tol_hz : float
+        Width of the final bisection bracket (Hz).
+    settings : dict, optional
+        Exact-solver settings for the shooting.
+    jump_rel : float
+        Relative amplitude change between neighbours that marks a jump.
+
+    Returns
+    -------
+    dict
+        ``folds_hz`` and ``period_doublings_hz`` (sorted lists of floats),
+        and ``events`` (one dict per detection: kind, bracket, k, direction).
+    """
+    from ..solvers import exact as E
+
+    s = E._settings(settings)
+    model = E.ExactModel.of(system)
+    freqs = np.asarray(freqs_hz, float)
+    if len(freqs) != len(steady_states):
+        raise ValueError("freqs_hz and steady_states differ in length")
+    folds, pds, events = [], [], []
+    for run in _runs(freqs):
+        good = [i for i in run if steady_states[i].ok]
+        for ia, ib in zip(good[:-1], good[1:]):
+            a, b = steady_states[ia], steady_states[ib]
+            ka, kb = a.period_multiple, b.period_multiple
+            amp_a, amp_b = _amp(a), _amp(b)
+            if ka != kb:
+                kind = "period_doubling" if (kb == 2 * ka or ka == 2 * kb) else "fold"
+            elif abs(amp_b - amp_a) > jump_rel * max(amp_a, amp_b):
+                kind = "fold"
+            else:
+                continue
+            fa, fb = freqs[ia], freqs[ib]
+            # the branch that ends: for a doubling, the period-k orbit of lower k
+            # continues (unstable) beyond; bisect on its stability from side a
+            x, k, amp_ref = a.x0.copy(), ka, amp_a
+            lo, hi = fa, fb
+            while abs(hi - lo) > tol_hz:
+                fm = 0.5 * (lo + hi)
+                ok, xm, mult, amp = _continue_branch(model, fm, x, k, s, amp_ref)
+                stays = (ok and float(np.max(np.abs(mult))) < 1.0
+                         and abs(amp - amp_ref) <= jump_rel * max(amp, amp_ref))
+                if stays:
+                    lo, x, amp_ref = fm, xm, amp
+                else:
+                    hi = fm
+            f_b = 0.5 * (lo + hi)
+            (pds if kind == "period_doubling" else folds).append(float(f_b))
+            events.append(dict(kind=kind, frequency_hz=float(f_b), bracket_hz=(float(fa),
+                               float(fb)), k=(int(ka), int(kb)),
+                               direction="up" if fb > fa else "down"))
+    return dict(folds_hz=sorted(folds), period_doublings_hz=sorted(pds), events=events)
+
+
+__all__ = ["locate_bifurcations"]

@@ -1,0 +1,592 @@
+"""Exact piecewise-linear solver of Eq. (22) with set-valued Coulomb friction (``"exact"``).
+
+With the exact sign law of Eq. (16) the joint model Eq. (22) is linear in
+each of four contact states (see :mod:`clampband.solvers._exact_kernels`):
+
+* **C** closed, ``z_r <= 0``: ``k_p`` of Eq. (15) active, ``c_r`` closed
+  (Eq. (21)), ``f_v = (p_s/2) cot(alpha)`` (no friction, Eq. (16)).
+* **U** open and opening, ``z_r > 0, z_r' > 0``: ``f_v = f_vu``, Eq. (18)
+  with ``sgn = +1``; ``k_p = 0``; ``c_r`` open.
+* **D** open and closing, ``z_r > 0, z_r' < 0``: ``f_v = f_vd`` (``sgn = -1``).
+* **S** open and stuck, ``z_r > 0, z_r' = 0``: ``z_r`` frozen; the payload
+  is 1-DOF, ``m z'' + c z' + k_s/2 z = k_s/2 z_H + k_s z_r``; the wedge force
+  that holds the flange is
+  ``f_req = [k_s r0/2 (z - z_H) - (k_r + k_s r0) z_r + F_w] / (R1 - R_f0)``
+  and stick holds while ``f_vd <= f_req <= f_vu``.
+
+Transitions: C -> U when ``z_r`` crosses 0 upward; D -> C when it crosses 0
+downward; U or D -> S when ``z_r'`` reaches 0 with ``f_req`` inside
+``[f_vd, f_vu]``, else to the opposite slip state; S -> U when
+``f_req > f_vu``, S -> D when ``f_req < f_vd``. This is the Filippov solution
+of the paper's law with the finite flange inertia ``m_r``, and the
+``eps -> 0`` limit of the arctan-smoothed law of the time integrator.
+
+The ERRATA's set-valued reading at ``z_r = 0`` (rings touching, friction
+stuck, ``f_v`` between ``f_vc`` and ``f_vu``) appears here as a stick phase
+at a tiny opening ``z_r = delta > 0``: when the closed flange reaches
+``z_r = 0`` the wedge force jumps from ``f_vc`` to ``f_vu``, the light flange
+(``m_r`` ~ 0.018 kg) stops within some 10 microseconds, and sticks with
+``f_req`` between the slip limits. At baseline ``delta`` is of order
+picometres to nanometres (measured in ``tests/test_exact_physics.py`` and
+reported in ``extra["stick_zr_min"]``).
+
+Inside a state the solution is closed form (modal homogeneous part plus
+constant and harmonic particular parts); switching times are found from the
+closed form by steps that provably never skip a crossing (bounds on the
+modal envelopes) and Newton refinement; grazing and chatter are detected
+and reported. Periodic orbits are found by Newton shooting on the ``k T``
+return map whose Jacobian, the monodromy matrix, is the product of the
+state-transition matrices of the segments and the saltation matrices of
+the switches; its eigenvalues are the Floquet multipliers.
+
+Semantics of :func:`steady_state` are those of a stepped-sine test: from
+``x0`` the exact trajectory is integrated for ``settle_periods`` periods, the
+period multiple is guessed from the return map of that trajectory, and
+Newton is started from the trajectory's last state; only a stable orbit is
+accepted (an unstable one sends the trajectory on for ``retry_periods``
+more periods before shooting again).
+
+Settings (defaults in :data:`DEFAULTS`)
+---------------------------------------
+kmax : 4
+    Largest period multiple tried.
+newton_tol : 1e-9
+    Convergence of shooting, in the scaled max-norm of ``P^k(x0) - x0``
+    (each component scaled by its largest magnitude over the trajectory).
+max_newton : 30
+    Newton iterations per shooting attempt.
+max_switches_per_period : 2000
+    Bound on contact/friction switches per excitation period; more is treated
+    as Zeno-like accumulation (chatter) and ends the point with
+    :attr:`Status.TOO_MANY_SWITCHES`.
+samples_per_period : 256
+    Output samples per excitation period.
+settle_periods : 2
+    Periods of exact integration before the first shooting.
+detect_tol : 1e-2
+    If no ``k`` returns within this scaled distance after ``settle_periods``,
+    the trajectory is followed to ``2 kmax`` periods before the period
+    multiple is guessed from the return map.
+retry_periods : 30
+    Further periods integrated after a failed or unstable shooting.
+max_retries : 3
+    Number of such retries before the point is flagged.
+t_tol : 1e-13
+    Switching-time tolerance (s).
+h_floor : 1e-9
+    Smallest bounded step (s); below it a probe step is taken (grazing).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..dynamics import I_ZH, DynamicSystem
+from . import _exact_kernels as K
+from .base import Status, SteadyState, register
+
+DEFAULTS = dict(kmax=4, newton_tol=1e-9, max_newton=30, max_switches_per_period=2000,
+                samples_per_period=256, settle_periods=2, detect_tol=1e-2, retry_periods=30,
+                max_retries=3,
+                t_tol=1e-13, h_floor=1e-9, max_steps_per_period=200_000)
+
+__all__ = ["DEFAULTS", "ExactModel", "periodic_map", "simulate", "steady_state",
+           "locate_bifurcations", "STATE_NAMES"]
+
+STATE_NAMES = K.STATE_NAMES
+
+_ERR_STATUS = {K.ERR_SWITCHES: Status.TOO_MANY_SWITCHES, K.ERR_STEPS: Status.NO_CONVERGENCE,
+               K.ERR_NONFINITE: Status.DIVERGED}
+
+
+class KernelError(RuntimeError):
+    """A failure inside the compiled integration (carries a :class:`Status`)."""
+
+    def __init__(self, status: Status, message: str):
+        super().__init__(message)
+        self.status = status
+
+
+def _settings(settings: dict | None) -> dict:
+    s = dict(DEFAULTS)
+    if settings:
+        unknown = set(settings) - set(DEFAULTS)
+        # settings shared with other solvers (e.g. "time") are ignored, not errors
+        s.update({k: v for k, v in settings.items() if k not in unknown})
+    if int(s["kmax"]) < 1:
+        raise ValueError(f"kmax = {s['kmax']} must be >= 1")
+    if int(s["samples_per_period"]) < 2:
+        raise ValueError(f"samples_per_period = {s['samples_per_period']} must be >= 2")
+    return s
+
+
+class ExactModel:
+    """Per-system data of the exact solver (modal decompositions, functionals).
+
+    Built once per :class:`DynamicSystem` (cached on its coefficient array).
+    """
+
+    _cache: dict = {}
+
+    def __init__(self, system: DynamicSystem):
+        self.system = system
+        self.sd = K.build_system_data(system)
+        self.rest = np.asarray(system.static_state(), float)  # derive() is slow: once
+
+    @classmethod
+    def of(cls, system: DynamicSystem) -> ExactModel:
+        key = system.P.tobytes()
+        m = cls._cache.get(key)
+        if m is None:
+            if len(cls._cache) > 64:
+                cls._cache.clear()
+            m = cls._cache[key] = cls(system)
+        return m
+
+    def freq(self, f_hz: float):
+        omega = 2.0 * math.pi * f_hz
+        XH, HG = K.frequency_data(self.sd, omega)
+        return omega, XH, HG
+
+    def classify(self, x, t, omega):
+        sd = self.sd
+        return int(K.classify(np.asarray(x, float), t, omega, sd["ZH"], sd["lf"], sd["FR"]))
+
+    def _args(self):
+        sd = self.sd
+        return (sd["ZH"], sd["A"], sd["b"], sd["B"], sd["LAM"], sd["W"], sd["V"], sd["VI"],
+                sd["XC"], sd["EVL"], sd["EVC"], sd["EVZ"], sd["NEV"], sd["LV"], sd["G0c"])
+
+    def advance(self, st, x, t, t_stop, fd, want_phi, phi, ts, xs, codes, stats, s,
+                n_periods):
+        """One call of the compiled integrator (``x``, ``phi``, ``stats`` updated in place)."""
+        sd = self.sd
+        omega, XH, HG = fd
+        n = max(n_periods, 1)
+        st, j, err, t_reached = K.advance(
+            st, x, t, t_stop, omega, *self._args(), XH, HG, sd["lf"], sd["FR"], want_phi, phi,
+            ts, 0, xs, codes, stats, int(s["max_switches_per_period"] * n), float(s["t_tol"]),
+            float(s["h_floor"]), int(stats[K.S_STEPS] + s["max_steps_per_period"] * n))
+        if err != K.OK:
+            raise KernelError(_ERR_STATUS[err], _err_message(err, s, t, t_stop, t_reached))
+        self.t_reached = t_reached
+        return st, j
+
+    def periods(self, st, x, n, T, fd, stats, s, t0=0.0):
+        """Advance ``n`` periods from phase 0; return (state, starts[n+1, 4])."""
+        sd = self.sd
+        omega, XH, HG = fd
+        starts = np.empty((n + 1, 4))
+        st, done, err = K.advance_periods(
+            st, x, t0, n, T, omega, *self._args(), XH, HG, sd["lf"], sd["FR"], starts, stats,
+            int(s["max_switches_per_period"]), float(s["t_tol"]), float(s["h_floor"]),
+            int(stats[K.S_STEPS] + s["max_steps_per_period"] * max(n, 1)))
+        if err != K.OK:
+            raise KernelError(_ERR_STATUS[err],
+                              _err_message(err, s, t0 + done * T, t0 + (done + 1) * T))
+        return int(st), starts
+
+
+def _err_message(err, s, t, t_stop, t_reached=None):
+    if err == K.ERR_SWITCHES:
+        return (f"more than {s['max_switches_per_period']} contact/friction switches per "
+                f"period between t = {t:.6g} s and {t_stop:.6g} s"
+                + (f", stopped at t = {t_reached:.9g} s" if t_reached is not None else "")
+                + " (Zeno-like accumulation, "
+                "chatter); raise max_switches_per_period to go on")
+    if err == K.ERR_STEPS:
+        return (f"more than {s['max_steps_per_period']} bounded steps per period between "
+                f"t = {t:.6g} s and {t_stop:.6g} s (persistent grazing)")
+    return f"state not finite between t = {t:.6g} s and {t_stop:.6g} s"
+
+
+_EMPTY_T = np.empty(0)
+_EMPTY_X = np.empty((0, 4))
+_EMPTY_C = np.empty(0, np.int64)
+
+
+def _map(model: ExactModel, x0, k, fd, T, s, stats=None, want_phi=True):
+    x = np.array(x0, dtype=float)
+    st = model.classify(x, 0.0, fd[0])
+    phi = np.eye(4)
+    if stats is None:
+        stats = _new_stats()
+    model.advance(st, x, 0.0, k * T, fd, want_phi, phi, _EMPTY_T, _EMPTY_X, _EMPTY_C, stats,
+                  s, k)
+    return x, phi
+
+
+def _new_stats():
+    st = np.zeros(K.N_STATS)
+    st[K.S_MINTRANS] = np.inf
+    return st
+
+
+def periodic_map(system: DynamicSystem, frequency_hz: float, x0: np.ndarray, k: int,
+                 settings: dict | None = None):
+    """The exact ``k T`` return map from phase 0 and its Jacobian.
+
+    Parameters
+    ----------
+    system : DynamicSystem
+        Eq. (22) coefficients.
+    frequency_hz : float
+        Excitation frequency ``f``; ``T = 1/f``; ``z_H = Z_H sin(2 pi f t)``.
+    x0 : array (4,)
+        State ``(z, z_r, z', z_r')`` at phase 0 (``t = 0``). Its contact state
+        is classified by the rule of this module (``z_r' = 0`` with
+        ``z_r > 0`` and ``f_req`` inside the slip limits is stick).
+    k : int
+        Number of excitation periods.
+    settings : dict, optional
+        Solver settings (see module docstring); ``t_tol``, ``h_floor``,
+        ``max_switches_per_period`` are used.
+
+    Returns
+    -------
+    x_end : ndarray (4,)
+        State at ``t = k T``.
+    monodromy : ndarray (4, 4)
+        ``d x_end / d x0``: product of the segments' state-transition
+        matrices ``Re(V e^{Lambda tau} V^-1)`` and the saltation matrices
+        ``I + (f+ - f-) n^T / (n . f-)`` of every switch. Entering stick
+        zeroes the ``z_r'`` perturbation (rank drop: multipliers 0).
+
+    Raises
+    ------
+    KernelError
+        With a :class:`Status` (too many switches, non-finite state).
+
+    Examples
+    --------
+    >>> from clampband import JointParameters
+    >>> from clampband.dynamics import DynamicSystem
+    >>> sys_ = DynamicSystem.from_params(JointParameters(Z_H=1e-9))
+    >>> x, M = periodic_map(sys_, 100.0, sys_.static_state(), 1)
+    >>> M.shape
+    (4, 4)
+    """
+    s = _settings(settings)
+    model = ExactModel.of(system)
+    fd = model.freq(float(frequency_hz))
+    return _map(model, x0, int(k), fd, 1.0 / float(frequency_hz), s)
+
+
+def simulate(system: DynamicSystem, frequency_hz, x0: np.ndarray | None, t_end: float,
+             samples_per_period: int = 256, settings: dict | None = None):
+    """Exact time history of Eq. (22) on a uniform grid.
+
+    Parameters
+    ----------
+    system : DynamicSystem
+    frequency_hz : float or sequence of (t_start, f_hz)
+        A constant frequency, or a schedule of frequency steps (stepped sine,
+        as in the jump test of Fig. 14): each pair starts a new frequency at
+        ``t_start`` (the first must be 0); the excitation phase is kept
+        continuous across a step.
+    x0 : array (4,) or None
+        Initial state at t = 0 (None: :meth:`DynamicSystem.static_state`).
+    t_end : float
+        End time (s).
+    samples_per_period : int
+        Output samples per period of the (first) excitation frequency.
+
+    Returns
+    -------
+    t : ndarray (n,)
+    x : ndarray (n, 4)
+    state_codes : ndarray (n,) of int
+        0 closed, 1 open-opening, 2 open-closing, 3 stick (:data:`STATE_NAMES`).
+    """
+    s = _settings(settings)
+    model = ExactModel.of(system)
+    if np.ndim(frequency_hz) == 0:
+        schedule = [(0.0, float(frequency_hz))]
+    else:
+        schedule = [(float(a), float(b)) for a, b in frequency_hz]
+        if not schedule or schedule[0][0] != 0.0:
+            raise ValueError("a frequency schedule must start at t = 0")
+    f0 = schedule[0][1]
+    dt = 1.0 / f0 / int(samples_per_period)
+    n = int(math.floor(t_end / dt + 1e-9)) + 1
+    t = np.arange(n) * dt
+    xs = np.empty((n, 4))
+    codes = np.empty(n, np.int64)
+    x = np.array(system.static_state() if x0 is None else x0, dtype=float)
+    stats = _new_stats()
+    phi = np.eye(4)
+    phase = 0.0
+    j = 0
+    for i, (ta, f) in enumerate(schedule):
+        tb = schedule[i + 1][0] if i + 1 < len(schedule) else t_end
+        tb = min(tb, t_end)
+        if tb <= ta:
+            continue
+        # local time u with the excitation sin(w u): u0 continues the phase
+        omega = 2.0 * math.pi * f
+        u0 = phase / omega
+        fd = model.freq(f)
+        st = model.classify(x, u0, omega)
+        sel = (t >= ta) & ((t < tb) if i + 1 < len(schedule) else (t <= tb))
+        idx = np.nonzero(sel)[0]
+        ts = t[idx] - ta + u0
+        xo = np.empty((len(idx), 4))
+        co = np.empty(len(idx), np.int64)
+        nper = max(1, int(math.ceil((tb - ta) * f)))
+        st, jj = model.advance(st, x, u0, u0 + (tb - ta), fd, False, phi, ts, xo, co, stats,
+                               s, nper)
+        xs[idx[:jj]] = xo[:jj]
+        codes[idx[:jj]] = co[:jj]
+        j += jj
+        phase = (phase + omega * (tb - ta)) % (2.0 * math.pi)
+    return t[:j], xs[:j], codes[:j]
+
+
+def _scales(starts, model, omega):
+    system = model.system
+    zr0 = abs(model.rest[1])
+    zh = system.P[I_ZH]
+    floor = np.array([1e-3 * zh, max(zr0, 1e-6 * zh), 1e-3 * zh * omega,
+                      max(zr0, 1e-6 * zh) * omega])
+    return np.maximum(np.abs(starts).max(axis=0), floor)
+
+
+def _newton(model, x, k, fd, T, s, scale, stats):
+    """Newton shooting on ``P^k(x) - x``.
+
+    Returns ``(x, M, converged, iterations, residual)``. The return map is
+    only piecewise smooth (a switch can appear or vanish under a
+    correction), so a full step that raises the residual is halved up to
+    four times. Once the residual is below ``sqrt(newton_tol)`` the last
+    (quadratically convergent) step is taken without evaluating the map:
+    the caller's sampling pass evaluates it, with the monodromy matrix, and
+    checks the closure (``converged`` is then ``None``: to be verified).
+    """
+    tol = float(s["newton_tol"])
+    xe, M = _map(model, x, k, fd, T, s, stats)
+    F = xe - x
+    res = float(np.max(np.abs(F) / scale))
+    for it in range(int(s["max_newton"])):
+        if res < tol:
+            return x, M, True, it, res
+        try:
+            dx = np.linalg.solve(M - np.eye(4), F)
+        except np.linalg.LinAlgError:
+            return x, M, False, it, res
+        if not np.all(np.isfinite(dx)):
+            return x, M, False, it, res
+        if res < math.sqrt(tol) * 1e-1:
+            return x - dx, M, None, it + 1, res
+        lam = 1.0
+        for _half in range(5):
+            xn = x - lam * dx
+            xe, Mn = _map(model, xn, k, fd, T, s, stats)
+            Fn = xe - xn
+            rn = float(np.max(np.abs(Fn) / scale))
+            if rn < res or _half == 4:
+                break
+            lam *= 0.5
+        x, M, F, res = xn, Mn, Fn, rn
+    return x, M, res < tol, int(s["max_newton"]), res
+
+
+def _minimal_period(xs, spp, k, scale, tol):
+    x0 = xs[0]
+    for d in range(1, k):
+        if k % d == 0 and np.max(np.abs(xs[d * spp] - x0) / scale) < tol:
+            return d
+    return k
+
+
+def _k_order(starts, kmax, scale):
+    n = len(starts) - 1
+    ks = list(range(1, min(kmax, n) + 1))
+    r = {k: float(np.max(np.abs(starts[n] - starts[n - k]) / scale)) for k in ks}
+    rmin = min(r.values())
+    near = [k for k in ks if r[k] <= max(10.0 * rmin, 1e-6)]
+    first = min(near)
+    rest = sorted((k for k in ks if k != first), key=lambda k: r[k])
+    return [first] + rest + list(range(min(kmax, n) + 1, kmax + 1)), r
+
+
+@register("exact")
+def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | None = None,
+                 settings: dict | None = None) -> SteadyState:
+    """Stable periodic response of Eq. (22) at one frequency, exact piecewise-linear solution.
+
+    Stepped-sine semantics: the exact trajectory from ``x0`` (phase 0) is
+    followed; shooting (Newton on the ``k T`` return map, ``k = 1..kmax``)
+    starts from it, and only a stable orbit (all Floquet multipliers inside
+    the unit circle) is accepted. See the module docstring for the contact
+    states, the switching rules and the ``settings`` keys.
+
+    Parameters
+    ----------
+    system : DynamicSystem
+    frequency_hz : float
+    x0 : array (4,), optional
+        State at phase 0; default :meth:`DynamicSystem.static_state`.
+    settings : dict, optional
+
+    Returns
+    -------
+    SteadyState
+        ``t`` has ``samples_per_period * k`` uniform samples over ``k/f``;
+        ``stable``/``floquet_max_abs`` are filled; ``extra`` holds
+        ``multipliers`` (complex list), ``switches_per_period``,
+        ``stick_phases`` (per response period), ``grazing`` (bool),
+        ``grazing_events``, ``newton_iterations``, ``newton_residual``,
+        ``min_transversality``, ``stick_zr_min`` (smallest ``z_r`` of a stick
+        phase, m), ``state_codes`` (contact state of each sample), ``k_residuals``.
+        On failure ``status``/``message`` give the reason and ``t``/``x`` hold
+        the last excitation period of the trajectory (flagged, never NaN).
+    """
+    s = _settings(settings)
+    f = float(frequency_hz)
+    if not (f > 0.0 and math.isfinite(f)):
+        raise ValueError(f"frequency_hz = {frequency_hz} must be positive and finite")
+    model = ExactModel.of(system)
+    T = 1.0 / f
+    fd = model.freq(f)
+    omega = fd[0]
+    kmax = int(s["kmax"])
+    x = np.array(model.rest if x0 is None else x0, dtype=float)
+    if x.shape != (4,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"x0 must be 4 finite numbers, got {x0!r}")
+    stats = _new_stats()
+    periods = 0
+    st = model.classify(x, 0.0, omega)
+    newton_its = 0
+    tried = []
+    status, message = Status.NO_CONVERGENCE, ""
+    try:
+        n_settle = int(s["settle_periods"])
+        for _attempt in range(int(s["max_retries"]) + 1):
+            st, starts = model.periods(st, x, n_settle, T, fd, stats, s)
+            periods += n_settle
+            x = starts[-1].copy()
+            scale = _scales(starts, model, omega)
+            order, kres = _k_order(starts, kmax, scale)
+            if min(kres.values()) > float(s["detect_tol"]) and n_settle < 2 * kmax:
+                # no period visible yet: follow the trajectory until k <= kmax can be seen
+                extra_n = 2 * kmax - n_settle
+                st, more = model.periods(st, x, extra_n, T, fd, stats, s)
+                periods += extra_n
+                starts = np.vstack([starts, more[1:]])
+                x = starts[-1].copy()
+                scale = _scales(starts, model, omega)
+                order, kres = _k_order(starts, kmax, scale)
+            for k in order:
+                xk = x.copy()
+                for _verify in range(3):
+                    xk, M, conv, its, res = _newton(model, xk, k, fd, T, s, scale, stats)
+                    newton_its += its
+                    periods += k * (its + 1)
+                    sample = None
+                    if conv is None:
+                        # verify the unevaluated last step on the sampling pass
+                        vstats = _new_stats()
+                        sample = _sample(model, xk, k, fd, T, s, vstats, True) + (vstats,)
+                        M = sample[4]
+                        res = float(np.max(np.abs(sample[3] - xk) / scale))
+                        conv = res < float(s["newton_tol"])
+                        if not conv:
+                            continue
+                    break
+                if not conv:
+                    tried.append(f"k={k}: Newton residual {res:.2g} after {its} iterations")
+                    continue
+                mult = np.linalg.eigvals(M)
+                mabs = float(np.max(np.abs(mult)))
+                if mabs >= 1.0:
+                    tried.append(f"k={k}: unstable orbit, max |multiplier| = {mabs:.4g}")
+                    continue
+                return _fill(model, system, f, xk, k, fd, T, s, scale, mult, stats,
+                             transient=periods * T, periods=periods, newton_its=newton_its,
+                             res=res, kres=kres, sample=sample)
+            n_settle = int(s["retry_periods"])
+        if any("unstable" in m for m in tried) and not any("Newton" in m for m in tried):
+            status = Status.NOT_PERIODIC
+        message = ("no stable periodic orbit with k <= "
+                   f"{kmax} after {periods} periods: " + "; ".join(tried[-kmax:]))
+    except KernelError as exc:
+        status, message = exc.status, str(exc)
+    # flagged failure: one period of the trajectory from the current state
+    return _failed(model, system, f, x, fd, T, s, status, message, periods, stats)
+
+
+def _sample(model, x0, k, fd, T, s, stats, want_phi=False):
+    """Uniform samples of ``k`` periods from phase 0: (t, x, codes, x_end, monodromy)."""
+    spp = int(s["samples_per_period"])
+    n = spp * k
+    ts = np.arange(n) * (T / spp)
+    xs = np.empty((n, 4))
+    codes = np.empty(n, np.int64)
+    x = np.array(x0, dtype=float)
+    st = model.classify(x, 0.0, fd[0])
+    phi = np.eye(4)
+    model.advance(st, x, 0.0, k * T, fd, want_phi, phi, ts, xs, codes, stats, s, k)
+    return ts, xs, codes, x, phi
+
+
+def _fill(model, system, f, x0, k, fd, T, s, scale, mult, stats, transient, periods,
+          newton_its, res, kres, sample=None):
+    spp = int(s["samples_per_period"])
+    st0 = _new_stats()
+    if sample is None:
+        sample = _sample(model, x0, k, fd, T, s, st0) + (st0,)
+    ts, xs, codes, xend, _M, st0 = sample
+    kmin = _minimal_period(xs, spp, k, scale, max(1e3 * float(s["newton_tol"]), 1e-6))
+    if kmin != k:
+        # a lower-period orbit found as a fixed point of P^k: report it at its own period
+        xe, M = _map(model, x0, kmin, fd, T, s)
+        mult = np.linalg.eigvals(M)
+        k = kmin
+        st0 = _new_stats()
+        ts, xs, codes, xend, _M = _sample(model, x0, k, fd, T, s, st0)
+    stick = codes == K.ST_S
+    zr_stick = float(xs[stick, 1].min()) if stick.any() else None
+    mabs = float(np.max(np.abs(mult)))
+    extra = dict(
+        multipliers=[complex(m) for m in mult],
+        switches_per_period=float(st0[K.S_SWITCHES] / k),
+        stick_phases=int(st0[K.S_STICKS]),
+        grazing=bool(st0[K.S_GRAZE] > 0 or st0[K.S_NEARMISS] > 0),
+        grazing_events=int(st0[K.S_GRAZE]),
+        grazing_near_misses=int(st0[K.S_NEARMISS]),
+        min_transversality=float(st0[K.S_MINTRANS]) if np.isfinite(st0[K.S_MINTRANS])
+        else None,
+        newton_iterations=int(newton_its),
+        newton_residual=float(res),
+        closure=float(np.max(np.abs(xend - x0) / scale)),
+        stick_zr_min=zr_stick,
+        state_codes=codes,
+        k_residuals=kres,
+        steps=int(stats[K.S_STEPS] + st0[K.S_STEPS]),
+    )
+    return SteadyState(frequency_hz=f, period_multiple=int(k), t=ts, x=xs, x0=np.array(x0),
+                       status=Status.PERIODIC, transient_time=float(transient),
+                       periods_used=int(periods + k), stable=True, floquet_max_abs=mabs,
+                       extra=extra)
+
+
+def _failed(model, system, f, x, fd, T, s, status, message, periods, stats):
+    spp = int(s["samples_per_period"])
+    try:
+        ts, xs, codes, _, _ = _sample(model, x, 1, fd, T, s, _new_stats())
+    except KernelError:
+        ts, xs, codes = np.arange(spp) * (T / spp), np.repeat(x[None, :], spp, 0), \
+            np.full(spp, -1)
+    return SteadyState(frequency_hz=f, period_multiple=1, t=ts, x=xs, x0=np.array(x),
+                       status=status, message=message, transient_time=periods * T,
+                       periods_used=int(periods), stable=None, floquet_max_abs=None,
+                       extra=dict(state_codes=codes, steps=int(stats[K.S_STEPS])))
+
+
+def locate_bifurcations(system, freqs_hz, steady_states, tol_hz=0.01, settings=None):
+    """Folds and period doublings of a sweep; see :mod:`clampband.analysis.bifurcations`."""
+    from ..analysis.bifurcations import locate_bifurcations as _lb
+
+    return _lb(system, freqs_hz, steady_states, tol_hz=tol_hz, settings=settings)
