@@ -70,6 +70,9 @@ def steady_response(params: JointParameters, frequency_hz: float, method: str = 
     return SteadyResponse(params, method, dict(settings or {}), ss, summarise(ss))
 
 
+ENVELOPE_PERIODS = 4
+
+
 @dataclass
 class JumpSimulation:
     """A time simulation whose frequency steps f1 -> f2 -> f1 (Fig. 14)."""
@@ -80,25 +83,47 @@ class JumpSimulation:
     x: np.ndarray
     f: np.ndarray
     period_t: np.ndarray  # start time of each excitation period
-    period_amplitude: np.ndarray  # half peak-to-peak of z in each period
+    period_amplitude: np.ndarray  # half peak-to-peak of z over 4 periods from period_t
+
+    def _segment(self, i: int, last: float = 0.1):
+        """Envelope samples in the last fraction ``last`` of schedule segment ``i``."""
+        t_end = sum(d for _, d in self.schedule[: i + 1])
+        dur = self.schedule[i][1]
+        f = self.schedule[i][0]
+        sel = (self.period_t < t_end - ENVELOPE_PERIODS / f) & \
+            (self.period_t >= t_end - max(last * dur, 5.0 / f) - ENVELOPE_PERIODS / f)
+        return self.period_amplitude[sel]
 
     def segment_amplitudes(self) -> list[float]:
-        """Payload amplitude at the end of each schedule segment (last 5 periods)."""
-        out, t_end = [], 0.0
-        for f, dur in self.schedule:
-            t_end += dur
-            sel = (self.period_t < t_end) & (self.period_t >= t_end - 5.0 / f)
-            out.append(float(np.median(self.period_amplitude[sel])) if np.any(sel) else
-                       float("nan"))
-        return out
+        """Payload amplitude at the end of each schedule segment (median of its last 10 %)."""
+        return [float(np.median(a)) if a.size else float("nan")
+                for a in (self._segment(i) for i in range(len(self.schedule)))]
+
+    def verdict(self) -> tuple[bool, str]:
+        """Did the response stay on the other branch after returning to f1?
+
+        Hysteresis: back at f1 the amplitude is nearer the f2 branch than the first f1
+        branch, and it is no longer drifting (last quarter of the segment within 2 %).
+        """
+        seg = self.segment_amplitudes()
+        if len(seg) < 3 or not all(np.isfinite(seg)):
+            return False, "not enough data"
+        if abs(seg[2] - seg[0]) <= 0.05 * max(seg[0], seg[2]):
+            return False, "returned to the first branch"
+        tail = self._segment(2, last=0.25)
+        drift = (tail[-1] - tail[0]) / max(abs(tail).max(), 1e-300) if tail.size > 1 else 0.0
+        if abs(drift) > 0.02:
+            return False, (f"still drifting back ({drift:+.1%} over the last quarter): the "
+                           f"other branch is weakly unstable, no lasting hysteresis")
+        return True, "stays on the other branch (hysteresis)"
 
     def to_json(self) -> dict:
         seg = self.segment_amplitudes()
         return {
             "schedule": [{"frequency_hz": f, "duration_s": d} for f, d in self.schedule],
             "segment_end_amplitude_m": seg,
-            "hysteresis": bool(len(seg) >= 3 and abs(seg[0] - seg[2]) > 0.05 * max(seg[0],
-                                                                                     seg[2])),
+            "hysteresis": self.verdict()[0],
+            "verdict": self.verdict()[1],
             "period_t_s": self.period_t.tolist(),
             "period_amplitude_m": self.period_amplitude.tolist(),
         }
@@ -143,14 +168,15 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
     schedule = [(f1, hold_s), (f2, hold_s), (f1, hold_s)]
     t, x, f = simulate(system, schedule, x0=x0, samples_per_period=samples_per_period,
                        settings=settings)
-    # per-period amplitude (half peak-to-peak of z)
+    # envelope: half peak-to-peak of z over windows of ENVELOPE_PERIODS periods, so a
+    # 1/2 (or 1/4) subharmonic reads as one amplitude, as a peak-hold would
     starts, amps = [], []
     t_seg = 0.0
     for fr, dur in schedule:
         n_per = int(round(dur * fr))
-        for j in range(n_per):
+        for j in range(n_per - ENVELOPE_PERIODS + 1):
             a = t_seg + j / fr
-            sel = (t >= a) & (t < a + 1.0 / fr)
+            sel = (t >= a) & (t < a + ENVELOPE_PERIODS / fr)
             if np.any(sel):
                 starts.append(a)
                 amps.append(0.5 * float(np.ptp(x[sel, 0])))

@@ -184,8 +184,7 @@ def jump_command(params, as_json, quiet, f1, f2, hold, plot_path, out_path):
     a = j["segment_end_amplitude_m"]
     click.echo(f"amplitude at the end of each step: {f1:g} Hz {a[0]:.4g} m, {f2:g} Hz "
                f"{a[1]:.4g} m, back at {f1:g} Hz {a[2]:.4g} m")
-    click.echo("hysteresis: the response stays on the other branch" if j["hysteresis"] else
-               "no hysteresis: the response returns to its first branch")
+    click.echo(f"verdict: {j['verdict']}")
 
 
 COMMANDS = [simulate_command, frf_command, jump_command]
