@@ -1,0 +1,134 @@
+"""``clampband fe identify``: FE parameter identification with gmsh + CalculiX (Sec. 3)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import click
+
+from .options import emit_json, info, parameter_options
+
+
+@click.group("fe")
+def fe_group():
+    """Finite-element model of the joint section (gmsh + CalculiX), Sec. 3."""
+
+
+@fe_group.command("identify")
+@parameter_options
+@click.option("--mesh-size", "mesh_size", type=float, default=1e-3, show_default=True,
+              help="Element size H at the flange and contacts (m); 1.5e-3 is coarse, "
+                   "1e-3 or finer for results (see docs/fe.md for convergence).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+              help="Directory for the CalculiX files (run/) and results "
+                   "(fe_identify.json, fe_increments.nc, identified_contact.json/.nc).")
+@click.option("--plot", "plot", is_flag=True,
+              help="Write the Fig. 7 / Fig. 8 analogues (fe_identify.png in --out, else "
+                   "in the current directory).")
+@click.option("--load-fraction", type=float, default=0.9, show_default=True,
+              help="Peak axial load as a fraction of the rigid-wedge slip capacity T_max.")
+@click.option("--load", "load_N", type=float, default=None,
+              help="Peak axial load T in tension and compression (N); overrides "
+                   "--load-fraction.")
+@click.option("--cycles", type=int, default=2, show_default=True,
+              help="Load cycles (tension load/unload, compression load/unload).")
+@click.option("--increments", type=int, default=8, show_default=True,
+              help="Increments per load step.")
+@click.option("--penalty", type=float, default=1e14, show_default=True,
+              help="Contact penalty stiffness (Pa/m).")
+@click.option("--threads", type=click.IntRange(1, 2), default=1, show_default=True,
+              help="CalculiX threads (OMP_NUM_THREADS).")
+def identify_command(params, as_json, quiet, mesh_size, out_dir, plot, load_fraction, load_N,
+                     cycles, increments, penalty, threads):
+    """Identify R_f(z_r), r_c(z_r), f_n, f_f and k_p from a CalculiX run (Figs. 7, 8)."""
+    from ..fe.deck import LoadProgram
+    from ..fe.identify import default_program, identify
+    from ..fe.run import find_ccx
+    from ..io import atomic_write, dumps, save_dataset
+
+    find_ccx()  # fail early, one line, before meshing
+    if load_N is not None:
+        if not (load_N > 0):
+            raise click.BadParameter(f"--load {load_N}: must be > 0 N")
+        prog = LoadProgram(T_max=load_N, C_max=load_N, cycles=cycles, increments=increments,
+                           penalty=penalty)
+    else:
+        prog = default_program(params, load_fraction, cycles=cycles, increments=increments,
+                               penalty=penalty)
+    out = Path(out_dir) if out_dir else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        work = Path(tempfile.mkdtemp(prefix=".partial-", dir=out))
+    else:
+        work = None
+    result = identify(params, mesh_size, program=prog, workdir=work, threads=threads,
+                      progress=lambda m: info(quiet, m))
+    summary = result.summary()
+    law = result.identified()
+    if out is not None:
+        # move the finished run in place of any previous one (the partial dir of a
+        # failed run stays, named in the error)
+        final = out / "ccx"
+        old = None
+        if final.exists():
+            old = out / f".old-{os.getpid()}"
+            final.rename(old)
+        work.rename(final)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        result.workdir = str(final)
+        atomic_write(out / "fe_identify.json", lambda tmp: tmp.write_text(dumps(result.to_json())))
+        save_dataset(result.to_xarray(), out / "fe_increments.nc")
+        law.save(out / "identified_contact.json")
+        law.save(out / "identified_contact.nc")
+    if plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        path = str((out or Path(".")) / "fe_identify.png")
+        result.plot(path)
+        info(quiet, f"figure written to {path}")
+    payload = {
+        "ccx_version": summary["ccx_version"],
+        "achieved_preload_N": summary["achieved_preload_N"],
+        "requested_preload_N": summary["requested_preload_N"],
+        "k_p_fe": summary["k_p_fe"],
+        "k_p_eq14": summary["k_p_eq14"],
+        "K_tension_fe_N_per_m": summary["K_tension_fe_N_per_m"],
+        "K_tension_eq23_N_per_m": summary["K_tension_eq23_N_per_m"],
+        "z_r_m": result.z_r, "R_f_m": result.R_f, "r_c_m": result.r_c,
+        "T_N": result.T, "f_n_N_per_m": result.f_n, "f_f_N_per_m": result.f_f,
+        "phase": result.phase,
+        "summary": {k: v for k, v in summary.items() if k not in ("calibration",)},
+        "out_dir": str(out) if out else None,
+    }
+    if as_json:
+        emit_json(payload)
+        return
+    s = summary
+    click.echo(f"CalculiX {s['ccx_version']}, mesh H = {mesh_size:g} m "
+               f"({s['n_elements']} elements)")
+    click.echo(f"  preload S: requested {s['requested_preload_N']:.6g} N, achieved "
+               f"{s['achieved_preload_N']:.6g} N (belt stress), "
+               f"{s['achieved_preload_from_contact_N']:.6g} N (contact force)")
+    click.echo(f"  k_p: FE {s['k_p_fe']:.4g} N/m, Eq. (14) {s['k_p_eq14']:.4g} N/m")
+    click.echo(f"  tension stiffness dT/dZ_R: FE {s['K_tension_fe_N_per_m']:.4g} N/m, "
+               f"Eq. (23) {s['K_tension_eq23_N_per_m']:.4g} N/m")
+    click.echo(f"  equilibrium residual {s['equilibrium_residual_max_rel']:.2e} of the load; "
+               f"tension hysteresis {s['hysteresis_tension']:.3g}; cycle change "
+               f"{s['cycle_change']:.3g}")
+    eff = s["identified_effective"]
+    click.echo(f"  effective constants: R_f = {eff['R_f']:.6g} m (R_f0 = {params.Rf0:g}), "
+               f"r_c = {eff['r_c']:.4g} m, k_p = {eff['k_p']:.4g} N/m")
+    click.echo(f"{'phase':<22} {'T [N]':>11} {'z_r [m]':>11} {'R_f [m]':>9} {'r_c [m]':>10} "
+               f"{'f_n [N/m]':>10} {'f_f [N/m]':>10}")
+    for i in range(result.T.size):
+        click.echo(f"{result.phase[i]:<22} {result.T[i]:11.4g} {result.z_r[i]:11.4g} "
+                   f"{result.R_f[i]:9.6f} {result.r_c[i]:10.4g} {result.f_n[i]:10.4g} "
+                   f"{result.f_f[i]:10.4g}")
+
+
+COMMANDS = [fe_group]
