@@ -138,3 +138,28 @@ def test_cli_dynamic_bad_input(capsys, tmp_path, argv, needle):
     assert code == 2, err
     assert needle in err and err.count("\n") == 1
     assert not out_file.exists()
+
+
+def test_identified_contact_changes_the_model(tmp_path, capsys):
+    """An identified law enters Eq. (22) through R_f, r_c and k_p (issue 7, item 4)."""
+    from clampband.dynamics import I_A, I_KP, I_R0, DynamicSystem
+    from clampband.fe.identified import IdentifiedContact
+
+    p = JointParameters()
+    law = IdentifiedContact(z_r=np.array([1e-6, 1e-4, 1e-3]), R_f=np.full(3, 0.6027),
+                            r_c=np.full(3, 5e-4), k_p=5.6e8, k_p_eq14=1.97e9, Rf0=p.Rf0)
+    base, ident = DynamicSystem.from_params(p), DynamicSystem.from_params(p, law)
+    assert ident.P[I_KP] == 5.6e8 and base.P[I_KP] > 1e9
+    assert ident.P[I_A] == pytest.approx(p.R1 - 0.6027 - 5e-4)
+    assert ident.P[I_R0] == pytest.approx(base.P[I_R0] - 5e-4)
+    path = law.save(tmp_path / "law.json")
+    code = main(["simulate", "--freq", "100", "--method", "exact", "--contact", str(path),
+                 "--json"])
+    out, _ = capsys.readouterr()
+    code0 = main(["simulate", "--freq", "100", "--method", "exact", "--json"])
+    out0, _ = capsys.readouterr()
+    assert code == code0 == 0
+    assert json.loads(out)["amplitude_m"] != pytest.approx(json.loads(out0)["amplitude_m"],
+                                                           rel=1e-6)
+    code = main(["simulate", "--freq", "100", "--contact", str(tmp_path / "none.json")])
+    assert code == 2

@@ -47,20 +47,44 @@ class DynamicSystem:
     rest: np.ndarray  # rest state with z_H = 0 (frictionless, as after preloading)
 
     @classmethod
-    def from_params(cls, p: JointParameters) -> DynamicSystem:
+    def from_params(cls, p: JointParameters, contact=None) -> DynamicSystem:
+        """Pack Eq. (22) for ``p``.
+
+        ``contact``: optional identified contact law (an object with
+        ``effective() -> {"R_f", "r_c", "k_p"}``, e.g.
+        :class:`clampband.fe.identified.IdentifiedContact`, or such a dict) used
+        in place of the paper's ``R_f = R_f0``, ``r_c = 0`` and Eq. (14)'s ``k_p``.
+        Deviation, stated: the identified ``R_f`` and ``r_c`` enter as constants
+        (their means over the open range, where they are nearly constant, Sec. 3.2)
+        so both solvers keep piecewise-constant coefficients; ``r_c`` shortens
+        both levers of Eq. (13), ``R1 - R_f - r_c`` and ``r0 - r_c`` (the latter also
+        in the ``k_s r0`` stiffness, which keeps the matrices symmetric).
+        """
         c = derive(p)
         a = p.alpha_rad
+        lever_fv = p.R1 - p.Rf0  # R1 - R_f with R_f = R_f0, r_c = 0 (Sec. 3.2)
+        r0, kp, cr_closed = c.r0, c.k_p, c.c_r_closed
+        if contact is not None:
+            eff = contact.effective() if hasattr(contact, "effective") else dict(contact)
+            lever_fv = p.R1 - eff["R_f"] - eff["r_c"]
+            r0 = c.r0 - eff["r_c"]
+            kp = eff["k_p"]
+            cr_closed = 2.0 * p.xi * math.sqrt((c.k_r + kp + c.k_s * r0) * c.m_r)
+            if not (lever_fv > 0 and r0 > 0 and kp > 0):
+                raise ValueError(f"identified contact gives non-physical levers or k_p "
+                                 f"(R1 - R_f - r_c = {lever_fv:g} m, r0 - r_c = {r0:g} m, "
+                                 f"k_p = {kp:g} N/m)")
         P = np.empty(N_P)
         P[I_M] = c.m
         P[I_C] = c.c
         P[I_KS] = c.k_s
         P[I_MR] = c.m_r
-        P[I_R0] = c.r0
+        P[I_R0] = r0
         P[I_KR] = c.k_r
-        P[I_KP] = c.k_p
+        P[I_KP] = kp
         P[I_CRO] = c.c_r_open
-        P[I_CRC] = c.c_r_closed
-        P[I_A] = p.R1 - p.Rf0  # R1 - R_f with R_f = R_f0 (Sec. 3.2)
+        P[I_CRC] = cr_closed
+        P[I_A] = lever_fv
         P[I_FW] = (c.t_r - c.t_f / 2.0) * c.p_s / 2.0
         P[I_HPS] = c.p_s / 2.0
         P[I_CA] = math.cos(a)

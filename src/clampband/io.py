@@ -65,3 +65,19 @@ def save_dataset(ds, path: str | Path) -> Path:
     if suffix == ".json":
         return atomic_write(path, lambda tmp: tmp.write_text(dumps(ds.to_dict())))
     raise ValueError(f"output file '{path}': unknown format '{suffix}' (allowed .nc, .csv, .json)")
+
+
+def read_toml(path: str | Path, what: str, error: type[Exception]) -> dict:
+    """Parse a TOML file, turning a missing or malformed file into one-line ``error``.
+
+    ``what`` names the file's role in the message ("parameter file", ...).
+    """
+    import tomllib
+
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise error(f"{what} '{path}' does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{what} '{path}' is not valid TOML: {exc}") from None

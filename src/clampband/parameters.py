@@ -252,15 +252,9 @@ def parse_assignment(text: str) -> tuple[str, float]:
 
 def load_toml(path: str | Path, base: JointParameters | None = None) -> JointParameters:
     """Read a parameter set from TOML: a flat table, or one under ``[parameters]``."""
-    import tomllib
+    from .io import read_toml
 
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ParameterError(f"parameter file '{path}' does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"parameter file '{path}' is not valid TOML: {exc}") from None
+    data = read_toml(path, "parameter file", ParameterError)
     values = data.get("parameters", data)
     values = {k: v for k, v in values.items() if not isinstance(v, dict)}
     return from_mapping(values, base)

@@ -92,8 +92,8 @@ class SweepResult:
 
 
 def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
-               keep_states=False):
-    system = DynamicSystem.from_params(P_params)
+               keep_states=False, contact=None):
+    system = DynamicSystem.from_params(P_params, contact)
     solver = get_solver(method)
     x0 = None
     pts = []
@@ -115,8 +115,8 @@ def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
 
 
 def _worker(args):
-    params, freqs, method, settings, keep = args
-    return _sweep_one(params, freqs, method, settings, _COUNTER, keep)
+    params, freqs, method, settings, keep, contact = args
+    return _sweep_one(params, freqs, method, settings, _COUNTER, keep, contact)
 
 
 _COUNTER = None
@@ -279,7 +279,7 @@ def hysteresis_regions(freqs, up, down, rel: float = 0.02) -> list[tuple[float, 
 def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: str = "both",
                     method: str = "time", settings: dict | None = None,
                     progress: bool = False, parallel: bool = True,
-                    keep_states: bool | None = None) -> FrequencyResponse:
+                    keep_states: bool | None = None, contact=None) -> FrequencyResponse:
     """Stepped-sine sweep(s) over ``freqs`` (Hz) with solver ``method``.
 
     Parameters
@@ -293,6 +293,7 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     parallel : run the up and down sweeps in two processes
     keep_states : keep every SteadyState (default: for the ``exact`` method, whose
         Floquet data locate bifurcations)
+    contact : optional identified contact law (see ``DynamicSystem.from_params``)
     """
     if isinstance(params, DynamicSystem):
         params = params.params
@@ -315,7 +316,7 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         counter = ctx.Value("i", 0)
         with ctx.Pool(len(jobs), initializer=_init, initargs=(counter,)) as pool:
             async_res = {name: pool.apply_async(_worker, ((params, fr, method, settings,
-                                                                   keep),))
+                                                                   keep, contact),))
                          for name, fr in jobs}
             _wait_with_progress(async_res, counter, len(freqs) * len(jobs), progress)
             for name, fr in jobs:
@@ -324,7 +325,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     else:
         bar = _bar(len(freqs) * len(jobs), progress)
         for name, fr in jobs:
-            pts, wall, states = _sweep_one(params, fr, method, settings, _Tick(bar), keep)
+            pts, wall, states = _sweep_one(params, fr, method, settings, _Tick(bar), keep,
+                                           contact)
             results[name] = SweepResult(name, fr, pts, wall, states)
         if bar is not None:
             bar.close()
@@ -346,7 +348,7 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         hyst = hysteresis_regions(freqs, up.array("amplitude"), down.array("amplitude")[::-1])
     bifurcations = {}
     if keep and method == "exact":
-        bifurcations = _bifurcations(params, (up, down), settings)
+        bifurcations = _bifurcations(params, (up, down), settings, contact)
     return FrequencyResponse(
         params=params, method=method, settings=settings, frequency_hz=freqs, up=up, down=down,
         bifurcations=bifurcations,
@@ -356,11 +358,11 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     )
 
 
-def _bifurcations(params, sweeps, settings) -> dict:
+def _bifurcations(params, sweeps, settings, contact=None) -> dict:
     """Folds and period doublings located from the exact solver's Floquet data."""
     from ..analysis.bifurcations import locate_bifurcations
 
-    system = DynamicSystem.from_params(params)
+    system = DynamicSystem.from_params(params, contact)
     folds, pds = set(), set()
     for sw in sweeps:
         if sw is None or not sw.steady_states:

@@ -54,16 +54,17 @@ class SteadyResponse:
 
 
 def steady_response(params: JointParameters, frequency_hz: float, method: str = "time",
-                    settings: dict | None = None, x0=None) -> SteadyResponse:
+                    settings: dict | None = None, x0=None, contact=None) -> SteadyResponse:
     """Steady state of Eq. (22) at one frequency, started from rest (or ``x0``).
 
     Raises :class:`~clampband.solvers.base.SolverError` if the solver fails
     (divergence, no convergence); a response that is not periodic within the
-    bound is returned, flagged by its status.
+    bound is returned, flagged by its status. ``contact``: an identified contact
+    law (see ``DynamicSystem.from_params``).
     """
     if not (frequency_hz > 0 and math.isfinite(frequency_hz)):
         raise ValueError(f"frequency = {frequency_hz} Hz must be > 0 and finite")
-    system = DynamicSystem.from_params(params)
+    system = DynamicSystem.from_params(params, contact)
     ss = get_solver(method)(system, float(frequency_hz), x0, settings)
     if ss.status.name in ("DIVERGED", "NO_CONVERGENCE", "TOO_MANY_SWITCHES"):
         ss.raise_for_status()

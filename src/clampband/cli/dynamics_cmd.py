@@ -37,6 +37,27 @@ def _settings(rtol, tol):
     return s
 
 
+def _contact_option(fn):
+    return click.option("--contact", "contact_path", type=click.Path(dir_okay=False),
+                        help="Identified contact law (.json/.nc from 'clampband fe identify') "
+                             "in place of R_f = R_f0, r_c = 0 and Eq. (14)'s k_p.")(fn)
+
+
+def _load_contact(path):
+    if not path:
+        return None
+    from pathlib import Path
+
+    if not Path(path).is_file():
+        raise click.BadParameter(f"--contact {path}: no such file")
+    from ..fe.identified import IdentifiedContact
+
+    try:
+        return IdentifiedContact.load(path)
+    except Exception as exc:  # noqa: BLE001  (any unreadable file is bad input)
+        raise click.BadParameter(f"--contact {path}: not a contact law ({exc})") from None
+
+
 def _accuracy_options(fn):
     fn = click.option("--rtol", type=float, default=None,
                       help="Integrator relative tolerance (time method; default 1e-5).")(fn)
@@ -57,11 +78,13 @@ def _matplotlib():
 @click.option("--freq", type=float, required=True, help="Excitation frequency f (Hz).")
 @_method_option
 @_accuracy_options
+@_contact_option
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="Write the Fig. 12 analogue (time response and spectra).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the steady period as data (.nc, .csv or .json).")
-def simulate_command(params, as_json, quiet, freq, method, rtol, tol, plot_path, out_path):
+def simulate_command(params, as_json, quiet, freq, method, rtol, tol, contact_path, plot_path,
+                     out_path):
     """Steady-state time response at one frequency, its period and harmonic content."""
     from ..analysis.response import steady_response
     from ..io import save_dataset
@@ -70,7 +93,8 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, plot_path,
         raise click.BadParameter(f"--freq {freq}: must be > 0 Hz and finite")
     _check_method(method)
     _validate_out(out_path)
-    resp = steady_response(params, freq, method, _settings(rtol, tol))
+    resp = steady_response(params, freq, method, _settings(rtol, tol),
+                           contact=_load_contact(contact_path))
     if out_path:
         save_dataset(resp.to_xarray(), out_path)
     if plot_path:
@@ -103,14 +127,15 @@ def _validate_out(path):
               show_default=True)
 @_method_option
 @_accuracy_options
+@_contact_option
 @click.option("--serial", is_flag=True, help="Run up and down sweeps in this process.")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the sweep as data (.nc, .csv or .json).")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="Write the Fig. 13 analogue.")
 @click.option("--linear-scale", is_flag=True, help="Linear amplitude axis in the plot.")
-def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, serial, out_path,
-                plot_path, linear_scale):
+def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, contact_path,
+                serial, out_path, plot_path, linear_scale):
     """Stepped-sine frequency response, up and/or down, with jumps and the linear reference."""
     from ..analysis.frf import frequency_sweep, parse_frequencies
     from ..io import save_dataset
@@ -119,7 +144,8 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, ser
     _check_method(method)
     _validate_out(out_path)
     frf = frequency_sweep(params, grid, direction, method, _settings(rtol, tol),
-                          progress=show_progress(quiet), parallel=not serial)
+                          progress=show_progress(quiet), parallel=not serial,
+                          contact=_load_contact(contact_path))
     failed = [(d, p.frequency_hz, p.status) for d in ("up", "down") if getattr(frf, d)
               for p in getattr(frf, d).points if p.status != "periodic"]
     for d, f, st in failed[:10]:

@@ -77,6 +77,13 @@ class ContactStats:
     area_normal_shear: np.ndarray | None = None
 
 
+def same_time(a: float, b: float) -> bool:
+    """Equal step times as CalculiX prints them: the ``.sta`` file keeps 6 significant
+    digits (0.116667E+01) where the ``.dat`` keeps 7, so an increment of 1/6 matches
+    only within a relative 1e-5."""
+    return abs(a - b) <= 1e-5 * max(1.0, abs(a), abs(b))
+
+
 @dataclass
 class DatFile:
     """Everything of a ``.dat`` file, in file order."""
@@ -96,14 +103,14 @@ class DatFile:
         """The last block of that kind at ``time`` (a tiny closing increment can repeat
         the printed time; the later block is the converged end of the step)."""
         for b in reversed(self.blocks):
-            if b.what == what and b.set == set_name and abs(b.time - time) <= 1e-9:
+            if b.what == what and b.set == set_name and same_time(b.time, time):
                 return b
         return None
 
     def stats(self, slave: str, time: float) -> ContactStats | None:
         """The last contact statistics of ``slave`` at ``time``."""
         for c in reversed(self.contact):
-            if c.slave == slave and abs(c.time - time) <= 1e-9:
+            if c.slave == slave and same_time(c.time, time):
                 return c
         return None
 

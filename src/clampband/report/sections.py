@@ -417,6 +417,78 @@ def preload_study(ctx: ReportContext) -> Section:
                    verdict=f"largest spread {worst:.1%}")
 
 
+# --- Sec. 3: FE identification ---------------------------------------------------------
+
+def fe_identification(ctx: ReportContext) -> Section:
+    """Figs. 7-8 from a real CalculiX run, k_p against Eq. (14), and the FRF with both laws."""
+    import shutil
+
+    if shutil.which("ccx") is None:
+        raise RuntimeError("CalculiX (ccx) is not installed: apt-get install -y calculix-ccx")
+    from ..analysis.frf import frequency_sweep
+    from ..fe.geometry import FEGeometry
+    from ..fe.identify import default_program, identify
+    from ..fe.plots import plot_fe_identification
+
+    plt = _plt()
+    if ctx.quick:  # the coarse settings of the FE tests: one cycle, a coarse far shell
+        h, geom = 2.5e-3, FEGeometry(shell_far_size_factor=1.5)
+        prog = default_program(ctx.params, 0.9, cycles=1, increments=4, preload_increments=4)
+    else:
+        h, geom = 1.5e-3, FEGeometry()
+        prog = default_program(ctx.params, 0.9, cycles=2, increments=8)
+    res = identify(ctx.params, h, geometry=geom, program=prog, threads=2)
+    fig = plot_fe_identification(res)
+    figs = [(ctx.save_fig(fig, "fig7_fig8_fe"), "Figs. 7-8 analogues (CalculiX)")]
+    law = res.identified()
+    law.save(ctx.data / "identified_contact.json")
+    sm = res.summary()
+    eff = law.effective()
+    ctx.find("FE: achieved belt preload (thermal contraction)", ctx.params.S,
+             sm["achieved_preload_N"], "N", tol=0.02)
+    ctx.find("FE: full-contact stiffness k_p vs Eq. (14)", sm["k_p_eq14"], sm["k_p_fe"], "N/m",
+             reason="Eq. (14) integrates a rigid-block compression; the FE flange also bends "
+                    "and the contact is penalised")
+    ctx.find("FE: R_f at large z_r approaches R_f0 (Fig. 7a)", ctx.params.Rf0, eff["R_f"], "m",
+             tol=0.01)
+    ctx.find("FE: r_c at large z_r approaches 0 (Fig. 7b)", "~0", f"{eff['r_c'] * 1e3:.3g} mm",
+             verdict="agrees" if abs(eff["r_c"]) < 2e-3 else "differs")
+    # the frequency response with the paper's contact law and with the identified one
+    grid = np.arange(20.0, 600.0 + 1e-9, 5.0 if ctx.quick else 2.0)
+    method = "exact"
+    paper = frequency_sweep(ctx.params, grid, "up", method, parallel=False)
+    ident = frequency_sweep(ctx.params, grid, "up", method, parallel=False, contact=law)
+    fig2, ax = plt.subplots(figsize=(7.5, 4.2), layout="constrained")
+    ax.semilogy(grid, paper.ascending("up", "amplitude") * 1e3, label="R_f = R_f0, r_c = 0, "
+                "k_p of Eq. (14) (paper)")
+    ax.semilogy(grid, ident.ascending("up", "amplitude") * 1e3, "--",
+                label="identified: R_f, r_c, k_p from CalculiX")
+    ax.set_xlabel("excitation frequency f (Hz)")
+    ax.set_ylabel("payload amplitude (mm)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    figs.append((ctx.save_fig(fig2, "frf_identified_contact"),
+                 "frequency response with both contact laws (exact solver, sweep up)"))
+    fp, ap = paper.primary_resonance()
+    fi, ai = ident.primary_resonance()
+    rows = [(k, f"{v:.6g}" if isinstance(v, float) else str(v)) for k, v in sm.items()
+            if isinstance(v, float | int | str)]
+    rows += [("primary resonance, paper law", f"{fp:g} Hz, {ap * 1e3:.4g} mm"),
+             ("primary resonance, identified law", f"{fi:g} Hz, {ai * 1e3:.4g} mm")]
+    return Section("fe", "Parameter identification by nonlinear FE (Sec. 3, Figs. 7-8)",
+                   claim="R_f -> R_f0 and r_c -> 0 at large z_r, both grow as z_r -> 0; "
+                         "the full contact adds a stiffness k_p (Eq. 14) much larger than k_r; "
+                         "friction slips at peak tension and vanishes in compression.",
+                   body=f"<p>Axisymmetric CAX8 model (half, symmetric about the joint plane), "
+                        f"mesh size {h * 1e3:g} mm, CalculiX {html.escape(res.ccx_version)}; "
+                        f"see docs/fe.md.</p>" + _table(rows, ["quantity", "value"]),
+                   figures=figs, data=[ctx.save_data(res.to_xarray(), "fe_identification"),
+                                       "data/identified_contact.json"],
+                   verdict=f"k_p from FE is {sm['k_p_fe'] / sm['k_p_eq14']:.2f} x Eq. (14); "
+                           f"the identified law moves the primary resonance from {fp:g} to "
+                           f"{fi:g} Hz")
+
+
 # --- convergence ---------------------------------------------------------------------
 
 def convergence(ctx: ReportContext) -> Section:
@@ -467,4 +539,4 @@ def convergence(ctx: ReportContext) -> Section:
 
 
 SECTIONS = [table1, self_lock, static_test, time_responses, frequency_response, stability,
-            jump_in_time, wedge_study, preload_study, convergence]
+            jump_in_time, wedge_study, preload_study, fe_identification, convergence]

@@ -40,6 +40,11 @@ _MESSAGES = {DIVERGED: "state not finite or beyond 1e3 Z_H", MAX_STEPS: "step li
 
 # excitation descriptor E: [kind, amplitude, omega, phase, f0, rate]
 EXC_HARMONIC, EXC_LOGSWEEP = 0.0, 1.0
+# log sweep whose amplitude follows a band table (clampband.sine.spec):
+# E = [kind, max |z_H| (m), 0, phase, f0, rate, n, f_lo[n], f_hi[n], level[n], slope[n],
+#      is_accel[n]]; in band i, level(f) = level_i (f / f_lo_i)^slope_i, an acceleration
+# (m/s^2, displacement = level / w^2) if is_accel_i else a displacement (m)
+EXC_SPEC_SWEEP = 2.0
 
 DEFAULTS = dict(rtol=1e-5, atol=1e-5, tol=1e-5, kmax=4, max_periods=4000, min_periods=4,
                 samples_per_period=256, max_switches_per_period=200, chunk=8)
@@ -53,6 +58,8 @@ def excitation(t, E):
     """Base displacement ``z_H(t)`` and ``dz_H/dt``.
 
     Harmonic: ``Z sin(w t + phi)``. Log sweep: phase ``phi + 2 pi f0 (exp(r t) - 1) / r``.
+    Spec sweep: the log sweep with the amplitude ``Z(f(t))`` of a band table (see
+    ``EXC_SPEC_SWEEP``); ``dz_H/dt`` includes the term of ``dZ/dt``.
     """
     A = E[1]
     if E[0] == EXC_HARMONIC:
@@ -62,6 +69,23 @@ def excitation(t, E):
     f0, r = E[4], E[5]
     ph = E[3] + 2.0 * math.pi * f0 * (math.exp(r * t) - 1.0) / r
     w = 2.0 * math.pi * f0 * math.exp(r * t)
+    if E[0] == EXC_SPEC_SWEEP:
+        n = int(E[6])
+        f = w / (2.0 * math.pi)
+        lo, hi = 0, n - 1  # band: the first whose f_hi >= f (edge bands extend outwards)
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if E[7 + n + mid] < f:
+                lo = mid + 1
+            else:
+                hi = mid
+        s = E[7 + 3 * n + lo]
+        A = E[7 + 2 * n + lo] * (f / E[7 + lo]) ** s
+        if E[7 + 4 * n + lo] != 0.0:
+            A /= w * w
+            s -= 2.0
+        # d/dt [A sin(ph)] with dA/dt = A s r (A ~ f^s, d ln f / dt = r)
+        return A * math.sin(ph), A * (w * math.cos(ph) + s * r * math.sin(ph))
     return A * math.sin(ph), A * w * math.cos(ph)
 
 

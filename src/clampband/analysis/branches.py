@@ -1,0 +1,556 @@
+"""Branches of periodic solutions of Eq. (22): HBM and shooting problems, and the driver.
+
+Two discretisations share the continuation core of
+:mod:`clampband.analysis.continuation`:
+
+* :class:`HBMProblem`: harmonic balance (AFT) of :mod:`clampband.solvers.hbm`,
+  stability by Hill's method;
+* :class:`ShootingProblem`: Newton shooting on the exact ``k T`` return map
+  (``clampband.solvers.exact.periodic_map``: no truncation, set-valued
+  friction, monodromy from state-transition and saltation matrices), or, where
+  that map does not exist, on the time integrator's map with a
+  finite-difference monodromy.
+
+Both continue in the excitation frequency or in any other parameter of
+:class:`~clampband.parameters.JointParameters` (``alpha``, ``S``, ``Z_H``,
+``mu``, ...). :func:`frequency_response_branches` computes the whole
+frequency response: the period-1 branch over a range, and at every period
+doubling a switch to the period-2 (1/2 subharmonic) branch, followed until it
+reconnects with the period-1 branch or leaves the range (Fig. 12, Fig. 13).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..dynamics import DynamicSystem
+from ..parameters import JointParameters
+from ..solvers.hbm import (
+    DEFAULT_HARMONICS,
+    HarmonicBalance,
+    check_hbm_arguments,
+    single_thread_blas,
+)
+from .continuation import Branch, ContinuationSettings, Problem, continue_branch
+
+F_SCALE = 100.0  # Hz per unit of the scaled frequency (arclength weight of f)
+PARAMETER_SCALES = {"frequency_hz": F_SCALE}
+
+
+def _param_scale(name: str, value: float) -> float:
+    if name in PARAMETER_SCALES:
+        return PARAMETER_SCALES[name]
+    return abs(value) if value != 0 else 1.0
+
+
+class _ParamMixin:
+    """Continuation parameter: the frequency, or a field of JointParameters."""
+
+    def _setup_param(self, params: JointParameters, parameter: str, frequency_hz):
+        self.params = params
+        self.parameter = parameter
+        if parameter == "frequency_hz":
+            self.frequency_hz = None
+            self.p_scale = F_SCALE
+        else:
+            if parameter not in params.to_dict():
+                raise ValueError(f"parameter '{parameter}' is not a field of JointParameters")
+            if frequency_hz is None:
+                raise ValueError(f"continuation in {parameter} needs a fixed frequency")
+            self.frequency_hz = float(frequency_hz)
+            self.p_scale = _param_scale(parameter, float(getattr(params, parameter)))
+        self._systems: dict[float, DynamicSystem] = {}
+
+    def physical(self, lam: float) -> float:
+        return lam * self.p_scale
+
+    def scaled(self, value: float) -> float:
+        return value / self.p_scale
+
+    def system_at(self, lam: float) -> DynamicSystem:
+        if self.parameter == "frequency_hz":
+            return self.base_system
+        v = self.physical(lam)
+        sys_ = self._systems.get(v)
+        if sys_ is None:
+            if len(self._systems) > 64:
+                self._systems.clear()
+            sys_ = DynamicSystem.from_params(self.params.replace(**{self.parameter: v}))
+            self._systems[v] = sys_
+        return sys_
+
+    def freq_at(self, lam: float) -> float:
+        return self.physical(lam) if self.parameter == "frequency_hz" else self.frequency_hz
+
+
+class HBMProblem(_ParamMixin, Problem):
+    """Harmonic balance of Eq. (22) as a continuation problem.
+
+    Unknowns ``y = Q / Z_H`` (Fourier coefficients of ``z, z_r`` of the base
+    frequency ``f/k``); ``lambda`` = parameter / scale. ``dR/df`` is analytic;
+    for another parameter, ``dR/dp`` is a finite difference of the residual
+    (one residual evaluation per corrector iteration, no Jacobian).
+    """
+
+    def __init__(self, params: JointParameters, harmonics: int, period_multiple: int = 1,
+                 parameter: str = "frequency_hz", frequency_hz: float | None = None,
+                 n_time: int | None = None, stability: bool = True):
+        self._setup_param(params, parameter, frequency_hz)
+        self.base_system = DynamicSystem.from_params(params)
+        self.hb = HarmonicBalance(self.base_system, harmonics, period_multiple, n_time)
+        self.period_multiple = self.hb.k
+        self.n = self.hb.n_unknowns
+        self.y_scale = self.hb.ZH
+        self.stability = stability
+        self._hbs: dict[float, HarmonicBalance] = {}
+
+    def hb_at(self, lam: float) -> HarmonicBalance:
+        if self.parameter == "frequency_hz":
+            return self.hb
+        v = self.physical(lam)
+        hb = self._hbs.get(v)
+        if hb is None:
+            if len(self._hbs) > 64:
+                self._hbs.clear()
+            hb = self.hb.retarget(self.system_at(lam))
+            self._hbs[v] = hb
+        return hb
+
+    def evaluate(self, y, lam, jacobian=True):
+        Q = y * self.y_scale
+        hb = self.hb_at(lam)
+        f = self.freq_at(lam)
+        if not jacobian:
+            return hb.residual(Q, f, jacobian=False)
+        R, J, dRdf = hb.residual(Q, f)
+        if self.parameter == "frequency_hz":
+            return R, J * self.y_scale, dRdf * self.p_scale
+        h = 1e-6 * max(abs(lam), 1e-3)
+        Rp = self.hb_at(lam + h).residual(Q, f, jacobian=False)
+        Rm = self.hb_at(lam - h).residual(Q, f, jacobian=False)
+        return R, J * self.y_scale, (Rp - Rm) / (2 * h)
+
+    def monitor(self, y, lam):
+        Q = y * self.y_scale
+        hb = self.hb_at(lam)
+        f = self.freq_at(lam)
+        w = hb.waveform(Q)
+        out = {"amplitude": 0.5 * float(w[:, 0].max() - w[:, 0].min()),
+               "mean": float(w[:, 0].mean()), "zr_min": float(w[:, 1].min()),
+               "zr_max": float(w[:, 1].max())}
+        if self.stability:
+            out["multipliers"] = hb.hill_multipliers(Q, f)
+        if self.period_multiple > 1:
+            out["subharmonic_norm"] = _odd_norm(Q.reshape(2, -1), self.period_multiple) / \
+                self.y_scale
+        return out
+
+
+def _odd_norm(Qm, k):
+    """Size of the harmonics of ``f/k`` that are not harmonics of ``f`` (the subharmonic part)."""
+    H = (Qm.shape[1] - 1) // 2
+    j = np.arange(1, H + 1)
+    sel = (j % k) != 0
+    return float(np.sqrt(np.sum(Qm[:, 2 * j[sel] - 1] ** 2 + Qm[:, 2 * j[sel]] ** 2)))
+
+
+def _exact_map():
+    """The exact return map of issue 4, if it exists."""
+    try:
+        from ..solvers import exact
+    except ImportError:
+        return None
+    return getattr(exact, "periodic_map", None)
+
+
+class ShootingProblem(_ParamMixin, Problem):
+    """Shooting on the ``k T`` return map as a continuation problem.
+
+    Unknowns ``y = x0 / scale`` (the state at excitation phase 0, scaled by
+    ``Z_H`` and ``Z_H 2 pi F_SCALE``); residual ``(P^k(x0) - x0) / scale``,
+    Jacobian ``M - I`` (monodromy ``M``, exact), ``dR/dlambda`` by a central
+    difference of the map in the parameter. Multipliers: eigenvalues of ``M``.
+    """
+
+    def __init__(self, params: JointParameters, period_multiple: int = 1,
+                 parameter: str = "frequency_hz", frequency_hz: float | None = None,
+                 settings: dict | None = None, use_exact: bool | None = None,
+                 samples_per_period: int = 256):
+        self._setup_param(params, parameter, frequency_hz)
+        self.base_system = DynamicSystem.from_params(params)
+        check_hbm_arguments(1, period_multiple)
+        self.period_multiple = int(period_multiple)
+        self.n = 4
+        ZH = params.Z_H if params.Z_H > 0 else 1e-3
+        self.scale = np.array([ZH, ZH, ZH * 2 * math.pi * F_SCALE, ZH * 2 * math.pi * F_SCALE])
+        self.settings = settings
+        emap = _exact_map()
+        if use_exact is None:
+            use_exact = emap is not None
+        if use_exact and emap is None:
+            raise ValueError("the exact return map (solvers/exact.periodic_map) is not available")
+        self.exact = bool(use_exact)
+        self._map = emap if self.exact else _time_periodic_map
+        self.spp = samples_per_period
+        self.calls = 0
+
+    def _pmap(self, x, lam, k=None):
+        self.calls += 1
+        return self._map(self.system_at(lam), self.freq_at(lam), x,
+                         self.period_multiple if k is None else k, self.settings)
+
+    def evaluate(self, y, lam, jacobian=True):
+        x = y * self.scale
+        try:
+            xe, M = self._pmap(x, lam)
+        except Exception as exc:  # KernelError of the exact solver: a numerical failure
+            raise RuntimeError(str(exc)) from exc
+        R = (xe - x) / self.scale
+        if not jacobian:
+            return R
+        J = (M - np.eye(4)) * self.scale[None, :] / self.scale[:, None]
+        h = 1e-6 * max(abs(lam), 1e-2)
+        xp, _ = self._pmap(x, lam + h)
+        xm, _ = self._pmap(x, lam - h)
+        return R, J, (xp - xm) / (2 * h) / self.scale
+
+    def orbit(self, y, lam):
+        """States over one period ``k T`` (uniform samples)."""
+        x = y * self.scale
+        f = self.freq_at(lam)
+        system = self.system_at(lam)
+        k = self.period_multiple
+        if self.exact:
+            from ..solvers import exact
+
+            _, xs, _ = exact.simulate(system, f, x, k / f * (1 - 1e-12), self.spp,
+                                      self.settings)
+            return xs
+        from ..solvers.time_integration import DEFAULTS, Integrator
+
+        s = {**DEFAULTS, "samples_per_period": self.spp, **(self.settings or {})}
+        integ = Integrator(system, f, x, s)
+        samples = np.empty((self.spp * k, 4))
+        integ.run(k, samples)
+        return samples
+
+    def monitor(self, y, lam):
+        xs = self.orbit(y, lam)
+        z = xs[:, 0]
+        _, M = self._pmap(y * self.scale, lam)
+        out = {"amplitude": 0.5 * float(z.max() - z.min()), "mean": float(z.mean()),
+               "zr_min": float(xs[:, 1].min()), "zr_max": float(xs[:, 1].max()),
+               "multipliers": np.linalg.eigvals(M), "monodromy": M}
+        if self.period_multiple > 1:
+            x1, _ = self._pmap(y * self.scale, lam, k=1)
+            out["subharmonic_norm"] = float(np.max(np.abs(x1 - y * self.scale) / self.scale))
+        return out
+
+
+def _time_periodic_map(system, frequency_hz, x0, k, settings=None):
+    """Return map of the time integrator with a finite-difference monodromy (prototype).
+
+    Used only where the exact map does not exist: 5 integrations of ``k T``.
+    """
+    from ..solvers.time_integration import DEFAULTS, Integrator
+
+    s = {**DEFAULTS, "rtol": 1e-8, "atol": 1e-9, **(settings or {})}
+
+    def run(x):
+        integ = Integrator(system, frequency_hz, x, s)
+        st, pc = integ.run(k)
+        if st != 0 or len(pc) < k:
+            raise RuntimeError(f"time integration failed at {frequency_hz:g} Hz")
+        return pc[-1]
+
+    x0 = np.asarray(x0, float)
+    xe = run(x0)
+    ZH = system.params.Z_H or 1e-3
+    sc = np.array([ZH, ZH, ZH * 2 * math.pi * frequency_hz, ZH * 2 * math.pi * frequency_hz])
+    M = np.empty((4, 4))
+    for i in range(4):
+        d = np.zeros(4)
+        d[i] = 1e-6 * sc[i]
+        M[:, i] = (run(x0 + d) - xe) / d[i]
+    return xe, M
+
+
+# --- starting points ------------------------------------------------------------
+
+def start_from_time(params: JointParameters, frequency_hz: float, x0=None, settings=None):
+    """A stable steady state by the time solver (guess for HBM and shooting)."""
+    from ..solvers.time_integration import steady_state
+
+    ss = steady_state(DynamicSystem.from_params(params), frequency_hz, x0, settings)
+    ss.raise_for_status()
+    return ss
+
+
+def hbm_start(problem: HBMProblem, ss) -> np.ndarray:
+    """HBM unknowns of a sampled steady state of period ``k T``."""
+    k = problem.period_multiple
+    x = ss.x
+    if ss.period_multiple != k:  # e.g. a period-1 state as a guess for k = 2: repeat it
+        reps = k // max(ss.period_multiple, 1)
+        x = np.tile(x, (max(reps, 1), 1))
+    return problem.hb.guess_from_samples(x) / problem.y_scale
+
+
+# --- the frequency response: period-1 branch + subharmonic branches -----------------
+
+@dataclass
+class BranchSet:
+    """The branches of a frequency response with their bifurcations (Fig. 13 by continuation)."""
+
+    params: JointParameters
+    method: str
+    harmonics: int | None
+    f_range: tuple[float, float]
+    branches: list[Branch]
+    folds_hz: list[float] = field(default_factory=list)
+    period_doublings_hz: list[float] = field(default_factory=list)
+    neimark_sacker_hz: list[float] = field(default_factory=list)
+    wall_time_s: float = 0.0
+    notes: list[str] = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return {
+            "method": self.method, "harmonics": self.harmonics,
+            "range_hz": list(self.f_range),
+            "branches": [{"period_multiple": b.period_multiple,
+                          "frequency_hz": b.value.tolist(),
+                          "amplitude_m": b.amplitude.tolist(),
+                          "stable": [bool(v) for v in b.stable],
+                          "floquet_max_abs": b.floquet_max_abs.tolist(),
+                          "end_reason": b.end_reason,
+                          "special_points": [p.to_json() for p in b.special]}
+                         for b in self.branches],
+            "folds_hz": list(self.folds_hz),
+            "period_doublings_hz": list(self.period_doublings_hz),
+            "neimark_sacker_hz": list(self.neimark_sacker_hz),
+            "wall_time_s": self.wall_time_s, "notes": list(self.notes),
+        }
+
+    def to_xarray(self):
+        """One Dataset: branch points along ``point``, with ``branch`` and ``period_multiple``."""
+        import xarray as xr
+
+        rows = [(i, b, j) for i, b in enumerate(self.branches) for j in range(len(b.value))]
+        ds = xr.Dataset(
+            {"frequency": ("point", np.array([b.value[j] for _, b, j in rows]),
+                           {"units": "Hz"}),
+             "amplitude": ("point", np.array([b.amplitude[j] for _, b, j in rows]),
+                           {"units": "m", "long_name": "payload amplitude (half p-p of z)"}),
+             "stable": ("point", np.array([bool(b.stable[j]) for _, b, j in rows])),
+             "floquet_max_abs": ("point", np.array([b.floquet_max_abs[j] for _, b, j in rows])),
+             "branch": ("point", np.array([i for i, _, _ in rows])),
+             "period_multiple": ("point", np.array([b.period_multiple for _, b, _ in rows]))},
+            attrs={"method": self.method, "harmonics": -1 if self.harmonics is None
+                   else self.harmonics, "folds_hz": np.array(self.folds_hz, float),
+                   "period_doublings_hz": np.array(self.period_doublings_hz, float),
+                   "wall_time_s": self.wall_time_s,
+                   **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
+        return ds
+
+    def plot(self, ax=None, sweep=None, log=True):
+        from ..report.plot_branches import plot_branches
+
+        return plot_branches(self, ax=ax, sweep=sweep, log=log)
+
+
+def default_settings(method: str) -> ContinuationSettings:
+    if method == "hbm":
+        return ContinuationSettings(ds=0.02, ds_min=1e-5, ds_max=0.3, tol=1e-8, step_tol=1e-7,
+                                    max_steps=20000)
+    return ContinuationSettings(ds=0.02, ds_min=1e-5, ds_max=0.3, tol=1e-9, step_tol=1e-8,
+                                max_steps=20000)
+
+
+def make_problem(method, params, k, harmonics=None, parameter="frequency_hz",
+                 frequency_hz=None, settings=None):
+    if method == "hbm":
+        return HBMProblem(params, k * (harmonics or DEFAULT_HARMONICS), k, parameter,
+                          frequency_hz)
+    if method == "shooting":
+        return ShootingProblem(params, k, parameter, frequency_hz, settings)
+    raise ValueError(f"method = '{method}'; allowed: hbm, shooting")
+
+
+def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None,
+                              solver_settings=None, delta=0.05):
+    """Start of the period-2 branch at a period doubling ``sp`` of a period-k branch.
+
+    Returns ``(problem, y, lam, tangent)`` on the period-``2k`` branch, or None.
+    The new branch leaves the old one along the critical Floquet mode: for
+    shooting the eigenvector of the monodromy for the multiplier -1; for HBM the
+    null vector of the harmonics of ``f/2k`` that are not harmonics of ``f/k``
+    (that block of the ``2k`` Jacobian is singular exactly at the doubling).
+    A point at distance ``delta`` along that mode is corrected with the
+    period-``2k`` residual under ``mode^T (y - y*) = delta``.
+    """
+    k2 = 2 * branch.period_multiple
+    prob = make_problem(method, params, k2, harmonics, settings=solver_settings)
+    lam = sp.value / prob.p_scale
+    if method == "shooting":
+        old = make_problem(method, params, branch.period_multiple,
+                           settings=solver_settings)
+        y_star = sp.y * old.scale / prob.scale
+        M = old.monitor(sp.y, sp.lam)["monodromy"]
+        mu, V = np.linalg.eig(M)
+        i = int(np.argmin(np.abs(mu + 1.0)))
+        v = np.real(V[:, i]) / prob.scale
+    else:
+        old_hb = make_problem(method, params, branch.period_multiple, harmonics).hb
+        y_star = prob.hb.embed(sp.y, old_hb.H, old_hb.k)
+        _, J, _ = prob.evaluate(y_star, lam)
+        H = prob.hb.H
+        nh = prob.hb.nh
+        j = np.arange(1, H + 1)
+        odd = j[(j * branch.period_multiple) % k2 != 0]
+        idx = np.concatenate([[d * nh + 2 * jj - 1, d * nh + 2 * jj] for d in range(2)
+                              for jj in odd]).astype(int)
+        _, _, Vt = np.linalg.svd(J[np.ix_(idx, idx)])
+        v = np.zeros(prob.n)
+        v[idx] = Vt[-1]
+    v = v / np.linalg.norm(v)
+    n = prob.n
+    # correct R2(y, lam) = 0 with v.(y - y*) = delta: bordered Newton in (y, lam)
+    for sign in (1.0, -1.0):
+        y = y_star + sign * delta * v
+        lam_c = lam
+        ok = False
+        for _ in range(30):
+            R, Jy, Rl = prob.evaluate(y, lam_c)
+            A = np.zeros((n + 1, n + 1))
+            A[:n, :n] = Jy
+            A[:n, n] = Rl
+            A[n, :n] = v
+            rhs = -np.concatenate([R, [v @ (y - y_star) - sign * delta]])
+            try:
+                du = np.linalg.solve(A, rhs)
+            except np.linalg.LinAlgError:
+                break
+            y = y + du[:n]
+            lam_c = lam_c + du[n]
+            if np.max(np.abs(du)) < 1e-9 and np.max(np.abs(R)) < 1e-7:
+                ok = True
+                break
+        if ok:
+            R, Jy, Rl = prob.evaluate(y, lam_c)
+            # tangent pointing away from the doubling (growing subharmonic part)
+            t0 = np.concatenate([sign * v, [0.0]])
+            A = np.zeros((n + 1, n + 1))
+            A[:n, :n] = Jy
+            A[:n, n] = Rl
+            A[n] = t0
+            b = np.zeros(n + 1)
+            b[n] = 1.0
+            t = np.linalg.solve(A, b)
+            t /= np.linalg.norm(t)
+            if t @ t0 < 0:
+                t = -t
+            return prob, y, lam_c, t
+    return None
+
+
+def frequency_response_branches(params: JointParameters, f_from: float, f_to: float,
+                                method: str = "hbm", harmonics: int | None = None,
+                                settings: ContinuationSettings | None = None,
+                                solver_settings: dict | None = None,
+                                follow_subharmonics: bool = True,
+                                max_branches: int = 6) -> BranchSet:
+    """Period-1 branch over ``[f_from, f_to]`` and the subharmonic branches from its doublings.
+
+    Parameters
+    ----------
+    params : parameter set
+    f_from, f_to : frequency range (Hz), ``0 < f_from < f_to``
+    method : ``hbm`` (harmonic balance, ``harmonics`` per excitation harmonic; the
+        period-``k`` branch uses ``k H`` harmonics of ``f/k``) or ``shooting``
+        (exact return map)
+    settings : step control (default :func:`default_settings`)
+    solver_settings : settings of the exact map (shooting)
+    follow_subharmonics : switch to and follow the period-2 branch at each doubling
+
+    Returns
+    -------
+    BranchSet
+    """
+    if not (f_from > 0 and f_to > f_from and math.isfinite(f_to)):
+        raise ValueError(f"frequency range {f_from:g}..{f_to:g} Hz: need 0 < FROM < TO, finite")
+    if method not in ("hbm", "shooting"):
+        raise ValueError(f"method = '{method}'; allowed: hbm, shooting")
+    if method == "hbm":
+        H = DEFAULT_HARMONICS if harmonics is None else harmonics
+        check_hbm_arguments(H)
+    else:
+        H = None
+    t0 = time.perf_counter()
+    cs = settings or default_settings(method)
+    branches, notes = [], []
+    with single_thread_blas():
+        ss = start_from_time(params, f_from)
+        prob = make_problem(method, params, 1, H, settings=solver_settings)
+        y0 = hbm_start(prob, ss) if method == "hbm" else ss.x0 / prob.scale
+        bounds = (f_from / prob.p_scale, f_to / prob.p_scale)
+        main = continue_branch(prob, y0, f_from / prob.p_scale, bounds, cs, +1,
+                               method=method, harmonics=H)
+        branches.append(main)
+        queue = [main]
+        while follow_subharmonics and queue and len(branches) < max_branches:
+            b = queue.pop(0)
+            if b.period_multiple >= 4:
+                continue
+            for sp in [p for p in b.special if p.kind == "period_doubling"]:
+                if any(abs(sp.value - q.value) < 0.05 for br in branches[1:]
+                       for q in br.special if q.kind == "period_doubling") and b is not main:
+                    continue  # the other end of a branch already followed
+                if _near_existing_start(branches, sp, b):
+                    continue
+                start = switch_at_period_doubling(method, params, b, sp, H, solver_settings)
+                if start is None:
+                    notes.append(f"branch switching at {sp.value:.4g} Hz failed")
+                    continue
+                p2, y2, l2, t2 = start
+                thr = 0.02
+                start_norm = p2.monitor(y2, l2).get("subharmonic_norm", 1.0)
+
+                def stop(y, lam, info, thr=thr, start_norm=start_norm,
+                         k_old=b.period_multiple):
+                    sn = info.get("subharmonic_norm")
+                    if sn is not None and sn < min(thr, 0.5 * start_norm):
+                        return (f"reconnected with the period-{k_old} branch "
+                                f"near {lam * F_SCALE:.6g} Hz")
+                    return ""
+
+                nb = continue_branch(p2, y2, l2, bounds, cs, tangent=t2, stop=stop,
+                                     method=method, harmonics=H)
+                nb.extra["born_at_hz"] = sp.value
+                branches.append(nb)
+                queue.append(nb)
+    fset = BranchSet(params=params, method=method, harmonics=H, f_range=(f_from, f_to),
+                     branches=branches, notes=notes)
+    fset.folds_hz = sorted(p.value for b in branches for p in b.special if p.kind == "fold")
+    fset.period_doublings_hz = sorted(
+        p.value for b in branches for p in b.special if p.kind == "period_doubling")
+    fset.neimark_sacker_hz = sorted(
+        p.value for b in branches for p in b.special if p.kind == "neimark_sacker")
+    fset.wall_time_s = time.perf_counter() - t0
+    return fset
+
+
+def _near_existing_start(branches, sp, b):
+    """A doubling that is the birth or the reconnection of a branch already followed."""
+    for br in branches:
+        if br is b or br.period_multiple != 2 * b.period_multiple:
+            continue
+        if abs(br.extra.get("born_at_hz", -1e9) - sp.value) < 0.5:
+            return True
+        if "reconnected" in br.end_reason and len(br.value) and \
+                abs(br.value[-1] - sp.value) < max(1.0, 0.01 * sp.value):
+            return True
+    return False

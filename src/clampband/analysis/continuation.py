@@ -1,0 +1,481 @@
+"""Pseudo-arclength continuation of periodic solutions, with bifurcation detection.
+
+One continuation core for every discretisation: a :class:`Problem` gives the
+residual ``R(y, lambda)`` of a periodic orbit (harmonic balance, or
+shooting on the exact return map) and its Jacobians in scaled variables;
+:func:`continue_branch` follows the solution curve
+``{(y, lambda): R = 0}`` through folds by Keller's pseudo-arclength method:
+
+* predictor: along the unit tangent ``t`` of the curve, solved from
+  ``[R_y R_lambda; t_prev^T] t = [0; 1]``;
+* corrector: Newton on ``R(u) = 0, t^T (u - u_pred) = 0`` (bordered system);
+* adaptive step: grows after quick convergence, shrinks after slow
+  convergence, after a turn of the tangent above ``max_angle``, and halves
+  after a failed corrector; a corrector that still fails at ``ds_min`` ends
+  the branch with the reason recorded (:attr:`Branch.end_reason`).
+
+Bifurcations are detected by sign changes of test functions between two
+accepted points and located by a secant search in arclength (each trial
+point is a corrected point of the branch):
+
+* fold (saddle-node): the ``lambda`` component of the tangent;
+* period doubling: ``prod(mu_i + 1)`` over the Floquet multipliers (real;
+  a real multiplier crosses -1);
+* Neimark-Sacker: the number of complex multipliers outside the unit circle
+  changes (located by the modulus of the leaving pair).
+
+In the piecewise-smooth clamp band system a test function may jump across
+zero rather than pass through it (a contact or stick-slip event changing
+the orbit's topology); the location is then the jump, to the bracket
+width, and is flagged ``smooth=False``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class Problem:
+    """What a discretisation gives the continuation core (all in scaled variables).
+
+    Subclasses set ``n`` (number of unknowns ``y``), ``period_multiple`` and
+    ``parameter`` (name of ``lambda``), and implement :meth:`evaluate`; the
+    other methods have defaults.
+    """
+
+    n: int = 0
+    period_multiple: int = 1
+    parameter: str = "frequency_hz"
+
+    def evaluate(self, y: np.ndarray, lam: float, jacobian: bool = True):
+        """``R`` (and, with ``jacobian``, ``dR/dy`` and ``dR/dlambda``)."""
+        raise NotImplementedError
+
+    def monitor(self, y: np.ndarray, lam: float) -> dict:
+        """Outputs of a converged point: ``amplitude`` (m) and ``multipliers`` (or None)."""
+        return {}
+
+    def physical(self, lam: float) -> float:
+        """The parameter value (SI) of ``lambda``."""
+        return lam
+
+
+@dataclass
+class ContinuationSettings:
+    """Step control of :func:`continue_branch` (scaled arclength units)."""
+
+    ds: float = 0.05
+    ds_min: float = 1e-5
+    ds_max: float = 0.5
+    max_steps: int = 2000
+    tol: float = 1e-8  # max-norm of the (weighted) residual
+    step_tol: float = 1e-7  # max-norm of the last Newton correction
+    max_iter: int = 8
+    max_angle: float = 0.35  # rad between successive tangents
+    locate_tol: float = 1e-4  # relative width in lambda of a located bifurcation
+    max_locate: int = 12
+    detect: bool = True
+
+    def check(self):
+        if not (0 < self.ds_min <= self.ds <= self.ds_max):
+            raise ValueError(f"continuation steps need 0 < ds_min <= ds <= ds_max; got "
+                             f"{self.ds_min}, {self.ds}, {self.ds_max}")
+        if self.max_steps < 1:
+            raise ValueError(f"max_steps = {self.max_steps}: must be >= 1")
+
+
+@dataclass
+class SpecialPoint:
+    """A located bifurcation on a branch."""
+
+    kind: str  # "fold", "period_doubling", "neimark_sacker"
+    lam: float
+    value: float  # physical parameter value
+    index: int  # the branch point after which it lies
+    y: np.ndarray
+    multipliers: np.ndarray | None = None
+    smooth: bool = True
+    bracket: tuple[float, float] = (math.nan, math.nan)
+
+    def to_json(self) -> dict:
+        return {"kind": self.kind, "value": self.value, "index": self.index,
+                "smooth": self.smooth, "bracket": list(self.bracket)}
+
+
+@dataclass
+class Branch:
+    """A continued solution branch: points in order of arclength, with stability."""
+
+    parameter: str
+    period_multiple: int
+    lam: np.ndarray
+    value: np.ndarray  # physical parameter values
+    y: np.ndarray  # (n_points, n)
+    amplitude: np.ndarray  # payload amplitude (m)
+    stable: np.ndarray  # bool; True where all multipliers are inside the unit circle
+    floquet_max_abs: np.ndarray
+    multipliers: list
+    special: list[SpecialPoint] = field(default_factory=list)
+    end_reason: str = ""
+    method: str = ""
+    harmonics: int | None = None
+    wall_time_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    def points(self, kind: str) -> list[float]:
+        return [p.value for p in self.special if p.kind == kind]
+
+    def to_json(self) -> dict:
+        return {"period_multiple": self.period_multiple, "parameter": self.parameter,
+                f"{self.parameter}": self.value.tolist(),
+                "amplitude_m": self.amplitude.tolist(),
+                "stable": [bool(s) for s in self.stable],
+                "floquet_max_abs": self.floquet_max_abs.tolist(),
+                "special_points": [p.to_json() for p in self.special],
+                "end_reason": self.end_reason, "method": self.method,
+                "harmonics": self.harmonics, **{k: v for k, v in self.extra.items()
+                                                 if isinstance(v, int | float | str)}}
+
+
+def _tangent(Jy, Rl, t_prev):
+    n = Jy.shape[0]
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n] = Jy
+    A[:n, n] = Rl
+    A[n] = t_prev
+    b = np.zeros(n + 1)
+    b[n] = 1.0
+    t = np.linalg.solve(A, b)
+    t /= np.linalg.norm(t)
+    if t @ t_prev < 0:
+        t = -t
+    return t
+
+
+def _corrector(problem, u_pred, t, s: ContinuationSettings):
+    """Newton on the bordered system; returns (ok, u, Jy, Rl, iterations, message)."""
+    try:
+        return _corrector_raw(problem, u_pred, t, s)
+    except (FloatingPointError, ArithmeticError, RuntimeError, np.linalg.LinAlgError) as exc:
+        return False, u_pred, None, None, s.max_iter, f"evaluation failed ({exc})"
+
+
+def _corrector_raw(problem, u_pred, t, s: ContinuationSettings):
+    n = problem.n
+    u = u_pred.copy()
+    A = np.zeros((n + 1, n + 1))
+    for it in range(1, s.max_iter + 1):
+        try:
+            R, Jy, Rl = problem.evaluate(u[:n], u[n])
+        except (FloatingPointError, ArithmeticError, RuntimeError) as exc:
+            return False, u, None, None, it, f"evaluation failed ({exc})"
+        if not np.all(np.isfinite(R)):
+            return False, u, None, None, it, "residual not finite"
+        A[:n, :n] = Jy
+        A[:n, n] = Rl
+        A[n] = t
+        rhs = -np.concatenate([R, [t @ (u - u_pred)]])
+        try:
+            du = np.linalg.solve(A, rhs)
+        except np.linalg.LinAlgError:
+            return False, u, None, None, it, "singular bordered Jacobian"
+        u = u + du
+        if np.max(np.abs(du)) < s.step_tol and np.max(np.abs(R)) < max(s.tol, 1e-3):
+            R, Jy, Rl = problem.evaluate(u[:n], u[n])
+            if np.max(np.abs(R)) < s.tol:
+                return True, u, Jy, Rl, it, ""
+        elif np.max(np.abs(R)) < s.tol and np.max(np.abs(du)) < 1e2 * s.step_tol:
+            R, Jy, Rl = problem.evaluate(u[:n], u[n])
+            if np.max(np.abs(R)) < s.tol:
+                return True, u, Jy, Rl, it, ""
+    return False, u, None, None, s.max_iter, f"no convergence in {s.max_iter} iterations"
+
+
+def test_functions(mult, tangent_lam):
+    """Values of the fold, period-doubling and Neimark-Sacker tests at a point."""
+    out = {"fold": tangent_lam}
+    if mult is None or len(mult) == 0:
+        return out
+    mult = np.asarray(mult)
+    out["period_doubling"] = float(np.real(np.prod(mult + 1.0)))
+    cplx = np.abs(mult.imag) > 1e-4 * np.maximum(1e-12, np.abs(mult))
+    out["neimark_sacker"] = int(np.sum(cplx & (np.abs(mult) > 1.0)))
+    out["ns_modulus"] = float(np.max(np.abs(mult[cplx]))) if np.any(cplx) else 0.0
+    out["to_one"] = float(np.min(np.abs(mult - 1.0)))
+    return out
+
+
+def _is_stable(mult):
+    if mult is None or len(mult) == 0:
+        return False, math.nan
+    m = float(np.max(np.abs(mult)))
+    return m < 1.0 + 1e-6, m
+
+
+def continue_branch(problem: Problem, y0, lam0: float, lam_bounds: tuple[float, float],
+                    settings: ContinuationSettings | None = None, direction: int = 1,
+                    tangent: np.ndarray | None = None, stop=None, method: str = "",
+                    harmonics: int | None = None) -> Branch:
+    """Follow the branch of ``problem`` from a solution ``(y0, lam0)``.
+
+    Parameters
+    ----------
+    problem : Problem
+        The discretisation (HBM or shooting), in scaled variables.
+    y0, lam0 : a point on or near the branch (it is corrected at fixed ``lam0``
+        first when no ``tangent`` is given).
+    lam_bounds : the branch ends when ``lambda`` leaves ``[lo, hi]``.
+    settings : ContinuationSettings
+    direction : +1 continues towards increasing ``lambda``, -1 decreasing
+        (for the first step; then the curve is followed through folds).
+    tangent : initial unit tangent (e.g. the new branch at a branch point).
+    stop : optional ``stop(y, lam, info) -> str`` ending the branch with that
+        reason when it returns a non-empty string.
+
+    Returns
+    -------
+    Branch
+        With ``end_reason`` saying why it ended (bound reached, corrector failure
+        at the minimum step, step limit, stop condition).
+    """
+    s = settings or ContinuationSettings()
+    s.check()
+    t_start = time.perf_counter()
+    n = problem.n
+    y = np.array(y0, float)
+    lam = float(lam0)
+    lo, hi = lam_bounds
+    if tangent is None:
+        ok, y, msg = _correct_fixed(problem, y, lam, s)
+        if not ok:
+            return _empty_branch(problem, f"start point did not converge ({msg})", method,
+                                 harmonics)
+    R, Jy, Rl = problem.evaluate(y, lam)
+    u = np.concatenate([y, [lam]])
+    if tangent is None:
+        t0 = np.zeros(n + 1)
+        t0[n] = float(direction)
+        t = _tangent(Jy, Rl, t0)
+    else:
+        t = np.asarray(tangent, float) / np.linalg.norm(tangent)
+    pts_u = [u.copy()]
+    infos = [problem.monitor(y, lam)]
+    tests = [test_functions(infos[0].get("multipliers"), t[n])]
+    special: list[SpecialPoint] = []
+    ds = s.ds
+    hops: list[float] = []
+    reason = f"step limit ({s.max_steps}) reached"
+    for _step in range(s.max_steps):
+        while True:
+            u_pred = u + ds * t
+            ok, u_new, Jy_n, Rl_n, its, msg = _corrector(problem, u_pred, t, s)
+            if ok:
+                t_new = _tangent(Jy_n, Rl_n, t)
+                # orient by the direction of travel (the secant): at a corner of the
+                # piecewise-smooth branch the old tangent is no guide
+                if t_new @ (u_new - u) < 0:
+                    t_new = -t_new
+                ang = math.acos(max(-1.0, min(1.0, float(t_new @ t))))
+                if ang > s.max_angle and ds > s.ds_min * 1.0000001:
+                    ok, msg = False, f"tangent turned {ang:.2f} rad"
+            if ok and len(pts_u) > 3:
+                # back on a point already visited: the corrector is cycling between the
+                # sheets of a piecewise-smooth corner
+                dist = np.min(np.max(np.abs(np.array(pts_u[:-2]) - u_new), axis=1))
+                if dist < 0.25 * ds:
+                    ok, msg = False, "returned to a visited point"
+                    ds = s.ds_min
+            if ok:
+                break
+            if ds <= s.ds_min * 1.0000001:
+                # a corner of the piecewise-smooth branch (grazing, stick-slip change):
+                # try stepping over it at fixed parameter before giving up
+                far = _furthest(pts_u, n, direction)
+                jump = _step_over(problem, far, direction, s)
+                if jump is not None:
+                    u_new, Jy_n, Rl_n, t_new = jump
+                    its, ok = s.max_iter, True
+                    hops.append(float(problem.physical(u_new[n])))
+                    break
+                reason = (f"corrector failed at the minimum step ds = {s.ds_min:g} near "
+                          f"{problem.physical(u[n]):.6g} ({msg})")
+                break
+            ds = max(s.ds_min, 0.5 * ds)
+        if not ok:
+            break
+        info = problem.monitor(u_new[:n], u_new[n])
+        tst = test_functions(info.get("multipliers"), t_new[n])
+        if s.detect:
+            special.extend(_detect(problem, u, t, ds, tests[-1], tst, len(pts_u) - 1, s))
+        u, t = u_new, t_new
+        pts_u.append(u.copy())
+        infos.append(info)
+        tests.append(tst)
+        if stop is not None:
+            why = stop(u[:n], u[n], info)
+            if why:
+                reason = why
+                break
+        if not (lo <= u[n] <= hi):
+            reason = f"reached the bound {problem.physical(hi if u[n] > hi else lo):.6g}"
+            break
+        if its <= 2:
+            ds = min(s.ds_max, ds * 1.6)
+        elif its <= 4:
+            ds = min(s.ds_max, ds * 1.2)
+        elif its >= 7:
+            ds = max(s.ds_min, ds * 0.6)
+    U = np.array(pts_u)
+    stab = [_is_stable(i.get("multipliers")) for i in infos]
+    return Branch(
+        parameter=problem.parameter, period_multiple=problem.period_multiple, lam=U[:, n],
+        value=np.array([problem.physical(v) for v in U[:, n]]), y=U[:, :n],
+        amplitude=np.array([i.get("amplitude", math.nan) for i in infos]),
+        stable=np.array([st for st, _ in stab], bool),
+        floquet_max_abs=np.array([m for _, m in stab]),
+        multipliers=[i.get("multipliers") for i in infos], special=special,
+        end_reason=reason, method=method, harmonics=harmonics,
+        wall_time_s=time.perf_counter() - t_start, extra={"stepped_over_hz": hops})
+
+
+def _furthest(pts_u, n, direction):
+    U = np.array(pts_u)
+    return U[int(np.argmax(direction * U[:, n]))]
+
+
+def _step_over(problem, u, direction, s: ContinuationSettings):
+    """Natural-parameter steps past a point where the arclength corrector fails.
+
+    From the furthest point reached, in the branch's overall direction: a
+    piecewise-smooth corner is passed, a genuine end (no solution beyond) is not.
+    """
+    n = problem.n
+    sgn = 1.0 if direction >= 0 else -1.0
+    for dl in (1e-4, 1e-3, 5e-3, 2e-2):
+        lam = u[n] + sgn * dl
+        try:
+            ok, y, _ = _correct_fixed(problem, u[:n].copy(), lam, s)
+        except (FloatingPointError, ArithmeticError, RuntimeError, np.linalg.LinAlgError):
+            ok = False
+        if ok:
+            _, Jy, Rl = problem.evaluate(y, lam)
+            un = np.concatenate([y, [lam]])
+            tn = _tangent(Jy, Rl, (un - u) / np.linalg.norm(un - u))
+            return un, Jy, Rl, tn
+    return None
+
+
+def _empty_branch(problem, reason, method, harmonics):
+    e = np.empty(0)
+    return Branch(problem.parameter, problem.period_multiple, e, e, np.empty((0, problem.n)),
+                  e, np.empty(0, bool), e, [], [], reason, method, harmonics)
+
+
+def _correct_fixed(problem, y, lam, s: ContinuationSettings):
+    """Newton at fixed ``lambda`` (the start point)."""
+    for _ in range(4 * s.max_iter):
+        R, Jy, _ = problem.evaluate(y, lam)
+        if not np.all(np.isfinite(R)):
+            return False, y, "residual not finite"
+        try:
+            dy = -np.linalg.solve(Jy, R)
+        except np.linalg.LinAlgError:
+            return False, y, "singular Jacobian"
+        step = 1.0
+        r0 = np.max(np.abs(R))
+        while step > 1e-3:
+            yn = y + step * dy
+            rn = np.max(np.abs(problem.evaluate(yn, lam, jacobian=False)))
+            if np.isfinite(rn) and rn < (1 - 0.25 * step) * r0 or r0 < s.tol:
+                break
+            step *= 0.5
+        y = yn
+        if np.max(np.abs(step * dy)) < s.step_tol and rn < s.tol:
+            return True, y, ""
+    R = problem.evaluate(y, lam, jacobian=False)
+    r = float(np.max(np.abs(R)))
+    return r < s.tol, y, f"residual {r:.3g}"
+
+
+def _detect(problem, u0, t0, ds, ta, tb, index, s: ContinuationSettings):
+    """Special points between an accepted point ``u0`` and the next one (step ``ds``)."""
+    found = []
+    n = problem.n
+
+    def point(sigma):
+        ok, u, Jy, Rl, _, _ = _corrector(problem, u0 + sigma * t0, t0, s)
+        if not ok:
+            return None
+        tt = _tangent(Jy, Rl, t0)
+        info = problem.monitor(u[:n], u[n])
+        return u, test_functions(info.get("multipliers"), tt[n]), info
+
+    for kind in ("fold", "period_doubling"):
+        if kind not in ta or kind not in tb:
+            continue
+        fa, fb = ta[kind], tb[kind]
+        if not (np.isfinite(fa) and np.isfinite(fb)) or fa * fb > 0 or fa == fb:
+            continue
+        if kind == "period_doubling" and tb.get("fold", 1) * ta.get("fold", 1) < 0:
+            # a fold in the same step: a real multiplier passing +1 flips the product too
+            pass
+        sa, sb = 0.0, ds
+        best = (u0, None)
+        smooth = True
+        for _ in range(s.max_locate):
+            sm = sa - fa * (sb - sa) / (fb - fa) if fb != fa else 0.5 * (sa + sb)
+            if not (sa < sm < sb) or abs(sm - sa) < 0.05 * (sb - sa) or \
+                    abs(sb - sm) < 0.05 * (sb - sa):
+                sm = 0.5 * (sa + sb)
+            res = point(sm)
+            if res is None:
+                break
+            um, tm, im = res
+            fm = tm.get(kind, math.nan)
+            if not np.isfinite(fm):
+                break
+            best = (um, im.get("multipliers"))
+            if fm * fa > 0:
+                sa, fa = sm, fm
+            else:
+                sb, fb = sm, fm
+            lam_w = abs(problem.physical(u0[n] + sb * t0[n]) - problem.physical(
+                u0[n] + sa * t0[n]))
+            if lam_w <= s.locate_tol * abs(problem.physical(um[n])) or abs(fm) < 1e-10:
+                break
+        else:
+            smooth = False
+        # a test function that does not shrink towards zero while the bracket does: a jump
+        if min(abs(fa), abs(fb)) > 1e-2 * max(abs(ta[kind]), abs(tb[kind]), 1e-12):
+            smooth = smooth and (sb - sa) > 0.5 * ds
+        um, mult = best
+        near_one = min([ta.get("to_one", np.inf), tb.get("to_one", np.inf)]
+                       + ([float(np.min(np.abs(np.asarray(mult) - 1.0)))]
+                          if mult is not None and len(mult) else []))
+        if kind == "fold" and near_one > 0.05 and "to_one" in ta:
+            kind = "corner"  # a turning point without a multiplier at +1: nonsmooth
+        v0 = problem.physical(u0[n] + sa * t0[n])
+        v1 = problem.physical(u0[n] + sb * t0[n])
+        found.append(SpecialPoint(kind=kind, lam=float(um[n]), value=float(problem.physical(
+            um[n])), index=index, y=um[:n].copy(), multipliers=mult, smooth=smooth,
+            bracket=(min(v0, v1), max(v0, v1))))
+    if "neimark_sacker" in ta and "neimark_sacker" in tb and \
+            ta["neimark_sacker"] != tb["neimark_sacker"]:
+        ma, mb = ta["ns_modulus"] - 1.0, tb["ns_modulus"] - 1.0
+        frac = ma / (ma - mb) if (ma - mb) != 0 else 0.5
+        frac = min(1.0, max(0.0, frac))
+        lam_ns = u0[n] + frac * ds * t0[n]
+        found.append(SpecialPoint(kind="neimark_sacker", lam=float(lam_ns),
+                                  value=float(problem.physical(lam_ns)), index=index,
+                                  y=(u0[:n] + frac * ds * t0[:n]).copy(), smooth=True,
+                                  bracket=(float(problem.physical(u0[n])),
+                                           float(problem.physical(u0[n] + ds * t0[n])))))
+    return found
+
+
+__all__ = ["Branch", "ContinuationSettings", "Problem", "SpecialPoint", "continue_branch",
+           "test_functions"]

@@ -1,0 +1,197 @@
+"""``clampband sine``: response to a launch-vehicle sine spec, margins and notching."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+from .options import emit_json, info, parameter_options, save_figure, show_progress
+
+
+def _load_spec(text: str):
+    from ..sine.spec import load_spec, paper_spec
+
+    if text == "paper":
+        return paper_spec()
+    return load_spec(text)
+
+
+@click.command("sine")
+@parameter_options
+@click.option("--spec", "spec_path", required=True, metavar="FILE.toml",
+              help="Sine spec: TOML with [[band]] tables (f_lo_hz, f_hi_hz, level, unit = "
+                   "g | m/s^2 | mm | m); or 'paper' for the paper's 1 mm, 20-600 Hz.")
+@click.option("--sweep-rate", type=float, default=2.0, show_default=True,
+              metavar="OCT_PER_MIN", help="Sweep rate of the swept-sine simulation.")
+@click.option("--stepped", "stepped_only", is_flag=True,
+              help="Stepped sine only: skip the swept time simulation.")
+@click.option("--direction", type=click.Choice(["up", "down", "both"]), default="both",
+              show_default=True, help="Sweep direction(s) of the swept simulation.")
+@click.option("--limits", "limits_path", type=click.Path(dir_okay=False), metavar="FILE.toml",
+              help="Response limits (payload_g, interface_force_kN, zr_max_mm): compute the "
+                   "notched input; the swept simulation then uses it.")
+@click.option("--points-per-octave", type=int, default=48, show_default=True,
+              help="Stepped-sine grid density.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+              help="Write the response plot (.png, .svg, .pdf).")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+              help="Write the results as data (.nc).")
+def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, direction,
+                 limits_path, points_per_octave, plot_path, out_path):
+    """Payload and joint response to a sine spec (stepped and swept), margins, notching."""
+    from ..sine.notching import load_limits, notch
+    from ..sine.stepped import default_grid, stepped_sine
+    from ..sine.swept import swept_sine
+
+    if not (sweep_rate > 0 and math.isfinite(sweep_rate)):
+        raise click.BadParameter(f"--sweep-rate {sweep_rate}: must be > 0 oct/min and finite")
+    if sweep_rate < 0.05:
+        raise click.BadParameter(f"--sweep-rate {sweep_rate}: below 0.05 oct/min the "
+                                 "simulation runs for hours; use --stepped for the limit")
+    if not 4 <= points_per_octave <= 1000:
+        raise click.BadParameter(f"--points-per-octave {points_per_octave}: allowed 4..1000")
+    if out_path and not out_path.lower().endswith(".nc"):
+        raise click.BadParameter(f"--out {out_path}: use a .nc file name")
+    if plot_path and plot_path.rsplit(".", 1)[-1].lower() not in ("png", "svg", "pdf"):
+        raise click.BadParameter(f"--plot {plot_path}: use a .png, .svg or .pdf file name")
+    spec = _load_spec(spec_path)
+    limits = load_limits(limits_path) if limits_path else None
+    progress = show_progress(quiet)
+    grid = default_grid(spec, points_per_octave)
+    info(quiet, f"spec '{spec.name}': {spec.f_min_hz:g}-{spec.f_max_hz:g} Hz, "
+                f"{len(spec.bands)} band(s); stepped sine on {grid.size} frequencies ...")
+    stepped = [stepped_sine(params, spec, grid, d) for d in ("up", "down")]
+    nres = None
+    if limits is not None:
+        nres = notch(params, spec, limits, grid, "up", progress=progress)
+        info(quiet, f"notching: {len(nres.notches)} notch(es), {nres.iterations} steady states")
+    swept = []
+    if not stepped_only:
+        for f_edge, jump in spec.discontinuities():
+            info(quiet, f"note: the spec level steps by {100 * jump:+.2g} % at {f_edge:g} Hz; in "
+                        "the swept simulation that is a base displacement step, which rings "
+                        "the payload mode (put band edges at the crossover frequency)")
+        drive = nres.notched_spec() if nres is not None else spec
+        dirs = ("up", "down") if direction == "both" else (direction,)
+        from ..sine.swept import sweep_duration_s
+
+        dur = sweep_duration_s(spec.f_min_hz, spec.f_max_hz, sweep_rate)
+        for d in dirs:
+            info(quiet, f"swept sine {d} at {sweep_rate:g} oct/min: {dur:.1f} s simulated "
+                        f"({'notched input' if nres is not None else 'spec input'}) ...")
+            swept.append(swept_sine(params, drive, sweep_rate, d, progress=progress))
+    if out_path:
+        from ..io import save_dataset
+
+        save_dataset(_dataset(stepped, swept, nres, spec), out_path)
+    if plot_path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from ..report.plot_sine import plot_sine
+
+        fig = plot_sine(stepped, swept, nres, limits,
+                        title=f"{spec.name}: {spec.description}"[:110])
+        save_figure(fig, plot_path)
+    result = _json(stepped, swept, nres, spec)
+    if as_json:
+        emit_json(result)
+        return
+    _print(result, stepped, swept, nres)
+
+
+def _json(stepped, swept, nres, spec) -> dict:
+    up = stepped[0]
+    out = {"spec": spec.to_json(), **up.capacities.to_json()}
+    out.update({k: v for k, v in up.to_json().items()
+                if k not in ("kind", "direction", "spec")})
+    out["stepped_down"] = {k: v for k, v in stepped[1].to_json().items()
+                           if k not in ("kind", "direction")}
+    if nres is not None:
+        out["notched_input_g"] = nres.notched_input_g.tolist()
+        out["notching"] = nres.to_json()
+        out["notched_response"] = {k: v for k, v in nres.notched.to_json().items()
+                                   if k not in ("kind", "direction", "frequency_hz")}
+    if swept:
+        out["swept"] = {r.direction: r.to_json() for r in swept}
+    return out
+
+
+def _print(result, stepped, swept, nres) -> None:
+    up = stepped[0]
+    caps = up.capacities
+    click.echo(f"stepped sine, {up.frequency_hz.size} frequencies ({up.wall_time_s:.2f} s)")
+    click.echo(f"  joint: slip capacity T_max {caps.slip_capacity_N / 1e3:.1f} kN, gap-onset "
+               f"tension {caps.gap_onset_N / 1e3:.1f} kN, rest z_r {caps.rest_zr_m * 1e3:.3g} mm")
+    _summary(up, "  up  ")
+    _summary(stepped[1], "  down")
+    if nres is not None:
+        click.echo(f"notching ({nres.iterations} steady states, {nres.wall_time_s:.2f} s), "
+                   f"limits {nres.limits.to_json()}:")
+        if not nres.notches:
+            click.echo("  no notch needed: the response is within every limit")
+        for n in nres.notches:
+            click.echo(f"  notch {n.f_start_hz:.4g}-{n.f_end_hz:.4g} Hz, deepest "
+                       f"{n.depth_dB:.1f} dB (x{n.depth_factor:.3f}) at {n.f_deepest_hz:.4g} Hz "
+                       f"-> {n.input_g_at_deepest:.3g} g, limited by {n.limited_by}")
+        _summary(nres.notched, "  notched")
+    for r in swept:
+        a = r.attrs
+        click.echo(f"swept sine {r.direction} {a['rate_oct_per_min']:g} oct/min: "
+                   f"{a['duration_s']:.1f} s simulated, {a['cycles']} cycles, "
+                   f"{a['steps']} steps, wall {r.wall_time_s:.1f} s")
+        _summary(r, "   ")
+
+
+def _summary(r, lead) -> None:
+    pg, fpg = r.peak("payload_g")
+    pf, fpf = r.peak("interface_force_N")
+    zr, fzr = r.peak("zr_max_m")
+    m = r.min_margins()
+    gap = r.gapping
+    gap_txt = (f"gaps {r.frequency_hz[gap][0]:.4g}-{r.frequency_hz[gap][-1]:.4g} Hz"
+               if gap.any() else "never gaps")
+    click.echo(f"{lead} payload {pg:.3g} g at {fpg:.4g} Hz; interface {pf / 1e3:.3g} kN at "
+               f"{fpf:.4g} Hz; z_r max {zr * 1e3:.3g} mm at {fzr:.4g} Hz ({gap_txt}); "
+               f"min slip margin {m.get('min_slip_margin_N', math.nan) / 1e3:.1f} kN, "
+               f"min gap margin {m.get('min_gap_margin_N', math.nan) / 1e3:.1f} kN")
+
+
+def _dataset(stepped, swept, nres, spec):
+    import numpy as np
+    import xarray as xr
+
+    from ..sine.stepped import LONG_NAMES, QUANTITIES
+
+    data = {}
+    f = stepped[0].frequency_hz
+    for name, unit in QUANTITIES.items():
+        data[name] = (("direction", "frequency"),
+                      np.stack([r.data[name] for r in stepped]),
+                      {"units": unit, "long_name": "stepped sine: " + LONG_NAMES[name]})
+    coords = {"frequency": ("frequency", f, {"units": "Hz"}), "direction": ["up", "down"]}
+    if nres is not None:
+        data["notched_input_g"] = ("frequency", nres.notched_input_g,
+                                   {"units": "g", "long_name": "notched input acceleration"})
+        data["notch_factor"] = ("frequency", nres.factor, {"units": "1"})
+        for name, unit in QUANTITIES.items():
+            data[f"notched_{name}"] = ("frequency", nres.notched.data[name],
+                                       {"units": unit, "long_name": "stepped sine, notched "
+                                        "input: " + LONG_NAMES[name]})
+    for r in swept:
+        dim = f"swept_{r.direction}_frequency"
+        coords[dim] = (dim, r.frequency_hz, {"units": "Hz",
+                                             "long_name": "cycle frequency of the swept sine"})
+        for name, unit in QUANTITIES.items():
+            data[f"swept_{r.direction}_{name}"] = (dim, r.data[name], {
+                "units": unit, "long_name": f"swept sine {r.direction} "
+                f"{r.attrs['rate_oct_per_min']:g} oct/min, per cycle: " + LONG_NAMES[name]})
+    caps = stepped[0].capacities
+    attrs = {"spec_name": spec.name, "spec_description": spec.description,
+             "spec_bands": spec.describe(), **caps.to_json(),
+             **{f"param_{k}": v for k, v in stepped[0].attrs.items() if isinstance(v, str)}}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+COMMANDS = [sine_command]

@@ -1,0 +1,320 @@
+"""Stepped-sine response of the joint system to a sine specification.
+
+At each frequency of a grid the steady state of Eq. (22) is computed with
+the base displacement amplitude the spec prescribes there,
+``Z_H = spec.displacement_m(f)``, starting from the previous frequency's
+state (stepped sine: jumps and up/down hysteresis appear as in a test).
+The default solver is ``"exact"`` (set-valued friction, ~1 ms per point).
+
+Outputs are in the units of a test report (SI inside, converted at the edges):
+
+* payload acceleration ``z''`` (peak of ``|z''|`` over the steady period, g),
+  and its fundamental (the component at the excitation frequency, g);
+* interface axial load ``T = 2 pi R0 p_t``, ``p_t = k_s ((z - z_H)/2 - z_r)``
+  (Eqs. (5), (12)), tension positive (N);
+* joint opening ``z_r`` (largest over the period, m);
+* margins: ``slip_margin_N = T_max - max T`` with ``T_max`` the slip capacity
+  (ERRATA closed form), and ``gap_margin_N = T_gap - max T`` with ``T_gap``
+  the tension at which the rings' contact force vanishes (static Eq. (23),
+  closed joint, frictionless wedge force); ``gapping`` when ``z_r`` exceeds
+  :data:`GAP_TOLERANCE_M`;
+* amplification ``payload_g / input_g``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..coefficients import derive
+from ..dynamics import I_A, I_C, I_FW, I_KS, I_M, I_R0, I_ZH, DynamicSystem
+from ..parameters import JointParameters
+from ..solvers.base import get_solver
+from .spec import G0_M_S2, SineSpec
+
+GAP_TOLERANCE_M = 1e-9
+"""Opening ``z_r`` above which the joint counts as gapped (m).
+
+The exact solver's stick phases at ``z_r = 0`` sit at picometre openings
+(see :mod:`clampband.solvers.exact`); 1 nm separates those from a real gap.
+"""
+
+#: the names of the per-frequency response arrays, with their units
+QUANTITIES = {
+    "input_g": "g",
+    "payload_g": "g",
+    "payload_fundamental_g": "g",
+    "amplification": "1",
+    "interface_force_N": "N",
+    "tension_max_N": "N",
+    "compression_max_N": "N",
+    "zr_max_m": "m",
+    "slip_margin_N": "N",
+    "gap_margin_N": "N",
+}
+
+LONG_NAMES = {
+    "input_g": "base acceleration amplitude of the input (0-peak)",
+    "payload_g": "payload acceleration, peak of |z''|",
+    "payload_fundamental_g": "payload acceleration, component at the excitation frequency",
+    "amplification": "payload_g / input_g",
+    "interface_force_N": "interface axial load, peak of |T|, T = 2 pi R0 p_t",
+    "tension_max_N": "largest interface tension max(T)",
+    "compression_max_N": "largest interface compression max(-T)",
+    "zr_max_m": "largest joint opening z_r (> 0: gap)",
+    "slip_margin_N": "slip capacity T_max minus max(T)",
+    "gap_margin_N": "gap-onset tension minus max(T)",
+}
+
+
+@dataclass(frozen=True)
+class JointCapacities:
+    """Load limits of the joint from its parameters (N)."""
+
+    slip_capacity_N: float  # T_max, ERRATA closed form of Eq. (18)
+    gap_onset_N: float  # tension at which the rings' contact force vanishes
+    rest_zr_m: float  # z_r at rest after preloading (< 0: closed with contact pressure)
+
+    def to_json(self) -> dict:
+        return {"slip_capacity_N": self.slip_capacity_N, "gap_onset_N": self.gap_onset_N,
+                "rest_zr_m": self.rest_zr_m}
+
+
+def joint_capacities(system: DynamicSystem) -> JointCapacities:
+    """Slip capacity, gap-onset tension and rest opening of the joint.
+
+    Gap onset: in Eq. (23) with the closed, frictionless wedge force
+    ``f_vc = (p_s/2) cot(alpha)``, the numerator ``2 r0 p_t - 2 (R1 - R_f) f_vc +
+    (t_r - t_f/2) p_s`` vanishes at ``p_t = ((R1 - R_f) f_vc - F_w) / r0``;
+    ``T_gap = 2 pi R0`` times that.
+    """
+    p = system.params
+    c = derive(p)
+    P = system.P
+    pt_gap = (P[I_A] * c.f_v_closed - P[I_FW]) / P[I_R0]
+    return JointCapacities(slip_capacity_N=c.slip_capacity_N,
+                           gap_onset_N=2.0 * math.pi * p.R0 * pt_gap,
+                           rest_zr_m=float(system.rest[1]))
+
+
+def payload_acceleration(system: DynamicSystem, x, zh) -> np.ndarray:
+    """``z''`` of Eq. (22) (m/s^2) at states ``x`` (n, 4) and base displacements ``zh``."""
+    P = system.P
+    x = np.asarray(x, float)
+    return (0.5 * P[I_KS] * (zh - x[:, 0]) + P[I_KS] * x[:, 1] - P[I_C] * x[:, 2]) / P[I_M]
+
+
+def interface_force(system: DynamicSystem, x, zh) -> np.ndarray:
+    """Interface axial load ``T = 2 pi R0 k_s ((z - z_H)/2 - z_r)`` (N, tension positive)."""
+    P = system.P
+    x = np.asarray(x, float)
+    return 2.0 * math.pi * system.params.R0 * P[I_KS] * (0.5 * (x[:, 0] - zh) - x[:, 1])
+
+
+def with_amplitude(system: DynamicSystem, displacement_m: float) -> DynamicSystem:
+    """The system with base displacement amplitude ``Z_H`` (cheap: no re-derivation)."""
+    P = system.P.copy()
+    P[I_ZH] = displacement_m
+    P.setflags(write=False)
+    return DynamicSystem(params=system.params.replace(Z_H=displacement_m), P=P,
+                         rest=system.rest)
+
+
+@dataclass
+class PointResponse:
+    """Response quantities of one steady state (SI, accelerations in g)."""
+
+    frequency_hz: float
+    input_g: float
+    payload_g: float
+    payload_fundamental_g: float
+    interface_force_N: float
+    tension_max_N: float
+    compression_max_N: float
+    zr_max_m: float
+    status: str
+    period_multiple: int
+    x0: np.ndarray
+
+    @property
+    def amplification(self) -> float:
+        return self.payload_g / self.input_g
+
+
+def point_response(system: DynamicSystem, frequency_hz: float, displacement_m: float,
+                   x0=None, method: str = "exact", settings: dict | None = None
+                   ) -> PointResponse:
+    """Steady-state response at one frequency and base displacement amplitude (m)."""
+    sysz = with_amplitude(system, displacement_m)
+    ss = get_solver(method)(sysz, float(frequency_hz), x0, settings or {})
+    w = 2.0 * math.pi * frequency_hz
+    inp = displacement_m * w * w / G0_M_S2
+    if len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
+        nan = float("nan")
+        return PointResponse(frequency_hz, inp, nan, nan, nan, nan, nan, nan, ss.status.value,
+                             0, np.full(4, np.nan))
+    zh = displacement_m * np.sin(w * ss.t)
+    acc = payload_acceleration(sysz, ss.x, zh)
+    T = interface_force(sysz, ss.x, zh)
+    k = max(int(ss.period_multiple), 1)
+    n = len(acc)
+    # fundamental: FFT line k of a k-periodic record (line j sits at j f / k)
+    fund = 2.0 * abs(np.fft.rfft(acc)[k]) / n if n > 2 * k else float("nan")
+    return PointResponse(
+        frequency_hz=float(frequency_hz), input_g=inp,
+        payload_g=float(np.max(np.abs(acc))) / G0_M_S2, payload_fundamental_g=fund / G0_M_S2,
+        interface_force_N=float(np.max(np.abs(T))), tension_max_N=float(np.max(T)),
+        compression_max_N=float(np.max(-T)), zr_max_m=float(np.max(ss.x[:, 1])),
+        status=ss.status.value, period_multiple=int(ss.period_multiple), x0=ss.x0.copy())
+
+
+@dataclass
+class SineResponse:
+    """Response of the joint system to a sine input along a frequency axis.
+
+    Arrays are ordered by ascending frequency (whatever the sweep direction);
+    :data:`QUANTITIES` lists them with units. Used for stepped (steady-state)
+    and swept (per-cycle envelope) results alike.
+    """
+
+    kind: str  # "stepped" or "swept"
+    direction: str  # "up" or "down"
+    frequency_hz: np.ndarray
+    data: dict[str, np.ndarray]
+    capacities: JointCapacities
+    status: np.ndarray | None = None
+    attrs: dict = field(default_factory=dict)
+    wall_time_s: float = 0.0
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.data[name]
+
+    @property
+    def gapping(self) -> np.ndarray:
+        """Where the joint opens by more than :data:`GAP_TOLERANCE_M`."""
+        return self.data["zr_max_m"] > GAP_TOLERANCE_M
+
+    def min_margins(self) -> dict:
+        """Smallest slip and gap margins and where they occur."""
+        out = {}
+        for key in ("slip_margin_N", "gap_margin_N"):
+            a = self.data[key]
+            if np.any(np.isfinite(a)):
+                i = int(np.nanargmin(a))
+                out[f"min_{key}"] = float(a[i])
+                out[f"min_{key.replace('_N', '_at_hz')}"] = float(self.frequency_hz[i])
+        return out
+
+    def peak(self, name: str) -> tuple[float, float]:
+        """Largest value of ``name`` and its frequency (Hz)."""
+        a = self.data[name]
+        i = int(np.nanargmax(a))
+        return float(a[i]), float(self.frequency_hz[i])
+
+    def to_json(self) -> dict:
+        out = {"kind": self.kind, "direction": self.direction,
+               "frequency_hz": self.frequency_hz.tolist()}
+        for name in QUANTITIES:
+            out[name] = self.data[name].tolist()
+        out["gapping"] = self.gapping.tolist()
+        if self.status is not None:
+            out["status"] = [str(s) for s in self.status]
+        out.update(self.min_margins())
+        out["wall_time_s"] = self.wall_time_s
+        out.update({k: v for k, v in self.attrs.items() if isinstance(v, int | float | str)})
+        return out
+
+
+def _finish(freqs, pts, direction):
+    order = np.argsort(freqs)
+    arr = {name: np.array([getattr(p, name) for p in pts], float)[order]
+           for name in ("input_g", "payload_g", "payload_fundamental_g", "interface_force_N",
+                        "tension_max_N", "compression_max_N", "zr_max_m")}
+    status = np.array([p.status for p in pts])[order]
+    return np.asarray(freqs, float)[order], arr, status
+
+
+def add_margins(data: dict, capacities: JointCapacities) -> dict:
+    """Fill ``amplification``, ``slip_margin_N`` and ``gap_margin_N`` from the raw arrays."""
+    data["amplification"] = data["payload_g"] / data["input_g"]
+    data["slip_margin_N"] = capacities.slip_capacity_N - data["tension_max_N"]
+    data["gap_margin_N"] = capacities.gap_onset_N - data["tension_max_N"]
+    return data
+
+
+def default_grid(spec: SineSpec, points_per_octave: int = 48, f_lo_hz: float | None = None,
+                 f_hi_hz: float | None = None) -> np.ndarray:
+    """Log-spaced frequencies over the spec (Hz), with the band edges included."""
+    lo = spec.f_min_hz if f_lo_hz is None else f_lo_hz
+    hi = spec.f_max_hz if f_hi_hz is None else f_hi_hz
+    if not (0 < lo < hi):
+        raise ValueError(f"frequency range {lo:g}-{hi:g} Hz: need 0 < f_lo < f_hi")
+    n = max(2, int(math.ceil(math.log2(hi / lo) * points_per_octave)) + 1)
+    f = np.geomspace(lo, hi, n)
+    edges = [b.f_lo_hz for b in spec.bands[1:] if lo < b.f_lo_hz < hi]
+    f = np.unique(np.concatenate([f, edges]))
+    # drop points closer than 1e-6 relative to an edge (keep the edge)
+    keep = np.ones(f.size, bool)
+    for e in edges:
+        close = (np.abs(f / e - 1) < 1e-6) & (f != e)
+        keep &= ~close
+    return f[keep]
+
+
+def stepped_sine(params: JointParameters | DynamicSystem, spec: SineSpec, freqs=None,
+                 direction: str = "up", method: str = "exact", settings: dict | None = None,
+                 progress: bool = False) -> SineResponse:
+    """Stepped-sine response to ``spec`` over ``freqs`` (Hz; default :func:`default_grid`).
+
+    Parameters
+    ----------
+    params : JointParameters or DynamicSystem
+        The joint; its ``Z_H`` is replaced by the spec's level at each frequency.
+    spec : SineSpec
+    freqs : array, optional
+        Frequencies (Hz), any order; stepped in ``direction``.
+    direction : ``"up"`` or ``"down"``
+    method : steady-state solver (``"exact"`` default, or ``"time"``)
+    settings : solver settings
+    progress : progress bar on stderr
+
+    Returns
+    -------
+    SineResponse
+        ``kind = "stepped"``, arrays on ascending frequency.
+    """
+    if direction not in ("up", "down"):
+        raise ValueError(f"direction = '{direction}'; allowed: up, down")
+    system = params if isinstance(params, DynamicSystem) else DynamicSystem.from_params(params)
+    f = default_grid(spec) if freqs is None else np.sort(np.asarray(freqs, float))
+    if f.size == 0 or np.any(~np.isfinite(f)) or np.any(f <= 0):
+        raise ValueError("frequencies must be a non-empty list of positive finite values")
+    if direction == "down":
+        f = f[::-1]
+    Z = spec.displacement_m(f)
+    t0 = time.perf_counter()
+    bar = None
+    if progress:
+        import sys
+
+        from tqdm import tqdm
+
+        bar = tqdm(total=f.size, unit="pt", desc=f"stepped sine {direction}", file=sys.stderr)
+    x0 = None
+    pts = []
+    for fi, zi in zip(f, Z):
+        pt = point_response(system, float(fi), float(zi), x0, method, settings)
+        pts.append(pt)
+        x0 = pt.x0 if np.all(np.isfinite(pt.x0)) else None
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    freqs_asc, data, status = _finish(f, pts, direction)
+    caps = joint_capacities(system)
+    return SineResponse("stepped", direction, freqs_asc, add_margins(data, caps), caps,
+                        status=status, attrs={"method": method, "spec": spec.name},
+                        wall_time_s=time.perf_counter() - t0)
