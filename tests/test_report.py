@@ -38,8 +38,8 @@ def test_report_written_with_every_section(report):
     index = report / "index.html"
     text = index.read_text()
     assert "id='summary-table'" in text
-    for key in ("table1", "selflock", "static", "fig12", "fig13", "stability", "fig14", "fig15",
-                "fig16", "convergence"):
+    for key in ("table1", "selflock", "static", "fig12", "fig13", "stability", "branches",
+                "fig14", "fig15", "fig16", "fe", "convergence"):
         assert f"id='{key}'" in text, key
     assert "This section failed" not in text
     assert (report / "parameters.toml").exists()

@@ -298,6 +298,48 @@ def stability(ctx: ReportContext) -> Section:
                            "the 1/2 subharmonic region")
 
 
+def branches(ctx: ReportContext) -> Section:
+    """Continued branches, stable and unstable, with the 1/2 subharmonic attached (Fig. 13)."""
+    from ..analysis.branches import frequency_response_branches
+
+    bs = frequency_response_branches(ctx.params, 20.0, 600.0, "shooting")
+    ax = bs.plot(sweep=ctx.cache.get("frf"))
+    fig_path = ctx.save_fig(ax.figure, "fig13_branches")
+    j = bs.to_json()
+    rows = [(br["period_multiple"], len(br["frequency_hz"]),
+             f"{min(br['frequency_hz']):.1f}-{max(br['frequency_hz']):.1f}",
+             f"{sum(1 for s_ in br['stable'] if s_)}/{len(br['stable'])}")
+            for br in j["branches"]]
+    frf = ctx.cache.get("frf")
+    agree = ""
+    if frf is not None:
+        jumps = frf.jumps_hz
+        pds = bs.period_doublings_hz
+        step = float(np.median(np.diff(frf.frequency_hz)))
+        matched = [min(pds, key=lambda d: abs(d - jmp)) for jmp in jumps] if pds else []
+        ok = all(abs(d - jmp) <= step for d, jmp in zip(matched, jumps)) and bool(jumps)
+        said = ("each jump lies within one sweep step of a doubling" if ok else
+                "not all jumps match a doubling")
+        agree = (f"<p>Sweep jumps {', '.join(f'{v:g}' for v in jumps)} Hz against period "
+                 f"doublings {', '.join(f'{v:.2f}' for v in pds)} Hz: {said} "
+                 f"(step {step:g} Hz).</p>")
+    return Section("branches", "Continued branches with stability (Fig. 13, beyond the paper)",
+                   claim="(beyond the paper) the jumps of Fig. 13 bound regions where the "
+                         "period-1 response loses stability.",
+                   body=(f"<p>Pseudo-arclength continuation of shooting orbits of the exact "
+                         f"solver in {bs.wall_time_s:.1f} s; stable solid, unstable dashed; "
+                         f"the stepped-sine sweep on top.</p>"
+                         + _table(rows, ["period (T)", "points", "range (Hz)", "stable"])
+                         + f"<p>Folds: {', '.join(f'{v:.2f}' for v in bs.folds_hz) or 'none'}"
+                         f"; period doublings: "
+                         f"{', '.join(f'{v:.2f}' for v in bs.period_doublings_hz) or 'none'} Hz."
+                         f"</p>" + agree),
+                   figures=[(fig_path, "branches (shooting)")],
+                   data=[ctx.save_data(bs.to_xarray(), "branches")],
+                   verdict="the sweep's jumps are the period doublings that open and close the "
+                           "1/2-subharmonic branch")
+
+
 def jump_in_time(ctx: ReportContext) -> Section:
     from ..analysis.response import jump_in_time as simulate_jump
 
@@ -527,6 +569,8 @@ def convergence(ctx: ReportContext) -> Section:
                              f"{a * 1e3:.7g}", f"{abs(a / ref[f] - 1):.2e}"))
             except Exception as exc:  # noqa: BLE001  (reported in the table)
                 rows.append(("exact solver", f"{f:g}", "failed", str(exc)[:80], ""))
+    rows += _hbm_convergence(system, solver, (122.0, 300.0), (5, 10, 20) if ctx.quick
+                             else (5, 10, 20, 40))
     body = ("<p>Payload amplitude of the steady state against the numerical settings; the "
             "last column is the relative difference to the finest setting of the same "
             "study (for eps: to 1e-5 m/s).</p>"
@@ -534,9 +578,45 @@ def convergence(ctx: ReportContext) -> Section:
     return Section("convergence", "Convergence of the numbers",
                    claim="(not in the paper) the numbers above are converged in step size "
                          "and friction smoothing.", body=body,
-                   verdict="converged to < 0.1 % in step size at the default rtol = 1e-5, and "
-                           "to < 0.5 % in eps at the default 1e-4 m/s")
+                   verdict=_convergence_verdict(rows))
+
+
+def _convergence_verdict(rows) -> str:
+    """The largest difference at each default setting, measured (not asserted)."""
+    def worst(study, setting):
+        vals = [float(r[4]) for r in rows if r[0].startswith(study) and r[2] == setting
+                and r[4]]
+        return max(vals) if vals else float("nan")
+
+    parts = [f"step size: {worst('step size', '1e-05'):.1e} at the default rtol = 1e-5",
+             f"friction smoothing: {worst('friction', '0.0001'):.1e} at the default "
+             f"eps = 1e-4 m/s (against 1e-5)",
+             f"harmonic balance at the default H = 10: "
+             f"{worst('harmonic balance H (period 1)', 'H = 10'):.1e} (period 1), "
+             f"{worst('harmonic balance H (period 2)', 'H = 10'):.1e} (period 2)"]
+    return "largest relative differences in amplitude: " + "; ".join(parts)
+
+
+def _hbm_convergence(system, solver, freqs, Hs) -> list[tuple]:
+    """Rows of the harmonic-balance convergence study (amplitude against H)."""
+    from ..solvers.hbm import HarmonicBalance, single_thread_blas
+
+    rows = []
+    for f in freqs:
+        ss = solver(system, f, None, None)
+        k = max(ss.period_multiple, 1)
+        amps = {}
+        with single_thread_blas():
+            for H in Hs:
+                hb = HarmonicBalance(system, k * H, k)
+                sol = hb.solve(hb.guess_from_samples(ss.x), f)
+                amps[H] = hb.amplitude(sol.coefficients) if sol.converged else float("nan")
+        ref = amps[Hs[-1]]
+        for H, a in amps.items():
+            rows.append((f"harmonic balance H (period {k})", f"{f:g}", f"H = {H}",
+                         f"{a * 1e3:.7g}", f"{abs(a / ref - 1):.2e}"))
+    return rows
 
 
 SECTIONS = [table1, self_lock, static_test, time_responses, frequency_response, stability,
-            jump_in_time, wedge_study, preload_study, fe_identification, convergence]
+            branches, jump_in_time, wedge_study, preload_study, fe_identification, convergence]
