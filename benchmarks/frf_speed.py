@@ -5,7 +5,10 @@ Run by hand: ``python benchmarks/frf_speed.py [--quick]``.
 Methods, all in this process on one core, after a warm-up (numba compile):
 
 * ``exact``: event-driven exact piecewise-linear solver + shooting (issue 4),
-  the whole sweep, through the solver directly (stepped sine, state carried).
+  the whole sweep, through the solver directly (stepped sine, state carried),
+  repeated ``--repeat`` times (default 7): best, median and spread of the wall
+  time and the process CPU time are printed (the machine is shared, so the
+  best is the figure of the method, the spread that of the machine).
 * ``time``: the compiled Rosenbrock time integrator through
   ``clampband.analysis.frf.frequency_sweep(..., method="time", parallel=False)``,
   on a subset (every 10th frequency) when the whole sweep would take more
@@ -26,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import resource
 import time
 import tracemalloc
@@ -154,6 +158,7 @@ def _end(sol, rhs, p, T, scale):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="fewer reference points")
+    ap.add_argument("--repeat", type=int, default=7, help="timed exact sweeps")
     args = ap.parse_args()
     params = JointParameters()
     system = DynamicSystem.from_params(params)
@@ -162,13 +167,23 @@ def main():
 
     # --- exact -----------------------------------------------------------------------
     exact_sweep(system, FREQS[:5])  # warm-up (compile / load the numba cache)
-    t0 = time.perf_counter()
-    res = exact_sweep(system, FREQS)
-    t_exact = time.perf_counter() - t0
+    walls, cpus = [], []
+    for _ in range(max(args.repeat, 1)):
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = exact_sweep(system, FREQS)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    walls, cpus = np.array(walls), np.array(cpus)
+    t_exact = float(walls.min())
     n_bad = sum(not r.ok for r in res)
-    print(f"exact : {t_exact:8.3f} s wall, {n_pts / t_exact:8.0f} points/s, "
-          f"{1e3 * t_exact / n_pts:.3f} ms/point, {n_bad} flagged points "
+    print(f"exact : {t_exact:8.3f} s wall (best of {len(walls)}; median "
+          f"{np.median(walls):.3f}, max {walls.max():.3f}), CPU best {cpus.min():.3f} s "
+          f"median {np.median(cpus):.3f} s")
+    print(f"        {n_pts / t_exact:8.0f} points/s, {1e3 * t_exact / n_pts:.3f} ms/point, "
+          f"{n_bad} flagged points "
           f"({', '.join(f'{r.frequency_hz:g} Hz {r.status.name}' for r in res if not r.ok)})")
+    print(f"        all wall times: {', '.join(f'{w:.3f}' for w in walls)} s "
+          f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     t0 = time.perf_counter()
     bif = E.locate_bifurcations(system, np.concatenate([FREQS, FREQS[::-1]]), res)
     print(f"        bifurcations located in {time.perf_counter() - t0:.3f} s: "
@@ -185,26 +200,39 @@ def main():
     # cost growth with the number of points
     for n in (100, 300, 581):
         fr = np.linspace(20.0, 600.0, n)
-        t0 = time.perf_counter()
-        exact_sweep(system, fr)
-        dt = time.perf_counter() - t0
-        print(f"        {2 * n:5d} points ({580 / (n - 1):.2f} Hz steps): {dt:.3f} s, "
+        dt = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            exact_sweep(system, fr)
+            dt = min(dt, time.perf_counter() - t0)
+        print(f"        {2 * n:5d} points ({580 / (n - 1):.2f} Hz steps): {dt:.3f} s (best of 3), "
               f"{1e3 * dt / (2 * n):.3f} ms/point")
     # cost growth with k (periods of a subharmonic): the k T map with monodromy
     model = E.ExactModel.of(system)
     ss = E.steady_state(system, 300.0)
     for k in (1, 2, 3, 4):
         fd = model.freq(300.0)
-        t0 = time.perf_counter()
-        for _ in range(50):
-            E._map(model, ss.x0, k, fd, 1 / 300.0, E._settings(None))
-        dt = (time.perf_counter() - t0) / 50
+        dt = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for _ in range(50):
+                E._map(model, ss.x0, k, fd, 1 / 300.0, E._settings(None))
+            dt = min(dt, (time.perf_counter() - t0) / 50)
         print(f"        k = {k}: one k T return map + monodromy at 300 Hz: {1e6 * dt:.1f} us")
-    by_k = {}
-    for r in res:
-        by_k.setdefault(r.period_multiple, []).append(r.periods_used)
-    print("        periods integrated per point by k: "
-          + ", ".join(f"k={k}: {np.mean(v):.1f}" for k, v in sorted(by_k.items())))
+    by_k, t_k = {}, {}
+    x0 = None
+    for f in np.concatenate([FREQS, FREQS[::-1]]):
+        t0 = time.perf_counter()
+        r = E.steady_state(system, f, x0)
+        dt = time.perf_counter() - t0
+        x0 = r.x0
+        key = r.period_multiple if r.ok else "flagged"
+        by_k.setdefault(key, []).append(r.periods_used)
+        t_k.setdefault(key, []).append(dt)
+    print("        per point by k (one sweep): "
+          + "; ".join(f"{k}: {len(v)} points, {np.mean(v):.1f} periods, median "
+                      f"{1e3 * np.median(t_k[k]):.3f} ms"
+                      for k, v in sorted(by_k.items(), key=lambda kv: str(kv[0]))))
 
     # --- time integrator (lead's frf.frequency_sweep) --------------------------------------
     try:
@@ -260,6 +288,8 @@ def main():
         print(f"  time  / exact = {t_time / t_exact:10.1f}   (goal >= 30)")
     print(f"  rk4   / exact = {t_rk4 / t_exact:10.1f}")
     print(f"  lsoda / exact = {t_lsoda / t_exact:10.1f}   (goal >= 1000)")
+    print(f"  (ratios use the best exact wall time; with the median "
+          f"{np.median(walls):.3f} s: lsoda / exact = {t_lsoda / np.median(walls):.0f})")
     print(f"  exact sweep wall {t_exact:.3f} s (goal < 0.5 s); "
           f"{1e3 * t_exact / n_pts:.3f} ms/point vs ~3-5 ms/point for pyHarm HBM")
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import cmath
 import math
+from collections import namedtuple
 
 import numba
 import numpy as np
@@ -167,10 +168,39 @@ def build_system_data(system: DynamicSystem) -> dict:
                 ZH=zh, P=P)
 
 
+#: everything the compiled kernels need of a system, as one argument (a
+#: namedtuple: attribute access in nopython mode, one dispatch argument)
+SysData = namedtuple("SysData", ["ZH", "zr0", "A", "b", "B", "LAM", "LABS", "LABS2", "W", "V",
+                                 "VI", "XC", "EVL", "EVC", "EVZ", "NEV", "LV", "G0c", "lf", "FR",
+                                 "PM"])
+#: per-frequency data: harmonic particular solutions and switching-function harmonics
+FreqData = namedtuple("FreqData", ["omega", "XH", "HG", "HABS"])
+
+
+def pack_system(sd: dict, zr0: float) -> SysData:
+    """:class:`SysData` of :func:`build_system_data` (``zr0``: ``|z_r|`` at rest, for scales)."""
+    c = np.ascontiguousarray
+    # weighted modal projectors W_i V[:, i] VI[i, :]: the transition matrix of a
+    # segment is Re(sum_i PM_i e^{lambda_i tau}), one term per conjugate pair
+    PM = np.einsum("si,sri,sic->sirc", sd["W"], sd["V"], sd["VI"])
+    return SysData(float(sd["ZH"]), float(zr0), c(sd["A"]), c(sd["b"]), c(sd["B"]),
+                   c(sd["LAM"]), c(np.abs(sd["LAM"])), c(np.abs(sd["LAM"]) ** 2), c(sd["W"]),
+                   c(sd["V"]), c(sd["VI"]), c(sd["XC"]), c(sd["EVL"]), c(sd["EVC"]),
+                   c(sd["EVZ"]), c(sd["NEV"]), c(sd["LV"]), c(sd["G0c"]), c(sd["lf"]),
+                   c(sd["FR"]), c(PM))
+
+
 def frequency_data(sd: dict, omega: float):
     """Harmonic particular solutions ``X_h`` and switching-function harmonics (per frequency)."""
     return _frequency_data(omega, sd["ZH"], sd["LAM"], sd["V"], sd["VI"], sd["B"], sd["EVL"],
                            sd["EVZ"])
+
+
+@numba.njit(cache=True)
+def freq_data(D, omega):
+    """:class:`FreqData` at ``omega`` (rad/s)."""
+    XH, HG = _frequency_data(omega, D.ZH, D.LAM, D.V, D.VI, D.B, D.EVL, D.EVZ)
+    return FreqData(omega, XH, HG, np.abs(HG))
 
 
 @numba.njit(cache=True)
@@ -239,10 +269,9 @@ def _field(st, x, t, omega, ZH, A, b, B, out):
         out[r] = acc
 
 
-@numba.njit(cache=True)
-def _modal_coords(st, x, t, omega, VI, XC, XH, q):
+@numba.njit(cache=True, inline="always")
+def _modal_coords(st, x, t, omega, VI, XC, XH, q, y):
     ew = cmath.exp(1j * omega * t)
-    y = np.empty(4)
     for r in range(4):
         y[r] = x[r] - XC[st, r] - (XH[st, r] * ew).imag
     for i in range(4):
@@ -252,75 +281,98 @@ def _modal_coords(st, x, t, omega, VI, XC, XH, q):
         q[i] = acc
 
 
-@numba.njit(cache=True)
-def _eval_state(st, q, te, t, omega, LAM, V, XC, XH, out):
+@numba.njit(cache=True, inline="always")
+def _eval_state(st, q, te, t, omega, LAM, W, V, XC, XH, E, out):
+    """The closed form at ``t``; a conjugate pair is evaluated as twice its first mode."""
     ew = cmath.exp(1j * omega * t)
     tau = t - te
-    E = np.empty(4, np.complex128)
     for i in range(4):
-        E[i] = q[i] * cmath.exp(LAM[st, i] * tau)
+        w = W[st, i]
+        E[i] = 0.0 if w == 0.0 else w * q[i] * cmath.exp(LAM[st, i] * tau)
     for r in range(4):
-        acc = 0.0j
+        acc = 0.0
         for i in range(4):
-            acc += V[st, r, i] * E[i]
-        out[r] = XC[st, r] + (XH[st, r] * ew).imag + acc.real
+            v = V[st, r, i]
+            e = E[i]
+            acc += v.real * e.real - v.imag * e.imag
+        out[r] = XC[st, r] + (XH[st, r] * ew).imag + acc
 
 
 @numba.njit(cache=True, inline="always")
-def _modal_exp(st, tau, LAM, W, E):
-    """E_i = W_i exp(lambda_i tau) for the switching functions.
+def _modal_exp(st, tau, LAM, W, E, Em):
+    """E_i = W_i exp(lambda_i tau) and Em_i = |E_i| for the switching functions.
 
     ``W`` is 2 on the first mode of a conjugate pair and 0 on its partner
     (its contribution is the conjugate), 1 on a real mode; decayed modes
     (below e^-60) are set to 0 without calling exp.
     """
+    if tau == 0.0:
+        for i in range(4):
+            w = W[st, i]
+            E[i] = w
+            Em[i] = w
+        return
     for i in range(4):
         lam = LAM[st, i]
+        w = W[st, i]
         r = lam.real * tau
-        if W[st, i] == 0.0 or r < -60.0:
+        if w == 0.0 or r < -60.0:
             E[i] = 0.0
+            Em[i] = 0.0
         else:
-            E[i] = W[st, i] * cmath.exp(lam * tau)
+            m = w * math.exp(r)
+            a = lam.imag * tau
+            if a == 0.0:
+                E[i] = m
+            else:
+                E[i] = complex(m * math.cos(a), m * math.sin(a))
+            Em[i] = m
 
 
 @numba.njit(cache=True, inline="always")
-def _g_from(st, e, aco, E, c, s, omega, LAM, G0c, HG):
+def _g_from(st, e, aco, acoabs, E, Em, c, s, omega, LAM, LABS, LABS2, G0c, HG, HABS):
     """Switching function, its rate, and bounds on |g'| and |g''| on [tau, inf).
 
-    ``E`` from :func:`_modal_exp`, ``c, s`` are ``cos, sin(w t)``.
+    ``E``, ``Em`` from :func:`_modal_exp`, ``c, s`` are ``cos, sin(w t)``;
+    ``acoabs = |aco|``, ``LABS = |lambda|``, ``LABS2 = |lambda|^2``,
+    ``HABS = |HG|`` are precomputed, so no modulus is taken per step.
     """
     w = omega
     H = HG[st, e]
     g = G0c[st, e] + H.real * s + H.imag * c
     gp = w * (H.real * c - H.imag * s)
-    habs = abs(H)
-    L1 = habs * w
-    L2 = habs * w * w
+    L1 = HABS[st, e] * w
+    L2 = L1 * w
     for i in range(4):
-        Ei = E[i]
-        if Ei == 0.0:
+        m = Em[i]
+        if m == 0.0:
             continue
         lam = LAM[st, i]
-        Z = aco[e, i] * Ei
+        Z = aco[e, i] * E[i]
         g += Z.real
-        gp += (Z * lam).real
-        ae = abs(Z)
-        al = abs(lam)
-        L1 += ae * al
-        L2 += ae * al * al
+        gp += Z.real * lam.real - Z.imag * lam.imag
+        ae = acoabs[e, i] * m
+        L1 += ae * LABS[st, i]
+        L2 += ae * LABS2[st, i]
     return g, gp, L1, L2
 
 
 @numba.njit(cache=True)
-def _g_eval(st, e, aco, tau, t, omega, LAM, W, G0c, HG):
-    """:func:`_g_from` at one time (exponentials computed here)."""
+def _g_eval(st, e, aco, acoabs, tau, t, omega, LAM, W, LABS, LABS2, G0c, HG, HABS):
+    """:func:`_g_from` at one time (exponentials computed here).
+
+    (Explicit arrays, not the :class:`SysData` tuple: a tuple argument of a
+    call inside :func:`advance`'s loop keeps all its members live there,
+    which slowed the whole step loop down by some 40 %.)
+    """
     E = np.empty(4, np.complex128)
-    _modal_exp(st, tau, LAM, W, E)
-    return _g_from(st, e, aco, E, math.cos(omega * t), math.sin(omega * t), omega, LAM, G0c,
-                   HG)
+    Em = np.empty(4)
+    _modal_exp(st, tau, LAM, W, E, Em)
+    return _g_from(st, e, aco, acoabs, E, Em, math.cos(omega * t), math.sin(omega * t),
+                   omega, LAM, LABS, LABS2, G0c, HG, HABS)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _safe_step(d, p, L1, L2):
     """Largest step over which ``g`` (distance ``d >= 0``, approach rate ``p``) cannot reach 0."""
     s1 = d / L1 if L1 > 0.0 else 1e300
@@ -339,7 +391,8 @@ def _safe_step(d, p, L1, L2):
 
 
 @numba.njit(cache=True)
-def _locate(st, e, aco, ta, tb, te, omega, LAM, W, G0c, HG, t_tol):
+def _locate(st, e, aco, acoabs, ta, tb, te, t_tol, omega, LAM, W, LABS, LABS2, G0c, HG,
+            HABS):
     """Root of g in [ta, tb] with g(tb) >= 0: Newton kept inside the bracket (absolute times).
 
     Returns a time at or just after the crossing.
@@ -347,7 +400,8 @@ def _locate(st, e, aco, ta, tb, te, omega, LAM, W, G0c, HG, t_tol):
     lo, hi = ta, tb
     t = 0.5 * (lo + hi)
     for _ in range(200):
-        g, gp, _l1, _l2 = _g_eval(st, e, aco, t - te, t, omega, LAM, W, G0c, HG)
+        g, gp, _l1, _l2 = _g_eval(st, e, aco, acoabs, t - te, t, omega, LAM, W, LABS, LABS2, G0c,
+                                  HG, HABS)
         if g < 0.0:
             lo = t
         else:
@@ -361,26 +415,33 @@ def _locate(st, e, aco, ta, tb, te, omega, LAM, W, G0c, HG, t_tol):
     return hi
 
 
-@numba.njit(cache=True)
-def _segment_phi(st, tau, LAM, V, VI, phi, tmp):
-    """phi <- Re(V e^{Lambda tau} V^-1) phi (state-transition matrix of the segment)."""
-    E = np.empty(4, np.complex128)
+@numba.njit(cache=True, inline="always")
+def _segment_phi(st, tau, LAM, W, PM, phi, tmp):
+    """phi <- Re(V e^{Lambda tau} V^-1) phi (state-transition matrix of the segment).
+
+    ``Re(V e^{Lambda tau} V^-1) = Re(sum_i PM_i e^{lambda_i tau})`` with the
+    weighted projectors ``PM`` (the partner of a conjugate pair has weight 0).
+    """
+    for r in range(4):
+        for c in range(4):
+            tmp[r, c] = 0.0
     for i in range(4):
-        E[i] = cmath.exp(LAM[st, i] * tau)
-    for r in range(4):
-        for c in range(4):
-            acc = 0.0j
-            for i in range(4):
-                acc += V[st, r, i] * E[i] * VI[st, i, c]
-            tmp[r, c] = acc.real
-    out = tmp @ phi
-    for r in range(4):
-        for c in range(4):
-            phi[r, c] = out[r, c]
+        if W[st, i] == 0.0:
+            continue
+        e = cmath.exp(LAM[st, i] * tau)
+        er, ei = e.real, e.imag
+        for r in range(4):
+            for c in range(4):
+                p = PM[st, i, r, c]
+                tmp[r, c] += p.real * er - p.imag * ei
+    for c in range(4):
+        p0, p1, p2, p3 = phi[0, c], phi[1, c], phi[2, c], phi[3, c]
+        for r in range(4):
+            phi[r, c] = tmp[r, 0] * p0 + tmp[r, 1] * p1 + tmp[r, 2] * p2 + tmp[r, 3] * p3
 
 
-@numba.njit(cache=True)
-def _saltation(st_old, st_new, x, t, omega, ZH, A, b, B, EVL, e, phi):
+@numba.njit(cache=True, inline="always")
+def _saltation(st_old, st_new, x, t, omega, ZH, A, b, B, EVL, e, phi, fm, fp, nphi):
     """phi <- S phi with the saltation matrix S = I + (f+ - f-) n^T / (n . f-).
 
     ``n`` is the gradient of the switching function; the S exits (where
@@ -389,8 +450,6 @@ def _saltation(st_old, st_new, x, t, omega, ZH, A, b, B, EVL, e, phi):
     """
     if st_old == ST_S:
         return
-    fm = np.empty(4)
-    fp = np.empty(4)
     _field(st_old, x, t, omega, ZH, A, b, B, fm)
     _field(st_new, x, t, omega, ZH, A, b, B, fp)
     den = 0.0
@@ -399,7 +458,8 @@ def _saltation(st_old, st_new, x, t, omega, ZH, A, b, B, EVL, e, phi):
     if den == 0.0:
         return  # exact tangency: the saltation is unbounded; keep the smooth part
     # row vector n^T phi
-    nphi = np.zeros(4)
+    for c in range(4):
+        nphi[c] = 0.0
     for j in range(4):
         nj = EVL[st_old, e, j]
         if nj != 0.0:
@@ -438,30 +498,53 @@ def _transition(st, e, x, t, omega, ZH, lf, FR):
 
 
 @numba.njit(cache=True)
-def advance(st, x, t, t_stop, omega, ZH, A, b, B, LAM, W, V, VI, XC, EVL, EVC, EVZ, NEV, LV,
-            G0c, XH, HG, lf, FR, want_phi, phi, ts, j, xs, codes, stats, max_switches,
-            t_tol, h_floor, max_steps):
+def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats,
+            max_switches, t_tol, h_floor, max_steps):
     """Exact solution of Eq. (22) from ``(st, x, t)`` to ``t_stop``.
 
-    Updates ``x`` in place (and ``phi`` when ``want_phi``: the monodromy
-    product of segment transition and saltation matrices), samples the
-    closed form at ``ts[j:]`` up to ``t_stop`` into ``xs``/``codes``, and
-    returns ``(state, next sample index, error code, time reached)``.
+    ``D`` is the :class:`SysData`, ``F`` the :class:`FreqData`. Updates ``x``
+    in place (and ``phi`` when ``want_phi``: the monodromy product of segment
+    transition and saltation matrices), samples the closed form at ``ts[j:]``
+    up to ``t_stop`` into ``xs``/``codes``, and returns ``(state, next sample
+    index, error code, time reached)``. With ``dt_s > 0`` the samples are
+    taken to be spaced by ``dt_s``: inside a segment the first is evaluated
+    in closed form and the rest by the exact recurrence ``e^{Lambda dt_s}``,
+    ``e^{i w dt_s}`` (a few complex products per sample instead of
+    exponentials).
     """
+    omega = F.omega
+    ZH = D.ZH
+    A, b, B = D.A, D.b, D.B
+    LAM, W, V, VI, XC = D.LAM, D.W, D.V, D.VI, D.XC
+    EVL, EVC, EVZ, NEV, LV = D.EVL, D.EVC, D.EVZ, D.NEV, D.LV
+    LABS, LABS2, G0c = D.LABS, D.LABS2, D.G0c
+    lf, FR, PM = D.lf, D.FR, D.PM
+    XH, HG, HABS = F.XH, F.HG, F.HABS
     q = np.empty(4, np.complex128)
     Ev = np.empty(4, np.complex128)
+    Em = np.empty(4)
+    Es = np.empty(4, np.complex128)
+    zq = np.empty(4, np.complex128)
+    dz = np.empty(4, np.complex128)
     aco = np.empty((2, 4), np.complex128)
+    acoabs = np.empty((2, 4))
     xe = np.empty(4)
+    y = np.empty(4)
     tmp = np.empty((4, 4))
+    fm = np.empty(4)
+    fp = np.empty(4)
+    nphi = np.empty(4)
     ns = ts.shape[0]
     nsw = 0
     while True:
         te = t
-        _modal_coords(st, x, te, omega, VI, XC, XH, q)
+        _modal_coords(st, x, te, omega, VI, XC, XH, q, y)
         nev = NEV[st]
         for e in range(nev):
             for i in range(4):
-                aco[e, i] = LV[st, e, i] * q[i]
+                a = LV[st, e, i] * q[i]
+                aco[e, i] = a
+                acoabs[e, i] = abs(a)
         tau = 0.0
         ev = -1
         t_ev = t_stop
@@ -477,11 +560,12 @@ def advance(st, x, t, t_stop, omega, ZH, A, b, B, LAM, W, V, VI, XC, EVL, EVC, E
             s_L1 = 0.0
             ev = -1
             best_t = 1e300
-            _modal_exp(st, tau, LAM, W, Ev)
+            _modal_exp(st, tau, LAM, W, Ev, Em)
             cw = math.cos(omega * tc)
             sw = math.sin(omega * tc)
             for e in range(nev):
-                g, gp, L1, L2 = _g_from(st, e, aco, Ev, cw, sw, omega, LAM, G0c, HG)
+                g, gp, L1, L2 = _g_from(st, e, aco, acoabs, Ev, Em, cw, sw, omega, LAM, LABS,
+                                        LABS2, G0c, HG, HABS)
                 if first:
                     # exact value from the state, so the switch just made reads 0
                     g = EVC[st, e] + EVZ[st, e] * ZH * sw
@@ -521,15 +605,18 @@ def advance(st, x, t, t_stop, omega, ZH, A, b, B, LAM, W, V, VI, XC, EVL, EVC, E
             tp = min(tc + h_floor, t_stop)
             best_t = 1e300
             for e in range(nev):
-                g, gp, L1, L2 = _g_eval(st, e, aco, tp - te, tp, omega, LAM, W, G0c, HG)
+                g, gp, L1, L2 = _g_eval(st, e, aco, acoabs, tp - te, tp, omega, LAM, W, LABS,
+                                        LABS2, G0c, HG, HABS)
                 if g >= 0.0:
-                    tr = _locate(st, e, aco, tc, tp, te, omega, LAM, W, G0c, HG, t_tol)
+                    tr = _locate(st, e, aco, acoabs, tc, tp, te, t_tol, omega, LAM, W, LABS,
+                                 LABS2, G0c, HG, HABS)
                     if tr < best_t:
                         best_t = tr
                         ev = e
             if ev >= 0:
                 t_ev = best_t
-                g, gp, L1, L2 = _g_eval(st, ev, aco, t_ev - te, t_ev, omega, LAM, W, G0c, HG)
+                g, gp, L1, L2 = _g_eval(st, ev, aco, acoabs, t_ev - te, t_ev, omega, LAM, W,
+                                        LABS, LABS2, G0c, HG, HABS)
                 trans = gp / L1 if L1 > 0.0 else 1.0
                 if trans < stats[S_MINTRANS]:
                     stats[S_MINTRANS] = trans
@@ -543,17 +630,46 @@ def advance(st, x, t, t_stop, omega, ZH, A, b, B, LAM, W, V, VI, XC, EVL, EVC, E
                 stats[S_NEARMISS] += 1  # tangency without crossing (grazing, near miss)
             tau = tp - te
         # samples of this segment
-        while j < ns and ts[j] < t_ev:
-            _eval_state(st, q, te, ts[j], omega, LAM, V, XC, XH, xe)
-            for r in range(4):
-                xs[j, r] = xe[r]
-            codes[j] = st
-            j += 1
-        _eval_state(st, q, te, t_ev, omega, LAM, V, XC, XH, xe)
+        if j < ns and ts[j] < t_ev:
+            if dt_s > 0.0:
+                # closed form at the first sample, exact recurrence for the others
+                tau0 = ts[j] - te
+                for i in range(4):
+                    w = W[st, i]
+                    if w == 0.0:
+                        zq[i] = 0.0
+                        dz[i] = 0.0
+                    else:
+                        lam = LAM[st, i]
+                        zq[i] = w * q[i] * cmath.exp(lam * tau0)
+                        dz[i] = cmath.exp(lam * dt_s)
+                ew = cmath.exp(1j * omega * ts[j])
+                dw = cmath.exp(1j * omega * dt_s)
+                while j < ns and ts[j] < t_ev:
+                    for r in range(4):
+                        acc = XC[st, r] + (XH[st, r] * ew).imag
+                        for i in range(4):
+                            v = V[st, r, i]
+                            z = zq[i]
+                            acc += v.real * z.real - v.imag * z.imag
+                        xs[j, r] = acc
+                    codes[j] = st
+                    j += 1
+                    for i in range(4):
+                        zq[i] *= dz[i]
+                    ew *= dw
+            else:
+                while j < ns and ts[j] < t_ev:
+                    _eval_state(st, q, te, ts[j], omega, LAM, W, V, XC, XH, Es, xe)
+                    for r in range(4):
+                        xs[j, r] = xe[r]
+                    codes[j] = st
+                    j += 1
+        _eval_state(st, q, te, t_ev, omega, LAM, W, V, XC, XH, Es, xe)
         for r in range(4):
             x[r] = xe[r]
         if want_phi:
-            _segment_phi(st, t_ev - te, LAM, V, VI, phi, tmp)
+            _segment_phi(st, t_ev - te, LAM, W, PM, phi, tmp)
         t = t_ev
         if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2])
                 and math.isfinite(x[3])):
@@ -568,7 +684,7 @@ def advance(st, x, t, t_stop, omega, ZH, A, b, B, LAM, W, V, VI, XC, EVL, EVC, E
             return st, j, OK, t
         st_new = _transition(st, ev, x, t, omega, ZH, lf, FR)
         if want_phi:
-            _saltation(st, st_new, x, t, omega, ZH, A, b, B, EVL, ev, phi)
+            _saltation(st, st_new, x, t, omega, ZH, A, b, B, EVL, ev, phi, fm, fp, nphi)
         if st_new == ST_S:
             stats[S_STICKS] += 1
         st = st_new
@@ -579,10 +695,12 @@ def advance(st, x, t, t_stop, omega, ZH, A, b, B, LAM, W, V, VI, XC, EVL, EVC, E
 
 
 @numba.njit(cache=True)
-def advance_periods(st, x, t0, n, T, omega, ZH, A, b, B, LAM, W, V, VI, XC, EVL, EVC, EVZ,
-                    NEV, LV, G0c, XH, HG, lf, FR, starts, stats, max_sw_per_period, t_tol, h_floor,
+def advance_periods(D, F, st, x, t0, n, T, starts, stats, max_sw_per_period, t_tol, h_floor,
                     max_steps):
-    """Advance ``n`` excitation periods, storing the state at each period start in ``starts``."""
+    """Advance ``n`` excitation periods, storing the state at each period start in ``starts``.
+
+    Returns ``(state, periods done, error code)``.
+    """
     phi = np.eye(4)
     ts = np.empty(0)
     xs = np.empty((0, 4))
@@ -591,12 +709,482 @@ def advance_periods(st, x, t0, n, T, omega, ZH, A, b, B, LAM, W, V, VI, XC, EVL,
         starts[0, r] = x[r]
     err = OK
     for i in range(n):
-        st, _jj, err, _t = advance(st, x, t0 + i * T, t0 + (i + 1) * T, omega, ZH, A, b, B, LAM,
-                                   W, V, VI, XC, EVL, EVC, EVZ, NEV, LV, G0c, XH, HG, lf, FR,
-                                   False, phi, ts, 0, xs, codes, stats, max_sw_per_period, t_tol,
-                                   h_floor, max_steps)
+        st, _jj, err, _t = advance(D, F, st, x, t0 + i * T, t0 + (i + 1) * T, False, phi, ts, 0,
+                                   0.0, xs, codes, stats, max_sw_per_period, t_tol, h_floor,
+                                   max_steps)
         if err != OK:
             return st, i, err
         for r in range(4):
             starts[i + 1, r] = x[r]
     return st, n, err
+
+
+# --- the per-point pipeline (steady state of a stepped sine) ----------------------
+# Everything from here down is a compiled transcription of the shooting
+# pipeline that exact.py ran in Python before (settle, return-map guess of k,
+# Newton with the monodromy matrix, Floquet multipliers, sampling, lower
+# period check, failure sampling); the order of operations and the
+# accounting of periods and statistics are the same.
+
+#: outcome codes of :func:`steady_point`
+PT_PERIODIC, PT_NOT_PERIODIC, PT_NO_CONVERGENCE, PT_KERNEL_ERROR = 0, 1, 2, 3
+#: kinds of a rejected candidate in the ``tried`` record
+TRY_NEWTON, TRY_UNSTABLE = 0, 1
+#: error record slots: code, start, stop, time reached (NaN: not known)
+E_CODE, E_TA, E_TB, E_TREACHED = 0, 1, 2, 3
+#: Newton outcomes
+NW_FAIL, NW_CONV, NW_UNVERIFIED = 0, 1, 2
+
+
+@numba.njit(cache=True)
+def new_stats():
+    st = np.zeros(N_STATS)
+    st[S_MINTRANS] = np.inf
+    return st
+
+
+@numba.njit(cache=True, inline="always")
+def _scaled_max(a, b, scale):
+    """``max(|a - b| / scale)`` (NaN if any term is NaN, as ``np.max``)."""
+    m = -np.inf
+    for r in range(4):
+        v = abs(a[r] - b[r]) / scale[r]
+        if v != v:
+            return v
+        if v > m:
+            m = v
+    return m
+
+
+@numba.njit(cache=True)
+def scales(D, starts, omega):
+    """Scales of the state components: largest magnitude over ``starts``, floored."""
+    zr0 = D.zr0
+    zh = D.ZH
+    zf = max(zr0, 1e-6 * zh)
+    out = np.empty(4)
+    out[0] = 1e-3 * zh
+    out[1] = zf
+    out[2] = 1e-3 * zh * omega
+    out[3] = zf * omega
+    for r in range(4):
+        m = 0.0
+        for i in range(starts.shape[0]):
+            v = abs(starts[i, r])
+            if v > m:
+                m = v
+        if m > out[r]:
+            out[r] = m
+    return out
+
+
+@numba.njit(cache=True)
+def _k_order(starts, kmax, scale, order, kres):
+    """Return-map guess of the period multiple: fills ``order`` (kmax) and ``kres``.
+
+    Returns the number of residuals ``nk = min(kmax, n)``; ``kres[k-1]`` is the
+    scaled distance of the last period start from the one ``k`` periods earlier.
+    The first candidate is the smallest ``k`` whose residual is within 10x of
+    the best (or below 1e-6), then the others by residual, then those not
+    testable yet.
+    """
+    n = starts.shape[0] - 1
+    nk = min(kmax, n)
+    rmin = np.inf
+    for k in range(1, nk + 1):
+        kres[k - 1] = _scaled_max(starts[n], starts[n - k], scale)
+        if kres[k - 1] < rmin:
+            rmin = kres[k - 1]
+    lim = max(10.0 * rmin, 1e-6)
+    first = 0
+    for k in range(1, nk + 1):
+        if kres[k - 1] <= lim:
+            first = k
+            break
+    order[0] = first
+    m = 1
+    for k in range(1, nk + 1):
+        if k == first:
+            continue
+        # stable insertion by residual
+        p = m
+        while p > 1 and kres[order[p - 1] - 1] > kres[k - 1]:
+            order[p] = order[p - 1]
+            p -= 1
+        order[p] = k
+        m += 1
+    for k in range(nk + 1, kmax + 1):
+        order[m] = k
+        m += 1
+    return nk
+
+
+@numba.njit(cache=True)
+def map_k(D, F, x0, k, T, stats, max_sw_per_period, t_tol, h_floor, max_steps_per_period,
+          xout, phi, err):
+    """The ``k T`` return map from phase 0 with its Jacobian (into ``xout``, ``phi``).
+
+    Returns the error code; on error ``err`` holds (code, 0, k T, time reached).
+    """
+    for r in range(4):
+        xout[r] = x0[r]
+    st = classify(xout, 0.0, F.omega, D.ZH, D.lf, D.FR)
+    for r in range(4):
+        for c in range(4):
+            phi[r, c] = 1.0 if r == c else 0.0
+    n = max(k, 1)
+    _st, _j, code, t_reached = advance(
+        D, F, st, xout, 0.0, k * T, True, phi, np.empty(0), 0, 0.0, np.empty((0, 4)),
+        np.empty(0, np.int64), stats,
+        max_sw_per_period * n, t_tol, h_floor, int(stats[S_STEPS] + max_steps_per_period * n))
+    if code != OK:
+        err[E_CODE] = code
+        err[E_TA] = 0.0
+        err[E_TB] = k * T
+        err[E_TREACHED] = t_reached
+    return code
+
+
+@numba.njit(cache=True)
+def sample(D, F, x0, k, T, spp, stats, want_phi, max_sw_per_period, t_tol, h_floor,
+           max_steps_per_period, err):
+    """Uniform samples of ``k`` periods from phase 0: (t, x, codes, x_end, monodromy, error)."""
+    n = spp * k
+    dt = T / spp
+    ts = np.empty(n)
+    for i in range(n):
+        ts[i] = i * dt
+    xs = np.empty((n, 4))
+    codes = np.empty(n, np.int64)
+    x = x0.copy()
+    st = classify(x, 0.0, F.omega, D.ZH, D.lf, D.FR)
+    phi = np.eye(4)
+    nn = max(k, 1)
+    _st, _j, code, t_reached = advance(
+        D, F, st, x, 0.0, k * T, want_phi, phi, ts, 0, dt, xs, codes, stats,
+        max_sw_per_period * nn, t_tol, h_floor, int(stats[S_STEPS] + max_steps_per_period * nn))
+    if code != OK:
+        err[E_CODE] = code
+        err[E_TA] = 0.0
+        err[E_TB] = k * T
+        err[E_TREACHED] = t_reached
+    return ts, xs, codes, x, phi, code
+
+
+@numba.njit(cache=True)
+def solve4(M, F, dx):
+    """``dx = (M - I)^-1 F`` by Gaussian elimination with partial pivoting.
+
+    Returns False when a pivot is exactly zero (singular, as LAPACK's getrf).
+    """
+    a = np.empty((4, 5))
+    for r in range(4):
+        for c in range(4):
+            a[r, c] = M[r, c] - (1.0 if r == c else 0.0)
+        a[r, 4] = F[r]
+    for c in range(4):
+        p = c
+        big = abs(a[c, c])
+        for r in range(c + 1, 4):
+            v = abs(a[r, c])
+            if v > big:
+                big = v
+                p = r
+        if a[p, c] == 0.0:
+            return False
+        if p != c:
+            for cc in range(5):
+                tmpv = a[c, cc]
+                a[c, cc] = a[p, cc]
+                a[p, cc] = tmpv
+        piv = a[c, c]
+        for r in range(c + 1, 4):
+            f = a[r, c] / piv
+            if f != 0.0:
+                for cc in range(c + 1, 5):
+                    a[r, cc] -= f * a[c, cc]
+    for r in range(3, -1, -1):
+        acc = a[r, 4]
+        for cc in range(r + 1, 4):
+            acc -= a[r, cc] * dx[cc]
+        dx[r] = acc / a[r, r]
+    return True
+
+
+@numba.njit(cache=True)
+def newton(D, F, x, k, T, scale, stats, newton_tol, max_newton, max_sw_per_period, t_tol,
+           h_floor, max_steps_per_period, xout, Mout, err):
+    """Newton shooting on ``P^k(x) - x``; see ``exact._newton``.
+
+    Writes the iterate into ``xout`` and its monodromy into ``Mout``; returns
+    ``(outcome, iterations, residual, error code)`` with outcome
+    :data:`NW_CONV`, :data:`NW_FAIL` or :data:`NW_UNVERIFIED` (the last
+    quadratically convergent step taken without evaluating the map).
+    """
+    xc = x.copy()
+    xe = np.empty(4)
+    M = np.empty((4, 4))
+    Fv = np.empty(4)
+    dx = np.empty(4)
+    xn = np.empty(4)
+    Mn = np.empty((4, 4))
+    code = map_k(D, F, xc, k, T, stats, max_sw_per_period, t_tol, h_floor,
+                 max_steps_per_period, xe, M, err)
+    if code != OK:
+        return NW_FAIL, 0, np.nan, code
+    for r in range(4):
+        Fv[r] = xe[r] - xc[r]
+    zero = np.zeros(4)
+    res = _scaled_max(Fv, zero, scale)
+    sq = math.sqrt(newton_tol) * 1e-1
+    for it in range(max_newton):
+        if res < newton_tol:
+            xout[:] = xc
+            Mout[:, :] = M
+            return NW_CONV, it, res, OK
+        ok = solve4(M, Fv, dx)
+        if not ok or not (math.isfinite(dx[0]) and math.isfinite(dx[1])
+                          and math.isfinite(dx[2]) and math.isfinite(dx[3])):
+            xout[:] = xc
+            Mout[:, :] = M
+            return NW_FAIL, it, res, OK
+        if res < sq:
+            for r in range(4):
+                xout[r] = xc[r] - dx[r]
+            Mout[:, :] = M
+            return NW_UNVERIFIED, it + 1, res, OK
+        lam = 1.0
+        rn = np.nan
+        for half in range(5):
+            for r in range(4):
+                xn[r] = xc[r] - lam * dx[r]
+            code = map_k(D, F, xn, k, T, stats, max_sw_per_period, t_tol, h_floor,
+                         max_steps_per_period, xe, Mn, err)
+            if code != OK:
+                return NW_FAIL, it, res, code
+            rn = -np.inf
+            for r in range(4):
+                v = abs(xe[r] - xn[r]) / scale[r]
+                if v != v:
+                    rn = v
+                    break
+                if v > rn:
+                    rn = v
+            if rn < res or half == 4:
+                break
+            lam *= 0.5
+        for r in range(4):
+            Fv[r] = xe[r] - xn[r]
+            xc[r] = xn[r]
+        M[:, :] = Mn
+        res = rn
+    xout[:] = xc
+    Mout[:, :] = M
+    return (NW_CONV if res < newton_tol else NW_FAIL), max_newton, res, OK
+
+
+@numba.njit(cache=True)
+def multipliers(M):
+    """Floquet multipliers: eigenvalues of the monodromy matrix (LAPACK zgeev)."""
+    return np.linalg.eigvals(M.astype(np.complex128))
+
+
+@numba.njit(cache=True)
+def _minimal_period(xs, spp, k, scale, tol):
+    for d in range(1, k):
+        if k % d == 0:
+            m = -np.inf
+            for r in range(4):
+                v = abs(xs[d * spp, r] - xs[0, r]) / scale[r]
+                if v > m:
+                    m = v
+            if m < tol:
+                return d
+    return k
+
+
+@numba.njit(cache=True, nogil=True)
+def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_period, spp,
+                 settle_periods, detect_tol, retry_periods, max_retries, t_tol, h_floor,
+                 max_steps_per_period):
+    """The whole stepped-sine steady state of one frequency (see ``exact.steady_state``).
+
+    Returns a tuple ``(outcome, k, x0, mult, kres, nk, tried, ntried, periods,
+    newton_its, res, closure, scale, stats, st0, err, ts, xs, codes)``:
+    ``outcome`` one of the ``PT_*`` codes; ``x0`` the orbit's (or, on failure,
+    the trajectory's last) state at phase 0; ``tried[i] = (kind, k, value,
+    iterations)`` the rejected candidates (value: residual or max multiplier
+    modulus); ``stats`` the cumulative statistics, ``st0`` those of the
+    sampling pass; ``err`` the kernel error record; ``ts, xs, codes`` the
+    samples (on failure one period from ``x0``; codes -1 if even that failed).
+    """
+    F = freq_data(D, omega)
+    x = x0.copy()
+    stats = new_stats()
+    st0 = new_stats()
+    err = np.full(4, np.nan)
+    err[E_CODE] = 0.0
+    periods = 0
+    st = classify(x, 0.0, omega, D.ZH, D.lf, D.FR)
+    newton_its = 0
+    ntmax = (max_retries + 1) * kmax
+    tried = np.zeros((ntmax, 4))
+    ntried = 0
+    order = np.zeros(kmax, np.int64)
+    kres = np.zeros(kmax)
+    nk = 0
+    scale = np.ones(4)
+    mult = np.zeros(4, np.complex128)
+    xk = np.empty(4)
+    M = np.eye(4)
+    res = np.nan
+    outcome = PT_NO_CONVERGENCE
+    code = OK
+    found = False
+    have_sample = False
+    ts = np.empty(0)
+    xs = np.empty((0, 4))
+    codes = np.empty(0, np.int64)
+    xend = np.empty(4)
+    k = 1
+    n_settle = settle_periods
+    for _attempt in range(max_retries + 1):
+        starts = np.empty((n_settle + 1, 4))
+        st, done, code = advance_periods(
+            D, F, st, x, 0.0, n_settle, T, starts, stats, max_sw_per_period, t_tol, h_floor,
+            int(stats[S_STEPS] + max_steps_per_period * max(n_settle, 1)))
+        if code != OK:
+            err[E_CODE] = code
+            err[E_TA] = done * T
+            err[E_TB] = (done + 1) * T
+            break
+        periods += n_settle
+        x[:] = starts[n_settle]
+        scale = scales(D, starts, omega)
+        nk = _k_order(starts, kmax, scale, order, kres)
+        kr_min = np.inf
+        for i in range(nk):
+            kr_min = min(kr_min, kres[i])
+        if kr_min > detect_tol and n_settle < 2 * kmax:
+            # no period visible yet: follow the trajectory until k <= kmax can be seen
+            extra_n = 2 * kmax - n_settle
+            more = np.empty((extra_n + 1, 4))
+            st, done, code = advance_periods(
+                D, F, st, x, 0.0, extra_n, T, more, stats, max_sw_per_period, t_tol, h_floor,
+                int(stats[S_STEPS] + max_steps_per_period * max(extra_n, 1)))
+            if code != OK:
+                err[E_CODE] = code
+                err[E_TA] = done * T
+                err[E_TB] = (done + 1) * T
+                break
+            periods += extra_n
+            all_starts = np.empty((n_settle + extra_n + 1, 4))
+            all_starts[:n_settle + 1] = starts
+            all_starts[n_settle + 1:] = more[1:]
+            starts = all_starts
+            x[:] = starts[starts.shape[0] - 1]
+            scale = scales(D, starts, omega)
+            nk = _k_order(starts, kmax, scale, order, kres)
+        for oi in range(kmax):
+            k = order[oi]
+            xk[:] = x
+            conv = False
+            its = 0
+            for _verify in range(3):
+                nw, its, res, code = newton(D, F, xk, k, T, scale, stats, newton_tol,
+                                            max_newton, max_sw_per_period, t_tol, h_floor,
+                                            max_steps_per_period, xk, M, err)
+                if code != OK:
+                    break
+                newton_its += its
+                periods += k * (its + 1)
+                have_sample = False
+                conv = nw == NW_CONV
+                if nw == NW_UNVERIFIED:
+                    # verify the unevaluated last step on the sampling pass
+                    st0 = new_stats()
+                    ts, xs, codes, xend, M, code = sample(
+                        D, F, xk, k, T, spp, st0, True, max_sw_per_period, t_tol, h_floor,
+                        max_steps_per_period, err)
+                    if code != OK:
+                        break
+                    have_sample = True
+                    res = _scaled_max(xend, xk, scale)
+                    conv = res < newton_tol
+                    if not conv:
+                        continue
+                break
+            if code != OK:
+                break
+            if not conv:
+                tried[ntried, 0] = TRY_NEWTON
+                tried[ntried, 1] = k
+                tried[ntried, 2] = res
+                tried[ntried, 3] = its
+                ntried += 1
+                continue
+            mult = multipliers(M)
+            mabs = 0.0
+            for i in range(4):
+                mabs = max(mabs, abs(mult[i]))
+            if mabs >= 1.0:
+                tried[ntried, 0] = TRY_UNSTABLE
+                tried[ntried, 1] = k
+                tried[ntried, 2] = mabs
+                ntried += 1
+                continue
+            found = True
+            break
+        if found or code != OK:
+            break
+        n_settle = retry_periods
+    if found:
+        # the accepted orbit: samples, lower-period check (was exact._fill)
+        if not have_sample:
+            st0 = new_stats()
+            ts, xs, codes, xend, _M, code = sample(
+                D, F, xk, k, T, spp, st0, False, max_sw_per_period, t_tol, h_floor,
+                max_steps_per_period, err)
+        if code == OK:
+            kmin = _minimal_period(xs, spp, k, scale, max(1e3 * newton_tol, 1e-6))
+            if kmin != k:
+                # a lower-period orbit found as a fixed point of P^k: report it at its own period
+                xe = np.empty(4)
+                code = map_k(D, F, xk, kmin, T, new_stats(), max_sw_per_period, t_tol,
+                             h_floor, max_steps_per_period, xe, M, err)
+                if code == OK:
+                    mult = multipliers(M)
+                    k = kmin
+                    st0 = new_stats()
+                    ts, xs, codes, xend, _M, code = sample(
+                        D, F, xk, k, T, spp, st0, False, max_sw_per_period, t_tol, h_floor,
+                        max_steps_per_period, err)
+        if code == OK:
+            closure = _scaled_max(xend, xk, scale)
+            return (PT_PERIODIC, k, xk, mult, kres, nk, tried, ntried, periods, newton_its, res,
+                    closure, scale, stats, st0, err, ts, xs, codes)
+    if code != OK:
+        outcome = PT_KERNEL_ERROR
+    else:
+        # rejected candidates only unstable (none failed to converge): not periodic
+        n_unst = 0
+        n_newt = 0
+        for i in range(ntried):
+            if tried[i, 0] == TRY_UNSTABLE:
+                n_unst += 1
+            else:
+                n_newt += 1
+        outcome = PT_NOT_PERIODIC if (n_unst > 0 and n_newt == 0) else PT_NO_CONVERGENCE
+    # flagged failure: one period of the trajectory from the current state
+    ferr = np.zeros(4)
+    ts, xs, codes, _xe, _M, fcode = sample(D, F, x, 1, T, spp, new_stats(), False,
+                                           max_sw_per_period, t_tol, h_floor,
+                                           max_steps_per_period, ferr)
+    if fcode != OK:
+        ts = np.arange(spp) * (T / spp)
+        xs = np.empty((spp, 4))
+        for i in range(spp):
+            xs[i] = x
+        codes = np.full(spp, -1, np.int64)
+    return (outcome, 1, x, mult, kres, nk, tried, ntried, periods, newton_its, res, np.nan,
+            scale, stats, st0, err, ts, xs, codes)

@@ -39,6 +39,14 @@ return map whose Jacobian, the monodromy matrix, is the product of the
 state-transition matrices of the segments and the saltation matrices of
 the switches; its eigenvalues are the Floquet multipliers.
 
+Implementation: the per-point pipeline (settle, return-map guess of ``k``,
+Newton with the monodromy matrix, Floquet multipliers, sampling, the lower
+period check and the failure sampling) runs compiled in one call,
+:func:`clampband.solvers._exact_kernels.steady_point`; this module checks the
+input, and turns the kernel's outcome codes into a :class:`SteadyState` and its
+messages. ``_map``, ``_newton``, ``_sample`` are thin wrappers of the same
+kernels (used by :mod:`clampband.analysis.bifurcations`).
+
 Semantics of :func:`steady_state` are those of a stepped-sine test: from
 ``x0`` the exact trajectory is integrated for ``settle_periods`` periods, the
 period multiple is guessed from the return map of that trajectory, and
@@ -62,13 +70,13 @@ max_switches_per_period : 2000
 samples_per_period : 256
     Output samples per excitation period.
 settle_periods : 2
-    Periods of exact integration before the first shooting.
+    Periods of exact integration before the first shooting (>= 1).
 detect_tol : 1e-2
     If no ``k`` returns within this scaled distance after ``settle_periods``,
     the trajectory is followed to ``2 kmax`` periods before the period
     multiple is guessed from the return map.
 retry_periods : 30
-    Further periods integrated after a failed or unstable shooting.
+    Further periods integrated after a failed or unstable shooting (>= 1).
 max_retries : 3
     Number of such retries before the point is flagged.
 t_tol : 1e-13
@@ -83,7 +91,7 @@ import math
 
 import numpy as np
 
-from ..dynamics import I_ZH, DynamicSystem
+from ..dynamics import DynamicSystem
 from . import _exact_kernels as K
 from .base import Status, SteadyState, register
 
@@ -119,13 +127,21 @@ def _settings(settings: dict | None) -> dict:
         raise ValueError(f"kmax = {s['kmax']} must be >= 1")
     if int(s["samples_per_period"]) < 2:
         raise ValueError(f"samples_per_period = {s['samples_per_period']} must be >= 2")
+    for key in ("settle_periods", "retry_periods"):
+        if int(s[key]) < 1:
+            raise ValueError(f"{key} = {s[key]} must be >= 1")
     return s
+
+
+_SETTINGS_DEFAULT = _settings(None)
 
 
 class ExactModel:
     """Per-system data of the exact solver (modal decompositions, functionals).
 
     Built once per :class:`DynamicSystem` (cached on its coefficient array).
+    ``D`` is the :class:`~clampband.solvers._exact_kernels.SysData` handed to
+    the compiled kernels as one argument.
     """
 
     _cache: dict = {}
@@ -134,6 +150,7 @@ class ExactModel:
         self.system = system
         self.sd = K.build_system_data(system)
         self.rest = np.asarray(system.static_state(), float)  # derive() is slow: once
+        self.D = K.pack_system(self.sd, abs(float(self.rest[1])))
 
     @classmethod
     def of(cls, system: DynamicSystem) -> ExactModel:
@@ -146,29 +163,25 @@ class ExactModel:
         return m
 
     def freq(self, f_hz: float):
-        omega = 2.0 * math.pi * f_hz
-        XH, HG = K.frequency_data(self.sd, omega)
-        return omega, XH, HG
+        """:class:`~clampband.solvers._exact_kernels.FreqData` (``fd[0]`` is omega)."""
+        return K.freq_data(self.D, 2.0 * math.pi * f_hz)
 
     def classify(self, x, t, omega):
         sd = self.sd
         return int(K.classify(np.asarray(x, float), t, omega, sd["ZH"], sd["lf"], sd["FR"]))
 
-    def _args(self):
-        sd = self.sd
-        return (sd["ZH"], sd["A"], sd["b"], sd["B"], sd["LAM"], sd["W"], sd["V"], sd["VI"],
-                sd["XC"], sd["EVL"], sd["EVC"], sd["EVZ"], sd["NEV"], sd["LV"], sd["G0c"])
-
     def advance(self, st, x, t, t_stop, fd, want_phi, phi, ts, xs, codes, stats, s,
-                n_periods):
-        """One call of the compiled integrator (``x``, ``phi``, ``stats`` updated in place)."""
-        sd = self.sd
-        omega, XH, HG = fd
+                n_periods, dt_s=0.0):
+        """One call of the compiled integrator (``x``, ``phi``, ``stats`` updated in place).
+
+        ``dt_s > 0``: the samples ``ts`` are uniformly spaced by ``dt_s``
+        (evaluated by recurrence inside a segment).
+        """
         n = max(n_periods, 1)
         st, j, err, t_reached = K.advance(
-            st, x, t, t_stop, omega, *self._args(), XH, HG, sd["lf"], sd["FR"], want_phi, phi,
-            ts, 0, xs, codes, stats, int(s["max_switches_per_period"] * n), float(s["t_tol"]),
-            float(s["h_floor"]), int(stats[K.S_STEPS] + s["max_steps_per_period"] * n))
+            self.D, fd, st, x, t, t_stop, want_phi, phi, ts, 0, float(dt_s), xs, codes, stats,
+            int(s["max_switches_per_period"] * n), float(s["t_tol"]), float(s["h_floor"]),
+            int(stats[K.S_STEPS] + s["max_steps_per_period"] * n))
         if err != K.OK:
             raise KernelError(_ERR_STATUS[err], _err_message(err, s, t, t_stop, t_reached))
         self.t_reached = t_reached
@@ -176,12 +189,10 @@ class ExactModel:
 
     def periods(self, st, x, n, T, fd, stats, s, t0=0.0):
         """Advance ``n`` periods from phase 0; return (state, starts[n+1, 4])."""
-        sd = self.sd
-        omega, XH, HG = fd
         starts = np.empty((n + 1, 4))
         st, done, err = K.advance_periods(
-            st, x, t0, n, T, omega, *self._args(), XH, HG, sd["lf"], sd["FR"], starts, stats,
-            int(s["max_switches_per_period"]), float(s["t_tol"]), float(s["h_floor"]),
+            self.D, fd, st, x, t0, n, T, starts, stats, int(s["max_switches_per_period"]),
+            float(s["t_tol"]), float(s["h_floor"]),
             int(stats[K.S_STEPS] + s["max_steps_per_period"] * max(n, 1)))
         if err != K.OK:
             raise KernelError(_ERR_STATUS[err],
@@ -202,20 +213,33 @@ def _err_message(err, s, t, t_stop, t_reached=None):
     return f"state not finite between t = {t:.6g} s and {t_stop:.6g} s"
 
 
-_EMPTY_T = np.empty(0)
-_EMPTY_X = np.empty((0, 4))
-_EMPTY_C = np.empty(0, np.int64)
+def _kernel_error(err, s):
+    """The :class:`KernelError` of a kernel error record ``(code, t, t_stop, t_reached)``."""
+    code = int(err[K.E_CODE])
+    tr = float(err[K.E_TREACHED])
+    return KernelError(_ERR_STATUS[code],
+                       _err_message(code, s, float(err[K.E_TA]), float(err[K.E_TB]),
+                                    None if math.isnan(tr) else tr))
+
+
+def _limits(s):
+    """Integration limits of the settings, typed for the kernels."""
+    return (int(s["max_switches_per_period"]), float(s["t_tol"]), float(s["h_floor"]),
+            int(s["max_steps_per_period"]))
 
 
 def _map(model: ExactModel, x0, k, fd, T, s, stats=None, want_phi=True):
-    x = np.array(x0, dtype=float)
-    st = model.classify(x, 0.0, fd[0])
-    phi = np.eye(4)
+    """``(P^k(x0), monodromy)``; ``want_phi`` is accepted for compatibility (always computed)."""
     if stats is None:
         stats = _new_stats()
-    model.advance(st, x, 0.0, k * T, fd, want_phi, phi, _EMPTY_T, _EMPTY_X, _EMPTY_C, stats,
-                  s, k)
-    return x, phi
+    xe = np.empty(4)
+    phi = np.empty((4, 4))
+    err = np.full(4, np.nan)
+    code = K.map_k(model.D, fd, np.array(x0, dtype=float), int(k), float(T), stats,
+                   *_limits(s), xe, phi, err)
+    if code != K.OK:
+        raise _kernel_error(err, s)
+    return xe, phi
 
 
 def _new_stats():
@@ -345,16 +369,12 @@ def simulate(system: DynamicSystem, frequency_hz, x0: np.ndarray | None, t_end: 
 
 
 def _scales(starts, model, omega):
-    system = model.system
-    zr0 = abs(model.rest[1])
-    zh = system.P[I_ZH]
-    floor = np.array([1e-3 * zh, max(zr0, 1e-6 * zh), 1e-3 * zh * omega,
-                      max(zr0, 1e-6 * zh) * omega])
-    return np.maximum(np.abs(starts).max(axis=0), floor)
+    """Scale of each state component: its largest magnitude over ``starts``, floored."""
+    return K.scales(model.D, np.ascontiguousarray(starts, dtype=float), float(omega))
 
 
 def _newton(model, x, k, fd, T, s, scale, stats):
-    """Newton shooting on ``P^k(x) - x``.
+    """Newton shooting on ``P^k(x) - x`` (compiled: :func:`_exact_kernels.newton`).
 
     Returns ``(x, M, converged, iterations, residual)``. The return map is
     only piecewise smooth (a switch can appear or vanish under a
@@ -364,51 +384,44 @@ def _newton(model, x, k, fd, T, s, scale, stats):
     the caller's sampling pass evaluates it, with the monodromy matrix, and
     checks the closure (``converged`` is then ``None``: to be verified).
     """
-    tol = float(s["newton_tol"])
-    xe, M = _map(model, x, k, fd, T, s, stats)
-    F = xe - x
-    res = float(np.max(np.abs(F) / scale))
-    for it in range(int(s["max_newton"])):
-        if res < tol:
-            return x, M, True, it, res
-        try:
-            dx = np.linalg.solve(M - np.eye(4), F)
-        except np.linalg.LinAlgError:
-            return x, M, False, it, res
-        if not np.all(np.isfinite(dx)):
-            return x, M, False, it, res
-        if res < math.sqrt(tol) * 1e-1:
-            return x - dx, M, None, it + 1, res
-        lam = 1.0
-        for _half in range(5):
-            xn = x - lam * dx
-            xe, Mn = _map(model, xn, k, fd, T, s, stats)
-            Fn = xe - xn
-            rn = float(np.max(np.abs(Fn) / scale))
-            if rn < res or _half == 4:
-                break
-            lam *= 0.5
-        x, M, F, res = xn, Mn, Fn, rn
-    return x, M, res < tol, int(s["max_newton"]), res
+    xo = np.empty(4)
+    M = np.empty((4, 4))
+    err = np.full(4, np.nan)
+    nw, its, res, code = K.newton(model.D, fd, np.array(x, dtype=float), int(k), float(T),
+                                  np.asarray(scale, float), stats, float(s["newton_tol"]),
+                                  int(s["max_newton"]), *_limits(s), xo, M, err)
+    if code != K.OK:
+        raise _kernel_error(err, s)
+    conv = None if nw == K.NW_UNVERIFIED else bool(nw == K.NW_CONV)
+    return xo, M, conv, int(its), float(res)
 
 
-def _minimal_period(xs, spp, k, scale, tol):
-    x0 = xs[0]
-    for d in range(1, k):
-        if k % d == 0 and np.max(np.abs(xs[d * spp] - x0) / scale) < tol:
-            return d
-    return k
+def _sample(model, x0, k, fd, T, s, stats, want_phi=False):
+    """Uniform samples of ``k`` periods from phase 0: (t, x, codes, x_end, monodromy)."""
+    err = np.full(4, np.nan)
+    ts, xs, codes, x, phi, code = K.sample(model.D, fd, np.array(x0, dtype=float), int(k),
+                                           float(T), int(s["samples_per_period"]), stats,
+                                           bool(want_phi), *_limits(s), err)
+    if code != K.OK:
+        raise _kernel_error(err, s)
+    return ts, xs, codes, x, phi
 
 
-def _k_order(starts, kmax, scale):
-    n = len(starts) - 1
-    ks = list(range(1, min(kmax, n) + 1))
-    r = {k: float(np.max(np.abs(starts[n] - starts[n - k]) / scale)) for k in ks}
-    rmin = min(r.values())
-    near = [k for k in ks if r[k] <= max(10.0 * rmin, 1e-6)]
-    first = min(near)
-    rest = sorted((k for k in ks if k != first), key=lambda k: r[k])
-    return [first] + rest + list(range(min(kmax, n) + 1, kmax + 1)), r
+_POINT_ARGS: dict = {}
+
+
+def _point_args(settings, s):
+    """The typed settings arguments of :func:`_exact_kernels.steady_point` (cached for None)."""
+    if settings is None and "default" in _POINT_ARGS:
+        return _POINT_ARGS["default"]
+    a = (int(s["kmax"]), float(s["newton_tol"]), int(s["max_newton"]),
+         int(s["max_switches_per_period"]), int(s["samples_per_period"]),
+         int(s["settle_periods"]), float(s["detect_tol"]), int(s["retry_periods"]),
+         int(s["max_retries"]), float(s["t_tol"]), float(s["h_floor"]),
+         int(s["max_steps_per_period"]))
+    if settings is None:
+        _POINT_ARGS["default"] = a
+    return a
 
 
 @register("exact")
@@ -420,7 +433,8 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | No
     followed; shooting (Newton on the ``k T`` return map, ``k = 1..kmax``)
     starts from it, and only a stable orbit (all Floquet multipliers inside
     the unit circle) is accepted. See the module docstring for the contact
-    states, the switching rules and the ``settings`` keys.
+    states, the switching rules and the ``settings`` keys. The whole
+    pipeline runs compiled in one call (:func:`_exact_kernels.steady_point`).
 
     Parameters
     ----------
@@ -443,145 +457,65 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | No
         On failure ``status``/``message`` give the reason and ``t``/``x`` hold
         the last excitation period of the trajectory (flagged, never NaN).
     """
-    s = _settings(settings)
+    s = _SETTINGS_DEFAULT if settings is None else _settings(settings)
     f = float(frequency_hz)
     if not (f > 0.0 and math.isfinite(f)):
         raise ValueError(f"frequency_hz = {frequency_hz} must be positive and finite")
     model = ExactModel.of(system)
     T = 1.0 / f
-    fd = model.freq(f)
-    omega = fd[0]
-    kmax = int(s["kmax"])
+    omega = 2.0 * math.pi * f
     x = np.array(model.rest if x0 is None else x0, dtype=float)
     if x.shape != (4,) or not np.all(np.isfinite(x)):
         raise ValueError(f"x0 must be 4 finite numbers, got {x0!r}")
-    stats = _new_stats()
-    periods = 0
-    st = model.classify(x, 0.0, omega)
-    newton_its = 0
-    tried = []
-    status, message = Status.NO_CONVERGENCE, ""
-    try:
-        n_settle = int(s["settle_periods"])
-        for _attempt in range(int(s["max_retries"]) + 1):
-            st, starts = model.periods(st, x, n_settle, T, fd, stats, s)
-            periods += n_settle
-            x = starts[-1].copy()
-            scale = _scales(starts, model, omega)
-            order, kres = _k_order(starts, kmax, scale)
-            if min(kres.values()) > float(s["detect_tol"]) and n_settle < 2 * kmax:
-                # no period visible yet: follow the trajectory until k <= kmax can be seen
-                extra_n = 2 * kmax - n_settle
-                st, more = model.periods(st, x, extra_n, T, fd, stats, s)
-                periods += extra_n
-                starts = np.vstack([starts, more[1:]])
-                x = starts[-1].copy()
-                scale = _scales(starts, model, omega)
-                order, kres = _k_order(starts, kmax, scale)
-            for k in order:
-                xk = x.copy()
-                for _verify in range(3):
-                    xk, M, conv, its, res = _newton(model, xk, k, fd, T, s, scale, stats)
-                    newton_its += its
-                    periods += k * (its + 1)
-                    sample = None
-                    if conv is None:
-                        # verify the unevaluated last step on the sampling pass
-                        vstats = _new_stats()
-                        sample = _sample(model, xk, k, fd, T, s, vstats, True) + (vstats,)
-                        M = sample[4]
-                        res = float(np.max(np.abs(sample[3] - xk) / scale))
-                        conv = res < float(s["newton_tol"])
-                        if not conv:
-                            continue
-                    break
-                if not conv:
-                    tried.append(f"k={k}: Newton residual {res:.2g} after {its} iterations")
-                    continue
-                mult = np.linalg.eigvals(M)
-                mabs = float(np.max(np.abs(mult)))
-                if mabs >= 1.0:
-                    tried.append(f"k={k}: unstable orbit, max |multiplier| = {mabs:.4g}")
-                    continue
-                return _fill(model, system, f, xk, k, fd, T, s, scale, mult, stats,
-                             transient=periods * T, periods=periods, newton_its=newton_its,
-                             res=res, kres=kres, sample=sample)
-            n_settle = int(s["retry_periods"])
-        if any("unstable" in m for m in tried) and not any("Newton" in m for m in tried):
-            status = Status.NOT_PERIODIC
-        message = ("no stable periodic orbit with k <= "
-                   f"{kmax} after {periods} periods: " + "; ".join(tried[-kmax:]))
-    except KernelError as exc:
+    (outcome, k, xk, mult, kres, nk, tried, ntried, periods, newton_its, res, closure, _scale,
+     stats, st0, err, ts, xs, codes) = K.steady_point(model.D, omega, T, x,
+                                                      *_point_args(settings, s))
+    k = int(k)
+    periods = int(periods)
+    if outcome == K.PT_PERIODIC:
+        stick = codes == K.ST_S
+        zr_stick = float(xs[stick, 1].min()) if stick.any() else None
+        mabs = float(np.abs(mult).max())
+        mintrans = float(st0[K.S_MINTRANS])
+        extra = dict(
+            multipliers=mult.tolist(),
+            switches_per_period=float(st0[K.S_SWITCHES] / k),
+            stick_phases=int(st0[K.S_STICKS]),
+            grazing=bool(st0[K.S_GRAZE] > 0 or st0[K.S_NEARMISS] > 0),
+            grazing_events=int(st0[K.S_GRAZE]),
+            grazing_near_misses=int(st0[K.S_NEARMISS]),
+            min_transversality=mintrans if math.isfinite(mintrans) else None,
+            newton_iterations=int(newton_its),
+            newton_residual=float(res),
+            closure=float(closure),
+            stick_zr_min=zr_stick,
+            state_codes=codes,
+            k_residuals={i + 1: float(kres[i]) for i in range(nk)},
+            steps=int(stats[K.S_STEPS] + st0[K.S_STEPS]),
+        )
+        return SteadyState(frequency_hz=f, period_multiple=k, t=ts, x=xs, x0=xk,
+                           status=Status.PERIODIC, transient_time=periods * T,
+                           periods_used=periods + k, stable=True, floquet_max_abs=mabs,
+                           extra=extra)
+    if outcome == K.PT_KERNEL_ERROR:
+        exc = _kernel_error(err, s)
         status, message = exc.status, str(exc)
+    else:
+        status = Status.NOT_PERIODIC if outcome == K.PT_NOT_PERIODIC else Status.NO_CONVERGENCE
+        kmax = int(s["kmax"])
+        msgs = []
+        for kind, kk, val, its in tried[:ntried]:
+            if kind == K.TRY_NEWTON:
+                msgs.append(f"k={int(kk)}: Newton residual {val:.2g} after {int(its)} "
+                            "iterations")
+            else:
+                msgs.append(f"k={int(kk)}: unstable orbit, max |multiplier| = {val:.4g}")
+        message = ("no stable periodic orbit with k <= "
+                   f"{kmax} after {periods} periods: " + "; ".join(msgs[-kmax:]))
     # flagged failure: one period of the trajectory from the current state
-    return _failed(model, system, f, x, fd, T, s, status, message, periods, stats)
-
-
-def _sample(model, x0, k, fd, T, s, stats, want_phi=False):
-    """Uniform samples of ``k`` periods from phase 0: (t, x, codes, x_end, monodromy)."""
-    spp = int(s["samples_per_period"])
-    n = spp * k
-    ts = np.arange(n) * (T / spp)
-    xs = np.empty((n, 4))
-    codes = np.empty(n, np.int64)
-    x = np.array(x0, dtype=float)
-    st = model.classify(x, 0.0, fd[0])
-    phi = np.eye(4)
-    model.advance(st, x, 0.0, k * T, fd, want_phi, phi, ts, xs, codes, stats, s, k)
-    return ts, xs, codes, x, phi
-
-
-def _fill(model, system, f, x0, k, fd, T, s, scale, mult, stats, transient, periods,
-          newton_its, res, kres, sample=None):
-    spp = int(s["samples_per_period"])
-    st0 = _new_stats()
-    if sample is None:
-        sample = _sample(model, x0, k, fd, T, s, st0) + (st0,)
-    ts, xs, codes, xend, _M, st0 = sample
-    kmin = _minimal_period(xs, spp, k, scale, max(1e3 * float(s["newton_tol"]), 1e-6))
-    if kmin != k:
-        # a lower-period orbit found as a fixed point of P^k: report it at its own period
-        xe, M = _map(model, x0, kmin, fd, T, s)
-        mult = np.linalg.eigvals(M)
-        k = kmin
-        st0 = _new_stats()
-        ts, xs, codes, xend, _M = _sample(model, x0, k, fd, T, s, st0)
-    stick = codes == K.ST_S
-    zr_stick = float(xs[stick, 1].min()) if stick.any() else None
-    mabs = float(np.max(np.abs(mult)))
-    extra = dict(
-        multipliers=[complex(m) for m in mult],
-        switches_per_period=float(st0[K.S_SWITCHES] / k),
-        stick_phases=int(st0[K.S_STICKS]),
-        grazing=bool(st0[K.S_GRAZE] > 0 or st0[K.S_NEARMISS] > 0),
-        grazing_events=int(st0[K.S_GRAZE]),
-        grazing_near_misses=int(st0[K.S_NEARMISS]),
-        min_transversality=float(st0[K.S_MINTRANS]) if np.isfinite(st0[K.S_MINTRANS])
-        else None,
-        newton_iterations=int(newton_its),
-        newton_residual=float(res),
-        closure=float(np.max(np.abs(xend - x0) / scale)),
-        stick_zr_min=zr_stick,
-        state_codes=codes,
-        k_residuals=kres,
-        steps=int(stats[K.S_STEPS] + st0[K.S_STEPS]),
-    )
-    return SteadyState(frequency_hz=f, period_multiple=int(k), t=ts, x=xs, x0=np.array(x0),
-                       status=Status.PERIODIC, transient_time=float(transient),
-                       periods_used=int(periods + k), stable=True, floquet_max_abs=mabs,
-                       extra=extra)
-
-
-def _failed(model, system, f, x, fd, T, s, status, message, periods, stats):
-    spp = int(s["samples_per_period"])
-    try:
-        ts, xs, codes, _, _ = _sample(model, x, 1, fd, T, s, _new_stats())
-    except KernelError:
-        ts, xs, codes = np.arange(spp) * (T / spp), np.repeat(x[None, :], spp, 0), \
-            np.full(spp, -1)
-    return SteadyState(frequency_hz=f, period_multiple=1, t=ts, x=xs, x0=np.array(x),
+    return SteadyState(frequency_hz=f, period_multiple=1, t=ts, x=xs, x0=xk,
                        status=status, message=message, transient_time=periods * T,
-                       periods_used=int(periods), stable=None, floquet_max_abs=None,
+                       periods_used=periods, stable=None, floquet_max_abs=None,
                        extra=dict(state_codes=codes, steps=int(stats[K.S_STEPS])))
 
 
