@@ -1,0 +1,9 @@
+"""Parameter studies, calibration, uncertainty quantification and their execution.
+
+- :mod:`.features`: the analyses (``sweep``, ``static``, ``steady``) and their features
+- :mod:`.runner`: :class:`~.runner.Study`, :func:`~.runner.run_study` -> one Dataset
+- :mod:`.cache`: the per-case disk cache; :mod:`.backends`: serial / Dask execution
+- :mod:`.paper_studies`: Figs. 15 and 16; :mod:`.calibration`; :mod:`.uq`
+
+Dask and SALib are optional and imported only where used. See ``docs/studies.md``.
+"""

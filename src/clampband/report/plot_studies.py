@@ -1,0 +1,98 @@
+"""Figures of parameter studies: Fig. 15 (wedge), Fig. 16 (preload), UQ, generic grids.
+
+matplotlib is imported inside the functions only. Each returns a Figure.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _fig(nrows=1, ncols=1, figsize=(6.4, 4.4)):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, layout="constrained",
+                             squeeze=False)
+    return fig, axes
+
+
+def plot_wedge(ds):
+    """Fig. 15: (a) primary resonance frequency and (b) its amplitude against alpha."""
+    fig, ax = _fig(1, 2, (9.6, 3.8))
+    a = ds["alpha"].values
+    ax[0, 0].plot(a, ds["resonance_hz"].values, "o-", color="tab:blue")
+    ax[0, 0].set_ylabel("primary resonance frequency (Hz)")
+    ax[0, 1].plot(a, ds["resonance_amplitude_m"].values * 1e3, "s-", color="tab:red")
+    ax[0, 1].set_ylabel("resonance amplitude (mm)")
+    for i, lab in enumerate("ab"):
+        ax[0, i].set_xlabel("wedge angle alpha (deg)")
+        ax[0, i].grid(alpha=0.3)
+        ax[0, i].set_title(f"({lab})", loc="left", fontsize=9)
+    fig.suptitle(f"Fig. 15 analogue ({ds.attrs.get('method', '')} solver)", fontsize=10)
+    return fig
+
+
+def plot_preload(ds):
+    """Fig. 16: payload amplitude against the preload, one line per frequency."""
+    fig, ax = _fig()
+    S = ds["S"].values / 1e3
+    for f in ds["frequency"].values:
+        ax[0, 0].plot(S, ds["amplitude_m"].sel(frequency=f).values * 1e3, "o-",
+                      label=f"{f:g} Hz")
+    ax[0, 0].set_xlabel("preload S (kN)")
+    ax[0, 0].set_ylabel("payload amplitude (mm)")
+    ax[0, 0].set_yscale("log")
+    ax[0, 0].legend(fontsize=8)
+    ax[0, 0].grid(alpha=0.3, which="both")
+    ax[0, 0].set_title("Fig. 16 analogue", fontsize=10)
+    return fig
+
+
+def plot_uq(ds, summary):
+    """One row per feature: its histogram, and its Sobol indices (when computed)."""
+    feats = list(summary["features"])
+    sobol = summary.get("sobol")
+    fig, ax = _fig(len(feats), 2 if sobol else 1, (9.6 if sobol else 5.0, 2.4 * len(feats)))
+    inputs = [d["symbol"] for d in summary["inputs"]]
+    for i, name in enumerate(feats):
+        y = np.asarray(ds[name].values, float)
+        y = y[np.isfinite(y)]
+        unit = ds[name].attrs.get("units", "")
+        ax[i, 0].hist(y, bins=max(5, int(np.sqrt(max(y.size, 1)))), color="tab:blue",
+                      alpha=0.8)
+        ax[i, 0].set_xlabel(f"{name} ({unit})")
+        ax[i, 0].set_ylabel("samples")
+        if sobol:
+            idx = sobol.get(name, {})
+            if "ST" in idx:
+                x = np.arange(len(inputs))
+                ax[i, 1].bar(x - 0.2, idx["S1"], 0.4, yerr=idx["S1_conf"], label="S1")
+                ax[i, 1].bar(x + 0.2, idx["ST"], 0.4, yerr=idx["ST_conf"], label="ST")
+                ax[i, 1].set_xticks(x, inputs)
+                ax[i, 1].set_ylim(-0.1, 1.1)
+                ax[i, 1].legend(fontsize=7)
+            else:
+                ax[i, 1].text(0.5, 0.5, idx.get("skipped", "no indices"), ha="center",
+                              va="center", transform=ax[i, 1].transAxes, fontsize=8)
+            ax[i, 1].set_ylabel("Sobol index")
+    return fig
+
+
+def plot_grid(ds):
+    """The main feature of a generic grid study against its first parameter."""
+    analysis = ds.attrs.get("analysis", "sweep")
+    main = {"sweep": "resonance_hz", "static": "gap_max_m", "steady": "amplitude_m",
+            "branch": "resonance_hz"}[analysis]
+    da = ds[main]
+    x = da.dims[0]
+    fig, ax = _fig()
+    flat = da.stack(_line=[d for d in da.dims if d != x]) if da.ndim > 1 else da
+    if da.ndim > 1:
+        for j in range(flat.sizes["_line"]):
+            ax[0, 0].plot(ds[x].values, flat.isel(_line=j).values, "o-", lw=1)
+    else:
+        ax[0, 0].plot(ds[x].values, da.values, "o-")
+    ax[0, 0].set_xlabel(f"{x} ({ds[x].attrs.get('units', '')})")
+    ax[0, 0].set_ylabel(f"{main} ({da.attrs.get('units', '')})")
+    ax[0, 0].grid(alpha=0.3)
+    return fig

@@ -1,0 +1,516 @@
+"""Features of one parameter set: what a study extracts from each analysis.
+
+Three analyses, each a pure function ``(params, method, settings) -> {feature: value}``:
+
+``sweep``
+    A coarse stepped-sine sweep (default 20-600 Hz every 5 Hz, up, or up and
+    down) with **local refinement**: around each peak the sweep is re-stepped
+    every ``refine_step`` Hz (default 0.5 Hz) from the coarse steady state
+    just before it, and the peak is placed at the vertex of the parabola
+    through the three highest refined points; jumps and the edges of the 1/2
+    subharmonic range are re-stepped the same way and located to
+    ``refine_step``. Features: primary resonance (frequency, amplitude), the
+    superharmonic bump below it, the widest period-2 (1/2 subharmonic)
+    range and its peak, the jumps of each sweep direction, the maximum gap
+    opening ``Z_R = 2 z_r`` and the slip margin ``T_max - max T(t)``, plus the
+    linear resonance of Eq. (24) in both conventions (ERRATA).
+``static``
+    The Eq. (23) load cycle to ``load_max``: maximum gap, gap at zero load,
+    branch compliances and the slip margin ``T_max - load_max``.
+``steady``
+    Steady states from rest at a list of frequencies (Fig. 16): amplitude,
+    mean, period, gap and slip margin per frequency.
+``branch``
+    Continuation of the period-1 branch over a frequency range
+    (:func:`clampband.analysis.branches.frequency_response_branches`, harmonic
+    balance by default): primary resonance, folds, period doublings.
+
+The axial joint load of a steady state is ``T(t) = 2 pi R0 p_t(t)`` with
+``p_t = (k_s/2)(z - z_H) - k_s z_r`` (Eq. 12 with the symmetric flanges of
+Eq. 13), the elastic force the shells carry; positive is tension.
+Every feature has its unit and meaning in :func:`feature_schema`.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+from ..analysis.frf import SweepResult, detect_jumps
+from ..analysis.harmonics import summarise
+from ..coefficients import derive, linear_resonance_hz
+from ..dynamics import DynamicSystem
+from ..parameters import JointParameters
+from ..solvers.base import get_solver
+
+#: Bump when a feature's definition changes: it is part of every cache key.
+FEATURES_VERSION = 1
+
+ANALYSES = ("sweep", "static", "steady", "branch")
+
+SWEEP_DEFAULTS = {
+    "f_min": 20.0,  # Hz
+    "f_max": 600.0,  # Hz
+    "step": 5.0,  # Hz, coarse grid
+    "refine_step": 0.5,  # Hz, local refinement
+    "direction": "up",  # "up" or "both" (jumps of the down sweep, hysteresis)
+    "max_jumps": 6,
+    "superharmonic_ratio": 0.75,  # search the bump below this fraction of the resonance
+    "solver": {},
+}
+STATIC_DEFAULTS = {"load_max": 100e3, "points_per_phase": 200}  # N
+STEADY_DEFAULTS = {"freqs": [60.0, 120.0, 300.0, 500.0], "solver": {}}  # Hz
+BRANCH_DEFAULTS = {"f_min": 60.0, "f_max": 200.0, "continuation": "hbm", "harmonics": 0,
+                   "follow_subharmonics": False, "max_points": 6}
+
+
+class StudyError(ValueError):
+    """Bad study input (one-line message)."""
+
+
+# --- settings ----------------------------------------------------------------------
+def normalise_settings(analysis: str, settings: dict | None) -> dict:
+    """Defaults merged with ``settings``, checked; the canonical form that is hashed."""
+    if analysis not in ANALYSES:
+        raise StudyError(f"analysis '{analysis}' is not known; allowed: {', '.join(ANALYSES)}")
+    defaults = {"sweep": SWEEP_DEFAULTS, "static": STATIC_DEFAULTS,
+                "steady": STEADY_DEFAULTS, "branch": BRANCH_DEFAULTS}[analysis]
+    settings = dict(settings or {})
+    unknown = sorted(set(settings) - set(defaults))
+    if unknown:
+        raise StudyError(f"{analysis} setting '{unknown[0]}' is not known; allowed: "
+                         f"{', '.join(defaults)}")
+    s = {**defaults, **settings}
+    s["solver"] = dict(s.get("solver") or {}) if "solver" in defaults else None
+    if s["solver"] is None:
+        del s["solver"]
+    if analysis == "sweep":
+        for k in ("f_min", "f_max", "step", "refine_step", "superharmonic_ratio"):
+            s[k] = float(s[k])
+            if not (s[k] > 0 and math.isfinite(s[k])):
+                raise StudyError(f"sweep setting {k} = {s[k]} must be > 0 and finite")
+        if s["f_max"] <= s["f_min"]:
+            raise StudyError(f"sweep band {s['f_min']:g}-{s['f_max']:g} Hz is empty")
+        if s["refine_step"] > s["step"]:
+            raise StudyError(f"refine_step {s['refine_step']:g} Hz must be <= step "
+                             f"{s['step']:g} Hz")
+        if (s["f_max"] - s["f_min"]) / s["step"] > 20_000:
+            raise StudyError("sweep grid has more than 20000 points; use a coarser step")
+        if s["direction"] not in ("up", "both"):
+            raise StudyError(f"sweep direction '{s['direction']}': allowed up, both")
+        s["max_jumps"] = int(s["max_jumps"])
+        if s["max_jumps"] < 1:
+            raise StudyError("max_jumps must be >= 1")
+    elif analysis == "branch":
+        s["f_min"], s["f_max"] = float(s["f_min"]), float(s["f_max"])
+        if not (0 < s["f_min"] < s["f_max"] and math.isfinite(s["f_max"])):
+            raise StudyError(f"branch range {s['f_min']:g}-{s['f_max']:g} Hz is empty")
+        if s["continuation"] not in ("hbm", "shooting"):
+            raise StudyError(f"branch continuation '{s['continuation']}': allowed hbm, "
+                             f"shooting")
+        s["harmonics"] = int(s["harmonics"])
+        s["follow_subharmonics"] = bool(s["follow_subharmonics"])
+        s["max_points"] = int(s["max_points"])
+    elif analysis == "static":
+        s["load_max"] = float(s["load_max"])
+        if not (s["load_max"] > 0 and math.isfinite(s["load_max"])):
+            raise StudyError(f"load_max = {s['load_max']} N must be > 0 and finite")
+        s["points_per_phase"] = int(s["points_per_phase"])
+    else:
+        freqs = [float(f) for f in np.atleast_1d(s["freqs"])]
+        if not freqs:
+            raise StudyError("steady analysis: the frequency list is empty")
+        if any(not (f > 0 and math.isfinite(f)) for f in freqs):
+            raise StudyError(f"steady analysis: frequencies must be > 0 and finite, got "
+                             f"{freqs}")
+        s["freqs"] = freqs
+    return s
+
+
+def sweep_grid(s: dict) -> np.ndarray:
+    """The coarse frequency grid of a sweep analysis (Hz)."""
+    n = int(math.floor((s["f_max"] - s["f_min"]) / s["step"] + 1e-9)) + 1
+    return s["f_min"] + s["step"] * np.arange(n)
+
+
+# --- schema ------------------------------------------------------------------------
+def feature_schema(analysis: str, s: dict) -> dict[str, dict]:
+    """``{feature: {"units", "long_name", "dims": ((dim, coords, attrs), ...)}}``.
+
+    ``dims`` are the feature's own dimensions beyond the study's (jumps,
+    frequencies); the study adds its parameter dimensions in front.
+    """
+    def f(units, long_name, dims=()):
+        return {"units": units, "long_name": long_name, "dims": dims}
+
+    res = f"{s.get('refine_step', 0):g} Hz re-stepping + parabolic vertex"
+    if analysis == "sweep":
+        jdim = (("jump", np.arange(s["max_jumps"]), {"long_name": "jump index (NaN: none)"}),)
+        out = {
+            "resonance_hz": f("Hz", f"primary resonance frequency (largest period-1 response, "
+                                    f"up sweep; {res})"),
+            "resonance_amplitude_m": f("m", "payload amplitude at the primary resonance"),
+            "superharmonic_hz": f("Hz", "frequency of the largest period-1 local maximum "
+                                        f"below {s['superharmonic_ratio']:g} x resonance "
+                                        f"(NaN: none; {res})"),
+            "superharmonic_amplitude_m": f("m", "payload amplitude at the superharmonic peak"),
+            "subharmonic_start_hz": f("Hz", "lower edge of the widest period-2 (1/2 "
+                                            "subharmonic) range, up sweep (NaN: none)"),
+            "subharmonic_end_hz": f("Hz", "upper edge of the widest period-2 range"),
+            "subharmonic_peak_hz": f("Hz", f"largest response in that range ({res})"),
+            "subharmonic_amplitude_m": f("m", "payload amplitude at the subharmonic peak"),
+            "n_subharmonic_ranges": f("1", "number of separate period-2 ranges (up sweep)"),
+            "jumps_up_hz": f("Hz", "jump frequencies of the up sweep, ascending "
+                                   f"(located to {s['refine_step']:g} Hz)", jdim),
+            "jumps_down_hz": f("Hz", "jump frequencies of the down sweep (NaN if not swept)",
+                               jdim),
+            "gap_max_m": f("m", "maximum joint gap Z_R = 2 z_r over the coarse sweep points"),
+            "tension_max_N": f("N", "maximum axial joint load T(t) over the coarse sweep"),
+            "slip_capacity_N": f("N", "slip capacity T_max (ERRATA closed form of Eq. 18)"),
+            "slip_margin_N": f("N", "slip margin T_max - max T(t) (negative: the wedge would "
+                                    "slip out)"),
+            "linear_resonance_hz": f("Hz", "Eq. (24) as printed, sqrt(k_s/(2m))/(2 pi)"),
+            "linear_resonance_paper_hz": f("Hz", "Eq. (24) with k_s, sqrt(k_s/m)/(2 pi): the "
+                                                 "paper's 242 Hz convention"),
+            "n_not_periodic": f("1", "coarse sweep points not periodic within the bound"),
+        }
+        return out
+    if analysis == "branch":
+        def pdim(name):
+            return ((name, np.arange(s["max_points"]), {"long_name": f"{name} index"}),)
+
+        return {
+            "resonance_hz": f("Hz", "primary resonance: largest amplitude on the period-1 "
+                                    "branch (continuation, parabolic vertex of the points)"),
+            "resonance_amplitude_m": f("m", "payload amplitude at that point"),
+            "resonance_stable": f("1", "stability of the branch point nearest the resonance"),
+            "folds_hz": f("Hz", "fold (saddle-node) frequencies, NaN padded", pdim("fold")),
+            "period_doublings_hz": f("Hz", "period-doubling frequencies, NaN padded",
+                                     pdim("doubling")),
+            "n_branches": f("1", "branches computed"),
+        }
+    if analysis == "static":
+        return {
+            "gap_max_m": f("m", "maximum relative displacement Z_R over the load cycle"),
+            "gap_zero_load_m": f("m", "Z_R at zero axial load (> 0: initial gap, < 0: the "
+                                      "preload closes the joint)"),
+            "compliance_open_m_per_N": f("m/N", "dZ_R/dT of the open branch"),
+            "compliance_closed_m_per_N": f("m/N", "dZ_R/dT of the closed branch"),
+            "slip_capacity_N": f("N", "slip capacity T_max"),
+            "slip_margin_N": f("N", "T_max - load_max"),
+        }
+    fdim = (("frequency", np.asarray(s["freqs"]), {"units": "Hz",
+                                                   "long_name": "excitation frequency"}),)
+    return {
+        "amplitude_m": f("m", "payload amplitude (half peak-to-peak of z), steady state "
+                              "from rest", fdim),
+        "mean_m": f("m", "payload balance position (mean of z)", fdim),
+        "period_multiple": f("1", "response period in excitation periods (0: not "
+                                  "periodic)", fdim),
+        "gap_max_m": f("m", "maximum joint gap Z_R = 2 z_r", fdim),
+        "tension_max_N": f("N", "maximum axial joint load T(t)", fdim),
+        "slip_capacity_N": f("N", "slip capacity T_max"),
+        "slip_margin_N": f("N", "T_max - max T(t)", fdim),
+    }
+
+
+def nan_features(analysis: str, s: dict) -> dict:
+    """All features NaN (a case whose analysis failed), shaped as the schema says."""
+    out = {}
+    for name, meta in feature_schema(analysis, s).items():
+        shape = tuple(len(d[1]) for d in meta["dims"])
+        out[name] = np.full(shape, np.nan).tolist() if shape else float("nan")
+    return out
+
+
+# --- helpers -----------------------------------------------------------------------
+def _tension_max(ss, p: JointParameters, k_s: float) -> float:
+    """Largest ``T(t) = 2 pi R0 ((k_s/2)(z - z_H) - k_s z_r)`` of a steady state (N)."""
+    if len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
+        return float("nan")
+    zh = p.Z_H * np.sin(2.0 * math.pi * ss.frequency_hz * np.asarray(ss.t))
+    pt = 0.5 * k_s * (ss.x[:, 0] - zh) - k_s * ss.x[:, 1]
+    return float(2.0 * math.pi * p.R0 * pt.max())
+
+
+def _good(x0) -> bool:
+    return x0 is not None and len(x0) > 0 and bool(np.all(np.isfinite(x0)))
+
+
+def _step(system, solver, solver_settings, freqs, x0):
+    """Stepped sine over ``freqs`` from state ``x0``: summaries (and states)."""
+    pts = []
+    for f in freqs:
+        ss = solver(system, float(f), x0 if _good(x0) else None, solver_settings)
+        pts.append(summarise(ss))
+        x0 = ss.x0 if _good(ss.x0) else None
+    return pts
+
+
+def _coarse_sweep(system, solver, sset, direction, freqs) -> SweepResult:
+    """A stepped-sine sweep as :func:`~clampband.analysis.frf.frequency_sweep` does it
+    (each steady state starts from the previous one), keeping every state."""
+    x0 = None
+    pts, states = [], []
+    for f in freqs:
+        ss = solver(system, float(f), x0, sset)
+        pts.append(summarise(ss))
+        states.append(ss)
+        x0 = ss.x0 if _good(ss.x0) else None
+    return SweepResult(direction, np.asarray(freqs, float), pts, 0.0, states)
+
+
+def _fine(fa: float, fb: float, h: float) -> np.ndarray:
+    """Points from ``fa`` (excluded) to ``fb`` (included) every about ``h`` (either order)."""
+    n = max(1, int(round(abs(fb - fa) / h)))
+    return fa + (fb - fa) * np.arange(1, n + 1) / n
+
+
+def _vertex(f, a, i):
+    """Vertex of the parabola through points i-1, i, i+1 (or the point itself at an end)."""
+    if i <= 0 or i >= len(a) - 1 or not np.all(np.isfinite(a[i - 1:i + 2])):
+        return float(f[i]), float(a[i])
+    x1, x2, x3 = f[i - 1], f[i], f[i + 1]
+    y1, y2, y3 = a[i - 1], a[i], a[i + 1]
+    den = (x1 - x2) * (x1 - x3) * (x2 - x3)
+    A = (x3 * (y2 - y1) + x2 * (y1 - y3) + x1 * (y3 - y2)) / den
+    B = (x3**2 * (y1 - y2) + x2**2 * (y3 - y1) + x1**2 * (y2 - y3)) / den
+    C = (x2 * x3 * (x2 - x3) * y1 + x3 * x1 * (x3 - x1) * y2 + x1 * x2 * (x1 - x2) * y3) / den
+    if A >= 0:
+        return float(x2), float(y2)
+    xv = -B / (2 * A)
+    xv = min(max(xv, x1), x3)
+    return float(xv), float(A * xv**2 + B * xv + C)
+
+
+def _refine_peak(ctx, f, states, i, k_required):
+    """Re-step from the coarse point before ``i`` to the one after; parabolic vertex."""
+    system, solver, sset, h = ctx
+    lo = max(i - 1, 0)
+    hi = min(i + 1, len(f) - 1)
+    x0 = states[lo - 1].x0 if lo > 0 else None
+    fine_f = np.concatenate([[f[lo]], _fine(f[lo], f[hi], h)])
+    pts = _step(system, solver, sset, fine_f, x0)
+    a = np.array([p.amplitude if p.period_multiple == k_required else np.nan for p in pts])
+    if not np.any(np.isfinite(a)):  # the refined points lost the period: keep the coarse one
+        return float(f[i]), float(summarise(states[i]).amplitude)
+    j = int(np.nanargmax(a))
+    return _vertex(fine_f, a, j)
+
+
+def _runs(mask):
+    """Index runs ``(i0, i1)`` (inclusive) where ``mask`` is true."""
+    runs, start = [], None
+    for i, m in enumerate(mask):
+        if m and start is None:
+            start = i
+        if start is not None and (not m or i == len(mask) - 1):
+            runs.append((start, i if m else i - 1))
+            start = None
+    return runs
+
+
+def _refine_edge(ctx, f_from, f_to, x_from, from_inside, k_inside):
+    """Where the period stops (or starts) being ``k_inside`` between two coarse points.
+
+    ``from_inside`` says whether the coarse point ``f_from`` (whose state is
+    ``x_from``) has period ``k_inside``; the edge is the midpoint of the first
+    refined step across which that changes.
+    """
+    system, solver, sset, h = ctx
+    fine_f = _fine(f_from, f_to, h)
+    pts = _step(system, solver, sset, fine_f, x_from)
+    prev_f = f_from
+    for ff, pt in zip(fine_f, pts):
+        if (pt.period_multiple == k_inside) != from_inside:
+            return float(0.5 * (prev_f + ff))
+        prev_f = ff
+    return float(0.5 * (f_from + f_to))
+
+
+def _refine_jumps(ctx, sweep, max_jumps):
+    """Jumps of one sweep direction, each re-stepped at ``refine_step`` across its interval."""
+    system, solver, sset, h = ctx
+    f = np.asarray(sweep.frequency_hz)  # as swept
+    a = sweep.array("amplitude")
+    k = sweep.array("period_multiple")
+    order = np.argsort(f)
+    coarse = detect_jumps(f[order], a[order], k[order])
+    out = []
+    for fj in coarse:
+        # the swept interval that contains fj: consecutive sweep points around it
+        idx = [i for i in range(len(f) - 1)
+               if min(f[i], f[i + 1]) < fj < max(f[i], f[i + 1])]
+        if not idx:
+            continue
+        i = idx[0]
+        x_from = sweep.steady_states[i].x0 if sweep.steady_states else None
+        fine_f = np.concatenate([[f[i]], _fine(f[i], f[i + 1], h)])
+        pts = [summarise(sweep.steady_states[i])] + _step(system, solver, sset, fine_f[1:],
+                                                         x_from)
+        fa = np.array([p.amplitude for p in pts])
+        ka = np.array([p.period_multiple for p in pts])
+        o = np.argsort(fine_f)
+        found = detect_jumps(fine_f[o], fa[o], ka[o])
+        out.extend(found)
+    out = sorted(out)[:max_jumps]
+    return out + [float("nan")] * (max_jumps - len(out))
+
+
+# --- analyses ----------------------------------------------------------------------
+def sweep_features(p: JointParameters, method: str, s: dict) -> dict:
+    """Features of a coarse sweep with local refinement (see the module docstring)."""
+    s = normalise_settings("sweep", s)
+    c = derive(p)
+    freqs = sweep_grid(s)
+    sset = dict(s["solver"])
+    system = DynamicSystem.from_params(p)
+    solver = get_solver(method)
+    ctx = (system, solver, sset, s["refine_step"])
+    up = _coarse_sweep(system, solver, sset, "up", freqs)
+    down = _coarse_sweep(system, solver, sset, "down", freqs[::-1]) \
+        if s["direction"] == "both" else None
+    f = np.asarray(up.frequency_hz)
+    a = up.array("amplitude")
+    k = up.array("period_multiple")
+    st = up.steady_states
+    nan = float("nan")
+    out = dict.fromkeys(feature_schema("sweep", s), nan)
+
+    ok1 = (k == 1) & np.isfinite(a)
+    if np.any(ok1):
+        i = int(np.argmax(np.where(ok1, a, -np.inf)))
+        out["resonance_hz"], out["resonance_amplitude_m"] = _refine_peak(ctx, f, st, i, 1)
+        limit = s["superharmonic_ratio"] * out["resonance_hz"]
+        cands = [j for j in range(1, len(f) - 1)
+                 if f[j] < limit and ok1[j] and ok1[j - 1] and ok1[j + 1]
+                 and a[j] >= a[j - 1] and a[j] > a[j + 1]]
+        if cands:
+            j = max(cands, key=lambda j: a[j])
+            out["superharmonic_hz"], out["superharmonic_amplitude_m"] = _refine_peak(
+                ctx, f, st, j, 1)
+
+    runs = _runs(k == 2)
+    out["n_subharmonic_ranges"] = float(len(runs))
+    if runs:
+        i0, i1 = max(runs, key=lambda r: (f[r[1]] - f[r[0]], -r[0]))
+        out["subharmonic_start_hz"] = (
+            _refine_edge(ctx, f[i0 - 1], f[i0], st[i0 - 1].x0, False, 2) if i0 > 0
+            else float(f[i0]))
+        out["subharmonic_end_hz"] = (
+            _refine_edge(ctx, f[i1], f[i1 + 1], st[i1].x0, True, 2) if i1 < len(f) - 1
+            else float(f[i1]))
+        j = i0 + int(np.nanargmax(a[i0:i1 + 1]))
+        out["subharmonic_peak_hz"], out["subharmonic_amplitude_m"] = _refine_peak(
+            ctx, f, st, j, 2)
+
+    out["jumps_up_hz"] = _refine_jumps(ctx, up, s["max_jumps"])
+    out["jumps_down_hz"] = (_refine_jumps(ctx, down, s["max_jumps"]) if down is not None
+                            else [nan] * s["max_jumps"])
+    sweeps = [sw for sw in (up, down) if sw is not None]
+    zr = np.concatenate([sw.array("zr_max") for sw in sweeps])
+    out["gap_max_m"] = float(2.0 * np.nanmax(zr)) if np.any(np.isfinite(zr)) else nan
+    tens = [_tension_max(ss, p, c.k_s) for sw in sweeps for ss in sw.steady_states]
+    tmax = float(np.nanmax(tens)) if np.any(np.isfinite(tens)) else nan
+    out["tension_max_N"] = tmax
+    out["slip_capacity_N"] = c.slip_capacity_N
+    out["slip_margin_N"] = c.slip_capacity_N - tmax
+    out["linear_resonance_hz"] = linear_resonance_hz(p, 0.5)
+    out["linear_resonance_paper_hz"] = linear_resonance_hz(p, 1.0)
+    out["n_not_periodic"] = float(sum(int(np.sum(sw.array("status") != "periodic"))
+                                      for sw in sweeps))
+    return {k: (float(v) if not isinstance(v, list) else [float(x) for x in v])
+            for k, v in out.items()}
+
+
+def static_features(p: JointParameters, method: str, s: dict) -> dict:
+    """Features of the Eq. (23) load cycle to ``load_max`` (``method`` is not used)."""
+    from ..static import load_cycle
+
+    s = normalise_settings("static", s)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = load_cycle(p, s["load_max"], points_per_phase=s["points_per_phase"])
+    sl = r.slopes()
+    return {
+        "gap_max_m": float(np.max(r.Z_R)),
+        "gap_zero_load_m": float(r.Z_R_at_zero_load),
+        "compliance_open_m_per_N": float(sl["open"]),
+        "compliance_closed_m_per_N": float(sl["closed"]),
+        "slip_capacity_N": float(r.slip_capacity_N),
+        "slip_margin_N": float(r.slip_capacity_N - s["load_max"]),
+    }
+
+
+def steady_features(p: JointParameters, method: str, s: dict) -> dict:
+    """Steady states from rest at each frequency of ``s["freqs"]`` (Fig. 16)."""
+    s = normalise_settings("steady", s)
+    c = derive(p)
+    system = DynamicSystem.from_params(p)
+    solver = get_solver(method)
+    cols = {k: [] for k in ("amplitude_m", "mean_m", "period_multiple", "gap_max_m",
+                            "tension_max_N", "slip_margin_N")}
+    for f in s["freqs"]:
+        ss = solver(system, float(f), None, dict(s["solver"]))
+        sm = summarise(ss)
+        ok = ss.status.name not in ("DIVERGED", "NO_CONVERGENCE", "TOO_MANY_SWITCHES")
+        t = _tension_max(ss, p, c.k_s) if ok else float("nan")
+        cols["amplitude_m"].append(sm.amplitude if ok else float("nan"))
+        cols["mean_m"].append(sm.mean if ok else float("nan"))
+        cols["period_multiple"].append(float(sm.period_multiple) if ok else float("nan"))
+        cols["gap_max_m"].append(2.0 * sm.zr_max if ok else float("nan"))
+        cols["tension_max_N"].append(t)
+        cols["slip_margin_N"].append(c.slip_capacity_N - t)
+    out = {k: [float(x) for x in v] for k, v in cols.items()}
+    out["slip_capacity_N"] = float(c.slip_capacity_N)
+    return out
+
+
+def branch_features(p: JointParameters, method: str, s: dict) -> dict:
+    """Primary resonance and bifurcations from continuation (``analysis.branches``).
+
+    ``method`` (the steady-state solver) is not used: the branch is continued by
+    ``s["continuation"]`` (``hbm`` or ``shooting`` on the exact return map).
+    """
+    try:
+        from ..analysis.branches import frequency_response_branches
+    except ImportError as exc:
+        raise StudyError(f"the branch analysis is not available: {exc}") from None
+    s = normalise_settings("branch", s)
+    bs = frequency_response_branches(p, s["f_min"], s["f_max"], method=s["continuation"],
+                                     harmonics=s["harmonics"] or None,
+                                     follow_subharmonics=s["follow_subharmonics"])
+    nan = float("nan")
+    out = {"resonance_hz": nan, "resonance_amplitude_m": nan, "resonance_stable": nan}
+    best = None
+    for b in bs.branches:
+        if b.period_multiple != 1 or len(b.amplitude) == 0:
+            continue
+        i = int(np.nanargmax(b.amplitude))
+        if best is None or b.amplitude[i] > best[0].amplitude[best[1]]:
+            best = (b, i)
+    if best is not None:
+        b, i = best
+        out["resonance_hz"], out["resonance_amplitude_m"] = _vertex(
+            np.asarray(b.value, float), np.asarray(b.amplitude, float), i)
+        out["resonance_stable"] = float(bool(b.stable[i]))
+
+    def pad(v):
+        v = sorted(float(x) for x in v)[:s["max_points"]]
+        return v + [nan] * (s["max_points"] - len(v))
+
+    out["folds_hz"] = pad(bs.folds_hz)
+    out["period_doublings_hz"] = pad(bs.period_doublings_hz)
+    out["n_branches"] = float(len(bs.branches))
+    return {k: (float(v) if not isinstance(v, list) else v) for k, v in out.items()}
+
+
+ANALYSIS_FUNCTIONS = {"sweep": sweep_features, "static": static_features,
+                      "steady": steady_features, "branch": branch_features}
+
+
+def evaluate(p: JointParameters, analysis: str, method: str, settings: dict) -> dict:
+    """Run ``analysis`` on ``p`` and return its features (see :func:`feature_schema`)."""
+    return ANALYSIS_FUNCTIONS[analysis](p, method, settings)

@@ -1,0 +1,95 @@
+"""The paper's parameter studies: wedge angle (Fig. 15) and preload (Fig. 16).
+
+- :func:`wedge_study`: primary resonance frequency and amplitude against the
+  wedge angle ``alpha`` (Sec. 5.2), from up sweeps with local refinement
+  (``sweep`` analysis: 20-600 Hz every 5 Hz, peaks re-stepped every 0.5 Hz and
+  placed at the parabola vertex).
+  With ``analysis="branch"`` the resonance comes from continuation of the
+  period-1 branch instead (harmonic balance, 60-200 Hz by default).
+- :func:`preload_study`: payload amplitude against the belt preload ``S`` at
+  several excitation frequencies (Sec. 5.3), each a steady state from rest.
+
+:func:`wedge_trends` and :func:`preload_trends` state, as numbers, how the
+results compare with the trends the paper describes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..parameters import JointParameters
+from .runner import Study
+
+WEDGE_SETTINGS = {"f_min": 20.0, "f_max": 600.0, "step": 5.0, "refine_step": 0.5,
+                  "direction": "up"}
+PRELOAD_FREQS = (60.0, 120.0, 300.0, 500.0)
+
+
+def wedge_study(alphas, base: JointParameters | None = None, settings: dict | None = None,
+                method: str = "auto", analysis: str = "sweep") -> Study:
+    """Fig. 15: a ``sweep`` (or ``branch``: continuation) study over ``alpha`` (degrees)."""
+    if analysis == "branch":
+        s = {k: v for k, v in (settings or {}).items() if k in ("f_min", "f_max")}
+        s = {"f_min": 60.0, "f_max": 200.0, **s}
+    else:
+        s = {**WEDGE_SETTINGS, **(settings or {})}
+    return Study.grid_study({"alpha": alphas}, analysis, s, base=base, method=method,
+                            name="wedge")
+
+
+def preload_study(S_values, freqs=PRELOAD_FREQS, base: JointParameters | None = None,
+                  method: str = "auto") -> Study:
+    """Fig. 16: a ``steady`` study over ``S`` (N) at the excitation frequencies ``freqs``."""
+    return Study.grid_study({"S": S_values}, "steady", {"freqs": list(freqs)}, base=base,
+                            method=method, name="preload")
+
+
+def wedge_json(ds) -> dict:
+    """``{"alpha_deg", "resonance_hz", "resonance_amplitude_m"}`` of a wedge study."""
+    return {"alpha_deg": ds["alpha"].values.tolist(),
+            "resonance_hz": ds["resonance_hz"].values.tolist(),
+            "resonance_amplitude_m": ds["resonance_amplitude_m"].values.tolist()}
+
+
+def preload_json(ds) -> dict:
+    """``{"S_N", "frequency_hz", "amplitude_m": rows per frequency}`` of a preload study."""
+    return {"S_N": ds["S"].values.tolist(),
+            "frequency_hz": ds["frequency"].values.tolist(),
+            "amplitude_m": ds["amplitude_m"].transpose("frequency", "S").values.tolist()}
+
+
+def _rate_decreasing(x, y) -> bool | None:
+    """Does |dy/dx| fall along x (first half steeper than second half)?"""
+    if len(x) < 3:
+        return None
+    d = np.abs(np.diff(y) / np.diff(x))
+    h = len(d) // 2
+    return bool(np.mean(d[:h]) > np.mean(d[-h:]))
+
+
+def wedge_trends(ds) -> dict:
+    """The Fig. 15 trends, checked: frequency falls, amplitude rises, rates decrease."""
+    a = ds["alpha"].values
+    f = ds["resonance_hz"].values
+    A = ds["resonance_amplitude_m"].values
+    df, dA = np.diff(f), np.diff(A)
+    return {
+        "frequency_change_hz": float(f[-1] - f[0]),
+        "frequency_change_rel": float((f[-1] - f[0]) / f[0]),
+        "amplitude_change_rel": float((A[-1] - A[0]) / A[0]),
+        "frequency_falls": bool(np.all(df <= 0)),
+        "frequency_falls_overall": bool(f[-1] < f[0]),
+        "amplitude_rises": bool(np.all(dA >= 0)),
+        "amplitude_rises_overall": bool(A[-1] > A[0]),
+        "frequency_rate_decreasing": _rate_decreasing(a, f),
+        "amplitude_rate_decreasing": _rate_decreasing(a, A),
+    }
+
+
+def preload_trends(ds) -> dict:
+    """The Fig. 16 trend, checked: relative spread of the amplitude over S per frequency."""
+    amp = ds["amplitude_m"].transpose("frequency", "S").values
+    spread = (np.nanmax(amp, axis=1) - np.nanmin(amp, axis=1)) / np.nanmean(amp, axis=1)
+    return {"frequency_hz": ds["frequency"].values.tolist(),
+            "relative_spread": spread.tolist(),
+            "max_relative_spread": float(np.nanmax(spread))}

@@ -1,0 +1,421 @@
+"""The study runner: many parameter sets, one analysis each, one Dataset of features.
+
+A :class:`Study` is a base parameter set, either a **grid** (the outer
+product of values of any symbols of :data:`~clampband.parameters.FIELDS`) or
+a **sample** (N parameter sets, as UQ draws them), an analysis (``sweep``,
+``static``, ``steady``; see :mod:`clampband.studies.features`) with its
+settings, and a solver method. :func:`run_study` evaluates every case on a
+backend (:mod:`clampband.studies.backends`), caches each result on disk
+(:mod:`clampband.studies.cache`) and returns one ``xarray.Dataset`` indexed by
+the study's parameters, with units of every feature in its attributes.
+
+Examples
+--------
+>>> from clampband.studies.runner import Study, run_study
+>>> st = Study.grid_study({"S": [20e3, 30e3]}, analysis="static")
+>>> ds = run_study(st, backend="serial", cache=False).dataset
+>>> ds["slip_capacity_N"].dims
+('S',)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..parameters import FIELDS, JointParameters, ParameterError, unknown_symbol_message
+from .cache import CaseCache, case_key, default_dir
+from .features import (
+    FEATURES_VERSION,
+    StudyError,
+    evaluate,
+    feature_schema,
+    nan_features,
+    normalise_settings,
+)
+
+MAX_CASES = 200_000
+
+
+# --- parsing -----------------------------------------------------------------------
+def parse_values(symbol: str, text: str) -> np.ndarray:
+    """``START:STOP:STEP`` (STOP included when on the grid), ``V1,V2,...`` or ``V``."""
+    check_symbol(symbol)
+    text = str(text).strip()
+    where = f"{symbol} = '{text}'"
+    if ":" in text:
+        parts = text.split(":")
+        try:
+            start, stop, step = (float(v) for v in parts)
+        except ValueError:
+            raise StudyError(f"{where} is not START:STOP:STEP") from None
+        if not all(map(math.isfinite, (start, stop, step))):
+            raise StudyError(f"{where}: values must be finite")
+        if step <= 0 or stop < start:
+            raise StudyError(f"{where}: empty range (need START <= STOP and STEP > 0)")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if n > MAX_CASES:
+            raise StudyError(f"{where} gives {n} values; at most {MAX_CASES}")
+        return start + step * np.arange(n)
+    try:
+        vals = np.array([float(v) for v in text.split(",") if v.strip()])
+    except ValueError:
+        raise StudyError(f"{where} is not START:STOP:STEP, V1,V2,... or a number") from None
+    if vals.size == 0:
+        raise StudyError(f"{where}: empty list of values")
+    if not np.all(np.isfinite(vals)):
+        raise StudyError(f"{where}: values must be finite")
+    return vals
+
+
+def parse_grid_option(text: str) -> tuple[str, np.ndarray]:
+    """``SYM=START:STOP:STEP`` (or ``SYM=V1,V2``) as given to ``--grid``."""
+    if "=" not in text:
+        raise StudyError(f"--grid expects SYM=START:STOP:STEP, got '{text}'")
+    sym, _, vals = text.partition("=")
+    sym = sym.strip()
+    return sym, parse_values(sym, vals)
+
+
+def check_symbol(symbol: str) -> None:
+    if symbol not in FIELDS:
+        raise ParameterError(unknown_symbol_message(symbol))
+
+
+# --- method ------------------------------------------------------------------------
+_AUTO_METHOD: str | None = None
+_AUTO_REASON = ""
+
+
+def auto_method_reason() -> str:
+    """Why ``auto`` chose its method in this process (empty before the first call)."""
+    return _AUTO_REASON
+
+
+def resolve_method(method: str = "auto") -> str:
+    """A concrete solver name; ``auto``: ``exact`` if it is registered and agrees with
+    ``time`` on a spot check (amplitude within 1 % and the same period at 60, 122 and
+    240 Hz on the baseline), else ``time``. The check runs once per process."""
+    global _AUTO_METHOD, _AUTO_REASON
+    from ..solvers.base import REGISTRY, get_solver
+
+    if method != "auto":
+        get_solver(method)  # ValueError on an unknown name
+        return method
+    if _AUTO_METHOD is not None:
+        return _AUTO_METHOD
+    choice, reason = "time", "exact solver not registered"
+    try:
+        exact = get_solver("exact")
+        if "exact" in REGISTRY:
+            from ..dynamics import DynamicSystem
+
+            system = DynamicSystem.from_params(JointParameters())
+            timed = get_solver("time")
+            choice, reason = "exact", "exact agrees with time at 60, 122, 240 Hz"
+            for f in (60.0, 122.0, 240.0):
+                a, b = exact(system, f, None, None), timed(system, f, None, None)
+                amp = [0.5 * float(np.ptp(x.x[:, 0])) if len(x.x) else np.nan for x in (a, b)]
+                if not (a.ok and b.ok and a.period_multiple == b.period_multiple
+                        and abs(amp[0] - amp[1]) <= 0.01 * abs(amp[1])):
+                    choice = "time"
+                    reason = (f"exact disagrees with time at {f:g} Hz (amplitude {amp[0]:.4g} "
+                              f"vs {amp[1]:.4g} m, period {a.period_multiple} vs "
+                              f"{b.period_multiple})")
+                    break
+    except Exception as exc:  # noqa: BLE001 - any failure of the optional solver: use "time"
+        choice = "time"
+        reason = f"exact solver failed: {type(exc).__name__}: {str(exc)[:120]}"
+    _AUTO_REASON = reason
+    _AUTO_METHOD = choice
+    return choice
+
+
+# --- the study ---------------------------------------------------------------------
+@dataclass
+class Study:
+    """A set of cases: parameter sets, one analysis each.
+
+    Use :meth:`grid_study` or :meth:`sample_study` to build one.
+
+    Attributes
+    ----------
+    base : the parameter set the cases modify
+    analysis : ``sweep``, ``static`` or ``steady``
+    settings : the analysis settings (normalised: defaults filled in)
+    method : solver method (concrete; ``auto`` is resolved at construction)
+    grid : ``{symbol: values}`` of a grid study (outer product, in this order)
+    samples : ``{symbol: values}`` of a sample study (all of length N)
+    name : a label kept in the Dataset attributes
+    """
+
+    base: JointParameters
+    analysis: str
+    settings: dict
+    method: str
+    grid: dict[str, np.ndarray] | None = None
+    samples: dict[str, np.ndarray] | None = None
+    name: str = "study"
+    attrs: dict = field(default_factory=dict)
+
+    @classmethod
+    def grid_study(cls, grid: dict, analysis: str = "sweep", settings: dict | None = None,
+                   base: JointParameters | None = None, method: str = "auto",
+                   name: str = "grid") -> Study:
+        """The outer product of ``grid`` values (``{symbol: values}``)."""
+        if not grid:
+            raise StudyError("a grid study needs at least one parameter to vary")
+        g = {}
+        for sym, vals in grid.items():
+            check_symbol(sym)
+            v = np.atleast_1d(np.asarray(vals, dtype=float))
+            if v.size == 0:
+                raise StudyError(f"grid {sym}: empty list of values")
+            if len(np.unique(v)) != v.size:
+                raise StudyError(f"grid {sym}: repeated values")
+            g[sym] = v
+        n = int(np.prod([v.size for v in g.values()]))
+        if n > MAX_CASES:
+            raise StudyError(f"the grid has {n} cases; at most {MAX_CASES}")
+        st = cls(base or JointParameters(), analysis, normalise_settings(analysis, settings),
+                 resolve_method(method), grid=g, name=name)
+        st.parameter_sets()  # refuse invalid combinations now, with a one-line message
+        return st
+
+    @classmethod
+    def sample_study(cls, samples: dict, analysis: str = "sweep",
+                     settings: dict | None = None, base: JointParameters | None = None,
+                     method: str = "auto", name: str = "sample") -> Study:
+        """N parameter sets given column-wise (``{symbol: N values}``), dimension ``sample``."""
+        if not samples:
+            raise StudyError("a sample study needs at least one parameter")
+        cols = {}
+        for sym, vals in samples.items():
+            check_symbol(sym)
+            cols[sym] = np.atleast_1d(np.asarray(vals, dtype=float))
+        sizes = {v.size for v in cols.values()}
+        if len(sizes) != 1 or 0 in sizes:
+            raise StudyError("sample columns must all have the same, non-zero length")
+        st = cls(base or JointParameters(), analysis, normalise_settings(analysis, settings),
+                 resolve_method(method), samples=cols, name=name)
+        st.parameter_sets()
+        return st
+
+    # -- cases --------------------------------------------------------------
+    @property
+    def dims(self) -> tuple[str, ...]:
+        return tuple(self.grid) if self.grid is not None else ("sample",)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        if self.grid is not None:
+            return tuple(v.size for v in self.grid.values())
+        return (next(iter(self.samples.values())).size,)
+
+    def overrides(self) -> list[dict[str, float]]:
+        """The changed symbols of every case, in C order of :attr:`shape`."""
+        if self.grid is not None:
+            syms = list(self.grid)
+            mesh = np.meshgrid(*self.grid.values(), indexing="ij")
+            flat = [m.ravel() for m in mesh]
+            return [{s: float(flat[j][i]) for j, s in enumerate(syms)}
+                    for i in range(flat[0].size)]
+        n = self.shape[0]
+        return [{s: float(v[i]) for s, v in self.samples.items()} for i in range(n)]
+
+    def parameter_sets(self) -> list[JointParameters]:
+        out = []
+        for ov in self.overrides():
+            try:
+                out.append(self.base.replace(**ov))
+            except ParameterError as exc:
+                where = ", ".join(f"{k}={v:g}" for k, v in ov.items())
+                raise ParameterError(f"case {where}: {exc}") from None
+        return out
+
+    def descriptions(self) -> list[dict]:
+        """What decides each case's result (hashed into its cache key)."""
+        return [{"params": p.to_dict(), "analysis": self.analysis,
+                 "settings": self.settings, "method": self.method,
+                 "features_version": FEATURES_VERSION}
+                for p in self.parameter_sets()]
+
+    def __len__(self) -> int:
+        return int(np.prod(self.shape))
+
+
+def evaluate_case(description: dict) -> dict:
+    """Run one case (on whatever backend): ``{"status": "ok"|message, "features": ...}``.
+
+    A failure of the case itself (a solver error, an invalid parameter set) is
+    part of its result (NaN features, the message as status), so a study never
+    stops on one bad case.
+    """
+    from ..solvers.base import SolverError
+
+    analysis, settings = description["analysis"], description["settings"]
+    try:
+        p = JointParameters(**description["params"])
+        feats = evaluate(p, analysis, description["method"], settings)
+        status = "ok"
+    except (SolverError, ParameterError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        feats = nan_features(analysis, settings)
+        status = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+    return {"status": status, "features": feats}
+
+
+# --- running -----------------------------------------------------------------------
+@dataclass
+class StudyResult:
+    """A study's Dataset and how it was obtained."""
+
+    dataset: object  # xarray.Dataset
+    n_cases: int
+    n_cached: int
+    n_computed: int
+    n_corrupted: int
+    n_failed: int
+    backend: str
+    wall_time_s: float
+
+    def summary(self) -> dict:
+        return {"cases": self.n_cases, "cases_cached": self.n_cached,
+                "cases_computed": self.n_computed, "cache_entries_corrupted": self.n_corrupted,
+                "cases_failed": self.n_failed, "backend": self.backend,
+                "wall_time_s": self.wall_time_s}
+
+
+def _backend_of(backend):
+    from .backends import DaskBackend, SerialBackend, make_backend
+
+    if backend is None or backend == "local":
+        return make_backend(), True
+    if backend == "serial":
+        return SerialBackend(), True
+    if isinstance(backend, str):
+        return DaskBackend(address=backend), True
+    return backend, False
+
+
+def run_study(study: Study, backend=None, cache: str | Path | bool | None = None,
+              progress: bool = False) -> StudyResult:
+    """Evaluate every case of ``study`` and gather the features in one Dataset.
+
+    Parameters
+    ----------
+    study : the :class:`Study`
+    backend : ``None``/``"local"`` (local Dask cluster, all cores), ``"serial"``, a
+        scheduler address ``"tcp://HOST:PORT"``, or a backend object (not closed here)
+    cache : folder of the case cache; ``None``/``True``: :func:`~.cache.default_dir`;
+        ``False``: no cache
+    progress : show a progress bar (cases done, time left) on stderr
+
+    Returns
+    -------
+    StudyResult
+        ``.dataset`` is indexed by the study's parameters (a grid) or by
+        ``sample``; it does not depend on the backend nor on the cache.
+    """
+    t0 = time.perf_counter()
+    descs = study.descriptions()
+    keys = [case_key(d) for d in descs]
+    store = None
+    if cache is not False:
+        store = CaseCache(default_dir() if cache in (None, True) else cache)
+    results: list[dict | None] = [None] * len(descs)
+    if store is not None:
+        for i, k in enumerate(keys):
+            results[i] = store.load(k)
+    todo = [i for i, r in enumerate(results) if r is None]
+    # identical cases (a repeated grid value) are computed once
+    first: dict[str, int] = {}
+    for i in todo:
+        first.setdefault(keys[i], i)
+    unique = sorted(first.values())
+    n_cached = len(descs) - len(todo)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(descs), initial=n_cached, unit="case", desc=study.name,
+                   file=sys.stderr)
+    backend_name = "none (all cached)"
+    if unique:
+        be, owned = _backend_of(backend)
+        backend_name = be.describe()
+        try:
+            for j, res in be.map_unordered(evaluate_case, [descs[i] for i in unique],
+                                           [keys[i] for i in unique]):
+                i = unique[j]
+                if store is not None:
+                    store.store(keys[i], res, descs[i])
+                for m in todo:
+                    if keys[m] == keys[i]:
+                        results[m] = res
+                        if bar is not None:
+                            bar.update(1)
+        finally:
+            if owned:
+                be.close()
+            if bar is not None:
+                bar.close()
+    elif bar is not None:
+        bar.close()
+    ds = assemble(study, results)
+    n_failed = sum(1 for r in results if r["status"] != "ok")
+    return StudyResult(ds, len(descs), n_cached, len(unique),
+                       len(store.corrupted) if store else 0, n_failed, backend_name,
+                       time.perf_counter() - t0)
+
+
+def _attr(v):
+    if isinstance(v, bool):
+        return int(v)
+    if isinstance(v, dict | list | tuple):
+        return json.dumps(v, sort_keys=True)
+    return v
+
+
+def assemble(study: Study, results: list[dict]):
+    """One Dataset from the case results (in C order of the study's shape)."""
+    import xarray as xr
+
+    schema = feature_schema(study.analysis, study.settings)
+    shape = study.shape
+    dims = study.dims
+    data = {}
+    for name, meta in schema.items():
+        extra = tuple(d[0] for d in meta["dims"])
+        eshape = tuple(len(d[1]) for d in meta["dims"])
+        arr = np.array([np.asarray(r["features"][name], dtype=float) for r in results])
+        arr = arr.reshape(shape + eshape)
+        data[name] = (dims + extra, arr, {"units": meta["units"],
+                                          "long_name": meta["long_name"]})
+    data["status"] = (dims, np.array([r["status"] for r in results], dtype=str).reshape(shape),
+                      {"long_name": "case status ('ok' or the error)"})
+    coords = {}
+    for meta in schema.values():
+        for dname, dvals, dattrs in meta["dims"]:
+            coords[dname] = (dname, np.asarray(dvals), dattrs)
+    if study.grid is not None:
+        for sym, vals in study.grid.items():
+            info = FIELDS[sym]
+            coords[sym] = (sym, vals, {"units": info.unit, "long_name": info.description})
+    else:
+        coords["sample"] = ("sample", np.arange(shape[0]))
+        for sym, vals in study.samples.items():
+            info = FIELDS[sym]
+            coords[sym] = ("sample", vals, {"units": info.unit, "long_name": info.description})
+    attrs = {"study": study.name, "analysis": study.analysis, "method": study.method,
+             "settings": json.dumps(study.settings, sort_keys=True),
+             "features_version": FEATURES_VERSION,
+             "varied": ",".join(study.grid or study.samples),
+             **{f"param_{k}": v for k, v in study.base.to_dict().items()},
+             **{k: _attr(v) for k, v in study.attrs.items()}}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
