@@ -39,7 +39,7 @@ def test_report_written_with_every_section(report):
     text = index.read_text()
     assert "id='summary-table'" in text
     for key in ("table1", "selflock", "static", "fig12", "fig13", "stability", "branches",
-                "fig14", "fig15", "fig16", "fe", "convergence"):
+                "fig14", "fig15", "fig16", "calibration", "fe", "convergence"):
         assert f"id='{key}'" in text, key
     assert "This section failed" not in text
     assert (report / "parameters.toml").exists()

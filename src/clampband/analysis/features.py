@@ -2,27 +2,7 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-from ..parameters import JointParameters
-from .frf import FrequencyResponse, frequency_sweep
-
-
-def resonance_peak(params: JointParameters, f_lo: float, f_hi: float, coarse: float = 5.0,
-                   fine: float = 0.5, method: str = "time", settings: dict | None = None
-                   ) -> tuple[float, float]:
-    """Frequency (Hz) and amplitude (m) of the largest up-sweep response in ``[f_lo, f_hi]``.
-
-    A stepped-sine sweep up on a ``coarse`` grid, then a finer one (step
-    ``fine``) over the two coarse steps around the maximum.
-    """
-    grid = np.arange(f_lo, f_hi + 1e-9, coarse)
-    frf = frequency_sweep(params, grid, "up", method, settings, parallel=False)
-    f0, _ = frf.primary_resonance("up")
-    lo, hi = max(f_lo, f0 - coarse), min(f_hi, f0 + coarse)
-    frf2 = frequency_sweep(params, np.arange(lo, hi + 1e-9, fine), "up", method, settings,
-                           parallel=False)
-    return frf2.primary_resonance("up")
+from .frf import FrequencyResponse
 
 
 def local_peak(frf: FrequencyResponse, f_lo: float, f_hi: float, direction: str = "up",

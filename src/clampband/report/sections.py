@@ -371,92 +371,120 @@ def jump_in_time(ctx: ReportContext) -> Section:
 # --- Secs. 5.2 and 5.3: wedge angle and preload --------------------------------------
 
 def wedge_study(ctx: ReportContext) -> Section:
-    from ..analysis.features import resonance_peak
+    from ..report.plot_studies import plot_wedge
+    from ..studies.paper_studies import wedge_study as study
+    from ..studies.paper_studies import wedge_trends
+    from ..studies.runner import run_study
 
-    plt = _plt()
     alphas = np.arange(10.0, 20.0 + 1e-9, 2.5 if ctx.quick else 1.0)
-    res = [resonance_peak(ctx.params.replace(alpha=a), 60.0, 220.0,
-                          coarse=5.0, fine=1.0 if ctx.quick else 0.5, method=ctx.method)
-           for a in alphas]
-    fr = np.array([r[0] for r in res])
-    am = np.array([r[1] for r in res])
-    fig, axs = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
-    axs[0].plot(alphas, fr, "o-")
-    axs[0].set_xlabel("wedge angle alpha (deg)")
-    axs[0].set_ylabel("primary resonance frequency (Hz)")
-    axs[1].plot(alphas, am * 1e3, "o-", color="tab:red")
-    axs[1].set_xlabel("wedge angle alpha (deg)")
-    axs[1].set_ylabel("primary resonance amplitude (mm)")
-    for ax in axs:
-        ax.grid(alpha=0.3)
-    fig_path = ctx.save_fig(fig, "fig15_wedge")
-    import xarray as xr
-
-    ds = xr.Dataset({"resonance_frequency": ("alpha", fr, {"units": "Hz"}),
-                     "resonance_amplitude": ("alpha", am, {"units": "m"})},
-                    coords={"alpha": ("alpha", alphas, {"units": "deg"})})
-    falls = bool(np.all(np.diff(fr) <= 1e-9))
-    rises = bool(np.all(np.diff(am) >= -1e-12))
-    d_f = np.abs(np.diff(fr))
-    slowing = bool(d_f[-1] <= d_f[0]) if d_f.size > 1 else False
+    ds = run_study(study(alphas, base=ctx.params, method="exact"), backend="serial",
+                   cache=False).dataset
+    tr = wedge_trends(ds)
+    fr = ds["resonance_hz"].values
+    am = ds["resonance_amplitude_m"].values
+    fig_path = ctx.save_fig(plot_wedge(ds), "fig15_wedge")
     ctx.find("Fig. 15a: resonance frequency falls as alpha grows (10-20 deg)", "falls",
-             f"{fr[0]:.4g} -> {fr[-1]:.4g} Hz", verdict="trend agrees" if falls else "differs")
+             f"{fr[0]:.4g} -> {fr[-1]:.4g} Hz ({tr['frequency_change_rel']:+.1%})",
+             verdict="trend agrees" if tr["frequency_falls_overall"] else "differs",
+             reason="a small change: alpha enters through f_v, t_f and t_r, and the open "
+                    "stiffness k_r hardly depends on it")
     ctx.find("Fig. 15b: resonance amplitude rises as alpha grows", "rises",
-             f"{am[0] * 1e3:.4g} -> {am[-1] * 1e3:.4g} mm",
-             verdict="trend agrees" if rises else "differs")
+             f"{am[0] * 1e3:.4g} -> {am[-1] * 1e3:.4g} mm ({tr['amplitude_change_rel']:+.1%})",
+             verdict="trend agrees" if tr["amplitude_rises_overall"] else "differs")
+    slowing = bool(tr["frequency_rate_decreasing"]) and bool(tr["amplitude_rate_decreasing"])
     ctx.find("Fig. 15: rates of change decrease with alpha", "decreasing rate",
              "decreasing" if slowing else "not decreasing",
              verdict="trend agrees" if slowing else "differs")
-    rows = [(f"{a:g}", f"{f:.4g}", f"{m * 1e3:.4g}") for a, f, m in zip(alphas, fr, am)]
+    rows = [(f"{a:g}", f"{f:.5g}", f"{m * 1e3:.4g}") for a, f, m in
+            zip(ds["alpha"].values, fr, am)]
     return Section("fig15", "Effect of the wedge angle (Fig. 15)",
                    claim="As alpha grows from 10 to 20 deg the primary resonance frequency "
                          "falls and its amplitude rises, both at a decreasing rate.",
-                   body=_table(rows, ["alpha (deg)", "resonance (Hz)", "amplitude (mm)"]),
+                   body="<p>clampband.studies wedge study (sweep up on a 5 Hz grid refined "
+                        "to 0.5 Hz around the peak, exact solver).</p>"
+                        + _table(rows, ["alpha (deg)", "resonance (Hz)", "amplitude (mm)"]),
                    figures=[(fig_path, "Fig. 15 analogue")],
                    data=[ctx.save_data(ds, "wedge_study")],
-                   verdict=f"frequency {'falls' if falls else 'does not fall monotonically'}, "
-                           f"amplitude {'rises' if rises else 'does not rise monotonically'}")
+                   verdict=f"frequency {tr['frequency_change_rel']:+.1%}, amplitude "
+                           f"{tr['amplitude_change_rel']:+.1%} from 10 to 20 deg")
 
 
 def preload_study(ctx: ReportContext) -> Section:
-    from ..analysis.response import steady_response
+    from ..report.plot_studies import plot_preload
+    from ..studies.paper_studies import preload_study as study
+    from ..studies.paper_studies import preload_trends
+    from ..studies.runner import run_study
 
-    plt = _plt()
     S = np.arange(10e3, 40e3 + 1, 10e3 if ctx.quick else 5e3)
-    freqs = [60.0, 120.0, 300.0, 500.0]
-    amp = np.array([[steady_response(ctx.params.replace(S=s), f, ctx.method).summary.amplitude
-                     for s in S] for f in freqs])
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
-    for f, row in zip(freqs, amp):
-        ax.plot(S / 1e3, row * 1e3, "o-", label=f"{f:g} Hz")
-    ax.set_xlabel("preload S (kN)")
-    ax.set_ylabel("payload amplitude (mm)")
-    ax.set_yscale("log")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3, which="both")
-    fig_path = ctx.save_fig(fig, "fig16_preload")
-    import xarray as xr
-
-    ds = xr.Dataset({"amplitude": (("frequency", "S"), amp, {"units": "m"})},
-                    coords={"frequency": ("frequency", freqs, {"units": "Hz"}),
-                            "S": ("S", S, {"units": "N"})})
-    spread = (amp.max(axis=1) - amp.min(axis=1)) / amp.mean(axis=1)
-    worst = float(spread.max())
-    ctx.find("Fig. 16: amplitude insensitive to preload 10-40 kN",
-             "no obvious change", f"largest relative spread {worst:.1%}",
+    ds = run_study(study(S, base=ctx.params, method="exact"), backend="serial",
+                   cache=False).dataset
+    tr = preload_trends(ds)
+    fig_path = ctx.save_fig(plot_preload(ds), "fig16_preload")
+    worst = tr["max_relative_spread"]
+    at = tr["frequency_hz"][int(np.nanargmax(tr["relative_spread"]))]
+    ctx.find("Fig. 16: amplitude insensitive to preload 10-40 kN", "no obvious change",
+             f"largest relative spread {worst:.1%} (at {at:g} Hz)",
              verdict="trend agrees" if worst < 0.2 else "differs",
-             reason="" if worst < 0.2 else "near a resonance or a period change the "
-             "preload shifts the response")
+             reason="" if worst < 0.2 else "that frequency sits at the edge of the 1/2 "
+             "subharmonic range, which the preload moves")
+    amp = ds["amplitude_m"].transpose("frequency", "S").values
     rows = [(f"{f:g}", *(f"{a * 1e3:.4g}" for a in row), f"{sp:.1%}")
-            for f, row, sp in zip(freqs, amp, spread)]
+            for f, row, sp in zip(tr["frequency_hz"], amp, tr["relative_spread"])]
     return Section("fig16", "Effect of the preload (Fig. 16)",
                    claim="The response amplitude hardly changes as the preload goes from 10 "
                          "to 40 kN.",
-                   body=_table(rows, ["f (Hz)", *(f"S = {s / 1e3:g} kN (mm)" for s in S),
-                                      "spread"]),
+                   body="<p>Steady states from rest at the frequencies of Fig. 12 (the paper "
+                        "does not say which it used), exact solver.</p>"
+                        + _table(rows, ["f (Hz)", *(f"S = {s / 1e3:g} kN (mm)" for s in S),
+                                        "spread"]),
                    figures=[(fig_path, "Fig. 16 analogue")],
                    data=[ctx.save_data(ds, "preload_study")],
-                   verdict=f"largest spread {worst:.1%}")
+                   verdict=f"largest spread {worst:.1%} at {at:g} Hz")
+
+
+# --- calibration of the missing parameters -------------------------------------------
+
+def calibration(ctx: ReportContext) -> Section:
+    """What 'clampband calibrate' fitted to the paper's numbers (the paper-calibrated preset)."""
+    import tomllib
+    from pathlib import Path
+
+    from .. import presets
+
+    path = Path(presets.__file__).parent / "paper-calibrated.toml"
+    if not path.exists():
+        raise RuntimeError("no paper-calibrated preset: run 'clampband calibrate'")
+    doc = tomllib.loads(path.read_text())
+    prov = doc["provenance"]
+    fitted = [(k, f"{v['value']:.6g} {v['unit']}", f"{v['start']:.4g}",
+               f"[{v['low']:.4g}, {v['high']:.4g}]") for k, v in prov["fitted"].items()]
+    targets = [(k, f"{t['target']:g}", t["achieved"] if isinstance(t["achieved"], str) else
+                f"{t['achieved']:.5g}", "" if isinstance(t["residual_rel"], str) else
+                f"{t['residual_rel']:+.2%}", "met" if t["met"] else "not met")
+               for k, t in prov["targets"].items()]
+    conflicts = "".join(f"<li>{html.escape(c)}</li>" for c in prov.get("conflicts", []))
+    notes = "".join(f"<li>{html.escape(n)}</li>" for n in prov.get("notes", []))
+    for k, t in prov["targets"].items():
+        ctx.find(f"calibration target {k} (paper-calibrated preset)", t["target"],
+                 t["achieved"] if not isinstance(t["achieved"], str) else t["achieved"],
+                 "Hz", verdict="agrees" if t["met"] else "differs",
+                 reason="" if t["met"] else "conflicts with the other targets (see the "
+                 "calibration section)")
+    body = ("<p>Bounded least squares of R2, R3, t0 and an effective l_s to the paper's "
+            "reported frequencies (<code>clampband calibrate</code>; "
+            f"{prov.get('evaluations', '?')} evaluations, method {prov.get('method', '?')}). "
+            "Run this report with <code>--preset paper-calibrated</code> to see every "
+            "figure with the fitted values.</p>"
+            + _table(fitted, ["unknown", "fitted", "start", "bounds"])
+            + _table(targets, ["target", "paper (Hz)", "achieved (Hz)", "residual", ""])
+            + (f"<p>Conflicts:</p><ul>{conflicts}</ul>" if conflicts else "")
+            + (f"<p>Notes:</p><ul>{notes}</ul>" if notes else ""))
+    met = sum(1 for t in prov["targets"].values() if t["met"])
+    return Section("calibration", "Calibration of the missing parameters (beyond the paper)",
+                   claim="(not in the paper) R2, R3, t0 are not given; Eq. (24)'s 242 Hz "
+                         "needs an effective shell length.",
+                   body=body, verdict=f"{met} of {len(prov['targets'])} targets met together; "
+                   "the jumps near 412 and 463 Hz conflict with the other targets")
 
 
 # --- Sec. 3: FE identification ---------------------------------------------------------
@@ -619,4 +647,5 @@ def _hbm_convergence(system, solver, freqs, Hs) -> list[tuple]:
 
 
 SECTIONS = [table1, self_lock, static_test, time_responses, frequency_response, stability,
-            branches, jump_in_time, wedge_study, preload_study, fe_identification, convergence]
+            branches, jump_in_time, wedge_study, preload_study, calibration, fe_identification,
+            convergence]
