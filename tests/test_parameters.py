@@ -37,6 +37,8 @@ def test_radii_out_of_order(changes):
 def test_shell_must_sit_on_flange():
     with pytest.raises(ParameterError, match="R3"):
         JointParameters(R3=0.592)
+    with pytest.raises(ParameterError, match="R2 = 0.597.*rectangular part"):
+        JointParameters(R2=0.597)
 
 
 def test_flange_wedged_to_nothing():

@@ -171,7 +171,8 @@ def validate(p: JointParameters) -> None:
 
     Checks each field's range, then the geometry: radii in order
     ``R3 < R2 < Rf0 < R1 < Rb``, the shell wall within the flange
-    (``R3 <= R0 - t_s/2`` and ``R0 + t_s/2 <= R1``), a flange not wedged to
+    (``R3 <= R0 - t_s/2`` and ``R0 + t_s/2 <= R2``: the shell joins the flange's
+    rectangular part, Fig. 2), a flange not wedged to
     nothing (``t_f > 0`` and ``t(R1) > 0``), a modulus that is not given in MPa
     by mistake, and a wedge angle above the self-locking limit ``arctan(mu)``.
     """
@@ -194,10 +195,11 @@ def validate(p: JointParameters) -> None:
             f"parameter R3 = {p.R3:g} m: the shell (R0 - t_s/2 = {p.R0 - p.t_s / 2:g} m) "
             f"must sit on the flange, allowed R3 <= R0 - t_s/2"
         )
-    if p.R0 + p.t_s / 2 > p.R1:
+    if p.R0 + p.t_s / 2 > p.R2:
         raise ParameterError(
-            f"parameter R0 = {p.R0:g} m: the shell's outer surface R0 + t_s/2 must lie "
-            f"inside the flange, allowed R0 <= R1 - t_s/2 = {p.R1 - p.t_s / 2:g} m"
+            f"parameter R2 = {p.R2:g} m: the shell (outer surface R0 + t_s/2 = "
+            f"{p.R0 + p.t_s / 2:g} m) must join the flange's rectangular part, "
+            f"allowed R2 >= R0 + t_s/2"
         )
     taper = 2.0 * math.tan(math.radians(p.alpha) / 2.0)
     t_f = p.t0 - (p.Rf0 - p.R2) * taper

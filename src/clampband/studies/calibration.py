@@ -15,8 +15,9 @@ it; a missing feature (no jump there, no superharmonic bump) gives a fixed
 penalty residual, flat in the parameters, so it does not steer the fit.
 
 Bounds come from the geometry (:func:`geometry_bounds`): the shell wall must
-sit on the flange (``R3 <= R0 - t_s/2``), the taper must start inside the
-wedge head (``R2 < Rf0``), ``t0`` between one and five shell thicknesses, and
+sit on the flange's rectangular part (``R3 <= R0 - t_s/2`` and
+``R0 + t_s/2 <= R2``), the taper must start inside the wedge head
+(``R2 < Rf0``), ``t0`` between one and five shell thicknesses, and
 ``l_s`` between a quarter and twice Table 1's 0.4 m.
 
 Cost: each evaluation is one ``sweep`` analysis (coarse 5 Hz grid, both
@@ -87,9 +88,10 @@ DEFAULT_UNKNOWNS = ("R2", "R3", "t0", "l_s")
 def geometry_bounds(base: JointParameters) -> dict[str, tuple[float, float]]:
     """Bounds of the unknowns that keep the geometry valid (see the module docstring)."""
     wall_in = base.R0 - base.t_s / 2
+    wall_out = base.R0 + base.t_s / 2
     return {
         "R3": (wall_in - 0.030, wall_in),
-        "R2": (wall_in + 0.0015, base.Rf0 - 0.0005),
+        "R2": (wall_out, base.Rf0 - 0.0005),
         "t0": (base.t_s, 5.0 * base.t_s),
         "l_s": (0.1, 0.8),
         "S": (10e3, 40e3),
