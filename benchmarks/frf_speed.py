@@ -290,6 +290,9 @@ def main():
     print(f"  lsoda / exact = {t_lsoda / t_exact:10.1f}   (goal >= 1000)")
     print(f"  (ratios use the best exact wall time; with the median "
           f"{np.median(walls):.3f} s: lsoda / exact = {t_lsoda / np.median(walls):.0f})")
+    if t_time is not None:
+        print(f"  rk4   / time  = {t_rk4 / t_time:10.1f}   (the compiled Rosenbrock integrator "
+              f"of issue 3 against the plain fixed-step RK4 reference)")
     print(f"  exact sweep wall {t_exact:.3f} s (goal < 0.5 s); "
           f"{1e3 * t_exact / n_pts:.3f} ms/point vs ~3-5 ms/point for pyHarm HBM")
 
