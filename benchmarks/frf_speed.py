@@ -184,6 +184,19 @@ def main():
           f"({', '.join(f'{r.frequency_hz:g} Hz {r.status.name}' for r in res if not r.ok)})")
     print(f"        all wall times: {', '.join(f'{w:.3f}' for w in walls)} s "
           f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+    # the library's sweep: up and down in two threads (the compiled pipeline releases the
+    # GIL), no spectra, no bifurcation location
+    from clampband.analysis.frf import frequency_sweep
+
+    frequency_sweep(params, FREQS[:5], "both", "exact", keep_states=False)
+    tw = []
+    for _ in range(max(args.repeat, 1)):
+        t0 = time.perf_counter()
+        frequency_sweep(params, FREQS, "both", "exact", keep_states=False)
+        tw.append(time.perf_counter() - t0)
+    t_threads = float(np.min(tw))
+    print(f"exact, frequency_sweep (up and down in 2 threads): {t_threads:.3f} s wall (best of "
+          f"{len(tw)}; median {np.median(tw):.3f}); all: {', '.join(f'{w:.3f}' for w in tw)} s")
     t0 = time.perf_counter()
     bif = E.locate_bifurcations(system, np.concatenate([FREQS, FREQS[::-1]]), res)
     print(f"        bifurcations located in {time.perf_counter() - t0:.3f} s: "
@@ -293,7 +306,8 @@ def main():
     if t_time is not None:
         print(f"  rk4   / time  = {t_rk4 / t_time:10.1f}   (the compiled Rosenbrock integrator "
               f"of issue 3 against the plain fixed-step RK4 reference)")
-    print(f"  exact sweep wall {t_exact:.3f} s (goal < 0.5 s); "
+    print(f"  exact sweep wall {t_exact:.3f} s on one core, {t_threads:.3f} s with the library's "
+          f"two-thread sweep (goal < 0.5 s in-process); "
           f"{1e3 * t_exact / n_pts:.3f} ms/point vs ~3-5 ms/point for pyHarm HBM")
 
 

@@ -101,7 +101,7 @@ def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
     t0 = time.perf_counter()
     for f in freqs:
         ss = solver(system, float(f), x0, settings)
-        pts.append(summarise(ss))
+        pts.append(summarise(ss, harmonics=False))
         if keep_states:
             states.append(ss)
         if len(ss.x0) and np.all(np.isfinite(ss.x0)):
@@ -311,7 +311,21 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     t0 = time.perf_counter()
     results = {}
     use_pool = parallel and len(jobs) > 1 and (os.cpu_count() or 1) > 1
-    if use_pool:
+    if use_pool and getattr(get_solver(method), "releases_gil", False):
+        # a solver whose inner loop releases the GIL runs both sweeps in threads:
+        # no process start-up, no pickling
+        from concurrent.futures import ThreadPoolExecutor
+
+        bar = _bar(len(freqs) * len(jobs), progress)
+        with ThreadPoolExecutor(len(jobs)) as pool:
+            futures = {name: pool.submit(_sweep_one, params, fr, method, settings, _Tick(bar),
+                                         keep, contact) for name, fr in jobs}
+            for name, fr in jobs:
+                pts, wall, states = futures[name].result()
+                results[name] = SweepResult(name, fr, pts, wall, states)
+        if bar is not None:
+            bar.close()
+    elif use_pool:
         ctx = mp.get_context("fork") if sys.platform.startswith("linux") else mp.get_context()
         counter = ctx.Value("i", 0)
         with ctx.Pool(len(jobs), initializer=_init, initargs=(counter,)) as pool:

@@ -86,8 +86,12 @@ class ResponseSummary:
         }
 
 
-def summarise(ss: SteadyState, max_order: float = 10.0) -> ResponseSummary:
-    """Amplitude, mean, gap extremes and labelled harmonics of a steady state."""
+def summarise(ss: SteadyState, max_order: float = 10.0,
+              harmonics: bool = True) -> ResponseSummary:
+    """Amplitude, mean, gap extremes and (with ``harmonics``) labelled lines of a steady state.
+
+    Sweeps skip the spectra (``harmonics=False``): they need only the scalars.
+    """
     if len(ss.x) == 0:
         nan = float("nan")
         return ResponseSummary(ss.frequency_hz, 0, ss.status.value, ss.message, nan, nan, nan,
@@ -106,8 +110,8 @@ def summarise(ss: SteadyState, max_order: float = 10.0) -> ResponseSummary:
         mean=float(z.mean()),
         zr_min=float(zr.min()),
         zr_max=float(zr.max()),
-        harmonics_z=spectrum(z, ss.frequency_hz, k, max_order),
-        harmonics_zr=spectrum(zr, ss.frequency_hz, k, max_order),
+        harmonics_z=spectrum(z, ss.frequency_hz, k, max_order) if harmonics else [],
+        harmonics_zr=spectrum(zr, ss.frequency_hz, k, max_order) if harmonics else [],
         transient_time=ss.transient_time,
         stable=ss.stable,
         floquet_max_abs=ss.floquet_max_abs,

@@ -519,6 +519,10 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | No
                        extra=dict(state_codes=codes, steps=int(stats[K.S_STEPS])))
 
 
+
+# the per-point pipeline runs in one nogil compiled call: sweeps may use threads
+steady_state.releases_gil = True
+
 def locate_bifurcations(system, freqs_hz, steady_states, tol_hz=0.01, settings=None):
     """Folds and period doublings of a sweep; see :mod:`clampband.analysis.bifurcations`."""
     from ..analysis.bifurcations import locate_bifurcations as _lb
