@@ -35,7 +35,7 @@ from ..solvers.hbm import (
     check_hbm_arguments,
     single_thread_blas,
 )
-from .continuation import Branch, ContinuationSettings, Problem, continue_branch
+from .continuation import Branch, ContinuationSettings, Problem, branch_tangent, continue_branch
 
 F_SCALE = 100.0  # Hz per unit of the scaled frequency (arclength weight of f)
 PARAMETER_SCALES = {"frequency_hz": F_SCALE}
@@ -443,17 +443,7 @@ def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None
             R, Jy, Rl = prob.evaluate(y, lam_c)
             # tangent pointing away from the doubling (growing subharmonic part)
             t0 = np.concatenate([sign * v, [0.0]])
-            A = np.zeros((n + 1, n + 1))
-            A[:n, :n] = Jy
-            A[:n, n] = Rl
-            A[n] = t0
-            b = np.zeros(n + 1)
-            b[n] = 1.0
-            t = np.linalg.solve(A, b)
-            t /= np.linalg.norm(t)
-            if t @ t0 < 0:
-                t = -t
-            return prob, y, lam_c, t
+            return prob, y, lam_c, branch_tangent(Jy, Rl, t0)
     return None
 
 

@@ -32,6 +32,7 @@ width, and is flagged ``smooth=False``.
 
 from __future__ import annotations
 
+import abc
 import math
 import time
 from dataclasses import dataclass, field
@@ -39,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-class Problem:
+class Problem(abc.ABC):
     """What a discretisation gives the continuation core (all in scaled variables).
 
     Subclasses set ``n`` (number of unknowns ``y``), ``period_multiple`` and
@@ -51,9 +52,9 @@ class Problem:
     period_multiple: int = 1
     parameter: str = "frequency_hz"
 
+    @abc.abstractmethod
     def evaluate(self, y: np.ndarray, lam: float, jacobian: bool = True):
         """``R`` (and, with ``jacobian``, ``dR/dy`` and ``dR/dlambda``)."""
-        raise NotImplementedError
 
     def monitor(self, y: np.ndarray, lam: float) -> dict:
         """Outputs of a converged point: ``amplitude`` (m) and ``multipliers`` (or None)."""
@@ -141,7 +142,11 @@ class Branch:
                                                  if isinstance(v, int | float | str)}}
 
 
-def _tangent(Jy, Rl, t_prev):
+def branch_tangent(Jy, Rl, t_prev):
+    """Unit tangent of the branch ``R(y, lambda) = 0`` oriented like ``t_prev``.
+
+    Solves ``[dR/dy, dR/dlambda; t_prev^T] t = (0, ..., 0, 1)``.
+    """
     n = Jy.shape[0]
     A = np.zeros((n + 1, n + 1))
     A[:n, :n] = Jy
@@ -259,7 +264,7 @@ def continue_branch(problem: Problem, y0, lam0: float, lam_bounds: tuple[float, 
     if tangent is None:
         t0 = np.zeros(n + 1)
         t0[n] = float(direction)
-        t = _tangent(Jy, Rl, t0)
+        t = branch_tangent(Jy, Rl, t0)
     else:
         t = np.asarray(tangent, float) / np.linalg.norm(tangent)
     pts_u = [u.copy()]
@@ -274,7 +279,7 @@ def continue_branch(problem: Problem, y0, lam0: float, lam_bounds: tuple[float, 
             u_pred = u + ds * t
             ok, u_new, Jy_n, Rl_n, its, msg = _corrector(problem, u_pred, t, s)
             if ok:
-                t_new = _tangent(Jy_n, Rl_n, t)
+                t_new = branch_tangent(Jy_n, Rl_n, t)
                 # orient by the direction of travel (the secant): at a corner of the
                 # piecewise-smooth branch the old tangent is no guide
                 if t_new @ (u_new - u) < 0:
@@ -364,7 +369,7 @@ def _step_over(problem, u, direction, s: ContinuationSettings):
         if ok:
             _, Jy, Rl = problem.evaluate(y, lam)
             un = np.concatenate([y, [lam]])
-            tn = _tangent(Jy, Rl, (un - u) / np.linalg.norm(un - u))
+            tn = branch_tangent(Jy, Rl, (un - u) / np.linalg.norm(un - u))
             return un, Jy, Rl, tn
     return None
 
@@ -410,7 +415,7 @@ def _detect(problem, u0, t0, ds, ta, tb, index, s: ContinuationSettings):
         ok, u, Jy, Rl, _, _ = _corrector(problem, u0 + sigma * t0, t0, s)
         if not ok:
             return None
-        tt = _tangent(Jy, Rl, t0)
+        tt = branch_tangent(Jy, Rl, t0)
         info = problem.monitor(u[:n], u[n])
         return u, test_functions(info.get("multipliers"), tt[n]), info
 
