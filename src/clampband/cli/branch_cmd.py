@@ -6,7 +6,7 @@ import math
 
 import click
 
-from .options import emit_json, info, parameter_options, save_figure
+from .options import check_outputs, emit_json, info, parameter_options, save_figure
 
 
 @click.command("branch")
@@ -51,10 +51,7 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
             raise click.BadParameter(str(exc), param_hint="--harmonics") from None
     if sweep_step is not None and not (0 < sweep_step <= f_to - f_from):
         raise click.BadParameter(f"--sweep-step {sweep_step}: must be in (0, TO - FROM]")
-    if out_path and out_path.rsplit(".", 1)[-1].lower() not in ("nc", "csv", "json"):
-        raise click.BadParameter(f"--out {out_path}: use a .nc, .csv or .json file name")
-    if plot_path and plot_path.rsplit(".", 1)[-1].lower() not in ("png", "svg", "pdf"):
-        raise click.BadParameter(f"--plot {plot_path}: use a .png, .svg or .pdf file name")
+    check_outputs(out_path, plot_path)
     info(quiet, f"continuing {f_from:g}..{f_to:g} Hz by {method} ...")
     bs = frequency_response_branches(params, f_from, f_to, method, harmonics,
                                      follow_subharmonics=not no_subharmonics)

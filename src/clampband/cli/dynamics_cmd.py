@@ -7,7 +7,7 @@ import math
 import click
 
 from ..solvers.base import get_solver
-from .options import emit_json, info, parameter_options, save_figure, show_progress
+from .options import check_outputs, emit_json, info, parameter_options, save_figure, show_progress
 
 
 def _method_option(fn):
@@ -92,7 +92,7 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, contact_pa
     if not (freq > 0 and math.isfinite(freq)):
         raise click.BadParameter(f"--freq {freq}: must be > 0 Hz and finite")
     _check_method(method)
-    _validate_out(out_path)
+    check_outputs(out_path, plot_path)
     resp = steady_response(params, freq, method, _settings(rtol, tol),
                            contact=_load_contact(contact_path))
     if out_path:
@@ -112,11 +112,6 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, contact_pa
     click.echo("  harmonics of z:  " + ", ".join(
         f"{h.label}: {h.amplitude:.3g} m" for h in sorted(s.harmonics_z,
                                                          key=lambda h: -h.amplitude)[:6]))
-
-
-def _validate_out(path):
-    if path and path.rsplit(".", 1)[-1].lower() not in ("nc", "csv", "json"):
-        raise click.BadParameter(f"--out {path}: use a .nc, .csv or .json file name")
 
 
 @click.command("frf")
@@ -142,7 +137,7 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, con
 
     grid = parse_frequencies(freqs)
     _check_method(method)
-    _validate_out(out_path)
+    check_outputs(out_path, plot_path)
     frf = frequency_sweep(params, grid, direction, method, _settings(rtol, tol),
                           progress=show_progress(quiet), parallel=not serial,
                           contact=_load_contact(contact_path))
@@ -195,7 +190,7 @@ def jump_command(params, as_json, quiet, f1, f2, hold, plot_path, out_path):
             raise click.BadParameter(f"{name} {v}: must be > 0 and finite")
     if hold * max(f1, f2) > 20_000:
         raise click.BadParameter(f"--hold {hold}: at most 20000 excitation periods per step")
-    _validate_out(out_path)
+    check_outputs(out_path, plot_path)
     info(quiet, f"simulating {f1:g} -> {f2:g} -> {f1:g} Hz, {hold:g} s each ...")
     sim = jump_in_time(params, f1, f2, hold)
     if out_path:

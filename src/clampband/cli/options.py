@@ -60,12 +60,31 @@ def show_progress(quiet: bool) -> bool:
     return (not quiet) and sys.stderr.isatty()
 
 
+DATA_SUFFIXES = ("nc", "csv", "json")
+PLOT_SUFFIXES = ("png", "svg", "pdf")
+
+
+def check_suffix(path: str | None, allowed=DATA_SUFFIXES, option: str = "--out") -> None:
+    """Refuse an output file name with an unknown format before any computation."""
+    if not path:
+        return
+    suffix = path.rsplit(".", 1)[-1].lower() if "." in path else ""
+    if suffix not in allowed:
+        names = ", ".join(f".{a}" for a in allowed)
+        raise click.BadParameter(f"{option} {path}: use a file name ending in {names}")
+
+
+def check_outputs(out_path: str | None = None, plot_path: str | None = None) -> None:
+    """Check ``--out`` (data) and ``--plot`` (figure) file names together."""
+    check_suffix(out_path, DATA_SUFFIXES, "--out")
+    check_suffix(plot_path, PLOT_SUFFIXES, "--plot")
+
+
 def save_figure(fig, path: str) -> None:
     """Save a matplotlib figure atomically."""
     from ..io import atomic_write
 
-    suffix = path.rsplit(".", 1)[-1].lower() if "." in path else ""
-    if suffix not in ("png", "svg", "pdf"):
-        raise click.BadParameter(f"--plot {path}: use a .png, .svg or .pdf file name")
+    check_suffix(path, PLOT_SUFFIXES, "--plot")
+    suffix = path.rsplit(".", 1)[-1].lower()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches="tight",
                                                format=suffix))

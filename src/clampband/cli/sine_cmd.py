@@ -6,7 +6,7 @@ import math
 
 import click
 
-from .options import emit_json, info, parameter_options, save_figure, show_progress
+from .options import check_outputs, emit_json, info, parameter_options, save_figure, show_progress
 
 
 def _load_spec(text: str):
@@ -53,8 +53,7 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
         raise click.BadParameter(f"--points-per-octave {points_per_octave}: allowed 4..1000")
     if out_path and not out_path.lower().endswith(".nc"):
         raise click.BadParameter(f"--out {out_path}: use a .nc file name")
-    if plot_path and plot_path.rsplit(".", 1)[-1].lower() not in ("png", "svg", "pdf"):
-        raise click.BadParameter(f"--plot {plot_path}: use a .png, .svg or .pdf file name")
+    check_outputs(plot_path=plot_path)
     spec = _load_spec(spec_path)
     limits = load_limits(limits_path) if limits_path else None
     progress = show_progress(quiet)

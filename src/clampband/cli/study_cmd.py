@@ -13,7 +13,7 @@ import math
 
 import click
 
-from .options import emit_json, info, parameter_options, save_figure, show_progress
+from .options import check_outputs, emit_json, info, parameter_options, save_figure, show_progress
 
 
 def _matplotlib():
@@ -46,8 +46,7 @@ def _execution_options(fn):
 
         if workers is not None and workers < 1:
             raise click.BadParameter(f"--workers {workers}: must be >= 1")
-        if out_path and out_path.rsplit(".", 1)[-1].lower() not in ("nc", "csv", "json"):
-            raise click.BadParameter(f"--out {out_path}: use a .nc, .csv or .json file name")
+        check_outputs(out_path)
         if plot_path and plot_path.rsplit(".", 1)[-1].lower() not in ("png", "svg", "pdf"):
             raise click.BadParameter(f"--plot {plot_path}: use a .png, .svg or .pdf file name")
         backend = make_backend(serial, scheduler, workers)
