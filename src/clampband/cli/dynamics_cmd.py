@@ -60,7 +60,7 @@ def _load_contact(path):
 
 def _accuracy_options(fn):
     fn = click.option("--rtol", type=float, default=None,
-                      help="Integrator relative tolerance (time method; default 1e-5).")(fn)
+                      help="Integrator relative tolerance (time method; default 3e-5).")(fn)
     fn = click.option("--tol", type=float, default=None,
                       help="Steady-state (return map) tolerance relative to Z_H "
                            "(default 1e-5).")(fn)

@@ -569,13 +569,14 @@ def convergence(ctx: ReportContext) -> Section:
     rows = []
     freqs = (120.0, 300.0)
     system = DynamicSystem.from_params(ctx.params)
-    rtols = (1e-4, 1e-5, 1e-6) if ctx.quick else (1e-4, 1e-5, 1e-6, 1e-7)
+    rtols = (1e-4, 3e-5, 1e-6) if ctx.quick else (1e-4, 3e-5, 1e-5, 1e-6, 1e-7)
     ref = {}
     for f in freqs:
-        amps = {r: 0.5 * np.ptp(solver(system, f, None, {"rtol": r}).x[:, 0]) for r in rtols}
+        amps = {r: 0.5 * np.ptp(solver(system, f, None, {"rtol": r, "atol": r}).x[:, 0])
+                for r in rtols}
         ref[f] = amps[rtols[-1]]
         for r, a in amps.items():
-            rows.append(("step size (rtol)", f"{f:g}", f"{r:g}", f"{a * 1e3:.7g}",
+            rows.append(("step size (rtol = atol)", f"{f:g}", f"{r:g}", f"{a * 1e3:.7g}",
                          f"{abs(a / ref[f] - 1):.2e}"))
     for f in freqs:
         amps = {}
@@ -616,7 +617,7 @@ def _convergence_verdict(rows) -> str:
                 and r[4]]
         return max(vals) if vals else float("nan")
 
-    parts = [f"step size: {worst('step size', '1e-05'):.1e} at the default rtol = 1e-5",
+    parts = [f"step size: {worst('step size', '3e-05'):.1e} at the default rtol = atol = 3e-5",
              f"friction smoothing: {worst('friction', '0.0001'):.1e} at the default "
              f"eps = 1e-4 m/s (against 1e-5)",
              f"harmonic balance at the default H = 10: "

@@ -46,7 +46,7 @@ EXC_HARMONIC, EXC_LOGSWEEP = 0.0, 1.0
 # (m/s^2, displacement = level / w^2) if is_accel_i else a displacement (m)
 EXC_SPEC_SWEEP = 2.0
 
-DEFAULTS = dict(rtol=1e-5, atol=1e-5, tol=1e-5, kmax=4, max_periods=4000, min_periods=4,
+DEFAULTS = dict(rtol=3e-5, atol=3e-5, tol=1e-5, kmax=4, max_periods=4000, min_periods=4,
                 samples_per_period=256, max_switches_per_period=200, chunk=8)
 
 _D = 1.0 / (2.0 + math.sqrt(2.0))
