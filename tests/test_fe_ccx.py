@@ -7,16 +7,13 @@ that must fail).
 
 from __future__ import annotations
 
-import shutil
-
 import numpy as np
 import pytest
 
 from clampband import JointParameters
 from clampband.coefficients import slip_capacity_T_max
 
-pytestmark = pytest.mark.skipif(shutil.which("ccx") is None,
-                                reason="CalculiX 'ccx' not on PATH (apt-get install calculix-ccx)")
+pytestmark = pytest.mark.needs_ccx
 pytest.importorskip("gmsh", reason="gmsh (extra 'fe') not installed")
 
 from clampband.fe.deck import LoadProgram  # noqa: E402

@@ -19,8 +19,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .errors import InputError
 
-class ParameterError(ValueError):
+
+class ParameterError(InputError):
     """A parameter value outside its physical range (one-line message)."""
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..dynamics import DynamicSystem, linear_reference_amplitude
+from ..errors import InputError
 from ..parameters import JointParameters
 from ..solvers.base import get_solver
 from .harmonics import ResponseSummary, summarise
@@ -26,7 +27,7 @@ from .harmonics import ResponseSummary, summarise
 MAX_POINTS = 100_000
 
 
-class FrequencyError(ValueError):
+class FrequencyError(InputError):
     """A bad frequency specification (one-line message)."""
 
 

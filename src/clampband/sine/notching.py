@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..dynamics import DynamicSystem
+from ..errors import InputError
 from ..parameters import JointParameters
 from .spec import G0_M_S2, Band, SineSpec, SpecError
 from .stepped import (
@@ -51,7 +52,7 @@ LIMIT_KEYS = {
 }
 
 
-class LimitsError(ValueError):
+class LimitsError(InputError):
     """A bad limits specification (one-line message)."""
 
 

@@ -37,6 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
+
 G0_M_S2 = 9.80665
 """Standard gravity (m/s^2); ``1 g`` of every level and output in this package."""
 
@@ -48,7 +50,7 @@ UNITS = (*ACCELERATION_UNITS, *DISPLACEMENT_UNITS)
 EDGE_RTOL = 1e-9
 
 
-class SpecError(ValueError):
+class SpecError(InputError):
     """A bad sine specification (one-line message naming the band)."""
 
 

@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SolverError  # re-exported: solvers raise it
+
 
 class Status(enum.Enum):
     """Outcome of a steady-state computation."""
@@ -28,10 +30,6 @@ class Status(enum.Enum):
     DIVERGED = "diverged (state not finite)"
     NO_CONVERGENCE = "no convergence"
     TOO_MANY_SWITCHES = "too many contact/friction switches"
-
-
-class SolverError(RuntimeError):
-    """A numerical failure, with a one-line message naming where it happened."""
 
 
 @dataclass

@@ -42,6 +42,7 @@ from ..analysis.frf import SweepResult, detect_jumps
 from ..analysis.harmonics import summarise
 from ..coefficients import derive, linear_resonance_hz
 from ..dynamics import DynamicSystem
+from ..errors import InputError
 from ..parameters import JointParameters
 from ..solvers.base import get_solver
 
@@ -66,7 +67,7 @@ BRANCH_DEFAULTS = {"f_min": 60.0, "f_max": 200.0, "continuation": "hbm", "harmon
                    "follow_subharmonics": False, "max_points": 6}
 
 
-class StudyError(ValueError):
+class StudyError(InputError):
     """Bad study input (one-line message)."""
 
 
