@@ -28,10 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from clampband import JointParameters
+from clampband import JointParameters, examples
 from clampband.sine import SineSpec, load_spec, stepped_sine, swept_sine
 
-EX = Path(__file__).parents[1] / "examples"
+EX = Path(examples.__file__).parent
 
 
 def case(label, params, spec, rate=2.0, settings=None, lo=None, hi=None):

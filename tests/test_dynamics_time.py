@@ -9,6 +9,7 @@ from clampband import JointParameters, derive
 from clampband.analysis.harmonics import summarise
 from clampband.analysis.response import steady_response
 from clampband.dynamics import DynamicSystem, linear_reference_amplitude
+from clampband.errors import InputError
 from clampband.solvers.base import SolverError, Status
 from clampband.solvers.time_integration import harmonic_excitation, integrate, steady_state
 
@@ -140,5 +141,9 @@ def test_divergence_detected():
     system = DynamicSystem.from_params(JointParameters())
     ss = steady_state(system, 100.0, x0=np.array([np.nan, 0.0, 0.0, 0.0]))
     assert ss.status is Status.DIVERGED and len(ss.t) == 0
+    assert ss.period_multiple == 0 and ss.stable is None and len(ss.x0) == 0
     with pytest.raises(SolverError, match="at 100 Hz: diverged"):
+        ss.raise_for_status()
+    # the library's steady_response refuses a non-finite start as bad input
+    with pytest.raises(InputError, match="x0"):
         steady_response(JointParameters(), 100.0, x0=np.array([np.nan, 0.0, 0.0, 0.0]))

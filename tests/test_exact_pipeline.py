@@ -54,19 +54,50 @@ def baseline():
     return DynamicSystem.from_params(JointParameters())
 
 
+#: the compiled pipeline alone (the Python flip search after it is tested below)
+PIPELINE = {"flip_search": False}
+
+
 @pytest.fixture(scope="module")
 def sweep(baseline):
     x0, out = None, []
     for f, *_ in REFERENCE:
-        ss = E.steady_state(baseline, f, x0)
+        ss = E.steady_state(baseline, f, x0, PIPELINE)
         out.append(ss)
         x0 = ss.x0
     return out
 
 
+def test_flip_search_finds_the_orbit_the_other_sweep_direction_finds(baseline, sweep):
+    """Just past a period doubling the compiled pipeline gives up (the trajectory leaves
+    the unstable period-1 orbit too slowly); the flip search finds the stable period-2
+    orbit there, and it is the one the sweep from the other side converged to."""
+    by_f = {}
+    for ss, (f, *_rest) in zip(sweep, REFERENCE):
+        by_f.setdefault(f, []).append(ss)
+    checked = 0
+    for i, ss in enumerate(sweep):
+        if ss.ok:
+            continue
+        f = ss.frequency_hz
+        x0 = sweep[i - 1].x0
+        found = E.steady_state(baseline, f, x0)
+        assert found.ok and found.period_multiple == 2 and found.stable, f
+        assert found.extra["found_by"].startswith("period-doubling")
+        assert found.floquet_max_abs < 1.0
+        other = [o for o in by_f[f] if o.ok and o.period_multiple == 2]
+        assert other, f
+        amp = 0.5 * np.ptp(found.x[:, 0])
+        assert amp == pytest.approx(0.5 * np.ptp(other[0].x[:, 0]), rel=1e-7), f
+        checked += 1
+    assert checked == 3  # 214 Hz up, 302 and 301 Hz down
+
+
 def test_sweep_matches_previous_implementation(sweep):
     for ss, (f, k, status, amp, periods) in zip(sweep, REFERENCE):
         assert ss.frequency_hz == f
+        # a failed point has period 0 (issue 12: it was saved here with k = 1)
+        k = k if status == "PERIODIC" else 0
         assert (ss.period_multiple, ss.status.name, ss.periods_used) == (k, status, periods), f
         assert 0.5 * np.ptp(ss.x[:, 0]) == pytest.approx(amp, rel=1e-9), f
         assert np.all(np.isfinite(ss.x))
@@ -79,8 +110,9 @@ def test_failure_messages_and_flags(sweep):
         assert ss.message.startswith("no stable periodic orbit with k <= 4 after ")
         assert "unstable orbit, max |multiplier| = " in ss.message
         assert ss.stable is None and ss.floquet_max_abs is None
-        assert ss.period_multiple == 1 and len(ss.t) == 256
-        assert set(ss.extra) == {"state_codes", "steps"}
+        # no period; one period of the trajectory kept as a diagnostic time history
+        assert ss.period_multiple == 0 and len(ss.t) == 256
+        assert set(ss.extra) == {"state_codes", "steps", "diagnostic_samples"}
 
 
 def test_samples_equal_closed_form_simulation(baseline, sweep):

@@ -1,11 +1,14 @@
 """Real CalculiX runs of the joint section on a coarse mesh (Sec. 3.1 load cycle).
 
-Each run takes well under a minute on a 2-core machine with one thread; the
-module runs three (friction with preload calibration, frictionless, and one
-that must fail).
+Each run takes well under a minute on an idle 2-core machine with one thread;
+the module runs five (friction with preload calibration, frictionless, the
+flange flush with the shell, one beyond the rigid-wedge capacity, and one that
+must fail).
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -59,10 +62,11 @@ def test_achieved_preload_matches_requested(friction_run):
     assert abs(r.achieved_preload - S) <= 0.02 * S
     # independent measure: the belt's radial contact force / (2 pi)
     assert abs(r.S_belt_contact[r._preload_end()] - S) <= 0.02 * S
-    # the first (uncorrected) estimate really was corrected
-    assert len(r.calibration) >= 1
-    assert r.calibration[-1]["delta_T_K"] != pytest.approx(r.calibration[0]["delta_T_K"],
-                                                           rel=1e-6) or \
+    # one preload-only run calibrates delta_T; its linear correction is used as is (no
+    # second calibration run), and the first estimate really was corrected
+    assert len(r.calibration) == 1
+    assert sorted(d.name for d in Path(r.workdir).iterdir()) == ["calib0", "run"]
+    assert r.delta_T != pytest.approx(r.calibration[0]["delta_T_K"], rel=1e-6) or \
         abs(r.calibration[0]["S_N"] - S) <= 0.005 * S
 
 
@@ -172,6 +176,19 @@ def test_beyond_rigid_wedge_capacity_the_belt_stretches(tmp_path):
     assert r.S_belt[i] > 1.5 * r.S_belt[r._preload_end()]
     assert abs(r.f_f[i]) == pytest.approx(p.mu * r.f_n[i], rel=0.02)  # macro slip
     assert abs(r.equilibrium_residual()[i]) < 0.01 * r.T[i]
+
+
+def test_flush_flange_runs(tmp_path):
+    # issue 12: the flange's inner radius flush with the shell's inner surface
+    # (R3 = R0 - t_s/2) failed in the mesher ("boundary segment not found")
+    p = JointParameters().replace(R2=0.600, R3=0.590, t0=0.020)
+    # the joint face (the edge that failed) is in contact from the preload on
+    prog = LoadProgram(T_max=0.9 * slip_capacity_T_max(p), C_max=0.0, cycles=1, increments=1,
+                       preload_increments=2)
+    r = identify(p, 4e-3, geometry=GEOM, program=prog, calibrate=False, workdir=tmp_path)
+    assert r.z_r[r.branch("tension-loading")][-1] > r.z_r[r._preload_end()] + 2e-5
+    assert np.all(np.abs(r.equilibrium_residual()) <= 0.01 * r.program.T_max)
+    assert r.R_f[int(np.argmax(r.T))] == pytest.approx(p.Rf0, abs=1e-3)
 
 
 def test_missing_ccx_one_line_with_install_hint(monkeypatch, tmp_path):

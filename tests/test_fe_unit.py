@@ -40,7 +40,7 @@ def test_section_polygons_ccw_and_wedge_at_alpha():
 
 
 def test_section_rejects_belt_inside_groove():
-    with pytest.raises(ParameterError, match="belt inner radius"):
+    with pytest.raises(ParameterError, match="room for the V-segment back"):
         build_section(JointParameters(), FEGeometry(belt_thickness=0.03))
 
 
@@ -233,3 +233,36 @@ def test_identified_contact_roundtrip_and_effective(tmp_path):
         IdentifiedContact(z_r=z[::-1], R_f=law.R_f, r_c=law.r_c, k_p=1.0)
     with pytest.raises(ValueError, match="unknown format"):
         law.save(tmp_path / "law.txt")
+
+
+def test_cli_default_is_the_graded_one_cycle_run(monkeypatch):
+    # issue 12: the default (uniform 1 mm mesh, 1859 elements, 2 cycles) took 15 min; the
+    # default is now a graded mesh (H at the contact faces) and one load cycle
+    import clampband.fe.identify as fi
+    import clampband.fe.run as fr
+    from clampband.cli import main
+    from clampband.fe.mesh import mesh_section
+
+    seen = {}
+
+    def fake_identify(p, mesh_size, *, grading, program, **_kw):
+        seen.update(p=p, mesh_size=mesh_size, grading=grading, program=program)
+        raise ParameterError("stop here")
+
+    monkeypatch.setattr(fi, "identify", fake_identify)
+    monkeypatch.setattr(fr, "find_ccx", lambda: "ccx")
+    assert main(["fe", "identify", "--quiet"]) == 2
+    assert seen["program"].cycles == 1 and seen["program"].increments == 8
+    assert seen["program"].preload_increments == 4
+    s = build_section(seen["p"])
+    m = mesh_section(s, seen["mesh_size"], grading=seen["grading"])
+    assert m.n_elements < 600
+    # fine where it matters: segments of the wedge and joint faces are at most ~H long
+    for name in ("ring_wedge_face", "ring_joint_face", "vseg_flank"):
+        xy = np.array([m.nodes[n] for n in m.edge_nodes[name]])
+        seg = np.hypot(*np.diff(xy[np.lexsort((xy[:, 1], xy[:, 0]))], axis=0).T)
+        assert 2 * seg.max() <= 1.3 * seen["mesh_size"], name  # corner-to-mid-node spacing
+    # coarser in the bulk: the largest ring element is several times H^2
+    assert max(m.element_areas("ring").values()) > 4 * seen["mesh_size"] ** 2
+    # the uniform mesh stays available
+    assert mesh_section(s, seen["mesh_size"], grading=1.0).n_elements > 1.4 * m.n_elements

@@ -30,12 +30,18 @@ def test_up_and_down_agree_outside_jump_regions(sweep):
     np.testing.assert_allclose(up[~inside], down[~inside], rtol=1e-2)
 
 
-def test_jump_region_found_at_baseline(sweep):
-    """The 1/2 subharmonic appears and dies inside 190-330 Hz at baseline."""
-    assert sweep.jumps_hz, "no jump found"
+def test_subharmonic_region_found_at_baseline(sweep):
+    """The 1/2 subharmonic appears and dies inside 190-330 Hz at baseline.
+
+    On this 5 Hz grid its steep onsets look like jumps (candidates), but they are
+    continuous (supercritical period doublings): re-stepped finely, no jump stays.
+    """
     assert sweep.period_changes_hz
     k = sweep.ascending("up", "period_multiple")
     assert 2 in k and k[0] == 1 and k[-1] == 1
+    a = sweep.ascending("up", "amplitude")
+    assert detect_jumps(sweep.frequency_hz, a, k), "the coarse grid shows candidates"
+    assert sweep.jumps_hz == []
 
 
 def test_jump_detector_on_synthetic_data():

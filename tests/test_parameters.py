@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from clampband import JointParameters, ParameterError, presets
@@ -94,3 +95,150 @@ def test_specimen_is_scaled():
         assert getattr(s, name) == pytest.approx(getattr(b, name) / 2.5)
     assert s.S == 400.0 and presets.get("specimen-0.7").S == 700.0
     assert s.alpha == b.alpha and s.mu == b.mu
+
+
+# --- issue 12 item 8: numbers are numbers, bools and strings are not, messages name them --
+
+@pytest.mark.parametrize("build", [
+    lambda v: JointParameters().replace(S=v),
+    lambda v: JointParameters(S=v),
+    lambda v: from_mapping({"S": v}),
+])
+@pytest.mark.parametrize("value", [True, False, np.bool_(True), "abc", "20e3", None, [1.0]])
+def test_non_numbers_refused_naming_the_parameter(build, value):
+    with pytest.raises(ParameterError) as exc:
+        build(value)
+    msg = str(exc.value)
+    assert msg.startswith("parameter S = ") and "not a number" in msg, msg
+    assert "(0, inf) N" in msg and "\n" not in msg
+
+
+def test_replace_string_names_the_parameter():
+    with pytest.raises(ParameterError, match=r"parameter alpha = 'abc' is not a number; "
+                                             r"allowed \(0, 90\) deg"):
+        JointParameters().replace(alpha="abc")
+    with pytest.raises(ParameterError, match=r"parameter alpha = 'abc' is not a number"):
+        parse_assignment("alpha=abc")
+
+
+@pytest.mark.parametrize("value", [np.int64(30000), np.float32(30000.0), np.float64(3e4),
+                                   np.int32(30000), 30000])
+def test_numpy_scalars_are_numbers(value):
+    for p in (JointParameters().replace(S=value), JointParameters(S=value),
+              from_mapping({"S": value})):
+        assert p.S == 30000.0 and type(p.S) is float
+
+
+# --- issue 12 item 9: the changed parameter is blamed; alpha in radians is spotted ------
+
+def test_geometry_blames_the_changed_parameter():
+    with pytest.raises(ParameterError) as exc:
+        JointParameters().replace(t_s=0.7)
+    msg = str(exc.value)
+    assert msg.startswith("parameter t_s = 0.7 m: the shell wall"), msg
+    # the tighter of both wall constraints, with the parameters it depends on
+    assert "allowed 0 < t_s <= 0.012 m with R0 = 0.594 m, R2 = 0.6 m, R3 = 0.585 m" in msg
+    with pytest.raises(ParameterError, match=r"^parameter t_s = 0\.7 m"):
+        JointParameters(t_s=0.7)
+    with pytest.raises(ParameterError, match=r"^parameter R0 = 0\.5 m.*allowed 0\.589 <= R0 "
+                                             r"<= 0\.596 m"):
+        JointParameters().replace(R0=0.5)
+
+
+def test_blame_prefers_the_change_that_broke_it():
+    # R3 = 0.58 alone is fine; t_s = 0.7 is what breaks the wall constraint
+    with pytest.raises(ParameterError, match=r"^parameter t_s = 0\.7 m"):
+        JointParameters().replace(R3=0.58, t_s=0.7)
+    with pytest.raises(ParameterError, match=r"^parameter R2 = 0\.597 m"):
+        JointParameters().replace(t_s=0.008, R2=0.597)
+
+
+@pytest.mark.parametrize("kwargs", [dict(alpha=0.26), dict(alpha=0.26, mu=0.3)])
+def test_alpha_in_radians_hint(kwargs):
+    with pytest.raises(ParameterError) as exc:
+        JointParameters().replace(**kwargs)
+    msg = str(exc.value)
+    assert "alpha is in degrees, 0.26 looks like radians (= 14.9 deg)" in msg, msg
+    with pytest.raises(ParameterError) as exc:
+        JointParameters().replace(alpha=7.0)  # degrees, just below the locking angle
+    assert "radians" not in str(exc.value)
+
+
+def test_every_constraint_message_names_the_blamed_parameter():
+    for change in (dict(R3=0.6005), dict(R2=0.603), dict(Rf0=0.608), dict(R1=0.63),
+                   dict(Rb=0.605), dict(R3=0.592), dict(R2=0.597), dict(t0=0.0005),
+                   dict(alpha=7.0), dict(mu=0.5), dict(alpha=60.0, t0=0.003)):
+        name = next(iter(change))
+        with pytest.raises(ParameterError) as exc:
+            JointParameters().replace(**change)
+        msg = str(exc.value)
+        assert msg.startswith(f"parameter {name} = "), msg
+        assert "allowed" in msg and "\n" not in msg
+
+
+# --- issue 12 item 7: strict parameter TOML ------------------------------------------
+
+@pytest.mark.parametrize("text, needle", [
+    ("S = true\n", "parameter S = true (a boolean) is not a number; allowed (0, inf) N"),
+    ("[parameters]\nS = 'abc'\n", "parameter S = 'abc' (a string) is not a number"),
+    ("[parameters]\nS = [1, 2]\n", "parameter S = an array is not a number"),
+    ("S = 2026-01-01\n", "parameter S = 2026-01-01 (a date/time) is not a number"),
+    ("[parameter]\nS = 20e3\n", "unknown section [parameter]; did you mean [parameters]?"),
+    ("[params]\nS = 20e3\n", "unknown section [params]; did you mean [parameters]?"),
+    ("S = 20e3\n[parameters]\nt0 = 0.02\n", "key 'S' is outside the [parameters] table"),
+    ("[parameters]\nS = 20e3\n[parameters.extra]\nx = 1\n", "unknown parameter 'extra'"),
+    ("parameters = 3\n", "'parameters' = 3 must be a table"),
+    ("[parameters]\nS = -1\n", "parameter S = -1 N is outside the allowed range"),
+    ("[parameters]\nt_s = 0.7\n", "parameter t_s = 0.7 m: the shell wall"),
+])
+def test_toml_strict(tmp_path, text, needle):
+    f = tmp_path / "p.toml"
+    f.write_text(text)
+    with pytest.raises(ParameterError) as exc:
+        load_toml(f)
+    msg = str(exc.value)
+    assert needle in msg and f"parameter file '{f}'" in msg and "\n" not in msg, msg
+
+
+def test_toml_layouts_accepted(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text("S = 20e3\nt0 = 0.021\n")
+    assert load_toml(f) == JointParameters(S=20e3, t0=0.021)
+    f.write_text("[provenance]\ntext = 'x'\n[provenance.sub]\na = 1\n[parameters]\nS = 20000\n")
+    assert load_toml(f) == JointParameters(S=20e3)
+    assert load_toml(presets.path("paper-calibrated")) == presets.get("paper-calibrated")
+
+
+@pytest.mark.parametrize("setup, needle", [
+    (lambda p: p.write_bytes(b"S = 2e4 # \xe9t\xe9\n"), "is not UTF-8 text (byte 0xe9"),
+    (lambda p: p.mkdir(), "is a folder, not a file"),
+    (lambda p: p.write_text("S = = 1\n"), "is not valid TOML"),
+    (lambda p: None, "does not exist"),
+])
+def test_toml_file_problems_one_line(tmp_path, setup, needle):
+    f = tmp_path / "p.toml"
+    setup(f)
+    with pytest.raises(ParameterError) as exc:
+        load_toml(f)
+    msg = str(exc.value)
+    assert needle in msg and str(f) in msg and "\n" not in msg, msg
+
+
+def test_toml_bom_accepted(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_bytes(b"\xef\xbb\xbfS = 20000.0\n")
+    assert load_toml(f).S == 20e3
+
+
+def test_cli_config_bool_exit_2(tmp_path, capsys):
+    from clampband.cli import main
+
+    f = tmp_path / "p.toml"
+    f.write_text("S = true\n")
+    code = main(["params", "--config", str(f), "--json"])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and "S = true (a boolean) is not a number" in err
+    assert len(err.strip().splitlines()) == 1
+    code = main(["params", "--set", "t_s=0.7", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 2 and "parameter t_s = 0.7 m" in err and "R3 = 0.585 m" in err

@@ -1,13 +1,15 @@
 """``clampband sine``: JSON contract, files, bad input -> one line, exit 2."""
 
 import json
+import tomllib
 from pathlib import Path
 
 import pytest
 
+from clampband import examples
 from clampband.cli import main
 
-EX = Path(__file__).parents[1] / "examples"
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(capsys, *argv):
@@ -18,8 +20,8 @@ def run(capsys, *argv):
 
 def test_stepped_with_limits_json_plot_and_netcdf(capsys, tmp_path):
     png, nc = tmp_path / "s.png", tmp_path / "s.nc"
-    code, out, _ = run(capsys, "sine", "--spec", EX / "sine_spec_qualification.toml",
-                       "--stepped", "--limits", EX / "sine_limits.toml", "--json",
+    code, out, _ = run(capsys, "sine", "--spec", examples.path("qualification"),
+                       "--stepped", "--limits", examples.path("default"), "--json",
                        "--points-per-octave", "12", "--plot", png, "--out", nc, "--quiet")
     assert code == 0
     d = json.loads(out)
@@ -73,7 +75,47 @@ def test_bad_spec_one_line_exit_2(capsys, tmp_path, body, needle):
     (["--out", "x.csv"], "--out"),
     (["--plot", "x.jpg"], "--plot"),
     (["--limits", "/nonexistent/l.toml"], "does not exist"),
+    (["--limits", "strict"], "known: default"),
 ])
 def test_bad_options(capsys, args, needle):
     code, _, err = run(capsys, "sine", "--spec", "paper", "--stepped", *args)
     assert code == 2 and needle in err and err.count("\n") == 1
+
+
+def test_shipped_examples_by_name_from_any_folder(capsys, tmp_path, monkeypatch):
+    """``--spec acceptance --limits default`` work outside the repository root."""
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, "sine", "--spec", "acceptance", "--limits", "default",
+                         "--stepped", "--points-per-octave", "4", "--json", "--quiet")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["spec"]["name"] == "illustrative-acceptance" and "notching" in d
+    code, out, _ = run(capsys, "sine", "--spec", "qualification", "--stepped",
+                       "--points-per-octave", "4", "--json", "--quiet")
+    assert code == 0 and json.loads(out)["spec"]["name"] == "illustrative-qualification"
+
+
+def test_unknown_spec_name_lists_the_known_ones_in_one_line(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, "sine", "--spec", "acceptence", "--stepped")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "--spec acceptence" in err and "known: paper, acceptance, qualification" in err
+
+
+def test_a_spec_path_still_works_and_wins_over_a_name(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "acceptance").write_text('name = "mine"\n[[band]]\nf_lo_hz = 20.0\n'
+                                         'f_hi_hz = 24.0\nlevel = 0.5\nunit = "g"\n')
+    code, out, _ = run(capsys, "sine", "--spec", "acceptance", "--stepped", "--json",
+                       "--points-per-octave", "4", "--quiet")
+    assert code == 0 and json.loads(out)["spec"]["name"] == "mine"
+
+
+def test_examples_are_package_data_only():
+    """The examples ship inside the package (package-data), with no copy at the top."""
+    for name in examples.names():
+        assert examples.path(name).is_file(), name
+    assert set(examples.names("spec")) == {"acceptance", "qualification"}
+    data = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert "examples/*.toml" in data["tool"]["setuptools"]["package-data"]["clampband"]
+    assert not list(ROOT.glob("examples/*.toml"))

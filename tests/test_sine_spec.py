@@ -1,10 +1,13 @@
 """Sine specs: unit conversions, TOML, validation, and the compiled spec-sweep excitation."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from clampband import examples
+from clampband.sine.notching import LimitsError, load_limits
 from clampband.sine.spec import (
     G0_M_S2,
     SineSpec,
@@ -27,7 +30,8 @@ from clampband.solvers.time_integration import (
     harmonic_excitation,
 )
 
-EXAMPLES = __import__("pathlib").Path(__file__).parents[1] / "examples"
+# the examples ship with the package (clampband/examples)
+EXAMPLES = Path(examples.__file__).parent
 
 
 def test_unit_conversions_round_trip():
@@ -88,8 +92,10 @@ def test_example_specs_load_and_round_trip(name, tmp_path):
 BAD = [
     ([(5, 10, 1, "g"), (8, 20, 1, "g")], "band 2 (8-20 Hz): overlaps band 1"),
     ([(10, 20, 1, "g"), (5, 10, 1, "g")], "band 2 (5-10 Hz): bands are not sorted"),
-    ([(5, 10, -1, "g")], "band 1 (5-10 Hz): level -9.80665 must be > 0"),
-    ([(5, 10, 1, "g"), (10, 20, 0, "mm")], "band 2 (10-20 Hz): level 0 must be > 0"),
+    # the level as written, in the unit written (not converted to m/s^2)
+    ([(5, 10, -1, "g")], "band 1 (5-10 Hz): level -1 g must be > 0"),
+    ([(5, 10, -0.8, "g")], "band 1 (5-10 Hz): level -0.8 g must be > 0"),
+    ([(5, 10, 1, "g"), (10, 20, 0, "mm")], "band 2 (10-20 Hz): level 0 mm must be > 0"),
     ([(5, 10, 1, "gee")], "band 1 (5-10 Hz): unit 'gee' is not known"),
     ([(5, 10, 1, "g"), (12, 20, 1, "g")], "band 2 (12-20 Hz): gap after band 1"),
     ([(10, 5, 1, "g")], "band 1 (10-5 Hz): f_hi_hz must be > f_lo_hz"),
@@ -124,6 +130,46 @@ def test_bad_toml(tmp_path):
         load_spec(p)
     with pytest.raises(SpecError, match="does not exist"):
         load_spec(tmp_path / "missing.toml")
+
+
+BAND = '[[band]]\nf_lo_hz = 5\nf_hi_hz = 10\nlevel = 1\nunit = "g"\n'
+
+
+@pytest.mark.parametrize("text,message", [
+    # issue 12 item 7: a mistyped key, a boolean level, a non-text name were accepted
+    ("nmae = 'x'\n" + BAND, "unknown key 'nmae'; did you mean 'name'?"),
+    ("[band2]\nx = 1\n" + BAND, "unknown key 'band2'; did you mean 'band'?"),
+    (BAND.replace("level = 1", "level = true"), "band 1: level = true is not a number"),
+    (BAND.replace("level = 1", "level = '1'"), "band 1: level = '1' is not a number"),
+    ("name = 3\n" + BAND, "name = 3 is not a string"),
+    (BAND.replace("level = 1", "level = -0.8"), "band 1 (5-10 Hz): level -0.8 g must be > 0"),
+])
+def test_spec_toml_is_strict(tmp_path, text, message):
+    p = tmp_path / "s.toml"
+    p.write_text(text)
+    with pytest.raises(SpecError) as exc:
+        load_spec(p)
+    assert message in str(exc.value) and str(p) in str(exc.value)
+    assert "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize("text,message", [
+    ("[limit]\npayload_g = 1\n", "unknown section [limit]; did you mean [limits]?"),
+    ("payload_g = 1\n[limits]\nzr_max_mm = 1\n", "key 'payload_g' is outside the [limits]"),
+    ("[limits]\npayload_g = true\n", "limit payload_g = true is not a number"),
+    ("[limits]\npayload = 1\n", "unknown limit 'payload'; did you mean 'payload_g'?"),
+])
+def test_limits_toml_is_strict(tmp_path, text, message):
+    p = tmp_path / "l.toml"
+    p.write_text(text)
+    with pytest.raises(LimitsError) as exc:
+        load_limits(p)
+    assert message in str(exc.value)
+    assert "\n" not in str(exc.value)
+
+
+def test_shipped_limits_still_load():
+    assert load_limits(EXAMPLES / "sine_limits.toml").payload_g == 1.5
 
 
 def test_compiled_spec_sweep_matches_numpy_and_its_derivative():

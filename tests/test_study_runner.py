@@ -115,8 +115,12 @@ def test_interrupted_study_resumes(tmp_path):
         proc.wait()
     assert 2 <= n_at_kill < 8, "the study was not interrupted part-way"
     out = subprocess.run(args, capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
     resumed = json.loads(out.stdout)
+    # exit 1 when a case is partial (some steady states did not converge): issue 12
+    statuses = resumed["dataset"]["data_vars"]["status"]["data"]
+    complete = all(st == "ok" for st in statuses)
+    assert out.returncode == (0 if complete else 1), out.stderr
+    assert "Traceback" not in out.stderr
     assert resumed["study"]["cases_cached"] >= n_at_kill
     assert resumed["study"]["cases_computed"] == 8 - resumed["study"]["cases_cached"]
     fresh = run_study(Study.grid_study({"alpha": np.arange(10.0, 18.0)}, "sweep",
@@ -125,3 +129,80 @@ def test_interrupted_study_resumes(tmp_path):
     got = xr.Dataset.from_dict(resumed["dataset"])
     for name in ("resonance_hz", "resonance_amplitude_m", "gap_max_m"):
         np.testing.assert_array_equal(got[name].values, fresh[name].values)
+
+
+# --- issue 12, item 5: a bad entry is recomputed, replaced, and its reason said ---------
+def _static_study():
+    return Study.grid_study({"alpha": [12.0, 14.0, 16.0, 18.0, 20.0, 22.0]}, "static",
+                            {"load_max": 50e3})
+
+
+def test_bad_cache_entries_are_recomputed_replaced_and_explained(tmp_path):
+    from pathlib import Path
+
+    from clampband.studies.cache import collect_problems, describe_problems
+
+    st = _static_study()
+    first = run_study(st, backend="serial", cache=tmp_path)
+    files = sorted(tmp_path.glob("??/*.json"))
+    assert len(files) == 6
+    other = files[5].read_text()
+    files[0].unlink()
+    files[0].mkdir()                                    # a folder in place of the entry
+    (files[0] / "inside").write_text("x")
+    files[1].write_text("{not json")
+    entry = json.loads(files[2].read_text())
+    entry["result"]["status"] = "tampered"
+    files[2].write_text(json.dumps(entry))              # checksum mismatch
+    files[3].write_text(other)                          # another key's entry
+    files[4].unlink()
+    files[4].symlink_to(files[4])                       # unreadable: a link to itself
+    with collect_problems() as found:
+        fixed = run_study(st, backend="serial", cache=tmp_path)
+    reasons = {Path(p).name: r for p, r in found}
+    assert reasons == {files[0].name: "is a folder", files[1].name: "not valid JSON",
+                       files[2].name: "checksum mismatch",
+                       files[3].name: "belongs to another key",
+                       files[4].name: "unreadable: Too many levels of symbolic links"}
+    assert (fixed.n_computed, fixed.n_cached, fixed.n_corrupted) == (5, 1, 5)
+    assert "1 is a folder" in describe_problems(found)
+    xr.testing.assert_identical(first.dataset, fixed.dataset)
+    again = run_study(st, backend="serial", cache=tmp_path)  # every entry was replaced
+    assert (again.n_computed, again.n_cached, again.n_corrupted) == (0, 6, 0)
+    assert all(f.is_file() and not f.is_symlink() for f in files)
+
+
+def test_cache_ignores_temp_files_and_a_file_in_place_of_its_folder(tmp_path):
+    key = "ab" + "0" * 62
+    cache = CaseCache(tmp_path)
+    cache.store(key, {"status": "ok", "features": {}})
+    stale = tmp_path / "ab" / f".{key}.json.tmp-host-1-0123abcd.json"
+    stale.write_text("{half")
+    assert len(cache) == 1 and cache.load(key) == {"status": "ok", "features": {}}
+    key2 = "cd" + "0" * 62
+    (tmp_path / "cd").write_text("not a folder")
+    assert cache.load(key2) is None and cache.problems[key2] == "its folder is a file"
+    cache.store(key2, {"status": "ok", "features": {}})
+    assert cache.load(key2) == {"status": "ok", "features": {}}
+
+
+def test_study_command_says_what_was_wrong_with_the_cache(tmp_path):
+    from clampband.cli import main
+
+    cache = tmp_path / "cache"
+    args = ["study", "run", "--grid", "alpha=12,18", "--analysis", "static", "--serial",
+            "--cache", str(cache)]
+    assert main(args) == 0
+    entries = sorted(cache.glob("??/*.json"))
+    entries[0].unlink()
+    entries[0].mkdir()
+    entries[1].write_text("[]")
+    proc = subprocess.run([sys.executable, "-m", "clampband", *args], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    notes = [ln for ln in proc.stderr.splitlines() if "cache entries ignored" in ln]
+    assert notes == ["note: cache entries ignored and recomputed: 1 is a folder, "
+                     "1 not a cache entry"] or notes == [
+        "note: cache entries ignored and recomputed: 1 not a cache entry, 1 is a folder"]
+    assert all(e.is_file() for e in entries)

@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from clampband import examples
 from clampband.studies import uq
 from clampband.studies.features import StudyError
 from clampband.studies.runner import run_study
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "uq.toml"
+EXAMPLE = examples.path("uq")
 
 
 def test_example_file_is_the_builtin_default():

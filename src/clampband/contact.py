@@ -1,8 +1,10 @@
 """Contact and friction laws of the joint, Eqs. (15)-(18).
 
-The compiled scalar kernels (``*_kernel``) are the single home of each law;
-the solvers call them, and the Python functions below wrap them for arrays
-and parameter sets.
+The compiled scalar kernels (``*_kernel``, in
+:mod:`clampband.solvers._contact_kernels`, re-exported here on first access so
+that importing this module does not import numba) are what the solvers call;
+the array functions below follow the same formulas for arrays and parameter
+sets (checked against the kernels by ``tests/test_solver_settings.py``).
 
 Friction regularisation (Sec. 3.3, "smoothed using arc-tangent type
 function"): ``sgn(v)`` is replaced by ``(2/pi) arctan(v / eps)``
@@ -16,7 +18,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from .parameters import JointParameters
@@ -26,45 +27,29 @@ SIGN = 1
 REGULARISATIONS = {"atan": ATAN, "sign": SIGN}
 
 
-@numba.njit(cache=True, inline="always")
-def friction_direction_kernel(v: float, eps: float, mode: int) -> float:
-    """Regularised ``sgn(dz_r/dt)`` of Eqs. (16) and (18)."""
+_KERNELS = ("friction_direction_kernel", "wedge_force_slip_kernel", "wedge_force_kernel",
+            "contact_stiffness_kernel")
+
+
+def __getattr__(name):
+    # the compiled kernels live in solvers._contact_kernels: imported on first use only
+    if name in _KERNELS:
+        from .solvers import _contact_kernels
+
+        return getattr(_contact_kernels, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _friction_direction(v, eps: float, mode: int):
+    """Regularised ``sgn(dz_r/dt)`` of Eqs. (16) and (18) for an array ``v``."""
     if mode == ATAN:
-        return (2.0 / math.pi) * math.atan(v / eps)
-    if v > 0.0:
-        return 1.0
-    if v < 0.0:
-        return -1.0
-    return 0.0
+        return (2.0 / math.pi) * np.arctan(v / eps)
+    return np.sign(v)
 
 
-@numba.njit(cache=True, inline="always")
-def wedge_force_slip_kernel(s: float, half_ps: float, ca: float, sa: float, mu: float) -> float:
-    """Open branch of Eq. (18): ``f_v = (cos a + s mu sin a) / (2 (sin a - s mu cos a)) p_s``.
-
-    ``s`` is the friction direction in ``[-1, 1]``; ``half_ps = p_s / 2``.
-    """
+def _wedge_force_slip(s, half_ps: float, ca: float, sa: float, mu: float):
+    """Open branch of Eq. (18) for friction direction(s) ``s`` (N/m)."""
     return half_ps * (ca + s * mu * sa) / (sa - s * mu * ca)
-
-
-@numba.njit(cache=True, inline="always")
-def wedge_force_kernel(zr: float, v: float, half_ps: float, ca: float, sa: float, mu: float,
-                       eps: float, mode: int) -> float:
-    """Eq. (18): axial wedge force ``f_v(z_r, dz_r/dt)`` (N/m).
-
-    Open (``z_r > 0``): the slip branch with the regularised friction
-    direction; closed (``z_r <= 0``): ``(p_s/2) cot(alpha)`` (no friction, Eq. (16)).
-    """
-    if zr > 0.0:
-        s = friction_direction_kernel(v, eps, mode)
-        return wedge_force_slip_kernel(s, half_ps, ca, sa, mu)
-    return half_ps * ca / sa
-
-
-@numba.njit(cache=True, inline="always")
-def contact_stiffness_kernel(zr: float, kp: float) -> float:
-    """Eq. (15): ``k_p`` when the rings are in full contact (``z_r <= 0``), else 0."""
-    return kp if zr <= 0.0 else 0.0
 
 
 # --- parameter-level wrappers ------------------------------------------------
@@ -87,7 +72,7 @@ def wedge_force_slip(p: JointParameters, direction: float) -> float:
     ``-1``: it slides closed.
     """
     half_ps, ca, sa = _wedge_constants(p)
-    return wedge_force_slip_kernel(float(direction), half_ps, ca, sa, p.mu)
+    return float(_wedge_force_slip(float(direction), half_ps, ca, sa, p.mu))
 
 
 def contact_stiffness(z_r, p: JointParameters):
@@ -103,10 +88,9 @@ def wedge_force(z_r, v, p: JointParameters, regularisation: str = "atan"):
     mode = _mode(regularisation)
     half_ps, ca, sa = _wedge_constants(p)
     z_r, v = np.broadcast_arrays(np.asarray(z_r, float), np.asarray(v, float))
-    out = np.empty(z_r.shape)
-    for i in np.ndindex(z_r.shape):
-        out[i] = wedge_force_kernel(z_r[i], v[i], half_ps, ca, sa, p.mu, p.eps, mode)
-    return out
+    with np.errstate(invalid="ignore", divide="ignore"):
+        open_ = _wedge_force_slip(_friction_direction(v, p.eps, mode), half_ps, ca, sa, p.mu)
+    return np.where(z_r > 0.0, open_, half_ps * ca / sa)
 
 
 def friction_force(z_r, v, p: JointParameters, regularisation: str = "atan"):
@@ -126,10 +110,7 @@ def normal_and_friction(z_r, v, p: JointParameters, regularisation: str = "atan"
     mode = _mode(regularisation)
     half_ps, ca, sa = _wedge_constants(p)
     z_r, v = np.broadcast_arrays(np.asarray(z_r, float), np.asarray(v, float))
-    s = np.zeros(z_r.shape)
-    for i in np.ndindex(z_r.shape):
-        if z_r[i] > 0.0:
-            s[i] = friction_direction_kernel(v[i], p.eps, mode)
+    s = np.where(z_r > 0.0, _friction_direction(v, p.eps, mode), 0.0)
     f_n = half_ps / (sa - s * p.mu * ca)
     return f_n, s * p.mu * f_n
 

@@ -29,8 +29,9 @@ import numba
 import numpy as np
 
 from .coefficients import derive
-from .contact import ATAN, REGULARISATIONS, wedge_force_kernel
+from .contact import ATAN, REGULARISATIONS
 from .parameters import JointParameters
+from .solvers._contact_kernels import wedge_force_kernel
 
 # --- layout of the packed coefficient array P ---------------------------------
 I_M, I_C, I_KS, I_MR, I_R0, I_KR, I_KP, I_CRO, I_CRC, I_A, I_FW, I_HPS, I_CA, I_SA, \

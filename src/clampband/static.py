@@ -27,8 +27,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import validation as V
 from .coefficients import Coefficients, derive
-from .parameters import JointParameters, ParameterError
+from .parameters import JointParameters
 
 PHASES = ("tension-loading", "tension-unloading", "compression-loading", "compression-unloading")
 
@@ -161,11 +162,15 @@ class StaticResult:
         )
         return ds
 
-    def plot(self, ax=None, extensometer: bool = True, label: str | None = None):
-        """Axial force against relative displacement, as Fig. 11."""
-        from .report.plotting import plot_static
+    def plot(self, ax=None, path=None, extensometer: bool = True, label: str | None = None):
+        """Axial force against relative displacement, as Fig. 11.
 
-        return plot_static(self, ax=ax, extensometer=extensometer, label=label)
+        Draws into ``ax`` (a new figure without it), saves to ``path`` when given
+        (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
+        """
+        from .report.plotting import finish, plot_static
+
+        return finish(plot_static(self, ax=ax, extensometer=extensometer, label=label), path)
 
 
 def load_cycle(
@@ -189,15 +194,12 @@ def load_cycle(
     >>> r.phase[0], r.phase[-1]
     ('tension-loading', 'compression-unloading')
     """
-    if not (load_max > 0 and math.isfinite(load_max)):
-        raise ParameterError(f"load_max = {load_max} N must be > 0 and finite")
-    comp = load_max if compression_max is None else compression_max
-    if not (comp >= 0 and math.isfinite(comp)):
-        raise ParameterError(f"compression_max = {comp} N must be >= 0 and finite")
-    if not (2 <= points_per_phase <= 100_000):
-        raise ParameterError(f"points_per_phase = {points_per_phase} must be in [2, 100000]")
-    if not (1 <= cycles <= 100):
-        raise ParameterError(f"cycles = {cycles} must be in [1, 100]")
+    V.joint_parameters("p", p)
+    load_max = V.number("load_max", load_max, low=0.0, unit="N")
+    comp = load_max if compression_max is None else V.number(
+        "compression_max", compression_max, low=0.0, low_inclusive=True, unit="N")
+    points_per_phase = V.integer("points_per_phase", points_per_phase, 2, 100_000)
+    cycles = V.integer("cycles", cycles, 1, 100)
     c = derive(p)
     j = _Joint.of(p, c)
     up = np.linspace(0.0, load_max, points_per_phase)

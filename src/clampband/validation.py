@@ -45,7 +45,10 @@ def number(name: str, value, low: float = -math.inf, high: float = math.inf,
     if not is_number(value):
         raise InputError(f"{name} = {value!r} is not a number; allowed "
                          f"{range_text(low, high, low_inclusive, high_inclusive)}{u}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond the float range
+        v = math.inf if value > 0 else -math.inf
     ok_low = v >= low if low_inclusive else v > low
     ok_high = v <= high if high_inclusive else v < high
     if not math.isfinite(v) or not (ok_low and ok_high):
@@ -110,12 +113,16 @@ def choice(name: str, value, allowed) -> str:
 def options(what: str, given: dict | None, allowed) -> dict:
     """``given`` as a dict whose keys are all in ``allowed``.
 
-    ``what`` names the owner of the options in the message (``"exact solver"``).
+    ``what`` names the owner of the options in the message (``"exact solver"``);
+    ``allowed`` None checks only that ``given`` is a mapping with string keys.
     """
     if given is None:
         return {}
-    if not isinstance(given, dict):
-        raise InputError(f"{what} settings = {given!r}: expected a mapping of names to values")
+    if not isinstance(given, dict) or not all(isinstance(k, str) for k in given):
+        raise InputError(f"{what} settings = {_short(given)}: expected a mapping of setting "
+                         f"names to values")
+    if allowed is None:
+        return dict(given)
     allowed = sorted(allowed)
     for key in given:
         if key not in allowed:
@@ -140,3 +147,25 @@ def _g(v: float) -> str:
     if math.isinf(v):
         return "inf" if v > 0 else "-inf"
     return f"{v:g}"
+
+
+def joint_parameters(name: str, value):
+    """``value`` if it is a :class:`~clampband.parameters.JointParameters`."""
+    from .parameters import JointParameters
+
+    if not isinstance(value, JointParameters):
+        raise InputError(f"{name} = {_short(value)} is not a JointParameters (make one with "
+                         f"clampband.JointParameters(...) or clampband.presets.get(name))")
+    return value
+
+
+def flag(name: str, value) -> bool:
+    """``value`` if it is a bool (or NumPy bool)."""
+    if not isinstance(value, bool | np.bool_):
+        raise InputError(f"{name} = {_short(value)} is not True or False")
+    return bool(value)
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."

@@ -65,9 +65,47 @@ def _continue_branch(model, f, x, k, s, amp_ref):
     return True, xk, mult, amp
 
 
+def _march(model, fa, fb, x, k, s, amp_ref, tol_hz, jump_rel, max_step):
+    """Follow the stable period-``k`` orbit from ``fa`` (state ``x``) towards ``fb``.
+
+    Steps of at most ``max_step`` Hz; a step whose orbit fails to converge, is
+    unstable or moves the amplitude by more than ``jump_rel`` is halved, down
+    to ``tol_hz``. Returns ``(f_reached, x, amp, reached)``: the last frequency
+    where the branch was still found and whether that is ``fb``.
+    """
+    sign = 1.0 if fb > fa else -1.0
+    f, h = fa, min(max_step, abs(fb - fa))
+    while abs(fb - f) > 1e-12:
+        h = min(h, abs(fb - f))
+        fm = f + sign * h
+        ok, xm, mult, amp = _continue_branch(model, fm, x, k, s, amp_ref)
+        if ok and float(np.max(np.abs(mult))) < 1.0 \
+                and abs(amp - amp_ref) <= jump_rel * max(amp, amp_ref):
+            f, x, amp_ref = fm, xm, amp
+            h = min(2.0 * h, max_step)
+            continue
+        if h <= tol_hz:
+            return f + sign * 0.5 * h, x, amp_ref, False
+        h *= 0.5
+    return f, x, amp_ref, True
+
+
 def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
-                        settings: dict | None = None, jump_rel: float = 0.15) -> dict:
-    """Folds and period doublings of a sweep, each refined to ``tol_hz``.
+                        settings: dict | None = None, jump_rel: float = 0.15,
+                        max_step_hz: float = 0.5) -> dict:
+    """Folds and period doublings of a sweep, each located to ``tol_hz``.
+
+    Between two neighbouring converged points of a sweep whose period
+    multiple changes, or whose amplitude changes by more than ``jump_rel``,
+    the stable orbit of the first point is followed by shooting towards the
+    second in steps of at most ``max_step_hz``. If it reaches the second
+    point's frequency the sweep only stepped along a steep part of one
+    branch (or over a basin boundary, on a coarse grid) and nothing is
+    reported; otherwise the branch ends where the shooting stops, located to
+    ``tol_hz``, and that is the fold (the period multiple stays, or changes
+    by other than a factor 2) or the period doubling (it doubles or halves).
+    The result therefore does not depend on the sweep's grid, provided the
+    grid resolves the branches (issue: jumps on any grid).
 
     Parameters
     ----------
@@ -77,13 +115,15 @@ def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
         concatenated; monotonic runs are treated separately).
     steady_states : sequence of SteadyState
         The sweep's results (from the exact solver: ``x0``, ``period_multiple``,
-        ``floquet_max_abs`` are used). Failed points are skipped.
+        ``floquet_max_abs`` are used). Points that did not converge are skipped.
     tol_hz : float
-        Width of the final bisection bracket (Hz).
+        Location accuracy (Hz).
     settings : dict, optional
         Exact-solver settings for the shooting.
     jump_rel : float
-        Relative amplitude change between neighbours that marks a jump.
+        Relative amplitude change between neighbours that marks a candidate.
+    max_step_hz : float
+        Largest continuation step between two sweep points (Hz).
 
     Returns
     -------
@@ -105,29 +145,16 @@ def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
             a, b = steady_states[ia], steady_states[ib]
             ka, kb = a.period_multiple, b.period_multiple
             amp_a, amp_b = _amp(a), _amp(b)
-            if ka != kb:
-                kind = "period_doubling" if (kb == 2 * ka or ka == 2 * kb) else "fold"
-            elif abs(amp_b - amp_a) > jump_rel * max(amp_a, amp_b):
-                kind = "fold"
-            else:
+            if ka == kb and abs(amp_b - amp_a) <= jump_rel * max(amp_a, amp_b):
                 continue
             fa, fb = freqs[ia], freqs[ib]
-            # the branch that ends: for a doubling, the period-k orbit of lower k
-            # continues (unstable) beyond; bisect on its stability from side a
-            x, k, amp_ref = a.x0.copy(), ka, amp_a
-            lo, hi = fa, fb
-            while abs(hi - lo) > tol_hz:
-                fm = 0.5 * (lo + hi)
-                ok, xm, mult, amp = _continue_branch(model, fm, x, k, s, amp_ref)
-                stays = (ok and float(np.max(np.abs(mult))) < 1.0
-                         and abs(amp - amp_ref) <= jump_rel * max(amp, amp_ref))
-                if stays:
-                    lo, x, amp_ref = fm, xm, amp
-                else:
-                    hi = fm
-            f_b = 0.5 * (lo + hi)
-            (pds if kind == "period_doubling" else folds).append(float(f_b))
-            events.append(dict(kind=kind, frequency_hz=float(f_b), bracket_hz=(float(fa),
+            f_end, _x, _amp_end, reached = _march(model, fa, fb, a.x0.copy(), ka, s, amp_a,
+                                                  tol_hz, jump_rel, max_step_hz)
+            if reached:
+                continue  # the branch of a goes on to fb: no bifurcation in between
+            kind = "period_doubling" if (kb == 2 * ka or ka == 2 * kb) else "fold"
+            (pds if kind == "period_doubling" else folds).append(float(f_end))
+            events.append(dict(kind=kind, frequency_hz=float(f_end), bracket_hz=(float(fa),
                                float(fb)), k=(int(ka), int(kb)),
                                direction="up" if fb > fa else "down"))
     return dict(folds_hz=sorted(folds), period_doublings_hz=sorted(pds), events=events)

@@ -27,7 +27,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import validation as V
 from ..dynamics import DynamicSystem
+from ..errors import InputError
 from ..parameters import JointParameters
 from ..solvers.hbm import (
     DEFAULT_HARMONICS,
@@ -356,10 +358,16 @@ class BranchSet:
                    **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
         return ds
 
-    def plot(self, ax=None, sweep=None, log=True):
-        from ..report.plot_branches import plot_branches
+    def plot(self, ax=None, path=None, sweep=None, log=True):
+        """Branches, stable solid and unstable dashed, with ``sweep``'s points on top.
 
-        return plot_branches(self, ax=ax, sweep=sweep, log=log)
+        Draws into ``ax`` (a new figure without it), saves to ``path`` when given
+        (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
+        """
+        from ..report.plot_branches import plot_branches
+        from ..report.plotting import finish
+
+        return finish(plot_branches(self, ax=ax, sweep=sweep, log=log), path)
 
 
 def default_settings(method: str) -> ContinuationSettings:
@@ -470,10 +478,11 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
     -------
     BranchSet
     """
-    if not (f_from > 0 and f_to > f_from and math.isfinite(f_to)):
-        raise ValueError(f"frequency range {f_from:g}..{f_to:g} Hz: need 0 < FROM < TO, finite")
-    if method not in ("hbm", "shooting"):
-        raise ValueError(f"method = '{method}'; allowed: hbm, shooting")
+    V.joint_parameters("params", params)
+    f_from, f_to = V.frequency("f_from", f_from), V.frequency("f_to", f_to)
+    if not f_to > f_from:
+        raise InputError(f"frequency range {f_from:g}..{f_to:g} Hz: need f_from < f_to")
+    V.choice("method", method, ("hbm", "shooting"))
     if method == "hbm":
         H = DEFAULT_HARMONICS if harmonics is None else harmonics
         check_hbm_arguments(H)

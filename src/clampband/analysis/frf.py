@@ -18,10 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import validation as V
 from ..dynamics import DynamicSystem, linear_reference_amplitude
 from ..errors import InputError
 from ..parameters import JointParameters
-from ..solvers.base import get_solver
+from ..progress import Progress
+from ..solvers.base import Status, get_solver
 from .harmonics import ResponseSummary, summarise
 
 MAX_POINTS = 100_000
@@ -32,54 +34,99 @@ class FrequencyError(InputError):
 
 
 def parse_frequencies(text: str) -> np.ndarray:
-    """``START:STOP:STEP`` (STOP included when on the grid) or ``F1,F2,...`` (Hz)."""
+    """``START:STOP:STEP`` (STOP included when on the grid) or ``F1,F2,...`` (Hz).
+
+    Anything else (not text, empty, a bad number, a value not finite and > 0, an
+    empty or reversed range, more than :data:`MAX_POINTS` points) is refused with a
+    one-line :class:`FrequencyError` quoting the text as written.
+    """
+    form = "use START:STOP:STEP or F1,F2,... (Hz)"
+    if not isinstance(text, str):
+        raise FrequencyError(f"--freqs {text!r}: expected text; {form}")
     text = text.strip()
+    q = _quoted(text)
+    if not text:
+        raise FrequencyError(f"--freqs '' is empty; {form}")
     if ":" in text:
         try:
             start, stop, step = (float(v) for v in text.split(":"))
         except ValueError:
-            raise FrequencyError(f"--freqs '{text}' is not START:STOP:STEP") from None
+            raise FrequencyError(f"--freqs {q} is not START:STOP:STEP") from None
         if not all(map(math.isfinite, (start, stop, step))):
-            raise FrequencyError(f"--freqs '{text}': values must be finite")
+            raise FrequencyError(f"--freqs {q}: values must be finite")
         if step == 0:
-            raise FrequencyError(f"--freqs '{text}': step is 0; use STEP > 0")
+            raise FrequencyError(f"--freqs {q}: step is 0; use STEP > 0")
         if step < 0 or stop < start:
-            raise FrequencyError(f"--freqs '{text}': empty or reversed range; use START <= STOP"
+            raise FrequencyError(f"--freqs {q}: empty or reversed range; use START <= STOP"
                                  " and STEP > 0 (the sweep direction is --direction)")
-        n = int(math.floor((stop - start) / step + 1e-9)) + 1
-        if n > MAX_POINTS:
-            raise FrequencyError(f"--freqs '{text}' gives {n} points; at most {MAX_POINTS}")
+        if start <= 0:
+            raise FrequencyError(f"--freqs {q}: START {start:g} Hz must be > 0")
+        span = (stop - start) / step  # may overflow to inf for extreme values
+        if not math.isfinite(span) or span + 1 > MAX_POINTS:
+            count = f"{int(span) + 1}" if math.isfinite(span) else "too many"
+            raise FrequencyError(f"--freqs {q} gives {count} points; at most "
+                                 f"{MAX_POINTS} (use a larger STEP)")
+        n = int(math.floor(span + 1e-9)) + 1
         freqs = start + step * np.arange(n)
     else:
-        try:
-            freqs = np.array([float(v) for v in text.split(",") if v.strip()])
-        except ValueError:
-            raise FrequencyError(f"--freqs '{text}' is not START:STOP:STEP or F1,F2,...") \
-                from None
-    return check_frequencies(freqs)
+        items = [v.strip() for v in text.split(",") if v.strip()]  # "120," is one point
+        if not items:
+            raise FrequencyError(f"--freqs {q} is empty; {form}")
+        if len(items) > MAX_POINTS:
+            raise FrequencyError(f"--freqs: {len(items)} frequencies; at most {MAX_POINTS}")
+        vals = []
+        for item in items:
+            try:
+                v = float(item)
+            except ValueError:
+                raise FrequencyError(f"--freqs {q} is not START:STOP:STEP or F1,F2,... "
+                                     f"(Hz): {_quoted(item)} is not a number") from None
+            if not (math.isfinite(v) and v > 0):
+                raise FrequencyError(f"--freqs {q}: frequency {v:g} Hz must be > 0 and finite")
+            vals.append(v)
+        freqs = np.array(vals)
+    return check_frequencies(freqs, "--freqs")
 
 
-def check_frequencies(freqs) -> np.ndarray:
-    freqs = np.asarray(freqs, dtype=float)
-    if freqs.size == 0:
-        raise FrequencyError("frequency list is empty")
-    if freqs.size > MAX_POINTS:
-        raise FrequencyError(f"{freqs.size} frequencies; at most {MAX_POINTS}")
-    bad = freqs[~np.isfinite(freqs) | (freqs <= 0)]
-    if bad.size:
-        raise FrequencyError(f"frequency {bad[0]} Hz must be > 0 and finite")
-    return freqs
+def _quoted(text: str) -> str:
+    """``'text'`` for a one-line message (control characters escaped, long text cut)."""
+    if text.isprintable() and len(text) <= 60:
+        return f"'{text}'"
+    r = repr(text)
+    return r if len(r) <= 60 else r[:56] + "...'"
+
+
+def check_frequencies(freqs, name: str = "frequencies") -> np.ndarray:
+    """``freqs`` as a 1-D float array of frequencies (Hz), each finite and > 0.
+
+    Numbers of any kind (NumPy scalars too) and a scalar (one frequency) are
+    accepted; None, text, booleans, nested sequences, an empty list or more
+    than :data:`MAX_POINTS` values give a one-line :class:`FrequencyError`.
+    """
+    if isinstance(freqs, np.ndarray) and freqs.ndim > 1:
+        raise FrequencyError(f"{name}: a {freqs.ndim}-D array of shape {freqs.shape}; "
+                             f"expected a 1-D list of frequencies (Hz)")
+    try:
+        return V.frequencies(name, freqs, MAX_POINTS)
+    except InputError as exc:
+        raise FrequencyError(" ".join(str(exc).split())) from None
 
 
 @dataclass
 class SweepResult:
-    """One direction of a stepped-sine sweep, ordered as swept."""
+    """One direction of a stepped-sine sweep, ordered as swept.
+
+    Points that did not converge keep their status and message; every
+    steady-state quantity of theirs is NaN (see
+    :func:`~clampband.analysis.harmonics.summarise`).
+    """
 
     direction: str
     frequency_hz: np.ndarray
     points: list[ResponseSummary]
     wall_time_s: float = 0.0
     steady_states: list | None = None  # kept with keep_states (for bifurcation location)
+    states_x0: np.ndarray | None = None  # (n, 4) state carried on from each point (NaN: none)
 
     def array(self, name: str) -> np.ndarray:
         vals = [getattr(pt, name) for pt in self.points]
@@ -91,6 +138,15 @@ class SweepResult:
             return np.array(vals, dtype=str)
         return np.array(vals, dtype=float if name != "period_multiple" else int)
 
+    @property
+    def converged(self) -> np.ndarray:
+        """Boolean mask of the converged (periodic) points, in sweep order."""
+        return np.array([pt.converged for pt in self.points], dtype=bool)
+
+    def failed(self) -> list[ResponseSummary]:
+        """The points that did not converge, in sweep order."""
+        return [pt for pt in self.points if not pt.converged]
+
 
 def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
                keep_states=False, contact=None):
@@ -99,20 +155,33 @@ def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
     x0 = None
     pts = []
     states = [] if keep_states else None
+    carried = np.full((len(freqs), 4), np.nan)
     t0 = time.perf_counter()
-    for f in freqs:
+    for n, f in enumerate(freqs):
         ss = solver(system, float(f), x0, settings)
         pts.append(summarise(ss, harmonics=False))
         if keep_states:
             states.append(ss)
-        if len(ss.x0) and np.all(np.isfinite(ss.x0)):
-            x0 = ss.x0  # carry the state: stepped sine
-        else:
-            x0 = None  # diverged: restart from rest
+        x0 = carried_state(ss)
+        if x0 is not None:
+            carried[n] = x0
         if counter is not None:
             with counter.get_lock():
                 counter.value += 1
-    return pts, time.perf_counter() - t0, states
+    return pts, time.perf_counter() - t0, states, carried
+
+
+def carried_state(ss):
+    """The state a stepped sine carries to the next frequency, or None (restart from rest).
+
+    A converged point hands on its orbit's state at phase 0; a failed one the
+    last finite state of its trajectory, so the sweep goes on where the
+    response was (as a shaker would); a diverged one restarts from rest.
+    """
+    x = np.asarray(ss.x0, dtype=float)
+    if x.shape == (4,) and np.all(np.isfinite(x)) and ss.status is not Status.DIVERGED:
+        return x
+    return None
 
 
 def _worker(args):
@@ -150,33 +219,60 @@ class FrequencyResponse:
     def ascending(self, direction: str, name: str) -> np.ndarray:
         """Quantity ``name`` of a sweep on the ascending frequency grid."""
         sw = self.up if direction == "up" else self.down
-        a = sw.array(name)
+        a = sw.converged if name == "converged_mask" else sw.array(name)
         return a if direction == "up" else a[::-1]
 
     def primary_resonance(self, direction: str = "up") -> tuple[float, float]:
-        """Frequency (Hz) and amplitude (m) of the largest response of a sweep."""
+        """Frequency (Hz) and amplitude (m) of the largest converged response of a sweep.
+
+        ``(nan, nan)`` when no point of the sweep converged.
+        """
         a = self.ascending(direction, "amplitude")
+        if not np.any(np.isfinite(a)):
+            return float("nan"), float("nan")
         i = int(np.nanargmax(a))
         return float(self.frequency_hz[i]), float(a[i])
+
+    def sweeps(self) -> list[SweepResult]:
+        """The sweeps that were run (up first)."""
+        return [sw for sw in (self.up, self.down) if sw is not None]
+
+    def failed_points(self) -> list[tuple[str, ResponseSummary]]:
+        """``(direction, point)`` of every point that did not converge."""
+        return [(sw.direction, pt) for sw in self.sweeps() for pt in sw.failed()]
+
+    @property
+    def n_points(self) -> int:
+        """Steady states requested (both directions)."""
+        return sum(len(sw.points) for sw in self.sweeps())
 
     def to_json(self) -> dict:
         out = {"frequency_hz": self.frequency_hz.tolist(), "method": self.method}
         for d in ("up", "down"):
             if getattr(self, d) is None:
                 continue
+            k = self.ascending(d, "period_multiple")
+            conv = self.ascending(d, "converged_mask")
             entry = {
                 "amplitude_m": self.ascending(d, "amplitude").tolist(),
                 "mean_m": self.ascending(d, "mean").tolist(),
                 "zr_min_m": self.ascending(d, "zr_min").tolist(),
                 "zr_max_m": self.ascending(d, "zr_max").tolist(),
-                "period_multiple": self.ascending(d, "period_multiple").tolist(),
+                "period_multiple": [int(v) if c else None for v, c in zip(k, conv)],
+                "converged": conv.tolist(),
                 "status": self.ascending(d, "status").tolist(),
+                "message": self.ascending(d, "message").tolist(),
             }
             stable = self.ascending(d, "stable")
             if np.any(np.isfinite(stable)):
                 entry["stable"] = [None if not np.isfinite(v) else bool(v) for v in stable]
                 entry["floquet_max_abs"] = self.ascending(d, "floquet_max_abs").tolist()
             out[d] = entry
+        failed = self.failed_points()
+        out["points"] = self.n_points
+        out["failed_points"] = len(failed)
+        out["failed"] = [{"direction": d, "frequency_hz": pt.frequency_hz, "status": pt.status,
+                          "message": pt.message} for d, pt in failed]
         out["jumps_hz"] = list(self.jumps_hz)
         out["hysteresis_hz"] = [list(h) for h in self.hysteresis_hz]
         out["period_changes_hz"] = list(self.period_changes_hz)
@@ -196,21 +292,29 @@ class FrequencyResponse:
         long = {"amplitude": "payload amplitude (half peak-to-peak of z)",
                 "mean": "payload balance position (mean of z)",
                 "zr_min": "minimum flange opening z_r", "zr_max": "maximum flange opening z_r",
-                "period_multiple": "response period in excitation periods (0: not periodic)",
+                "period_multiple": "response period in excitation periods (NaN: not "
+                                   "converged)",
                 "stable": "stability of the periodic orbit (NaN: not computed)",
                 "floquet_max_abs": "largest Floquet multiplier modulus"}
         for name in units:
             arr = np.stack([self.ascending(d, name) for d in dirs]).astype(float)
+            if name == "period_multiple":
+                conv = np.stack([self.ascending(d, "converged_mask") for d in dirs])
+                arr[~conv] = np.nan
             data[name] = (("direction", "frequency"), arr,
                           {"units": units[name], "long_name": long[name]})
-        data["status"] = (("direction", "frequency"),
-                          np.stack([self.ascending(d, "status") for d in dirs]))
+        codes = np.stack([status_codes(self.ascending(d, "status")) for d in dirs])
+        data["status"] = (("direction", "frequency"), codes, status_attributes())
+        data["message"] = (("direction", "frequency"),
+                           np.stack([self.ascending(d, "message") for d in dirs]),
+                           {"long_name": "reason a point did not converge (empty: converged)"})
         data["linear_amplitude"] = ("frequency", self.linear_amplitude,
                                     {"units": "m", "long_name": "Eq. (24), k_s/2 as printed"})
         data["linear_amplitude_paper"] = ("frequency", self.linear_amplitude_paper,
                                           {"units": "m", "long_name": "Eq. (24) with k_s "
                                            "(the paper's 242 Hz convention)"})
         attrs = {"method": self.method, "jumps_hz": np.array(self.jumps_hz, float),
+                 "points": self.n_points, "failed_points": len(self.failed_points()),
                  "wall_time_s": self.wall_time_s,
                  **{f"param_{k}": v for k, v in self.params.to_dict().items()},
                  **{f"setting_{k}": v for k, v in self.settings.items()
@@ -219,30 +323,45 @@ class FrequencyResponse:
                                                       {"units": "Hz"}),
                                         "direction": dirs}, attrs=attrs)
 
-    def plot(self, ax=None, log: bool = True):
-        from ..report.plotting import plot_frf
+    def plot(self, ax=None, path=None, log: bool = True):
+        """Amplitude against frequency as Fig. 13 (``log``: logarithmic amplitude axis).
 
-        return plot_frf(self, ax=ax, log=log)
+        Draws into ``ax`` (a new figure without it), saves to ``path`` when given
+        (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
+        """
+        from ..report.plotting import finish, plot_frf
+
+        return finish(plot_frf(self, ax=ax, log=log), path)
 
 
-def detect_jumps(freqs, amplitudes, period_multiples=None, rel: float = 0.25,
-                 abs_frac: float = 0.005) -> list[float]:
-    """Frequencies (midpoints) where a sweep's amplitude changes abruptly.
+def status_codes(statuses) -> np.ndarray:
+    """Integer codes of status texts (the order of :class:`~clampband.solvers.base.Status`)."""
+    index = {st.value: i for i, st in enumerate(Status)}
+    return np.array([index.get(str(v), len(index)) for v in statuses], dtype=np.int8)
 
-    A jump between neighbouring points: the amplitude changes by more than
-    ``rel`` of the larger value and by more than ``abs_frac`` of the sweep's
-    maximum, and either the response period changes across it (a
-    subharmonic born or dying) or the change is at least 1.5 times those of
-    both neighbours (so a steep but smooth resonance flank is not a jump).
+
+def status_attributes() -> dict:
+    """CF ``flag_values``/``flag_meanings`` attributes of a status variable."""
+    names = [st.name.lower() for st in Status] + ["unknown"]
+    return {"long_name": "outcome of the steady-state computation",
+            "flag_values": np.arange(len(names), dtype=np.int8),
+            "flag_meanings": " ".join(names)}
+
+
+def _jump_pairs(a, k=None, rel: float = 0.25, abs_frac: float = 0.005) -> list[int]:
+    """Indices ``i`` where ``a`` changes abruptly from ``a[i]`` to ``a[i + 1]``.
+
+    The change exceeds ``rel`` of the larger value and ``abs_frac`` of the
+    largest amplitude, and either the period multiple ``k`` changes across it
+    or the change is at least 1.5 times those of both neighbours (so a steep
+    but smooth resonance flank is not a jump).
     """
-    a = np.asarray(amplitudes, float)
-    f = np.asarray(freqs, float)
-    k = None if period_multiples is None else np.asarray(period_multiples)
-    out = []
+    a = np.asarray(a, float)
     if a.size < 2 or not np.any(np.isfinite(a)):
-        return out
+        return []
     top = np.nanmax(a)
     d = np.abs(np.diff(a))
+    out = []
     for i in range(d.size):
         big = max(a[i], a[i + 1])
         if not np.isfinite(d[i]) or d[i] < rel * big or d[i] < abs_frac * top:
@@ -250,8 +369,104 @@ def detect_jumps(freqs, amplitudes, period_multiples=None, rel: float = 0.25,
         nb = [d[j] for j in (i - 1, i + 1) if 0 <= j < d.size and np.isfinite(d[j])]
         period_change = k is not None and k[i] != k[i + 1]
         if period_change or all(d[i] >= 1.5 * v for v in nb):
-            out.append(float(0.5 * (f[i] + f[i + 1])))
+            out.append(i)
     return out
+
+
+def detect_jumps(freqs, amplitudes, period_multiples=None, rel: float = 0.25,
+                 abs_frac: float = 0.005) -> list[float]:
+    """Frequencies (midpoints) where a sweep's amplitude changes abruptly between neighbours.
+
+    A candidate test on the points given (see :func:`_jump_pairs`): on a coarse
+    grid a steep but continuous change (a supercritical period doubling, say)
+    passes it too. :func:`confirm_jump` re-steps a candidate finely and keeps
+    only a real discontinuity; :func:`frequency_sweep` reports confirmed jumps.
+    """
+    f = np.asarray(freqs, float)
+    k = None if period_multiples is None else np.asarray(period_multiples)
+    return [float(0.5 * (f[i] + f[i + 1]))
+            for i in _jump_pairs(amplitudes, k, rel, abs_frac)]
+
+
+#: width of the bracket to which a jump is confirmed and located (Hz)
+JUMP_RESOLUTION_HZ = 0.01
+
+
+def confirm_jump(system, solver, settings, f_a: float, x_a, amp_a: float, f_b: float,
+                 amp_b: float, top: float, rel: float = 0.25, abs_frac: float = 0.005,
+                 resolution_hz: float = JUMP_RESOLUTION_HZ, n: int = 8) -> float | None:
+    """Re-step a candidate jump from ``f_a`` (state ``x_a``) to ``f_b`` until it is resolved.
+
+    The bracket is stepped in ``n`` equal steps, as the sweep would, starting
+    from the state at ``f_a``; the step with the largest abrupt change (the
+    criterion of :func:`_jump_pairs` against ``top``, the sweep's largest
+    amplitude) becomes the new bracket, until it is narrower than
+    ``resolution_hz``. A real jump (the response leaving its branch) survives
+    any refinement; a steep but continuous change does not. Where the
+    re-stepped points between two converged ones all fail to converge, the
+    bracket cannot shrink and the jump is located to that gap. Returns the
+    jump's frequency (midpoint of the final bracket) or None.
+    """
+    lo_f, lo_x, lo_a = float(f_a), x_a, float(amp_a)
+    hi_f = float(f_b)
+    while abs(hi_f - lo_f) > resolution_hz:
+        width = abs(hi_f - lo_f)
+        grid = lo_f + (hi_f - lo_f) * np.arange(1, n + 1) / n
+        prev = (lo_f, lo_x, lo_a)
+        best = None
+        x = lo_x
+        for g in grid:
+            ss = solver(system, float(g), x, settings)
+            sm = summarise(ss, harmonics=False)
+            x = carried_state(ss)
+            if not sm.converged:
+                continue
+            d = abs(sm.amplitude - prev[2])
+            if d >= rel * max(sm.amplitude, prev[2]) and d >= abs_frac * top \
+                    and (best is None or d > best[0]):
+                best = (d, prev, float(g))
+            prev = (float(g), x, sm.amplitude)
+        if best is None:
+            return None  # continuous at this resolution: no jump
+        (lo_f, lo_x, lo_a), hi_f = best[1], best[2]
+        if abs(hi_f - lo_f) > 0.5 * width:
+            break  # only failed points inside: located to this gap
+    return 0.5 * (lo_f + hi_f)
+
+
+def sweep_jumps(sweep: SweepResult, system, solver, settings) -> list[float]:
+    """Confirmed jumps of one sweep (see :func:`confirm_jump`), ascending."""
+    conv = [i for i, pt in enumerate(sweep.points) if pt.converged]
+    if len(conv) < 2:
+        return []
+    a = np.array([sweep.points[i].amplitude for i in conv])
+    k = np.array([sweep.points[i].period_multiple for i in conv])
+    top = float(np.nanmax(a))
+    out = []
+    for m in _jump_pairs(a, k):
+        i, j = conv[m], conv[m + 1]
+        x_a = sweep.states_x0[i] if sweep.states_x0 is not None else None
+        if x_a is not None and not np.all(np.isfinite(x_a)):
+            x_a = None
+        fj = confirm_jump(system, solver, settings, sweep.frequency_hz[i], x_a, a[m],
+                          sweep.frequency_hz[j], a[m + 1], top)
+        if fj is not None:
+            out.append(fj)
+    return sorted(out)
+
+
+def converged_ascending(sw: SweepResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(f, amplitude, k)`` of a sweep's converged points, ascending in frequency.
+
+    Jumps and period changes are read from these only: a point that did not
+    converge has no amplitude, and the points on either side of it are
+    neighbours (so a gap of failed points beside a jump does not hide it).
+    """
+    order = np.argsort(sw.frequency_hz)
+    keep = sw.converged[order]
+    idx = order[keep]
+    return (np.asarray(sw.frequency_hz, float)[idx], sw.array("amplitude")[idx],
+            sw.array("period_multiple")[idx])
 
 
 def period_changes(freqs, period_multiples) -> list[float]:
@@ -298,11 +513,11 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     """
     if isinstance(params, DynamicSystem):
         params = params.params
-    if direction not in ("up", "down", "both"):
-        raise ValueError(f"direction = '{direction}'; allowed: up, down, both")
+    V.joint_parameters("params", params)
+    V.choice("direction", direction, ("up", "down", "both"))
     get_solver(method)  # fail early on an unknown method
-    freqs = np.sort(check_frequencies(freqs))
-    settings = dict(settings or {})
+    freqs = np.sort(V.frequencies("freqs", freqs, MAX_POINTS))
+    settings = V.options(f"{method} solver", settings, None)
     keep = (method == "exact") if keep_states is None else keep_states
     jobs = []
     if direction in ("up", "both"):
@@ -315,49 +530,80 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     if use_pool and getattr(get_solver(method), "releases_gil", False):
         # a solver whose inner loop releases the GIL runs both sweeps in threads:
         # no process start-up, no pickling
+        import threading
         from concurrent.futures import ThreadPoolExecutor
 
-        bar = _bar(len(freqs) * len(jobs), progress)
-        with ThreadPoolExecutor(len(jobs)) as pool:
-            futures = {name: pool.submit(_sweep_one, params, fr, method, settings, _Tick(bar),
-                                         keep, contact) for name, fr in jobs}
-            for name, fr in jobs:
-                pts, wall, states = futures[name].result()
-                results[name] = SweepResult(name, fr, pts, wall, states)
-        if bar is not None:
-            bar.close()
+        stop = threading.Event()
+
+        class _StoppableTick(_Tick):
+            # asked after every point: a Ctrl-C (or error) here stops both sweeps there,
+            # else leaving the pool would wait for them to finish
+            def get_lock(self):
+                if stop.is_set():
+                    raise KeyboardInterrupt
+                return self
+
+        with _bar(len(freqs) * len(jobs), progress) as bar, \
+                ThreadPoolExecutor(len(jobs)) as pool:
+            futures = {name: pool.submit(_sweep_one, params, fr, method, settings,
+                                         _StoppableTick(bar), keep, contact)
+                       for name, fr in jobs}
+            try:
+                for name, fr in jobs:
+                    pts, wall, states, carried = futures[name].result()
+                    results[name] = SweepResult(name, fr, pts, wall, states, carried)
+            except BaseException:
+                stop.set()
+                raise
     elif use_pool:
+        if method == "time":  # compile once here; the forked workers inherit it
+            from ..solvers.time_integration import warm_up
+
+            warm_up(DynamicSystem.from_params(params, contact), float(freqs[0]))
         ctx = mp.get_context("fork") if sys.platform.startswith("linux") else mp.get_context()
         counter = ctx.Value("i", 0)
-        with ctx.Pool(len(jobs), initializer=_init, initargs=(counter,)) as pool:
+        import signal
+        import threading
+
+        # the workers inherit an ignored SIGINT: a Ctrl-C reaches this process, which
+        # terminates the pool, instead of a traceback from each worker
+        main_thread = threading.current_thread() is threading.main_thread()
+        sigint = signal.getsignal(signal.SIGINT) if main_thread else None
+        if sigint is not None:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            pool = ctx.Pool(len(jobs), initializer=_init, initargs=(counter,))
+        finally:
+            if sigint is not None:
+                signal.signal(signal.SIGINT, sigint)
+        with pool:
             async_res = {name: pool.apply_async(_worker, ((params, fr, method, settings,
                                                                    keep, contact),))
                          for name, fr in jobs}
             _wait_with_progress(async_res, counter, len(freqs) * len(jobs), progress)
             for name, fr in jobs:
-                pts, wall, states = async_res[name].get()
-                results[name] = SweepResult(name, fr, pts, wall, states)
+                pts, wall, states, carried = async_res[name].get()
+                results[name] = SweepResult(name, fr, pts, wall, states, carried)
     else:
-        bar = _bar(len(freqs) * len(jobs), progress)
-        for name, fr in jobs:
-            pts, wall, states = _sweep_one(params, fr, method, settings, _Tick(bar), keep,
-                                           contact)
-            results[name] = SweepResult(name, fr, pts, wall, states)
-        if bar is not None:
-            bar.close()
+        with _bar(len(freqs) * len(jobs), progress) as bar:
+            for name, fr in jobs:
+                pts, wall, states, carried = _sweep_one(params, fr, method, settings,
+                                                        _Tick(bar), keep, contact)
+                results[name] = SweepResult(name, fr, pts, wall, states, carried)
     wall = time.perf_counter() - t0
     up, down = results.get("up"), results.get("down")
+    system = DynamicSystem.from_params(params, contact)
+    solver = get_solver(method)
     jumps: list[float] = []
+    changes: list[float] = []
     for sw in (up, down):
-        if sw is not None:
-            order = np.argsort(sw.frequency_hz)
-            jumps.extend(detect_jumps(sw.frequency_hz[order], sw.array("amplitude")[order],
-                                      sw.array("period_multiple")[order]))
+        if sw is None:
+            continue
+        f, a, k = converged_ascending(sw)
+        jumps.extend(sweep_jumps(sw, system, solver, settings))
+        changes.extend(period_changes(f, k))
     jumps = sorted(set(round(j, 6) for j in jumps))
-    changes = sorted(set(
-        c for sw in (up, down) if sw is not None
-        for c in period_changes(np.sort(sw.frequency_hz),
-                                sw.array("period_multiple")[np.argsort(sw.frequency_hz)])))
+    changes = sorted(set(changes))
     hyst = []
     if up is not None and down is not None:
         hyst = hysteresis_regions(freqs, up.array("amplitude"), down.array("amplitude")[::-1])
@@ -388,18 +634,14 @@ def _bifurcations(params, sweeps, settings, contact=None) -> dict:
     return {"folds_hz": sorted(folds), "period_doublings_hz": sorted(pds)}
 
 
-def _bar(total, progress):
-    if not progress:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="pt", desc="steady states", file=sys.stderr)
+def _bar(total, progress) -> Progress:
+    return Progress(total, "steady states", enabled=bool(progress), unit="pt")
 
 
 class _Tick:
     """A stand-in for the shared counter that ticks a progress bar in-process."""
 
-    def __init__(self, bar):
+    def __init__(self, bar: Progress):
         self.bar = bar
         self.value = 0
 
@@ -410,17 +652,12 @@ class _Tick:
         return self
 
     def __exit__(self, *exc):
-        if self.bar is not None:
-            self.bar.update(1)
+        self.bar.update(1)
 
 
 def _wait_with_progress(async_res, counter, total, progress):
-    bar = _bar(total, progress)
-    while not all(r.ready() for r in async_res.values()):
-        time.sleep(0.1)
-        if bar is not None:
-            bar.n = counter.value
-            bar.refresh()
-    if bar is not None:
-        bar.n = counter.value
-        bar.close()
+    with _bar(total, progress) as bar:
+        while not all(r.ready() for r in async_res.values()):
+            time.sleep(0.1)
+            bar.set(counter.value)
+        bar.set(counter.value)

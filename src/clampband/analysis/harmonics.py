@@ -7,7 +7,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..solvers.base import SteadyState
+from ..solvers.base import Status, SteadyState
 
 
 @dataclass
@@ -52,7 +52,13 @@ def spectrum(signal: np.ndarray, frequency_hz: float, k: int, max_order: float =
 
 @dataclass
 class ResponseSummary:
-    """What Fig. 12 shows of one steady state, as numbers."""
+    """What Fig. 12 shows of one steady state, as numbers.
+
+    A point that did not converge (``converged`` False: not periodic within
+    the bound, diverged, no convergence, budget exhausted) carries its
+    ``status`` and ``message`` only: every steady-state quantity is NaN
+    (``None`` in JSON), ``period_multiple`` is 0 and there are no lines.
+    """
 
     frequency_hz: float
     period_multiple: int
@@ -68,10 +74,16 @@ class ResponseSummary:
     stable: bool | None = None
     floquet_max_abs: float | None = None
 
+    @property
+    def converged(self) -> bool:
+        """True when the point is a converged periodic steady state."""
+        return self.status == Status.PERIODIC.value
+
     def to_json(self) -> dict:
         return {
             "frequency_hz": self.frequency_hz,
-            "period_multiple": self.period_multiple,
+            "converged": self.converged,
+            "period_multiple": self.period_multiple if self.converged else None,
             "status": self.status,
             "message": self.message,
             "amplitude_m": self.amplitude,
@@ -91,19 +103,22 @@ def summarise(ss: SteadyState, max_order: float = 10.0,
     """Amplitude, mean, gap extremes and (with ``harmonics``) labelled lines of a steady state.
 
     Sweeps skip the spectra (``harmonics=False``): they need only the scalars.
+    A steady state that is not ``ok`` gives a summary with its status and
+    message and NaN for every quantity: whatever trajectory the solver kept
+    is not a steady state, and no number is read from it.
     """
-    if len(ss.x) == 0:
-        nan = float("nan")
-        return ResponseSummary(ss.frequency_hz, 0, ss.status.value, ss.message, nan, nan, nan,
-                               nan, transient_time=ss.transient_time)
+    nan = float("nan")
+    if not ss.ok or len(ss.x) == 0 or ss.period_multiple < 1 \
+            or not np.all(np.isfinite(ss.x[:, :2])):
+        status = ss.status.value if not ss.ok else Status.NO_CONVERGENCE.value
+        message = ss.message if not ss.ok else "solver returned no finite period"
+        return ResponseSummary(ss.frequency_hz, 0, status, message, nan, nan, nan, nan,
+                               transient_time=ss.transient_time)
     z, zr = ss.x[:, 0], ss.x[:, 1]
-    if ss.ok:
-        k = ss.period_multiple
-    else:  # not periodic: the sampled window spans len(t) dt f excitation periods
-        k = max(1, int(round(len(ss.t) * (ss.t[1] - ss.t[0]) * ss.frequency_hz)))
+    k = ss.period_multiple
     return ResponseSummary(
         frequency_hz=ss.frequency_hz,
-        period_multiple=ss.period_multiple,
+        period_multiple=k,
         status=ss.status.value,
         message=ss.message,
         amplitude=0.5 * float(z.max() - z.min()),

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from .. import validation as V
 from ..dynamics import DynamicSystem
+from ..errors import InputError
 from ..parameters import JointParameters
-from ..solvers.base import SteadyState, get_solver
+from ..solvers.base import Status, SteadyState, get_solver
+from .frf import carried_state
 from .harmonics import ResponseSummary, summarise
 
 
@@ -47,28 +49,53 @@ class SteadyResponse:
                    **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
         return ds
 
-    def plot(self, fig=None):
-        from ..report.plotting import plot_time_response
+    def plot(self, ax=None, path=None, fig=None):
+        """Time responses and spectra of the steady state, as Fig. 12.
 
-        return plot_time_response(self, fig=fig)
+        Without ``ax``: four panels in ``fig`` (a new figure without it). With
+        ``ax``: the payload displacement only, into that axes. Saves to ``path``
+        when given (.png, .svg, .pdf) and returns the
+        :class:`matplotlib.figure.Figure`.
+        """
+        from ..report.plotting import finish, plot_time_response, plot_time_trace
+
+        if ax is not None:
+            return finish(plot_time_trace(self, ax), path)
+        return finish(plot_time_response(self, fig=fig), path)
 
 
 def steady_response(params: JointParameters, frequency_hz: float, method: str = "time",
                     settings: dict | None = None, x0=None, contact=None) -> SteadyResponse:
     """Steady state of Eq. (22) at one frequency, started from rest (or ``x0``).
 
-    Raises :class:`~clampband.solvers.base.SolverError` if the solver fails
-    (divergence, no convergence); a response that is not periodic within the
-    bound is returned, flagged by its status. ``contact``: an identified contact
-    law (see ``DynamicSystem.from_params``).
+    Raises :class:`~clampband.errors.SolverError` if the solver fails
+    (divergence, no convergence, budget exhausted); a response that is not
+    periodic within the bound is returned flagged by its status, with its
+    time history and no steady-state numbers (NaN in the summary).
+    ``contact``: an identified contact law (see ``DynamicSystem.from_params``).
     """
-    if not (frequency_hz > 0 and math.isfinite(frequency_hz)):
-        raise ValueError(f"frequency = {frequency_hz} Hz must be > 0 and finite")
+    V.joint_parameters("params", params)
+    f = V.frequency("frequency_hz", frequency_hz)
+    if x0 is not None:
+        x0 = _initial_state(x0)
+    settings = V.options(f"{method} solver", settings, None)
     system = DynamicSystem.from_params(params, contact)
-    ss = get_solver(method)(system, float(frequency_hz), x0, settings)
-    if ss.status.name in ("DIVERGED", "NO_CONVERGENCE", "TOO_MANY_SWITCHES"):
+    ss = get_solver(method)(system, f, x0, settings or None)
+    if not ss.ok and ss.status is not Status.NOT_PERIODIC:
         ss.raise_for_status()
-    return SteadyResponse(params, method, dict(settings or {}), ss, summarise(ss))
+    return SteadyResponse(params, method, dict(settings), ss, summarise(ss))
+
+
+def _initial_state(x0) -> np.ndarray:
+    """``x0`` as 4 finite numbers (z, z_r, z', z_r'), or an InputError."""
+    try:
+        x = np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        x = None
+    if x is None or x.shape != (4,) or not np.all(np.isfinite(x)):
+        raise InputError(f"x0 = {x0!r}: expected 4 finite numbers (z, z_r, dz/dt, dz_r/dt "
+                         f"in m and m/s)")
+    return x
 
 
 ENVELOPE_PERIODS = 4
@@ -138,10 +165,15 @@ class JumpSimulation:
              "frequency": ("time", self.f, {"units": "Hz"})},
             coords={"time": ("time", self.t, {"units": "s"})})
 
-    def plot(self, ax=None):
-        from ..report.plotting import plot_jump
+    def plot(self, ax=None, path=None):
+        """Payload displacement through the frequency schedule, as Fig. 14.
 
-        return plot_jump(self, ax=ax)
+        Draws into ``ax`` (a new figure without it), saves to ``path`` when given
+        (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
+        """
+        from ..report.plotting import finish, plot_jump
+
+        return finish(plot_jump(self, ax=ax), path)
 
 
 def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 0.2,
@@ -155,16 +187,20 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
     """
     from ..solvers.time_integration import simulate
 
-    for name, v in (("f1", f1), ("f2", f2), ("hold", hold_s)):
-        if not (v > 0 and math.isfinite(v)):
-            raise ValueError(f"{name} = {v} must be > 0 and finite")
+    V.joint_parameters("params", params)
+    f1, f2 = V.frequency("f1", f1), V.frequency("f2", f2)
+    hold_s = V.number("hold_s", hold_s, low=0.0, unit="s")
+    samples_per_period = V.integer("samples_per_period", samples_per_period, low=2)
+    if x0 is not None:
+        x0 = _initial_state(x0)
+    settings = V.options("time solver", settings, None) or None
     system = DynamicSystem.from_params(params)
     if settle and x0 is None:
         solver = get_solver("time")
         x = None
         for f in np.linspace(0.9 * f1, f1, 11):
             ss = solver(system, float(f), x, settings)
-            x = ss.x0 if len(ss.x0) else None
+            x = carried_state(ss)
         x0 = x
     schedule = [(f1, hold_s), (f2, hold_s), (f1, hold_s)]
     t, x, f = simulate(system, schedule, x0=x0, samples_per_period=samples_per_period,

@@ -3,7 +3,10 @@
 Every command takes the same parameter options (``--preset``, ``--config``,
 ``--set SYM=VALUE``), ``--json`` (one JSON object on stdout, nothing else
 there) and ``--quiet``. Bad input ends with one line on stderr and exit
-code 2; numerical failure with one line and exit code 1.
+code 2 (an output path that cannot be written included: checked before any
+computation); numerical failure, or a write that fails later (disk full), with
+one line and exit code 1; Ctrl-C with the line "interrupted" and exit code 130,
+leaving no partial output file.
 
 Commands live in small modules of this package, each exporting ``COMMANDS``;
 :data:`COMMAND_MODULES` lists them.
@@ -12,12 +15,15 @@ Commands live in small modules of this package, each exporting ``COMMANDS``;
 from __future__ import annotations
 
 import importlib
+import os
+import signal
 import sys
+import threading
 
 import click
 
+from ..errors import InputError, SolverError
 from ..parameters import ParameterError
-from ..solvers.base import SolverError
 
 COMMAND_MODULES = (
     "params_cmd",
@@ -57,29 +63,88 @@ def _register() -> None:
 _register()
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point: run the CLI, turning errors into one line and an exit code."""
-    try:
-        rv = cli.main(args=argv, prog_name="clampband", standalone_mode=False)
-        if isinstance(rv, int) and not isinstance(rv, bool):
-            return rv  # click returns the code of an Exit raised by a command
-    except click.exceptions.Exit as exc:
+class _Sigint:
+    """While active, Ctrl-C raises KeyboardInterrupt and is remembered.
+
+    Compiled code (numba) turns a KeyboardInterrupt raised inside it into a
+    SystemError; the flag still tells an interrupt from a failure.
+    """
+
+    def __init__(self):
+        self.hit = False
+        self._previous = None
+
+    def _handler(self, signum, frame):
+        self.hit = True
+        raise KeyboardInterrupt
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+def _invoke(argv):
+    """Run the group; exceptions are left to :func:`main` (click's own Ctrl-C handling
+    prints an empty line first)."""
+    if any(k.startswith("_CLAMPBAND_COMPLETE") for k in os.environ):  # shell completion
+        return cli.main(args=argv, prog_name="clampband", standalone_mode=False)
+    args = sys.argv[1:] if argv is None else list(argv)
+    with cli.make_context("clampband", args) as ctx:
+        return cli.invoke(ctx)
+
+
+def _exit_code(exc: BaseException, interrupted: bool) -> int:
+    """One line on stderr for ``exc`` and the exit code; re-raise what is not ours."""
+    if interrupted or isinstance(exc, KeyboardInterrupt):
+        click.echo("interrupted", err=True)
+        return 130
+    if isinstance(exc, click.exceptions.Exit):
         return exc.exit_code
-    except click.exceptions.Abort:
+    if isinstance(exc, click.exceptions.Abort):
         click.echo("error: aborted", err=True)
         return 130
-    except click.UsageError as exc:
+    if isinstance(exc, click.UsageError):
         click.echo(f"error: {exc.format_message()}", err=True)
         return 2
-    except (ParameterError, ValueError) as exc:
+    if isinstance(exc, InputError | ParameterError | ValueError):
         click.echo(f"error: {exc}", err=True)
         return 2
-    except SolverError as exc:
+    if isinstance(exc, SolverError):
         click.echo(f"error: {exc}", err=True)
         return 1
-    except click.ClickException as exc:
+    if isinstance(exc, click.ClickException):
         click.echo(f"error: {exc.format_message()}", err=True)
         return exc.exit_code
+    if isinstance(exc, BrokenPipeError):  # `clampband ... | head`: stop quietly
+        sys.stdout = click.utils.PacifyFlushWrapper(sys.stdout)
+        return 1
+    if isinstance(exc, OSError):
+        # the output paths are checked before computing (exit 2); what fails later is
+        # the system's (disk full, a folder removed meanwhile): exit 1
+        what = f"'{exc.filename}': " if exc.filename else ""
+        click.echo(f"error: {what}{exc.strerror or exc}", err=True)
+        return 1
+    raise exc
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the CLI, turning errors into one line and an exit code.
+
+    Bad input: 2; a numerical failure or a failed write (disk full, ...): 1;
+    Ctrl-C: the line "interrupted" and 130.
+    """
+    with _Sigint() as sigint:
+        try:
+            rv = _invoke(argv)
+        except BaseException as exc:  # noqa: BLE001  (each kind is sorted out below)
+            return _exit_code(exc, sigint.hit)
+    if isinstance(rv, int) and not isinstance(rv, bool):
+        return rv  # click returns the code of an Exit raised by a command
     return 0
 
 

@@ -6,7 +6,14 @@ import math
 
 import click
 
-from .options import check_outputs, emit_json, info, parameter_options, save_figure
+from .options import (
+    announce_kernels,
+    check_outputs,
+    emit_json,
+    info,
+    parameter_options,
+    save_figure,
+)
 
 
 @click.command("branch")
@@ -53,6 +60,7 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
         raise click.BadParameter(f"--sweep-step {sweep_step}: must be in (0, TO - FROM]")
     check_outputs(out_path, plot_path)
     info(quiet, f"continuing {f_from:g}..{f_to:g} Hz by {method} ...")
+    announce_kernels(quiet, "exact" if method == "shooting" else "hbm")
     bs = frequency_response_branches(params, f_from, f_to, method, harmonics,
                                      follow_subharmonics=not no_subharmonics)
     sweep = None
@@ -73,8 +81,7 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
         import matplotlib
 
         matplotlib.use("Agg")
-        ax = bs.plot(sweep=sweep)
-        save_figure(ax.figure, plot_path)
+        save_figure(bs.plot(sweep=sweep), plot_path)
     out = bs.to_json()
     if sweep is not None:
         out["sweep"] = {"frequency_hz": sweep.frequency_hz.tolist(), "jumps_hz": sweep.jumps_hz,

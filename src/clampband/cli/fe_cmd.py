@@ -19,9 +19,12 @@ def fe_group():
 
 @fe_group.command("identify")
 @parameter_options
-@click.option("--mesh-size", "mesh_size", type=float, default=1e-3, show_default=True,
-              help="Element size H at the flange and contacts (m); 1.5e-3 is coarse, "
-                   "1e-3 or finer for results (see docs/fe.md for convergence).")
+@click.option("--mesh-size", "mesh_size", type=float, default=None,
+              help="Element size H at the wedge and joint contact faces (m); default 2e-3 "
+                   "(within 2 % of a fine mesh, docs/fe.md). Smaller is finer.")
+@click.option("--grading", type=float, default=None,
+              help="Bulk element size as a multiple of H (default 2); 1 gives a uniform mesh, "
+                   "e.g. the fine reference --mesh-size 0.75e-3 --grading 1.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False),
               help="Directory for the CalculiX files (run/) and results "
                    "(fe_identify.json, fe_increments.nc, identified_contact.json/.nc).")
@@ -33,7 +36,7 @@ def fe_group():
 @click.option("--load", "load_N", type=float, default=None,
               help="Peak axial load T in tension and compression (N); overrides "
                    "--load-fraction.")
-@click.option("--cycles", type=int, default=2, show_default=True,
+@click.option("--cycles", type=int, default=1, show_default=True,
               help="Load cycles (tension load/unload, compression load/unload).")
 @click.option("--increments", type=int, default=8, show_default=True,
               help="Increments per load step.")
@@ -41,14 +44,27 @@ def fe_group():
               help="Contact penalty stiffness (Pa/m).")
 @click.option("--threads", type=click.IntRange(1, 2), default=1, show_default=True,
               help="CalculiX threads (OMP_NUM_THREADS).")
-def identify_command(params, as_json, quiet, mesh_size, out_dir, plot, load_fraction, load_N,
-                     cycles, increments, penalty, threads):
+def identify_command(params, as_json, quiet, mesh_size, grading, out_dir, plot, load_fraction,
+                     load_N, cycles, increments, penalty, threads):
     """Identify R_f(z_r), r_c(z_r), f_n, f_f and k_p from a CalculiX run (Figs. 7, 8)."""
     from ..fe.deck import LoadProgram
-    from ..fe.identify import default_program, identify
+    from ..fe.geometry import FEGeometry, build_section
+    from ..fe.identify import DEFAULT_GRADING, DEFAULT_MESH_SIZE, default_program, identify
+    from ..fe.mesh import check_mesh_settings
     from ..fe.run import find_ccx
     from ..io import atomic_write, dumps, save_dataset
 
+    mesh_size = DEFAULT_MESH_SIZE if mesh_size is None else mesh_size
+    grading = DEFAULT_GRADING if grading is None else grading
+    # bad input first (exit 2, also without CalculiX): mesh settings and a joint the FE
+    # section cannot be built for
+    check_mesh_settings(mesh_size, grading)
+    build_section(params, FEGeometry())
+    from .options import check_writable
+
+    check_writable(out_dir, "--out", folder=True)
+    if plot and not out_dir:
+        check_writable("fe_identify.png", "--plot")
     find_ccx()  # fail early, one line, before meshing
     if load_N is not None:
         if not (load_N > 0):
@@ -64,7 +80,8 @@ def identify_command(params, as_json, quiet, mesh_size, out_dir, plot, load_frac
         work = Path(tempfile.mkdtemp(prefix=".partial-", dir=out))
     else:
         work = None
-    result = identify(params, mesh_size, program=prog, workdir=work, threads=threads,
+    result = identify(params, mesh_size, grading=grading, program=prog, workdir=work,
+                      threads=threads,
                       progress=lambda m: info(quiet, m))
     summary = result.summary()
     law = result.identified()
@@ -109,8 +126,8 @@ def identify_command(params, as_json, quiet, mesh_size, out_dir, plot, load_frac
         emit_json(payload)
         return
     s = summary
-    click.echo(f"CalculiX {s['ccx_version']}, mesh H = {mesh_size:g} m "
-               f"({s['n_elements']} elements)")
+    click.echo(f"CalculiX {s['ccx_version']}, mesh H = {mesh_size:g} m at the contacts, "
+               f"grading {grading:g} ({s['n_elements']} elements)")
     click.echo(f"  preload S: requested {s['requested_preload_N']:.6g} N, achieved "
                f"{s['achieved_preload_N']:.6g} N (belt stress), "
                f"{s['achieved_preload_from_contact_N']:.6g} N (contact force)")

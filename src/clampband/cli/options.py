@@ -20,10 +20,11 @@ def parameter_options(fn):
     """Add ``--preset``, ``--config``, ``--set``, ``--json``, ``--quiet``; pass ``params``."""
 
     @click.option("--preset", default="baseline", show_default=True,
-                  help=f"Named parameter set ({', '.join(presets.names())}).")
+                  help=f"Named parameter set ({', '.join(presets.names())}), or the path of "
+                  "a .toml parameter file (e.g. one written by 'clampband calibrate --out').")
     @click.option("--config", "config", type=click.Path(dir_okay=False),
-                  help="TOML file of parameters (flat, or under [parameters]); applied "
-                  "over the preset.")
+                  help="TOML file of parameters applied over the preset: numbers, flat or "
+                  "all under [parameters] (a [provenance] table may sit beside it).")
     @click.option("--set", "sets", multiple=True, metavar="SYM=VALUE", help=SET_HELP)
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
     @click.option("--quiet", is_flag=True, help="No progress output.")
@@ -56,8 +57,11 @@ def info(quiet: bool, message: str) -> None:
 
 
 def show_progress(quiet: bool) -> bool:
-    """Progress bars only on a terminal and without ``--quiet``."""
-    return (not quiet) and sys.stderr.isatty()
+    """Progress on stderr unless ``--quiet``: a bar on a terminal, else a line every 5 %.
+
+    See :class:`clampband.progress.Progress`.
+    """
+    return not quiet
 
 
 DATA_SUFFIXES = ("nc", "csv", "json")
@@ -74,10 +78,27 @@ def check_suffix(path: str | None, allowed=DATA_SUFFIXES, option: str = "--out")
         raise click.BadParameter(f"{option} {path}: use a file name ending in {names}")
 
 
+def check_writable(path, option: str, folder: bool = False) -> None:
+    """Refuse an output file (or ``folder``) that cannot be written, before any computation.
+
+    One line naming the option, the path and why (see :func:`clampband.io.output_problem`);
+    nothing is created.
+    """
+    from ..io import output_problem
+
+    if not path:
+        return
+    problem = output_problem(path, folder)
+    if problem:
+        raise click.BadParameter(f"{option} {path}: {problem}")
+
+
 def check_outputs(out_path: str | None = None, plot_path: str | None = None) -> None:
-    """Check ``--out`` (data) and ``--plot`` (figure) file names together."""
+    """Check ``--out`` (data) and ``--plot`` (figure): format, and that they can be written."""
     check_suffix(out_path, DATA_SUFFIXES, "--out")
     check_suffix(plot_path, PLOT_SUFFIXES, "--plot")
+    check_writable(out_path, "--out")
+    check_writable(plot_path, "--plot")
 
 
 def save_figure(fig, path: str) -> None:
@@ -88,3 +109,23 @@ def save_figure(fig, path: str) -> None:
     suffix = path.rsplit(".", 1)[-1].lower()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=130, bbox_inches="tight",
                                                format=suffix))
+
+
+def exit_if_failed(n_failed: int, n_total: int, what: str = "points") -> None:
+    """After the outputs are written: one line on stderr and exit code 1 if any point failed.
+
+    The outputs carry the failed points flagged (NaN with their status), so the
+    user has the data; the exit code tells a script that not every requested
+    steady state was computed.
+    """
+    if n_failed:
+        click.echo(f"error: {n_failed} of {n_total} {what} did not converge (flagged in the "
+                   f"outputs: status and message; their values are missing)", err=True)
+        raise click.exceptions.Exit(1)
+
+
+def announce_kernels(quiet: bool, *solvers: str) -> None:
+    """Say once, before computing, that the first run compiles ``solvers``' kernels."""
+    from ..solvers.kernels import announce_compilation
+
+    announce_compilation(*solvers, quiet=quiet)

@@ -4,18 +4,24 @@ from __future__ import annotations
 
 import click
 
-from .options import emit_json, info, parameter_options
+from .options import announce_kernels, emit_json, info, parameter_options
 
 
 @click.command("reproduce")
 @parameter_options
 @click.option("--out", "out_dir", default="report", show_default=True,
               type=click.Path(file_okay=False), help="Report folder (index.html inside).")
-@click.option("--quick", is_flag=True, help="Coarse grids (about 2 minutes).")
+@click.option("--quick", is_flag=True,
+              help="Coarse grids: the same sections in a shorter run.")
 @click.option("--method", default="time", show_default=True,
               help="Steady-state solver for the sweeps (time or exact).")
 def reproduce_command(params, as_json, quiet, out_dir, quick, method):
-    """Run every paper item and write DIR/index.html with figures, data and a summary."""
+    """Run every paper item and write DIR/index.html with figures, data and a summary.
+
+    A section that needs a tool this machine lacks (CalculiX for the FE section) is
+    marked "not run" with the install command, and the run still succeeds; a section
+    that fails makes the command exit 1 after writing the rest of the report.
+    """
     import matplotlib
 
     from ..report.reproduce import reproduce
@@ -26,22 +32,34 @@ def reproduce_command(params, as_json, quiet, out_dir, quick, method):
         get_solver(method)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--method") from None
+    import os
+
+    from .options import check_writable
+
+    check_writable(out_dir, "--out", folder=True)
+    # the report is built beside DIR, then renamed to it
+    check_writable(os.path.dirname(os.path.abspath(out_dir)), "--out", folder=True)
     ctx = click.get_current_context()
     preset = ctx.params.get("preset", "baseline")
 
     def progress(i, n, title):
         info(quiet, f"[{i + 1}/{n}] {title} ...")
 
+    announce_kernels(quiet, "time", "exact", "hbm")
     result = reproduce(params, out_dir, preset=preset, quick=quick, method=method,
                        progress=progress)
     failed = result.failed
     if as_json:
         emit_json({"index": str(result.index), "seconds": result.seconds,
                    "sections": [{"key": s.key, "title": s.title, "failed": bool(s.error),
-                                 "error": s.error, "seconds": s.seconds}
+                                 "error": s.error,
+                                 "not_run": f"not run: {s.skipped}" if s.skipped else None,
+                                 "seconds": s.seconds}
                                 for s in result.sections]})
     else:
         click.echo(f"report written to {result.index} in {result.seconds:.0f} s")
+    for s in result.skipped:
+        info(quiet, f"section not run: {s.title}: {s.skipped}")
     for s in failed:
         info(False, f"section failed: {s.title}: {s.error.splitlines()[-1]}")
     if failed:

@@ -5,32 +5,56 @@ from __future__ import annotations
 import math
 
 import click
+import numpy as np
 
-from .options import check_outputs, emit_json, info, parameter_options, save_figure, show_progress
+from .options import (
+    announce_kernels,
+    check_outputs,
+    emit_json,
+    exit_if_failed,
+    info,
+    parameter_options,
+    save_figure,
+    show_progress,
+)
 
 
 def _load_spec(text: str):
+    from ..examples import resolve
     from ..sine.spec import load_spec, paper_spec
 
     if text == "paper":
         return paper_spec()
-    return load_spec(text)
+    return load_spec(resolve(text, "spec", "--spec", extra=("paper",)))
+
+
+def _load_limits(text: str | None):
+    """Limits from a file or a shipped name (``default``); None without ``--limits``."""
+    if not text:
+        return None
+    from ..examples import resolve
+    from ..sine.notching import load_limits
+
+    return load_limits(resolve(text, "limits", "--limits"))
 
 
 @click.command("sine")
 @parameter_options
-@click.option("--spec", "spec_path", required=True, metavar="FILE.toml",
+@click.option("--spec", "spec_path", required=True, metavar="FILE.toml|NAME",
               help="Sine spec: TOML with [[band]] tables (f_lo_hz, f_hi_hz, level, unit = "
-                   "g | m/s^2 | mm | m); or 'paper' for the paper's 1 mm, 20-600 Hz.")
+                   "g | m/s^2 | mm | m); or 'paper' for the paper's 1 mm, 20-600 Hz; or a "
+                   "shipped example: 'acceptance', 'qualification'.")
 @click.option("--sweep-rate", type=float, default=2.0, show_default=True,
               metavar="OCT_PER_MIN", help="Sweep rate of the swept-sine simulation.")
 @click.option("--stepped", "stepped_only", is_flag=True,
               help="Stepped sine only: skip the swept time simulation.")
 @click.option("--direction", type=click.Choice(["up", "down", "both"]), default="both",
               show_default=True, help="Sweep direction(s) of the swept simulation.")
-@click.option("--limits", "limits_path", type=click.Path(dir_okay=False), metavar="FILE.toml",
-              help="Response limits (payload_g, interface_force_kN, zr_max_mm): compute the "
-                   "notched input; the swept simulation then uses it.")
+@click.option("--limits", "limits_path", type=click.Path(dir_okay=False),
+              metavar="FILE.toml|NAME",
+              help="Response limits (payload_g, interface_force_kN, zr_max_mm), or 'default' "
+                   "for the shipped example: compute the notched input; the swept simulation "
+                   "then uses it.")
 @click.option("--points-per-octave", type=int, default=48, show_default=True,
               help="Stepped-sine grid density.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
@@ -40,7 +64,7 @@ def _load_spec(text: str):
 def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, direction,
                  limits_path, points_per_octave, plot_path, out_path):
     """Payload and joint response to a sine spec (stepped and swept), margins, notching."""
-    from ..sine.notching import load_limits, notch
+    from ..sine.notching import notch
     from ..sine.stepped import default_grid, stepped_sine
     from ..sine.swept import swept_sine
 
@@ -54,12 +78,16 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
     if out_path and not out_path.lower().endswith(".nc"):
         raise click.BadParameter(f"--out {out_path}: use a .nc file name")
     check_outputs(plot_path=plot_path)
+    from .options import check_writable
+
+    check_writable(out_path, "--out")
     spec = _load_spec(spec_path)
-    limits = load_limits(limits_path) if limits_path else None
+    limits = _load_limits(limits_path)
     progress = show_progress(quiet)
     grid = default_grid(spec, points_per_octave)
     info(quiet, f"spec '{spec.name}': {spec.f_min_hz:g}-{spec.f_max_hz:g} Hz, "
                 f"{len(spec.bands)} band(s); stepped sine on {grid.size} frequencies ...")
+    announce_kernels(quiet, "exact", *(() if stepped_only else ("time",)))
     stepped = [stepped_sine(params, spec, grid, d) for d in ("up", "down")]
     nres = None
     if limits is not None:
@@ -96,8 +124,11 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
     result = _json(stepped, swept, nres, spec)
     if as_json:
         emit_json(result)
-        return
-    _print(result, stepped, swept, nres)
+    else:
+        _print(result, stepped, swept, nres)
+    n_failed = sum(r.n_failed() for r in stepped) + (nres.n_failed() if nres else 0)
+    n_total = sum(r.frequency_hz.size for r in stepped) + (nres.factor.size if nres else 0)
+    exit_if_failed(n_failed, n_total, "stepped-sine points")
 
 
 def _json(stepped, swept, nres, spec) -> dict:
@@ -144,6 +175,12 @@ def _print(result, stepped, swept, nres) -> None:
 
 
 def _summary(r, lead) -> None:
+    if r.status is not None and r.n_failed():
+        click.echo(f"{lead} {r.n_failed()} of {r.frequency_hz.size} points did not converge "
+                   "(left out below; status in --json / --out)")
+    if not np.any(np.isfinite(r.data["payload_g"])):
+        click.echo(f"{lead} no converged point")
+        return
     pg, fpg = r.peak("payload_g")
     pf, fpf = r.peak("interface_force_N")
     zr, fzr = r.peak("zr_max_m")
@@ -158,9 +195,9 @@ def _summary(r, lead) -> None:
 
 
 def _dataset(stepped, swept, nres, spec):
-    import numpy as np
     import xarray as xr
 
+    from ..analysis.frf import status_attributes, status_codes
     from ..sine.stepped import LONG_NAMES, QUANTITIES
 
     data = {}
@@ -170,6 +207,10 @@ def _dataset(stepped, swept, nres, spec):
                       np.stack([r.data[name] for r in stepped]),
                       {"units": unit, "long_name": "stepped sine: " + LONG_NAMES[name]})
     coords = {"frequency": ("frequency", f, {"units": "Hz"}), "direction": ["up", "down"]}
+    data["status"] = (("direction", "frequency"),
+                      np.stack([status_codes(r.status) for r in stepped]), status_attributes())
+    data["message"] = (("direction", "frequency"), np.stack([r.messages for r in stepped]),
+                       {"long_name": "reason a point did not converge (empty: converged)"})
     if nres is not None:
         data["notched_input_g"] = ("frequency", nres.notched_input_g,
                                    {"units": "g", "long_name": "notched input acceleration"})

@@ -25,7 +25,9 @@ def static_command(params, as_json, quiet, load_max, compression_max, points, cy
                    plot_path):
     """Relative axial displacement Z_R versus axial load T through load cycles, Eq. (23)."""
     from ..coefficients import slip_capacity_T_max
+    from .options import check_outputs
 
+    check_outputs(plot_path=plot_path)
     if load_max is None:
         load_max = 0.95 * slip_capacity_T_max(params)
     with warnings.catch_warnings():
@@ -37,8 +39,7 @@ def static_command(params, as_json, quiet, load_max, compression_max, points, cy
         import matplotlib
 
         matplotlib.use("Agg")
-        ax = result.plot()
-        save_figure(ax.figure, plot_path)
+        save_figure(result.plot(), plot_path)
     if as_json:
         emit_json(result.to_json())
         return

@@ -13,7 +13,16 @@ import math
 
 import click
 
-from .options import check_outputs, emit_json, info, parameter_options, save_figure, show_progress
+from .options import (
+    announce_kernels,
+    check_outputs,
+    check_writable,
+    emit_json,
+    info,
+    parameter_options,
+    save_figure,
+    show_progress,
+)
 
 
 def _matplotlib():
@@ -49,15 +58,27 @@ def _execution_options(fn):
         check_outputs(out_path)
         if plot_path and plot_path.rsplit(".", 1)[-1].lower() not in ("png", "svg", "pdf"):
             raise click.BadParameter(f"--plot {plot_path}: use a .png, .svg or .pdf file name")
+        check_writable(plot_path, "--plot")
+        if not no_cache:
+            from ..studies.cache import default_dir
+
+            check_writable(cache_dir or default_dir(), "--cache", folder=True)
         backend = make_backend(serial, scheduler, workers)
         if hasattr(backend, "address") and backend.address:
             backend.start()  # an unreachable scheduler fails now, in a few seconds
         ex = {"backend": backend, "cache": False if no_cache else (cache_dir or None),
               "method": method, "out_path": out_path, "plot_path": plot_path}
         try:
-            return fn(*args, ex=ex, **kwargs)
+            rv = fn(*args, ex=ex, **kwargs)
         finally:
             backend.close()
+        res = ex.get("result")
+        if res is not None and not res.complete:
+            # the outputs are written, with the failed and partial cases flagged
+            click.echo(f"error: {res.n_failed} of {res.n_cases} cases failed and "
+                       f"{res.n_partial} are partial (status in the outputs)", err=True)
+            raise click.exceptions.Exit(1)
+        return rv
 
     return wrapper
 
@@ -69,15 +90,24 @@ def _run(study, ex, quiet):
     why = f" (auto: {auto_method_reason()})" if ex["method"] == "auto" else ""
     info(quiet, f"{study.name}: {len(study)} cases, analysis {study.analysis}, method "
                 f"{study.method}{why}, on {ex['backend'].describe()}")
-    res = run_study(study, backend=ex["backend"], cache=ex["cache"],
-                    progress=show_progress(quiet))
+    from ..studies.cache import collect_problems, describe_problems
+
+    announce_kernels(quiet, study.method)
+    with collect_problems() as bad_entries:
+        res = run_study(study, backend=ex["backend"], cache=ex["cache"],
+                        progress=show_progress(quiet))
+    if bad_entries:
+        info(quiet, f"note: cache entries ignored and recomputed: {describe_problems(bad_entries)}")
     s = res.summary()
     info(quiet, f"{s['cases']} cases: {s['cases_cached']} from the cache, "
                 f"{s['cases_computed']} computed, {s['cases_failed']} failed, "
+                f"{s['cases_partial']} partial, "
                 f"{s['cache_entries_corrupted']} corrupted cache entries recomputed; "
                 f"{s['wall_time_s']:.2f} s")
-    for st in set(res.dataset["status"].values.ravel().tolist()) - {"ok"}:
-        info(quiet, f"note: case failed: {st}")
+    for st in sorted(set(res.dataset["status"].values.ravel().tolist()) - {"ok"}):
+        kind = "partial" if st.startswith("partial") else "failed"
+        info(quiet, f"note: case {kind}: {st}")
+    ex["result"] = res
     if ex["out_path"]:
         save_dataset(res.dataset, ex["out_path"])
     return res
@@ -185,8 +215,8 @@ def preload_command(params, as_json, quiet, S_text, freqs, ex):
 @click.option("--samples", type=int, default=64, show_default=True,
               help="Base samples N (with SALib: N (D + 2) cases for D inputs).")
 @click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), default=None,
-              help="TOML file of input distributions (default: the built-in set, as "
-                   "examples/uq.toml).")
+              help="TOML file of input distributions (default: the built-in set, as the "
+                   "package's clampband/examples/uq.toml).")
 @click.option("--seed", type=int, default=None, help="Override the file's seed.")
 @click.option("--band", default="40:400:5", show_default=True,
               help="Sweep grid F_MIN:F_MAX:STEP (Hz).")
@@ -303,17 +333,28 @@ def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs,
 @click.option("--no-explain", is_flag=True,
               help="Skip the refits that tell conflicting from unreachable targets.")
 @click.option("--method", default="auto", show_default=True, help="Solver: auto, time, exact.")
-@click.option("--preset-out", type=click.Path(dir_okay=False), default=None,
-              help="Where to write the preset (default: the package's "
-                   "presets/paper-calibrated.toml).")
-@click.option("--no-save", is_flag=True, help="Do not write a preset.")
+@click.option("--out", "--preset-out", "out_path", type=click.Path(dir_okay=False),
+              default=None, metavar="FILE.toml",
+              help="Write the fitted parameter set (with its provenance) to this TOML file; "
+                   "load it with --preset FILE.toml. Without --out nothing is written.")
+@click.option("--no-save", is_flag=True, hidden=True,
+              help="Write nothing (the default without --out; kept for old scripts).")
 def calibrate_command(params, as_json, quiet, unknowns, targets, bounds, tol, band, max_nfev,
-                      starts, no_explain, method, preset_out, no_save):
-    """Fit the parameters the paper does not give to the numbers it reports."""
+                      starts, no_explain, method, out_path, no_save):
+    """Fit the parameters the paper does not give to the numbers it reports.
+
+    The result is written only where --out says (the shipped paper-calibrated
+    preset is never rewritten unless --out names its file).
+    """
     from dataclasses import replace
 
     from ..studies import calibration as cal
+    from .options import check_suffix, check_writable
 
+    if out_path and no_save:
+        raise click.BadParameter("--out and --no-save contradict each other; give one")
+    check_suffix(out_path, ("toml",), "--out")
+    check_writable(out_path, "--out")
     if not (0 < tol < 1):
         raise click.BadParameter(f"--tol {tol}: allowed (0, 1)")
     if max_nfev < 1 or starts < 1:
@@ -333,12 +374,14 @@ def calibrate_command(params, as_json, quiet, unknowns, targets, bounds, tol, ba
     unk = list(unknowns) or list(cal.DEFAULT_UNKNOWNS)
     res = cal.calibrate(tg, unk, params, bnd, _band(band), method, max_nfev, starts,
                         explain=not no_explain, log=lambda s: info(quiet, s))
-    path = None
-    if not no_save:
-        path = res.save_preset(preset_out or cal.preset_path())
+    path = res.save_preset(out_path) if out_path else None
+    not_saved = ("calibrated set not saved: rerun with --out FILE.toml to write it, then use "
+                 "it with --preset FILE.toml")
     j = res.to_json()
     j["preset"] = str(path) if path else None
     if as_json:
+        if path is None:
+            info(quiet, not_saved)
         emit_json(j)
         return
     click.echo(f"calibrated {', '.join(unk)} ({res.evaluations} evaluations, "
@@ -354,8 +397,7 @@ def calibrate_command(params, as_json, quiet, unknowns, targets, bounds, tol, ba
     click.echo(f"  all targets met together: {res.all_met}")
     for c in res.conflicts + res.unreachable + res.notes:
         click.echo(f"  - {c}")
-    if path:
-        click.echo(f"preset written: {path}")
+    click.echo(f"preset written: {path}" if path else not_saved)
 
 
 COMMANDS = [study_group, calibrate_command]

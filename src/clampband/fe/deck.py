@@ -69,7 +69,7 @@ class LoadProgram:
     C_max: float
     cycles: int = 2
     increments: int = 10
-    preload_increments: int = 10
+    preload_increments: int = 4
     penalty: float = 1e14
     stick_slope: float = 1e13
     delta_T: float = -100.0

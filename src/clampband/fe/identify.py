@@ -45,6 +45,15 @@ from .run import CalculixError, StaRow, ccx_version, find_ccx, run_ccx
 SLICE = 180.0  # a CalculiX axisymmetric result is a 2-degree slice of the 360
 JOB = "joint"
 
+#: default mesh: size H at the wedge and joint contact faces, growing to GRADING * H in
+#: the bulk (docs/fe.md: within 1.4 % of a uniform 0.75 mm mesh at a fifth of the CPU time)
+DEFAULT_MESH_SIZE = 2e-3
+DEFAULT_GRADING = 2.0
+#: default load program of `clampband fe identify`: one cycle (the second changes z_r by
+#: 1e-4 of its range), 8 increments per step
+DEFAULT_CYCLES = 1
+DEFAULT_INCREMENTS = 8
+
 
 @dataclass
 class FEResult:
@@ -80,6 +89,7 @@ class FEResult:
     S_belt_contact: np.ndarray
     workdir: str | None = None
     calibration: list[dict] = field(default_factory=list)
+    grading: float = 1.0
 
     # -- derived quantities -------------------------------------------------
     @property
@@ -207,6 +217,7 @@ class FEResult:
         return {
             "ccx_version": self.ccx_version,
             "mesh_size_m": self.mesh_size,
+            "mesh_grading": self.grading,
             "n_elements": self.n_elements,
             "n_nodes": self.n_nodes,
             "requested_preload_N": self.params.S,
@@ -269,10 +280,17 @@ class FEResult:
 
 
 def default_program(p: JointParameters, load_fraction: float = 0.8, **kw) -> LoadProgram:
-    """Load program with ``T_max = C_max = load_fraction * T_max(rigid wedge)`` (N)."""
+    """Load program with ``T_max = C_max = load_fraction * T_max(rigid wedge)`` (N).
+
+    Cycles and increments default to those of ``clampband fe identify``
+    (:data:`DEFAULT_CYCLES`, :data:`DEFAULT_INCREMENTS`); ``kw`` go to
+    :class:`~clampband.fe.deck.LoadProgram`.
+    """
     if not (0 < load_fraction <= 1.2):
         raise ParameterError(f"load fraction {load_fraction} must be in (0, 1.2]")
     T = load_fraction * slip_capacity_T_max(p)
+    kw.setdefault("cycles", DEFAULT_CYCLES)
+    kw.setdefault("increments", DEFAULT_INCREMENTS)
     kw.setdefault("T_max", T)
     kw.setdefault("C_max", kw["T_max"])
     return LoadProgram(**kw)
@@ -417,23 +435,32 @@ def _run_case(workdir: Path, p, g, section, mesh, prog, progress, threads):
                             exc.increment) from None
 
 
-def identify(p: JointParameters, mesh_size: float = 1.5e-3, *, geometry: FEGeometry | None = None,
+def identify(p: JointParameters, mesh_size: float = DEFAULT_MESH_SIZE, *,
+             grading: float = DEFAULT_GRADING, geometry: FEGeometry | None = None,
              program: LoadProgram | None = None, workdir: str | Path | None = None,
              calibrate: bool = True, preload_tolerance: float = 0.005, threads: int = 1,
              progress: Callable[[str], None] | None = None) -> FEResult:
     """Run the FE identification of Sec. 3 with CalculiX.
 
+    The belt temperature change is calibrated with one preload-only run: its
+    belt tension corrects the first estimate linearly (the preload is close to
+    proportional to ``delta_T``), and the full run's own preload is checked;
+    only if that misses ``S`` by more than ``preload_tolerance`` is ``delta_T``
+    corrected once more and the full run repeated.
+
     Parameters
     ----------
     p : joint parameters (SI, ``alpha`` in degrees); ``S`` is the belt tension (N).
-    mesh_size : element size ``H`` at the flange and contacts (m).
+    mesh_size : element size ``H`` at the wedge and joint contact faces (m).
+    grading : bulk element size as a multiple of ``H`` (1: uniform mesh; see
+        :func:`~clampband.fe.mesh.mesh_section`).
     geometry : FE-only dimensions and materials (:class:`FEGeometry`).
     program : loads and controls (:class:`LoadProgram`); ``delta_T`` is replaced by the
         calibrated value. Default :func:`default_program`.
-    workdir : where CalculiX runs and its files stay (``calib/`` and ``run/``);
+    workdir : where CalculiX runs and its files stay (``calib0/`` and ``run/``);
         default a temporary directory, removed after success and kept on failure.
     calibrate : correct ``delta_T`` from a preload-only run (else use the estimate).
-    preload_tolerance : relative belt-tension error accepted without a second correction.
+    preload_tolerance : relative belt-tension error accepted in the full run.
     threads : CalculiX threads (1 or 2).
     progress : called with one-line progress messages (step / increment).
 
@@ -443,10 +470,10 @@ def identify(p: JointParameters, mesh_size: float = 1.5e-3, *, geometry: FEGeome
         No ``ccx``; a run that failed or did not converge (files kept, named).
     """
     find_ccx()
-    g = geometry or FEGeometry()
+    g = (geometry or FEGeometry()).resolved(p)
     prog = program or default_program(p)
     section = build_section(p, g)
-    mesh = mesh_section(section, mesh_size, g)
+    mesh = mesh_section(section, mesh_size, g, grading=grading)
     say = progress or (lambda _m: None)
     version = ccx_version()
     own_tmp = workdir is None
@@ -462,42 +489,45 @@ def identify(p: JointParameters, mesh_size: float = 1.5e-3, *, geometry: FEGeome
                 f"increment {row.increment}, {row.iterations} iterations")
         return cb
 
+    def corrected(dT: float, S_got: float, where: Path) -> float:
+        if not (S_got > 0):
+            raise CalculixError(f"preload calibration gave belt tension {S_got:g} N; "
+                                f"files kept in {where}", where)
+        # S is close to proportional to delta_T (linear elastic, contact closed)
+        return dT * p.S / S_got
+
     dT = initial_delta_T(p, g)
     calibration = []
-    try:
-        if calibrate and p.S > 0:
-            for attempt in range(2):
-                cdir = root / f"calib{attempt}"
-                cdir.mkdir(exist_ok=True)
-                cprog = LoadProgram(**{**prog.to_dict(), "delta_T": dT, "preload_only": True,
-                                       "preload_increments": min(prog.preload_increments, 4)})
-                res = _run_case(cdir, p, g, section, mesh, cprog, ccx_progress("preload"),
-                                threads)
-                S_got = float(res["S_belt"][-1])
-                calibration.append({"delta_T_K": dT, "S_N": S_got})
-                say(f"preload calibration: delta_T = {dT:.4g} K gives S = {S_got:.5g} N "
-                    f"(target {p.S:.5g} N)")
-                if not (S_got > 0):
-                    raise CalculixError(f"preload calibration gave belt tension {S_got:g} N; "
-                                        f"files kept in {cdir}", cdir)
-                # S is close to proportional to delta_T (linear elastic, contact closed)
-                dT_new = dT * p.S / S_got
-                converged = abs(S_got - p.S) <= preload_tolerance * p.S
-                if converged:
-                    break
-                dT = dT_new
-                if attempt == 0:
-                    continue
-        run_dir = root / "run"
+    if calibrate and p.S > 0:
+        cdir = root / "calib0"
+        cdir.mkdir(exist_ok=True)
+        cprog = LoadProgram(**{**prog.to_dict(), "delta_T": dT, "preload_only": True})
+        res = _run_case(cdir, p, g, section, mesh, cprog, ccx_progress("preload"), threads)
+        S_got = float(res["S_belt"][-1])
+        calibration.append({"delta_T_K": dT, "S_N": S_got})
+        say(f"preload calibration: delta_T = {dT:.4g} K gives S = {S_got:.5g} N "
+            f"(target {p.S:.5g} N)")
+        if abs(S_got - p.S) > preload_tolerance * p.S:
+            dT = corrected(dT, S_got, cdir)
+    run_dir = root / "run"
+    for attempt in range(2):
         run_dir.mkdir(exist_ok=True)
         fprog = LoadProgram(**{**prog.to_dict(), "delta_T": dT, "preload_only": False})
         res = _run_case(run_dir, p, g, section, mesh, fprog, ccx_progress("run"), threads)
-    except CalculixError:
-        raise  # the directories stay for inspection
+        i_pre = int(np.nonzero(res["step"] == 1)[0][-1])
+        S_got = float(res["S_belt"][i_pre])
+        if (attempt == 1 or not (calibrate and p.S > 0)
+                or abs(S_got - p.S) <= preload_tolerance * p.S):
+            break  # the achieved preload is reported either way (summary)
+        # rare: the linear correction missed; correct once more from the full run
+        calibration.append({"delta_T_K": dT, "S_N": S_got})
+        say(f"preload {S_got:.5g} N misses {p.S:.5g} N by more than "
+            f"{preload_tolerance:.1%}: correcting delta_T and running again")
+        dT = corrected(dT, S_got, run_dir)
     result = FEResult(
         params=p, geometry=g, program=fprog, mesh_size=mesh_size, n_elements=mesh.n_elements,
         n_nodes=len(mesh.nodes), ccx_version=version, delta_T=dT,
-        workdir=None if own_tmp else str(root), calibration=calibration, **res)
+        workdir=None if own_tmp else str(root), calibration=calibration, grading=grading, **res)
     if own_tmp:
         shutil.rmtree(root, ignore_errors=True)
     return result

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SolverError
 from ..parameters import ParameterError
 from .geometry import FEGeometry, Section
 
@@ -78,30 +79,54 @@ def _reverse(conn: list[int]) -> list[int]:
     return [conn[i] for i in (0, 2, 1, 5, 4, 3)]
 
 
+#: contact edges near which a graded mesh keeps the size ``H`` (wedge and joint face:
+#: they carry R_f, r_c, f_n, f_f and k_p; the belt contact is a uniform pressure)
+GRADED_EDGES = ("ring_wedge_face", "vseg_flank", "ring_joint_face", "block_face")
+
+
+def check_mesh_settings(size: float, grading: float = 1.0) -> None:
+    """Refuse a mesh size ``H`` (m) or grading outside their ranges (one line)."""
+    if not (isinstance(size, int | float) and math.isfinite(size) and 1e-5 < size <= 0.01):
+        raise ParameterError(f"mesh size H = {size!r} m is outside the allowed range (1e-05, 0.01]")
+    if not (isinstance(grading, int | float) and math.isfinite(grading)
+            and 1.0 <= grading <= 10.0):
+        raise ParameterError(f"mesh grading = {grading!r} is outside the allowed range [1, 10]")
+
+
 def mesh_section(section: Section, size: float, g: FEGeometry | None = None,
-                 shell_length: float | None = None, quads: bool = True) -> Mesh:
+                 shell_length: float | None = None, quads: bool = True,
+                 grading: float = 1.0) -> Mesh:
     """Mesh ``section`` with element size ``size`` (m) at the flange and contacts.
 
-    The shell is graded from ``size`` at the flange to
-    ``g.shell_far_size_factor * t_s`` at its loaded end (where only a uniform
-    membrane stress remains); the belt gets at least two elements through its
-    thickness once ``size`` allows.
+    With ``grading = 1`` the flange, V-segment and belt are meshed uniformly
+    with ``size``. With ``grading = G > 1`` the size is ``size`` on the wedge and
+    joint contact faces (:data:`GRADED_EDGES`) and grows to ``G * size`` within
+    a few elements of them (the bulk of the flange and V-segment, where the
+    stress field is smooth); the belt keeps ``size``. The shell is graded from
+    the flange to ``g.shell_far_size_factor * t_s`` at its loaded end (where
+    only a uniform membrane stress remains). A node is placed exactly at the
+    shell mid-surface / flange junction, where ``z_r`` is read.
 
     Parameters
     ----------
     section : the section polygons (m).
-    size : mesh size ``H`` near the flange, V-segment and belt (m), in (1e-5, 0.01].
+    size : mesh size ``H`` at the contact faces (m), in (1e-5, 0.01].
     g : FE-only dimensions.
     quads : recombine into quadrilaterals (CAX8) where possible.
+    grading : ratio of the bulk element size to ``size``, in [1, 10].
     """
-    if not (math.isfinite(size) and 1e-5 < size <= 0.01):
-        raise ParameterError(f"mesh size H = {size!r} m is outside the allowed range (1e-05, 0.01]")
+    check_mesh_settings(size, grading)
     import gmsh
 
     g = g or FEGeometry()
-    ring = section.bodies["ring"]
-    t_s = ring[4][0] - ring[7][0]
-    far = max(size, g.shell_far_size_factor * t_s)
+    r_in, r_out = section.shell_radii
+    bulk = grading * size
+    far = max(bulk, g.shell_far_size_factor * (r_out - r_in))
+    body_size = {"ring": bulk, "vseg": bulk, "belt": size, "block": bulk}
+    far_corners: set[int] = set()
+    if "ring_shell_end" in section.edges:
+        i = section.edges["ring_shell_end"][1]
+        far_corners = {i, (i + 1) % len(section.bodies["ring"])}
     gmsh.initialize(["-noenv"], readConfigFiles=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
@@ -110,16 +135,36 @@ def mesh_section(section: Section, size: float, g: FEGeometry | None = None,
         surf_of: dict[str, int] = {}
         curves_of: dict[str, list[int]] = {}
         for body, poly in section.bodies.items():
-            sizes = [size] * len(poly)
+            sizes = [body_size[body]] * len(poly)
             if body == "ring":  # the two loaded-end corners
-                sizes[5] = sizes[6] = far
+                for k in far_corners:
+                    sizes[k] = far
             pts = [gmsh.model.geo.addPoint(r, z, 0.0, h) for (r, z), h in zip(poly, sizes)]
             lines = [gmsh.model.geo.addLine(pts[i], pts[(i + 1) % len(pts)])
                      for i in range(len(pts))]
             loop = gmsh.model.geo.addCurveLoop(lines)
             surf_of[body] = gmsh.model.geo.addPlaneSurface([loop])
             curves_of[body] = lines
+        # a node exactly at the shell mid-surface / flange junction, where z_r is read:
+        # the flange rotates, so a node a fraction of H away would bias z_r
+        junction = gmsh.model.geo.addPoint(*section.junction, 0.0, bulk)
         gmsh.model.geo.synchronize()
+        gmsh.model.mesh.embed(0, [junction], 2, surf_of["ring"])
+        if grading > 1.0:
+            curves = [curves_of[b][i] for name, (b, i) in section.edges.items()
+                      if name in GRADED_EDGES]
+            dist = gmsh.model.mesh.field.add("Distance")
+            gmsh.model.mesh.field.setNumbers(dist, "CurvesList", curves)
+            gmsh.model.mesh.field.setNumber(dist, "Sampling", 200)
+            thr = gmsh.model.mesh.field.add("Threshold")
+            gmsh.model.mesh.field.setNumber(thr, "InField", dist)
+            gmsh.model.mesh.field.setNumber(thr, "SizeMin", size)
+            gmsh.model.mesh.field.setNumber(thr, "SizeMax", bulk)
+            gmsh.model.mesh.field.setNumber(thr, "DistMin", size)
+            gmsh.model.mesh.field.setNumber(thr, "DistMax", size + 2.0 * bulk)
+            # beyond DistMax the point sizes rule (the shell grades on to its far size)
+            gmsh.model.mesh.field.setNumber(thr, "StopAtDistMax", 1)
+            gmsh.model.mesh.field.setAsBackgroundMesh(thr)
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 1)
         gmsh.option.setNumber("Mesh.Algorithm", 8 if quads else 6)
@@ -170,7 +215,9 @@ def mesh_section(section: Section, size: float, g: FEGeometry | None = None,
             for a, b, _mid in arr:
                 key = frozenset((int(a), int(b)))
                 if key not in edge_keys:
-                    raise RuntimeError(f"edge {name}: boundary segment not found on an element")
+                    raise SolverError(f"gmsh mesh of the FE section is inconsistent: edge {name} "
+                                      f"has a boundary segment on no element (mesh size "
+                                      f"{size:g} m); try another --mesh-size")
                 fl.append(edge_keys[key])
             faces[name] = fl
             edge_nodes[name] = sorted({int(v) for v in arr.ravel()})

@@ -21,6 +21,18 @@ class Finding:
     reason: str = ""
 
 
+class SectionSkipped(Exception):  # noqa: N818  (not an error: the section did not run)
+    """Raised by a section that cannot run here (an optional tool is missing).
+
+    The report marks the section "not run" with ``reason`` at the top and in
+    the summary table; unlike a failure, it does not make the run fail.
+    """
+
+    def __init__(self, key: str, title: str, reason: str):
+        super().__init__(reason)
+        self.key, self.title, self.reason = key, title, reason
+
+
 @dataclass
 class Section:
     """A report section: the paper's claim, our figures and data, a verdict."""
@@ -33,6 +45,7 @@ class Section:
     data: list[str] = field(default_factory=list)  # relative paths
     verdict: str = ""
     error: str | None = None
+    skipped: str | None = None  # why the section did not run (an optional tool is missing)
     seconds: float = 0.0
 
 

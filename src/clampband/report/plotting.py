@@ -5,6 +5,19 @@ from __future__ import annotations
 import numpy as np
 
 
+def finish(artist, path=None, dpi: int = 130):
+    """The figure of ``artist`` (an Axes or a Figure), saved to ``path`` when given.
+
+    Every result's ``plot(ax=None, path=None)`` ends here, so a script gets the
+    figure back (``fig.show()``, ``plt.show()``) and a path writes the file
+    (the format from its suffix: .png, .svg, .pdf).
+    """
+    fig = getattr(artist, "figure", artist)
+    if path is not None:
+        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    return fig
+
+
 def _axes(ax=None, figsize=(6.4, 4.4)):
     import matplotlib.pyplot as plt
 
@@ -117,16 +130,68 @@ def plot_time_response(resp, fig=None, periods_shown: int | None = None):
     return fig
 
 
+def plot_time_trace(resp, ax):
+    """Payload displacement over the steady period(s), into ``ax`` (one panel of Fig. 12)."""
+    ss, sm = resp.steady, resp.summary
+    ax.plot(ss.t * 1e3, ss.x[:, 0] * 1e3, color="tab:blue")
+    ax.axhline(sm.mean * 1e3, color="tab:blue", ls=":", lw=0.8)
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("payload z (mm)")
+    ax.set_title(f"f = {sm.frequency_hz:g} Hz, period {sm.period_multiple} T", fontsize=9)
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def period_envelope(t, z, period_t, window: int = 4):
+    """Largest and smallest ``z`` over ``window`` excitation periods from each ``period_t``.
+
+    Returns ``(t_mid, z_max, z_min)``: a peak-hold envelope that shows the
+    branches of a long trace which, drawn sample by sample, is a solid band.
+    The window spans several excitation periods so that a subharmonic response
+    (period 2T, 4T) gives a steady envelope, not one that alternates.
+    """
+    t, z, pt = np.asarray(t), np.asarray(z), np.asarray(period_t)
+    start = np.searchsorted(t, pt)
+    keep = np.concatenate([np.diff(start) > 0, [start[-1] < t.size]]) if start.size else start
+    start, pt = start[keep], pt[keep]
+    if start.size == 0:
+        return np.empty(0), np.empty(0), np.empty(0)
+    z_max = np.maximum.reduceat(z, start)
+    z_min = np.minimum.reduceat(z, start)
+    ends = np.append(t[start[1:] - 1], t[-1])
+    mid = 0.5 * (t[start] + ends)
+    w = max(1, min(int(window), z_max.size))
+    if w > 1:  # running max/min over w periods, centred
+        from numpy.lib.stride_tricks import sliding_window_view
+
+        z_max = sliding_window_view(z_max, w).max(axis=1)
+        z_min = sliding_window_view(z_min, w).min(axis=1)
+        mid = sliding_window_view(mid, w).mean(axis=1)
+    return mid, z_max, z_min
+
+
 def plot_jump(sim, ax=None):
-    """Payload displacement through a frequency step f1 -> f2 -> f1 (Fig. 14)."""
+    """Payload displacement through a frequency step f1 -> f2 -> f1 (Fig. 14).
+
+    The raw trace (hundreds of periods) is drawn faint; on top, the largest and
+    smallest displacement of each excitation period (peak hold), so the branch
+    the response is on, and the jump between branches, stay visible.
+    """
     ax = _axes(ax, figsize=(8.0, 3.8))
-    ax.plot(sim.t, sim.x[:, 0] * 1e3, lw=0.4, color="tab:blue", label="payload z")
-    ax.plot(sim.period_t, sim.period_amplitude * 1e3, color="k", lw=1.0,
-            label="amplitude per period")
+    z = sim.x[:, 0] * 1e3
+    ax.plot(sim.t, z, lw=0.3, color="tab:blue", alpha=0.35, rasterized=True,
+            label="payload z (raw trace)")
+    tm, zmax, zmin = period_envelope(sim.t, z, sim.period_t)
+    ax.plot(tm, zmax, color="k", lw=1.1, label="largest / smallest z over 4 periods")
+    ax.plot(tm, zmin, color="k", lw=1.1)
     t = 0.0
     for f, d in sim.schedule:
-        ax.axvspan(t, t + d, color="0.9" if f == sim.schedule[0][0] else "0.8", zorder=-1)
-        ax.text(t + d / 2, ax.get_ylim()[1], f"{f:g} Hz", ha="center", va="top", fontsize=8)
+        ax.axvspan(t, t + d, color="0.93" if f == sim.schedule[0][0] else "0.83", zorder=-1)
+        t += d
+    top = ax.get_ylim()[1]
+    t = 0.0
+    for f, d in sim.schedule:
+        ax.text(t + d / 2, top, f"{f:g} Hz", ha="center", va="top", fontsize=8)
         t += d
     ax.set_xlabel("time (s)")
     ax.set_ylabel("payload displacement (mm)")

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..coefficients import derive
 from ..parameters import FIELDS
-from .context import ReportContext, Section
+from .compare import change_text, converged_note, match_distinct
+from .context import ReportContext, Section, SectionSkipped
 
 
 def _table(rows, header) -> str:
@@ -96,13 +97,22 @@ def static_test(ctx: ReportContext) -> Section:
         rows.append((f"{S / 1e3:g}", f"{Tmax_test / 1e3:g}", f"{r.slip_capacity_N / 1e3:.3f}",
                      f"{r.Z_R_at_zero_load:.3e}", f"{r.Z_R.max():.3e}",
                      "; ".join(r.warnings) or "-"))
-        ctx.find(f"static test: max load at S = {S / 1e3:g} kN vs slip capacity T_max",
-                 Tmax_test / 1e3, r.slip_capacity_N / 1e3, "kN", tol=0.05,
-                 reason="T_max is the rigid-wedge capacity (ERRATA closed form); the test "
-                        "loads sit at or just past it")
+        cap = r.slip_capacity_N
+        if Tmax_test > cap:  # the model says the joint slips out below the paper's test load
+            ctx.find(f"static test: max load at S = {S / 1e3:g} kN vs slip capacity T_max",
+                     Tmax_test / 1e3, cap / 1e3, "kN", verdict="differs",
+                     reason=f"the paper's test load exceeds our T_max by "
+                            f"{Tmax_test / cap - 1:.1%}: in the model the wedge slips out "
+                            f"(the warning below) where the specimen held; T_max is the "
+                            f"rigid-wedge capacity (docs/errata.md)")
+        else:
+            ctx.find(f"static test: max load at S = {S / 1e3:g} kN vs slip capacity T_max",
+                     Tmax_test / 1e3, cap / 1e3, "kN", tol=0.05,
+                     reason=f"the test load stays {1 - Tmax_test / cap:.1%} below our T_max "
+                            f"(rigid-wedge capacity, docs/errata.md)")
     fig_path = ctx.save_fig(fig, "fig11_static")
     body = ("<p>Eq. (23) through tension loading/unloading and compression loading/"
-            "unloading, with the set-valued friction of the ERRATA (stick after each reversal, "
+            "unloading, with the set-valued friction of docs/errata.md (stick after each reversal, "
             "Z_R = 0 between the closed and opening branches). Solid: the model; dashed: what "
             "the extensometer reads (zeroed at the start of the cycle, Sec. 4.1).</p>"
             + _table(rows, ["S (kN)", "max T (kN)", "T_max (kN)", "Z_R at T = 0 (m)",
@@ -116,7 +126,7 @@ def static_test(ctx: ReportContext) -> Section:
              "closed joint" if gap == "closes" else "gap",
              verdict="differs" if gap == "closes" else "agrees",
              reason="sign of (t_r - t_f/2) p_s - 2 (R1 - Rf0) f_v depends on t0, R2, R3 "
-                    "(not in Table 1); ERRATA: do not force a gap")
+                    "(not in Table 1); docs/errata.md: we do not force a gap")
     return Section("static", "Static test of the scaled joint (Sec. 4, Fig. 11)",
                    claim="Eq. (23) agrees with the measured force-displacement curves at "
                          "S = 0.4 and 0.7 kN once the initial gap is subtracted.",
@@ -155,8 +165,8 @@ def time_responses(ctx: ReportContext) -> Section:
             sub = s.period_multiple == 2
             ctx.find(f"Fig. 12: {f:g} Hz has a 1/2 subharmonic", "1/2 subharmonic",
                      f"period {s.period_multiple}", verdict="agrees" if sub else "differs",
-                     reason="" if sub else "our primary resonance lies at 122 Hz and the "
-                     "period-2 region at ~213-303 Hz (missing parameters move them)")
+                     reason="" if sub else "our period-2 region lies near twice our primary "
+                     "resonance (see the Fig. 13 section); the missing parameters move both")
         else:
             ok = s.period_multiple == 1
             ctx.find("Fig. 12d: 500 Hz shows no obvious multiharmonic", "period 1",
@@ -182,13 +192,13 @@ def frequency_response(ctx: ReportContext) -> Section:
     grid = np.arange(20.0, 600.0 + 1e-9, step)
     frf = frequency_sweep(ctx.params, grid, "both", ctx.method)
     ctx.cache["frf"] = frf
-    fig_path = ctx.save_fig(frf.plot().figure, "fig13_frf")
+    fig_path = ctx.save_fig(frf.plot(), "fig13_frf")
     data = [ctx.save_data(frf.to_xarray(), "frf")]
     c = derive(ctx.params)
     f_res, a_res = frf.primary_resonance("up")
     ctx.find("Eq. (24) linear resonance, rings fixed (k_s/2 as printed)", 242.0,
              c.linear_resonance_hz, "Hz",
-             reason="Eq. (24) with Table 1 gives 171.7 Hz; 242 Hz is sqrt(k_s/m) (ERRATA)")
+             reason="Eq. (24) with Table 1 gives 171.7 Hz; 242 Hz is sqrt(k_s/m) (docs/errata.md)")
     ctx.find("Eq. (24) linear resonance with k_s (paper's convention)", 242.0,
              c.linear_resonance_paper_hz, "Hz", reason="l_s/2 effective shell length")
     ctx.find("Fig. 13: primary resonance of the joint system", 130.0, f_res, "Hz",
@@ -200,15 +210,21 @@ def frequency_response(ctx: ReportContext) -> Section:
     ctx.find("Fig. 13: component near 254 Hz (1/2 subharmonic)", 254.0, f254, "Hz",
              reason="subharmonic peak ~ twice the primary resonance")
     jumps = frf.jumps_hz
-    for target in (412.0, 463.0):
-        near = min(jumps, key=lambda j: abs(j - target)) if jumps else float("nan")
+    targets = (412.0, 463.0)
+    for target, near in zip(targets, match_distinct(targets, jumps)):
+        if near is None:
+            ctx.find(f"Fig. 13: jump near {target:g} Hz", target, "no model jump left",
+                     verdict="differs", reason=f"the model has {len(jumps)} jump(s) for the "
+                     f"paper's {len(targets)}; each paper jump is matched to a distinct one")
+            continue
         ctx.find(f"Fig. 13: jump near {target:g} Hz", target, near, "Hz",
-                 reason="our jumps are the birth/death of the 1/2 subharmonic; with the "
-                        "missing parameters they sit lower")
+                 reason="matched in order, each paper jump to a distinct model jump; ours are "
+                        "the birth/death of the 1/2 subharmonic and sit lower with the "
+                        "missing parameters")
     subs = subharmonic_ranges(frf)
     body = (f"<p>Stepped-sine sweeps up and down, {step:g} Hz steps, state carried from one "
             f"frequency to the next; {len(grid)} frequencies each way in "
-            f"{frf.wall_time_s:.1f} s (method: {ctx.method}).</p>"
+            f"{frf.wall_time_s:.1f} s (method: {ctx.method}); {converged_note(frf)}.</p>"
             + _table([("primary resonance", f"{f_res:g} Hz", f"{a_res * 1e3:.3g} mm"),
                       ("superharmonic peak (40-100 Hz)", f"{f66:g} Hz", ""),
                       ("subharmonic peak (period 2)", f"{f254:g} Hz", ""),
@@ -244,7 +260,7 @@ def stability(ctx: ReportContext) -> Section:
     fig, ax = plt.subplots(figsize=(7.5, 4.4), layout="constrained")
     a = ex.ascending("up", "amplitude")
     st = ex.ascending("up", "stable")
-    flagged = ex.ascending("up", "status") != "periodic"
+    flagged = ~ex.ascending("up", "converged_mask")
     ax.semilogy(grid, a * 1e3, "-", color="tab:blue", lw=1.0, label="exact, sweep up")
     ax.semilogy(grid[flagged], a[flagged] * 1e3, "x", color="tab:red", ms=4,
                 label="not converged to a stable orbit (flagged)")
@@ -257,7 +273,7 @@ def stability(ctx: ReportContext) -> Section:
         ok = np.isin(grid, ref.frequency_hz) & (st == 1)
         ka = ex.ascending("up", "period_multiple")
         kb = np.interp(grid, ref.frequency_hz, ref.ascending("up", "period_multiple"))
-        ok &= ka == kb
+        ok &= (ka == kb) & np.isfinite(a) & np.isfinite(fa)  # converged points only
         if np.any(ok):
             diff = np.abs(a[ok] / fa[ok] - 1)
             worst = float(np.max(diff))
@@ -277,9 +293,11 @@ def stability(ctx: ReportContext) -> Section:
     fig_path = ctx.save_fig(fig, "stability_exact")
     folds = ex.bifurcations.get("folds_hz", [])
     pds = ex.bifurcations.get("period_doublings_hz", [])
-    rows += [("sweep wall time (1162 steady states, both directions)",
+    rows += [(f"sweep wall time ({ex.n_points} steady states, both directions)",
               f"{ex.wall_time_s:.2f} s"),
-             ("folds (Hz)", ", ".join(f"{v:.2f}" for v in folds) or "none"),
+             ("converged points", converged_note(ex)),
+             ("folds: ends of a swept branch (Hz; see the branches section)",
+              ", ".join(f"{v:.2f}" for v in folds) or "none"),
              ("period doublings (Hz)", ", ".join(f"{v:.2f}" for v in pds) or "none"),
              ("points flagged (no stable orbit with k <= kmax)",
               ", ".join(f"{f:g}" for f in grid[flagged]) or "none")]
@@ -303,15 +321,14 @@ def branches(ctx: ReportContext) -> Section:
     from ..analysis.branches import frequency_response_branches
 
     bs = frequency_response_branches(ctx.params, 20.0, 600.0, "shooting")
-    ax = bs.plot(sweep=ctx.cache.get("frf"))
-    fig_path = ctx.save_fig(ax.figure, "fig13_branches")
+    fig_path = ctx.save_fig(bs.plot(sweep=ctx.cache.get("frf")), "fig13_branches")
     j = bs.to_json()
     rows = [(br["period_multiple"], len(br["frequency_hz"]),
              f"{min(br['frequency_hz']):.1f}-{max(br['frequency_hz']):.1f}",
              f"{sum(1 for s_ in br['stable'] if s_)}/{len(br['stable'])}")
             for br in j["branches"]]
     frf = ctx.cache.get("frf")
-    agree = ""
+    agree = _fold_note(ctx.cache.get("frf_exact"), bs)
     if frf is not None:
         jumps = frf.jumps_hz
         pds = bs.period_doublings_hz
@@ -320,7 +337,7 @@ def branches(ctx: ReportContext) -> Section:
         ok = all(abs(d - jmp) <= step for d, jmp in zip(matched, jumps)) and bool(jumps)
         said = ("each jump lies within one sweep step of a doubling" if ok else
                 "not all jumps match a doubling")
-        agree = (f"<p>Sweep jumps {', '.join(f'{v:g}' for v in jumps)} Hz against period "
+        agree += (f"<p>Sweep jumps {', '.join(f'{v:g}' for v in jumps)} Hz against period "
                  f"doublings {', '.join(f'{v:.2f}' for v in pds)} Hz: {said} "
                  f"(step {step:g} Hz).</p>")
     return Section("branches", "Continued branches with stability (Fig. 13, beyond the paper)",
@@ -330,7 +347,8 @@ def branches(ctx: ReportContext) -> Section:
                          f"solver in {bs.wall_time_s:.1f} s; stable solid, unstable dashed; "
                          f"the stepped-sine sweep on top.</p>"
                          + _table(rows, ["period (T)", "points", "range (Hz)", "stable"])
-                         + f"<p>Folds: {', '.join(f'{v:.2f}' for v in bs.folds_hz) or 'none'}"
+                         + f"<p>Folds (turning points of the continued branches): "
+                         f"{', '.join(f'{v:.2f}' for v in bs.folds_hz) or 'none'}"
                          f"; period doublings: "
                          f"{', '.join(f'{v:.2f}' for v in bs.period_doublings_hz) or 'none'} Hz."
                          f"</p>" + agree),
@@ -338,6 +356,30 @@ def branches(ctx: ReportContext) -> Section:
                    data=[ctx.save_data(bs.to_xarray(), "branches")],
                    verdict="the sweep's jumps are the period doublings that open and close the "
                            "1/2-subharmonic branch")
+
+
+def _fold_note(ex, bs) -> str:
+    """Why the exact sweep's folds and the continuation's folds differ (or that they agree)."""
+    sweep_folds = list(ex.bifurcations.get("folds_hz", [])) if ex is not None else []
+    if not sweep_folds:
+        return ""
+    cont = list(bs.folds_hz)
+    step = float(np.median(np.diff(ex.frequency_hz))) if ex.frequency_hz.size > 1 else 1.0
+    unmatched = [f for f in sweep_folds if not any(abs(f - c) <= step for c in cont)]
+    if not unmatched:
+        return (f"<p>The exact sweep's folds ({', '.join(f'{v:.2f}' for v in sweep_folds)} Hz) "
+                f"lie within one sweep step ({step:g} Hz) of continuation folds.</p>")
+    pds = list(bs.period_doublings_hz) + list(ex.bifurcations.get("period_doublings_hz", []))
+    near = (max(min(abs(f - d) for d in pds) for f in unmatched) if pds else float("nan"))
+    where = (f"all within {near:.2f} Hz of a period doubling, where the sweep leaves the "
+             f"period-1 branch for the period-2 one or back" if np.isfinite(near) else
+             "away from any period doubling")
+    return (f"<p>Why the folds differ: the exact sweep lists folds at "
+            f"{', '.join(f'{v:.2f}' for v in unmatched)} Hz. There a swept orbit, followed by "
+            f"shooting towards the next grid point, ended without doubling its period. "
+            f"Continuation, which turns round a true fold (saddle-node), finds "
+            f"{'no fold' if not cont else 'its folds elsewhere'} on these branches, so those "
+            f"sweep folds are ends of the followed orbit, not turning points: {where}.</p>")
 
 
 def jump_in_time(ctx: ReportContext) -> Section:
@@ -349,7 +391,7 @@ def jump_in_time(ctx: ReportContext) -> Section:
     f1, f2 = round(target - 0.5, 1), round(target + 0.5, 1)
     hold = 0.3 if ctx.quick else 0.6
     sim = simulate_jump(ctx.params, f1, f2, hold)
-    fig_path = ctx.save_fig(sim.plot().figure, "fig14_jump")
+    fig_path = ctx.save_fig(sim.plot(), "fig14_jump")
     j = sim.to_json()
     a = j["segment_end_amplitude_m"]
     ctx.find("Fig. 14: after f1 -> f2 -> f1 the response stays on the other branch",
@@ -493,8 +535,8 @@ def fe_identification(ctx: ReportContext) -> Section:
     """Figs. 7-8 from a real CalculiX run, k_p against Eq. (14), and the FRF with both laws."""
     import shutil
 
-    if shutil.which("ccx") is None:
-        raise RuntimeError("CalculiX (ccx) is not installed: apt-get install -y calculix-ccx")
+    if shutil.which("ccx") is None:  # an optional tool: the section is "not run", not failed
+        raise SectionSkipped("fe", FE_TITLE, CCX_MISSING)
     from ..analysis.frf import frequency_sweep
     from ..fe.geometry import FEGeometry
     from ..fe.identify import default_program, identify
@@ -541,11 +583,11 @@ def fe_identification(ctx: ReportContext) -> Section:
                  "frequency response with both contact laws (exact solver, sweep up)"))
     fp, ap = paper.primary_resonance()
     fi, ai = ident.primary_resonance()
-    rows = [(k, f"{v:.6g}" if isinstance(v, float) else str(v)) for k, v in sm.items()
-            if isinstance(v, float | int | str)]
-    rows += [("primary resonance, paper law", f"{fp:g} Hz, {ap * 1e3:.4g} mm"),
-             ("primary resonance, identified law", f"{fi:g} Hz, {ai * 1e3:.4g} mm")]
-    return Section("fe", "Parameter identification by nonlinear FE (Sec. 3, Figs. 7-8)",
+    rows = _fe_rows(sm)
+    rows += [("primary resonance, paper law (Hz, mm)", f"{fp:g} Hz, {ap * 1e3:.4g} mm"),
+             ("primary resonance, identified law (Hz, mm)", f"{fi:g} Hz, {ai * 1e3:.4g} mm")]
+    step = float(grid[1] - grid[0])
+    return Section("fe", FE_TITLE,
                    claim="R_f -> R_f0 and r_c -> 0 at large z_r, both grow as z_r -> 0; "
                          "the full contact adds a stiffness k_p (Eq. 14) much larger than k_r; "
                          "friction slips at peak tension and vanishes in compression.",
@@ -555,8 +597,66 @@ def fe_identification(ctx: ReportContext) -> Section:
                    figures=figs, data=[ctx.save_data(res.to_xarray(), "fe_identification"),
                                        "data/identified_contact.json"],
                    verdict=f"k_p from FE is {sm['k_p_fe'] / sm['k_p_eq14']:.2f} x Eq. (14); "
-                           f"the identified law moves the primary resonance from {fp:g} to "
-                           f"{fi:g} Hz")
+                           f"the identified law {change_text(fp, fi, step)} the primary "
+                           f"resonance (exact solver, sweep up, {step:g} Hz grid)")
+
+
+FE_TITLE = "Parameter identification by nonlinear FE (Sec. 3, Figs. 7-8)"
+CCX_MISSING = "CalculiX not installed (apt-get install calculix-ccx)"
+
+#: label (with unit) and scale of each number of the FE summary
+FE_LABELS = {
+    "ccx_version": ("CalculiX version", None),
+    "mesh_size_m": ("mesh size (mm)", 1e3),
+    "n_elements": ("elements", None),
+    "n_nodes": ("nodes", None),
+    "requested_preload_N": ("requested belt preload S (kN)", 1e-3),
+    "achieved_preload_N": ("achieved belt preload (kN)", 1e-3),
+    "achieved_preload_from_contact_N": ("achieved preload from the contact forces (kN)", 1e-3),
+    "delta_T_K": ("belt temperature change that sets the preload (K)", 1.0),
+    "T_max_N": ("largest tension load of the program (kN)", 1e-3),
+    "C_max_N": ("largest compression load of the program (kN)", 1e-3),
+    "cycles": ("load cycles", None),
+    "slip_capacity_rigid_wedge_N": ("slip capacity T_max, rigid wedge (kN)", 1e-3),
+    "K_tension_fe_N_per_m": ("joint stiffness in tension, FE (N/m)", 1.0),
+    "K_tension_eq23_N_per_m": ("joint stiffness in tension, Eq. (23) (N/m)", 1.0),
+    "K_compression_fe_N_per_m": ("joint stiffness in compression, FE (N/m)", 1.0),
+    "K_compression_eq23_N_per_m": ("joint stiffness in compression, Eq. (23) (N/m)", 1.0),
+    "k_p_fe": ("full-contact stiffness k_p, FE (N/m)", 1.0),
+    "k_p_eq14": ("full-contact stiffness k_p, Eq. (14) (N/m)", 1.0),
+    "k_r": ("open-joint stiffness k_r, Eq. (11) (N/m)", 1.0),
+    "equilibrium_residual_max_rel": ("largest equilibrium residual / largest load (-)", 1.0),
+    "hysteresis_tension": ("loading/unloading gap in tension / z_r range (-)", 1.0),
+    "cycle_change": ("change of z_r between the last two cycles / z_r range (-)", 1.0),
+    "z_r_after_preload_m": ("flange opening z_r after the preload (mm)", 1e3),
+}
+
+#: why a number of the FE summary can be missing
+FE_MISSING = {
+    "cycle_change": "needs two load cycles (this run has one)",
+    "hysteresis_tension": "the program has no tension loading and unloading",
+}
+
+
+def _fe_rows(summary: dict) -> list[tuple[str, str]]:
+    """The FE summary as (label with unit, value); a missing number says why."""
+    rows = []
+    for key, v in summary.items():
+        if not isinstance(v, float | int | str) or isinstance(v, bool):
+            continue
+        label, scale = FE_LABELS.get(key, (key.replace("_", " "), 1.0))
+        if isinstance(v, str):
+            rows.append((label, v))
+        elif not np.isfinite(v):
+            why = FE_MISSING.get(key, "no value from the FE run")
+            if key == "cycle_change" and summary.get("cycles", 0) >= 2:
+                why = "the last two cycles could not be compared"
+            rows.append((label, f"not computed: {why}"))
+        elif scale is None:
+            rows.append((label, f"{v:g}"))
+        else:
+            rows.append((label, f"{v * scale:.5g}"))
+    return rows
 
 
 # --- convergence ---------------------------------------------------------------------
@@ -617,12 +717,12 @@ def _convergence_verdict(rows) -> str:
                 and r[4]]
         return max(vals) if vals else float("nan")
 
-    parts = [f"step size: {worst('step size', '3e-05'):.1e} at the default rtol = atol = 3e-5",
-             f"friction smoothing: {worst('friction', '0.0001'):.1e} at the default "
-             f"eps = 1e-4 m/s (against 1e-5)",
+    parts = [f"step size: {worst('step size', '3e-05'):.2%} at the default rtol = atol = 3e-5",
+             f"friction smoothing: {worst('friction', '0.0001'):.3%} at the default "
+             f"eps = 1e-4 m/s (against 1e-5 m/s, at 120 and 300 Hz)",
              f"harmonic balance at the default H = 10: "
-             f"{worst('harmonic balance H (period 1)', 'H = 10'):.1e} (period 1), "
-             f"{worst('harmonic balance H (period 2)', 'H = 10'):.1e} (period 2)"]
+             f"{worst('harmonic balance H (period 1)', 'H = 10'):.2%} (period 1), "
+             f"{worst('harmonic balance H (period 2)', 'H = 10'):.2%} (period 2)"]
     return "largest relative differences in amplitude: " + "; ".join(parts)
 
 

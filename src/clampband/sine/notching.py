@@ -23,7 +23,6 @@ the swept-sine simulation can be driven by it.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 from ..dynamics import DynamicSystem
 from ..errors import InputError
 from ..parameters import JointParameters
+from ..progress import Progress
 from .spec import G0_M_S2, Band, SineSpec, SpecError
 from .stepped import (
     SineResponse,
@@ -105,23 +105,51 @@ class Limits:
 def load_limits(path: str | Path) -> Limits:
     """Read :class:`Limits` from TOML: ``payload_g``, ``interface_force_kN``, ``zr_max_mm``
     (or ``interface_force_N``, ``zr_max_m``), flat or under ``[limits]``."""
+    import difflib
+
     from ..io import read_toml
 
     data = read_toml(path, "limits file", LimitsError)
-    data = data.get("limits", data)
+    meta = ("name", "description")  # optional text beside the limits
+
+    def k(key):  # a key for a one-line message
+        return key if key.isprintable() and len(key) <= 40 else repr(key)[:60]
+
+    for key, val in data.items():
+        if isinstance(val, dict) and key != "limits":
+            close = difflib.get_close_matches(key, ["limits"], n=1, cutoff=0.5)
+            hint = "; did you mean [limits]?" if close else ""
+            raise LimitsError(f"{path}: unknown section [{k(key)}]{hint} (allowed: [limits])")
+        if key in meta and not isinstance(val, str):
+            raise LimitsError(f"{path}: {key} = {repr(val)[:60]} is not a string")
+    if "limits" in data:
+        loose = [k for k in data if k not in ("limits", *meta)]
+        if loose:
+            raise LimitsError(f"{path}: key '{k(loose[0])}' is outside the [limits] table; put "
+                              f"every limit under [limits], or write a flat file without it")
+        data = data["limits"]
+        if not isinstance(data, dict):
+            raise LimitsError(f"{path}: 'limits' must be a table ([limits])")
     values: dict[str, float] = {}
     for key, val in data.items():
-        if isinstance(val, dict) or key in ("name", "description"):
+        if key in meta:
             continue
         if key not in LIMIT_KEYS:
-            raise LimitsError(f"{path}: unknown limit '{key}' (allowed: "
+            close = difflib.get_close_matches(key, list(LIMIT_KEYS), n=1, cutoff=0.5)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise LimitsError(f"{path}: unknown limit '{k(key)}'{hint} (allowed: "
                               f"{', '.join(LIMIT_KEYS)})")
         q, factor = LIMIT_KEYS[key]
         if q in values:
             raise LimitsError(f"{path}: limit on {q} given twice")
         if isinstance(val, bool) or not isinstance(val, int | float):
-            raise LimitsError(f"{path}: limit {key} = {val!r} is not a number")
-        values[q] = float(val) * factor
+            shown = str(val).lower() if isinstance(val, bool) else repr(val)[:60]
+            raise LimitsError(f"{path}: limit {key} = {shown} is not a number; allowed a "
+                              f"number > 0")
+        try:
+            values[q] = float(val) * factor
+        except OverflowError:  # an int beyond the float range
+            raise LimitsError(f"{path}: limit {key} is too large") from None
     try:
         return Limits(**values)
     except LimitsError as exc:
@@ -159,7 +187,8 @@ class NotchResult:
     frequency_hz: np.ndarray  # ascending
     factor: np.ndarray  # notched input / spec input
     limited_by: np.ndarray  # per frequency: quantity at its limit ("" where not notched)
-    flags: np.ndarray  # "", "jump" (limit not reachable continuously), "max_iter"
+    flags: np.ndarray  # "", "jump" (limit not reachable continuously), "max_iter",
+    # "not converged" (a steady state failed: factor and responses NaN)
     ratio: np.ndarray  # q = max response / limit at the notched input
     notched: SineResponse
     notches: list[Notch] = field(default_factory=list)
@@ -171,8 +200,17 @@ class NotchResult:
         return self.notched.data["input_g"]
 
     def notched_spec(self) -> SineSpec:
-        """The notched input as a spec: power-law ramps between grid points."""
-        return notched_spec(self.spec, self.frequency_hz, self.notched_input_g * G0_M_S2)
+        """The notched input as a spec: power-law ramps between grid points.
+
+        Frequencies whose notch factor is unknown (a steady state did not
+        converge) are left out: the ramp joins their converged neighbours.
+        """
+        ok = np.isfinite(self.notched_input_g)
+        return notched_spec(self.spec, self.frequency_hz[ok], self.notched_input_g[ok] * G0_M_S2)
+
+    def n_failed(self) -> int:
+        """Frequencies whose notch factor is unknown (a steady state did not converge)."""
+        return int(np.sum(~np.isfinite(self.factor)))
 
     def to_json(self) -> dict:
         return {"limits": self.limits.to_json(), "frequency_hz": self.frequency_hz.tolist(),
@@ -182,6 +220,7 @@ class NotchResult:
                 "flags": [str(s) for s in self.flags],
                 "limit_ratio": self.ratio.tolist(),
                 "notches": [n.to_json() for n in self.notches],
+                "failed_points": self.n_failed(),
                 "iterations": self.iterations, "wall_time_s": self.wall_time_s}
 
 
@@ -200,10 +239,16 @@ def notched_spec(spec: SineSpec, freqs_hz, accel_m_s2) -> SineSpec:
 
 
 def _solve_factor(system, f, Z, x0, limits, method, settings, tol, max_iter):
-    """Largest input factor in (0, 1] with ``q <= 1`` (``q = 1`` within ``tol`` if limited)."""
+    """Largest input factor in (0, 1] with ``q <= 1`` (``q = 1`` within ``tol`` if limited).
+
+    A steady state that does not converge on the way leaves the factor unknown:
+    ``(nan, that point, nan, "", "not converged", n)``.
+    """
     pt = point_response(system, f, Z, x0, method, settings)
     q, name = limits.ratio(pt)
     n = 1
+    if not pt.converged:
+        return float("nan"), pt, float("nan"), "", "not converged", n
     if q <= 1.0:
         return 1.0, pt, q, "", "", n
     s_ok, pt_ok, q_ok = 0.0, None, 0.0
@@ -224,6 +269,8 @@ def _solve_factor(system, f, Z, x0, limits, method, settings, tol, max_iter):
         pt_new = point_response(system, f, Z * s_new, x0, method, settings)
         q_new, name_new = limits.ratio(pt_new)
         n += 1
+        if not pt_new.converged:
+            return float("nan"), pt_new, float("nan"), "", "not converged", n
         s, qs = s_new, q_new
         if q_new <= 1.0:
             s_ok, pt_ok, q_ok, name = s_new, pt_new, q_new, name_new
@@ -241,6 +288,8 @@ def _solve_factor(system, f, Z, x0, limits, method, settings, tol, max_iter):
         pt_ok = point_response(system, f, Z * s_ok, x0, method, settings)
         q_ok, name = limits.ratio(pt_ok)
         flag = flag or "max_iter"
+        if not pt_ok.converged:
+            return float("nan"), pt_ok, float("nan"), "", "not converged", n + 1
     return s_ok, pt_ok, q_ok, name, flag, n
 
 
@@ -277,24 +326,17 @@ def notch(params: JointParameters | DynamicSystem, spec: SineSpec, limits: Limit
     order = f if direction == "up" else f[::-1]
     Z = spec.displacement_m(order)
     t0 = time.perf_counter()
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=f.size, unit="pt", desc="notching", file=sys.stderr)
     x0 = None
     rows = []
     total = 0
-    for fi, zi in zip(order, Z):
-        s, pt, q, name, flag, n = _solve_factor(system, float(fi), float(zi), x0, limits,
-                                                 method, settings, tol, max_iter)
-        total += n
-        rows.append((s, pt, q, name, flag))
-        x0 = pt.x0 if np.all(np.isfinite(pt.x0)) else None
-        if bar is not None:
+    with Progress(f.size, "notching", enabled=progress) as bar:
+        for fi, zi in zip(order, Z):
+            s, pt, q, name, flag, n = _solve_factor(system, float(fi), float(zi), x0, limits,
+                                                     method, settings, tol, max_iter)
+            total += n
+            rows.append((s, pt, q, name, flag))
+            x0 = pt.x0 if np.all(np.isfinite(pt.x0)) else None
             bar.update(1)
-    if bar is not None:
-        bar.close()
     idx = np.argsort(order)
     rows = [rows[i] for i in idx]
     factor = np.array([r[0] for r in rows])
@@ -302,9 +344,11 @@ def notch(params: JointParameters | DynamicSystem, spec: SineSpec, limits: Limit
     arr = {name: np.array([getattr(p, name) for p in pts], float)
            for name in ("input_g", "payload_g", "payload_fundamental_g", "interface_force_N",
                         "tension_max_N", "compression_max_N", "zr_max_m")}
+    arr["input_g"][~np.isfinite(factor)] = np.nan  # the notched level is not known there
     caps = joint_capacities(system)
     resp = SineResponse("stepped", direction, f, add_margins(arr, caps), caps,
                         status=np.array([p.status for p in pts]),
+                        messages=np.array([p.message for p in pts]),
                         attrs={"method": method, "spec": spec.name + " (notched)"},
                         wall_time_s=time.perf_counter() - t0)
     limited = np.array([r[3] if r[0] < 1.0 else "" for r in rows])

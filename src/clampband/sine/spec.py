@@ -31,6 +31,7 @@ TOML format (``[[band]]`` tables, ascending, contiguous, non-overlapping)::
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..validation import is_number
 
 G0_M_S2 = 9.80665
 """Standard gravity (m/s^2); ``1 g`` of every level and output in this package."""
@@ -171,9 +173,13 @@ class SineSpec:
     @classmethod
     def from_bands(cls, rows, name: str = "spec", description: str = "") -> SineSpec:
         """From rows ``(f_lo_hz, f_hi_hz, level, unit)`` (unit ``g``, ``m/s^2``, ``mm``, ``m``)."""
+        if isinstance(rows, str | bytes | dict) or not hasattr(rows, "__iter__"):
+            raise SpecError(f"sine spec bands = {rows!r}: expected rows (f_lo_hz, f_hi_hz, "
+                            f"level, unit)")
         bands = []
         for i, row in enumerate(rows):
-            if len(row) != 4:
+            if isinstance(row, str | bytes | dict) or not hasattr(row, "__len__") \
+                    or len(row) != 4:
                 raise SpecError(f"{_band_name(i)}: expected (f_lo_hz, f_hi_hz, level, unit), "
                                 f"got {row!r}")
             f_lo, f_hi, level, unit = row
@@ -259,8 +265,9 @@ class SineSpec:
 
     def scaled(self, factor: float, name: str | None = None) -> SineSpec:
         """The spec with every level multiplied by ``factor > 0``."""
-        if not (factor > 0 and math.isfinite(factor)):
-            raise SpecError(f"scale factor {factor} must be > 0 and finite")
+        if not is_number(factor) or not (factor > 0 and math.isfinite(factor)):
+            raise SpecError(f"scale factor {factor!r} must be a number > 0 and finite")
+        factor = float(factor)
         bands = tuple(Band(b.f_lo_hz, b.f_hi_hz, b.level_si * factor, b.is_acceleration,
                            b.slope) for b in self.bands)
         return SineSpec(bands, name=name or f"{self.name} x {factor:g}",
@@ -315,10 +322,24 @@ def _q(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+def _shown(value) -> str:
+    """A value as the user wrote it (a TOML boolean as ``true``), cut to one short line."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    try:
+        text = " ".join(repr(value).split())
+    except ValueError:  # an int too long to print
+        return "<a very long integer>"
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def _number(i: int, key: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise SpecError(f"{_band_name(i)}: {key} = {value!r} is not a number")
-    v = float(value)
+    if not is_number(value):
+        raise SpecError(f"{_band_name(i)}: {key} = {_shown(value)} is not a number")
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond the float range
+        v = math.inf
     if not math.isfinite(v):
         raise SpecError(f"{_band_name(i)}: {key} = {v} must be finite")
     return v
@@ -329,12 +350,17 @@ def _make_band(i, f_lo, f_hi, level, unit) -> Band:
     f_hi = _number(i, "f_hi_hz", f_hi)
     level = _number(i, "level", level)
     if not isinstance(unit, str):
-        raise SpecError(f"{_band_name(i)}: unit = {unit!r} is not a string; allowed: "
+        raise SpecError(f"{_band_name(i)}: unit = {_shown(unit)} is not a string; allowed: "
                         f"{', '.join(UNITS)}")
+    where = f"{_band_name(i)} ({f_lo:g}-{f_hi:g} Hz)"
     if unit not in UNITS:
-        raise SpecError(f"{_band_name(i)} ({f_lo:g}-{f_hi:g} Hz): unit '{unit}' is not known; "
-                        f"allowed: {', '.join(UNITS)}")
+        raise SpecError(f"{where}: unit {_key(unit)} is not known; allowed: {', '.join(UNITS)}")
+    # the level is checked in the user's unit, so the message shows what was written
+    if not level > 0:
+        raise SpecError(f"{where}: level {level:g} {unit} must be > 0")
     value, is_acc = to_si(level, unit)
+    if not math.isfinite(value):
+        raise SpecError(f"{where}: level {level:g} {unit} is too large")
     return Band(f_lo, f_hi, value, is_acc)
 
 
@@ -353,7 +379,8 @@ def validate_bands(bands) -> None:
         if not b.f_hi_hz > b.f_lo_hz:
             raise SpecError(f"{where}: f_hi_hz must be > f_lo_hz")
         if not b.level_si > 0:
-            raise SpecError(f"{where}: level {b.level_si:g} must be > 0")
+            si = "m/s^2" if b.is_acceleration else "m"
+            raise SpecError(f"{where}: level {b.level_si:g} {si} must be > 0")
         if i:
             prev = bands[i - 1]
             tol = EDGE_RTOL * b.f_lo_hz
@@ -386,13 +413,38 @@ def load_spec(path: str | Path) -> SineSpec:
     return spec_from_mapping(data, default_name=path.stem, source=str(path))
 
 
+def _key(key) -> str:
+    """A key or unit for a message, quoted (odd characters escaped, long ones cut)."""
+    return f"'{key}'" if isinstance(key, str) and key.isprintable() and len(key) <= 40 \
+        else _shown(key)
+
+
+#: top-level keys of a sine spec TOML file
+SPEC_KEYS = ("name", "description", "band")
+
+
 def spec_from_mapping(data: dict, default_name: str = "spec", source: str = "spec") -> SineSpec:
-    """A :class:`SineSpec` from the parsed TOML mapping."""
+    """A :class:`SineSpec` from the parsed TOML mapping.
+
+    Top-level keys other than ``name``, ``description`` and ``[[band]]`` are refused
+    (with the closest allowed key), as are a ``name`` or ``description`` that is not text.
+    """
+    if not isinstance(data, dict):
+        raise SpecError(f"{source}: expected a table of name, description and [[band]]")
+    for key in data:
+        if key not in SPEC_KEYS:
+            close = difflib.get_close_matches(str(key), SPEC_KEYS, n=1, cutoff=0.5)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise SpecError(f"{source}: unknown key {_key(key)}{hint} (allowed: name, "
+                            f"description, [[band]])")
+    for key in ("name", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise SpecError(f"{source}: {key} = {_shown(data[key])} is not a string")
     rows = data.get("band")
     if not isinstance(rows, list) or not rows:
         raise SpecError(f"{source}: no [[band]] tables (each with f_lo_hz, f_hi_hz, level, "
                         f"unit)")
-    allowed = {"f_lo_hz", "f_hi_hz", "level", "unit"}
+    allowed = ("f_lo_hz", "f_hi_hz", "level", "unit")
     bands = []
     for i, row in enumerate(rows):
         if not isinstance(row, dict):
@@ -400,13 +452,17 @@ def spec_from_mapping(data: dict, default_name: str = "spec", source: str = "spe
         missing = [k for k in ("f_lo_hz", "f_hi_hz", "level", "unit") if k not in row]
         if missing:
             raise SpecError(f"{source}: {_band_name(i)}: missing {', '.join(missing)}")
-        unknown = sorted(set(row) - allowed)
+        unknown = [k for k in row if k not in allowed]
         if unknown:
-            raise SpecError(f"{source}: {_band_name(i)}: unknown key '{unknown[0]}' (allowed: "
+            raise SpecError(f"{source}: {_band_name(i)}: unknown key {_key(unknown[0])} (allowed: "
                             f"{', '.join(sorted(allowed))})")
-        bands.append(_make_band(i, row["f_lo_hz"], row["f_hi_hz"], row["level"], row["unit"]))
+        try:
+            bands.append(_make_band(i, row["f_lo_hz"], row["f_hi_hz"], row["level"],
+                                    row["unit"]))
+        except SpecError as exc:
+            raise SpecError(f"{source}: {exc}") from None
     try:
-        return SineSpec(tuple(bands), name=str(data.get("name", default_name)),
-                        description=str(data.get("description", "")))
+        return SineSpec(tuple(bands), name=data.get("name", default_name),
+                        description=data.get("description", ""))
     except SpecError as exc:
         raise SpecError(f"{source}: {exc}") from None

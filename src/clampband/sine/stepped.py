@@ -29,10 +29,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import validation as V
+from ..analysis.frf import carried_state
 from ..coefficients import derive
 from ..dynamics import I_A, I_C, I_FW, I_KS, I_M, I_R0, I_ZH, DynamicSystem
+from ..errors import InputError
 from ..parameters import JointParameters
-from ..solvers.base import get_solver
+from ..progress import Progress
+from ..solvers.base import Status, get_solver
 from .spec import G0_M_S2, SineSpec
 
 GAP_TOLERANCE_M = 1e-9
@@ -138,24 +142,36 @@ class PointResponse:
     status: str
     period_multiple: int
     x0: np.ndarray
+    message: str = ""
 
     @property
     def amplification(self) -> float:
         return self.payload_g / self.input_g
 
+    @property
+    def converged(self) -> bool:
+        """True for a converged periodic steady state (else every response value is NaN)."""
+        return self.status == Status.PERIODIC.value
+
 
 def point_response(system: DynamicSystem, frequency_hz: float, displacement_m: float,
                    x0=None, method: str = "exact", settings: dict | None = None
                    ) -> PointResponse:
-    """Steady-state response at one frequency and base displacement amplitude (m)."""
+    """Steady-state response at one frequency and base displacement amplitude (m).
+
+    A point that did not converge keeps its status and message, NaN for every
+    response quantity, and the state to carry on from (``x0``, NaN if none).
+    """
     sysz = with_amplitude(system, displacement_m)
-    ss = get_solver(method)(sysz, float(frequency_hz), x0, settings or {})
+    ss = get_solver(method)(sysz, float(frequency_hz), x0, settings or None)
     w = 2.0 * math.pi * frequency_hz
     inp = displacement_m * w * w / G0_M_S2
-    if len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
+    if not ss.ok or len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
         nan = float("nan")
+        carry = carried_state(ss)
         return PointResponse(frequency_hz, inp, nan, nan, nan, nan, nan, nan, ss.status.value,
-                             0, np.full(4, np.nan))
+                             0, np.full(4, np.nan) if carry is None else carry,
+                             ss.message or "solver returned no finite period")
     zh = displacement_m * np.sin(w * ss.t)
     acc = payload_acceleration(sysz, ss.x, zh)
     T = interface_force(sysz, ss.x, zh)
@@ -168,7 +184,8 @@ def point_response(system: DynamicSystem, frequency_hz: float, displacement_m: f
         payload_g=float(np.max(np.abs(acc))) / G0_M_S2, payload_fundamental_g=fund / G0_M_S2,
         interface_force_N=float(np.max(np.abs(T))), tension_max_N=float(np.max(T)),
         compression_max_N=float(np.max(-T)), zr_max_m=float(np.max(ss.x[:, 1])),
-        status=ss.status.value, period_multiple=int(ss.period_multiple), x0=ss.x0.copy())
+        status=ss.status.value, period_multiple=int(ss.period_multiple), x0=ss.x0.copy(),
+        message=ss.message)
 
 
 @dataclass
@@ -188,6 +205,7 @@ class SineResponse:
     status: np.ndarray | None = None
     attrs: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
+    messages: np.ndarray | None = None  # why a point did not converge ("" if it did)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.data[name]
@@ -196,6 +214,17 @@ class SineResponse:
     def gapping(self) -> np.ndarray:
         """Where the joint opens by more than :data:`GAP_TOLERANCE_M`."""
         return self.data["zr_max_m"] > GAP_TOLERANCE_M
+
+    @property
+    def converged(self) -> np.ndarray:
+        """Mask of the converged points (all True for a swept response, which has no status)."""
+        if self.status is None:
+            return np.ones(self.frequency_hz.size, bool)
+        return np.array([str(v) == Status.PERIODIC.value for v in self.status])
+
+    def n_failed(self) -> int:
+        """Points that did not converge (their response values are NaN)."""
+        return int(np.sum(~self.converged))
 
     def min_margins(self) -> dict:
         """Smallest slip and gap margins and where they occur."""
@@ -209,10 +238,35 @@ class SineResponse:
         return out
 
     def peak(self, name: str) -> tuple[float, float]:
-        """Largest value of ``name`` and its frequency (Hz)."""
+        """Largest value of ``name`` over the converged points and its frequency (Hz).
+
+        ``(nan, nan)`` when no point converged.
+        """
         a = self.data[name]
+        if not np.any(np.isfinite(a)):
+            return float("nan"), float("nan")
         i = int(np.nanargmax(a))
         return float(a[i]), float(self.frequency_hz[i])
+
+    def plot(self, ax=None, path=None):
+        """Without ``ax``: the six panels of ``clampband sine --plot`` for this response;
+        with ``ax``: the payload acceleration (g) against frequency, into that axes.
+
+        Saves to ``path`` when given (.png, .svg, .pdf) and returns the
+        :class:`matplotlib.figure.Figure`.
+        """
+        from ..report.plotting import finish
+
+        if ax is None:
+            from ..report.plot_sine import plot_sine
+
+            return finish(plot_sine([self]), path)
+        ax.plot(self.frequency_hz, self.data["payload_g"], label=f"{self.kind} {self.direction}")
+        ax.set_xscale("log")
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel("payload acceleration (g)")
+        ax.legend(fontsize=8)
+        return finish(ax, path)
 
     def to_json(self) -> dict:
         out = {"kind": self.kind, "direction": self.direction,
@@ -222,6 +276,10 @@ class SineResponse:
         out["gapping"] = self.gapping.tolist()
         if self.status is not None:
             out["status"] = [str(s) for s in self.status]
+            out["converged"] = self.converged.tolist()
+            out["failed_points"] = self.n_failed()
+        if self.messages is not None:
+            out["message"] = [str(m) for m in self.messages]
         out.update(self.min_margins())
         out["wall_time_s"] = self.wall_time_s
         out.update({k: v for k, v in self.attrs.items() if isinstance(v, int | float | str)})
@@ -234,7 +292,8 @@ def _finish(freqs, pts, direction):
            for name in ("input_g", "payload_g", "payload_fundamental_g", "interface_force_N",
                         "tension_max_N", "compression_max_N", "zr_max_m")}
     status = np.array([p.status for p in pts])[order]
-    return np.asarray(freqs, float)[order], arr, status
+    messages = np.array([p.message for p in pts])[order]
+    return np.asarray(freqs, float)[order], arr, status, messages
 
 
 def add_margins(data: dict, capacities: JointCapacities) -> dict:
@@ -286,35 +345,29 @@ def stepped_sine(params: JointParameters | DynamicSystem, spec: SineSpec, freqs=
     SineResponse
         ``kind = "stepped"``, arrays on ascending frequency.
     """
-    if direction not in ("up", "down"):
-        raise ValueError(f"direction = '{direction}'; allowed: up, down")
+    V.choice("direction", direction, ("up", "down"))
+    if not isinstance(params, DynamicSystem):
+        V.joint_parameters("params", params)
+    if not isinstance(spec, SineSpec):
+        raise InputError(f"spec = {spec!r} is not a SineSpec (read one with "
+                         f"clampband.sine.read_spec or make one with SineSpec(...))")
+    settings = V.options(f"{method} solver", settings, None) or None
     system = params if isinstance(params, DynamicSystem) else DynamicSystem.from_params(params)
-    f = default_grid(spec) if freqs is None else np.sort(np.asarray(freqs, float))
-    if f.size == 0 or np.any(~np.isfinite(f)) or np.any(f <= 0):
-        raise ValueError("frequencies must be a non-empty list of positive finite values")
+    f = default_grid(spec) if freqs is None else np.sort(V.frequencies("freqs", freqs))
     if direction == "down":
         f = f[::-1]
     Z = spec.displacement_m(f)
     t0 = time.perf_counter()
-    bar = None
-    if progress:
-        import sys
-
-        from tqdm import tqdm
-
-        bar = tqdm(total=f.size, unit="pt", desc=f"stepped sine {direction}", file=sys.stderr)
     x0 = None
     pts = []
-    for fi, zi in zip(f, Z):
-        pt = point_response(system, float(fi), float(zi), x0, method, settings)
-        pts.append(pt)
-        x0 = pt.x0 if np.all(np.isfinite(pt.x0)) else None
-        if bar is not None:
+    with Progress(f.size, f"stepped sine {direction}", enabled=progress) as bar:
+        for fi, zi in zip(f, Z):
+            pt = point_response(system, float(fi), float(zi), x0, method, settings)
+            pts.append(pt)
+            x0 = pt.x0 if np.all(np.isfinite(pt.x0)) else None
             bar.update(1)
-    if bar is not None:
-        bar.close()
-    freqs_asc, data, status = _finish(f, pts, direction)
+    freqs_asc, data, status, messages = _finish(f, pts, direction)
     caps = joint_capacities(system)
     return SineResponse("stepped", direction, freqs_asc, add_margins(data, caps), caps,
                         status=status, attrs={"method": method, "spec": spec.name},
-                        wall_time_s=time.perf_counter() - t0)
+                        wall_time_s=time.perf_counter() - t0, messages=messages)

@@ -22,7 +22,6 @@ is the interval between the excitation phase crossing ``2 pi k`` and
 from __future__ import annotations
 
 import math
-import sys
 import time
 
 import numpy as np
@@ -30,6 +29,7 @@ import numpy as np
 from ..contact import ATAN
 from ..dynamics import DynamicSystem
 from ..parameters import JointParameters
+from ..progress import Progress
 from ..solvers.base import SolverError
 from ..solvers.time_integration import (
     _MESSAGES,
@@ -198,12 +198,8 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
     h = 1.0 / (200.0 * f0)
     red = _Reducer()
     steps = switches = 0
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n_total, unit="cyc", desc=f"swept sine {direction} "
-                   f"{rate_oct_per_min:g} oct/min", file=sys.stderr)
+    bar = Progress(n_total, f"swept sine {direction} {rate_oct_per_min:g} oct/min",
+                   enabled=progress, unit="cyc")
     t_wall = time.perf_counter()
     k = 0
     while k < n_total:
@@ -223,16 +219,13 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
         steps += nst
         switches += nsw
         if st != OK:
-            if bar is not None:
-                bar.close()
+            bar.close()
             raise SolverError(f"swept sine {direction} at {f0 + r * k:.4g} Hz "
                               f"(t = {t:.4g} s): {_MESSAGES[st]}")
         red.add(system, spec, ta + np.arange(ns) * dt, smp, f0, r, k, n)
         k += n
-        if bar is not None:
-            bar.update(n)
-    if bar is not None:
-        bar.close()
+        bar.update(n)
+    bar.close()
     wall = time.perf_counter() - t_wall
     arr = red.arrays()
     cyc = arr.pop("cycle")

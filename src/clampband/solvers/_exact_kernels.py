@@ -64,11 +64,22 @@ OK = 0
 ERR_SWITCHES = 1
 ERR_STEPS = 2
 ERR_NONFINITE = 3
+ERR_BUDGET = 4  # the call's total step budget (stats[S_BUDGET]) ran out
+
+# Arguments of kernel-to-kernel calls: typed values, not literals. numba compiles a
+# separate specialisation of the callee for each literal argument (advance() once for
+# want_phi=True and once for False, sample() three times), which doubled the cold
+# compile time; these globals are frozen as typed (non-literal) constants.
+_TRUE = np.bool_(True)
+_FALSE = np.bool_(False)
+_ONE = np.int64(1)
+_NO_EVENT = np.int64(-1)
 
 # stats slots
 S_SWITCHES, S_STICKS, S_GRAZE, S_STEPS, S_MINTRANS, S_NEARMISS = range(6)
 S_STATE_STEPS = 6  # 6..9: bounded steps taken in each contact state
-N_STATS = 10
+S_BUDGET = 10  # total bounded-step budget of the call (inf: none), compared with S_STEPS
+N_STATS = 11
 # a crossing with |g'| below this fraction of its bound L1 is called grazing
 GRAZE_TRANS = 1e-6
 
@@ -546,7 +557,7 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
                 aco[e, i] = a
                 acoabs[e, i] = abs(a)
         tau = 0.0
-        ev = -1
+        ev = _NO_EVENT
         t_ev = t_stop
         first = True
         while True:
@@ -554,11 +565,13 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
             stats[S_STATE_STEPS + st] += 1
             if stats[S_STEPS] > max_steps:
                 return st, j, ERR_STEPS, t
+            if stats[S_STEPS] > stats[S_BUDGET]:
+                return st, j, ERR_BUDGET, t
             tc = te + tau
             hmin = 1e300
             s_gp = 0.0
             s_L1 = 0.0
-            ev = -1
+            ev = _NO_EVENT
             best_t = 1e300
             _modal_exp(st, tau, LAM, W, Ev, Em)
             cw = math.cos(omega * tc)
@@ -594,7 +607,7 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
             if ev >= 0 and best_t <= t_stop:
                 t_ev = best_t
                 break
-            ev = -1
+            ev = _NO_EVENT
             if tc + hmin >= t_stop:
                 t_ev = t_stop
                 break
@@ -709,7 +722,7 @@ def advance_periods(D, F, st, x, t0, n, T, starts, stats, max_sw_per_period, t_t
         starts[0, r] = x[r]
     err = OK
     for i in range(n):
-        st, _jj, err, _t = advance(D, F, st, x, t0 + i * T, t0 + (i + 1) * T, False, phi, ts, 0,
+        st, _jj, err, _t = advance(D, F, st, x, t0 + i * T, t0 + (i + 1) * T, _FALSE, phi, ts, 0,
                                    0.0, xs, codes, stats, max_sw_per_period, t_tol, h_floor,
                                    max_steps)
         if err != OK:
@@ -740,6 +753,7 @@ NW_FAIL, NW_CONV, NW_UNVERIFIED = 0, 1, 2
 def new_stats():
     st = np.zeros(N_STATS)
     st[S_MINTRANS] = np.inf
+    st[S_BUDGET] = np.inf
     return st
 
 
@@ -834,7 +848,7 @@ def map_k(D, F, x0, k, T, stats, max_sw_per_period, t_tol, h_floor, max_steps_pe
             phi[r, c] = 1.0 if r == c else 0.0
     n = max(k, 1)
     _st, _j, code, t_reached = advance(
-        D, F, st, xout, 0.0, k * T, True, phi, np.empty(0), 0, 0.0, np.empty((0, 4)),
+        D, F, st, xout, 0.0, k * T, _TRUE, phi, np.empty(0), 0, 0.0, np.empty((0, 4)),
         np.empty(0, np.int64), stats,
         max_sw_per_period * n, t_tol, h_floor, int(stats[S_STEPS] + max_steps_per_period * n))
     if code != OK:
@@ -1006,7 +1020,7 @@ def _minimal_period(xs, spp, k, scale, tol):
 @numba.njit(cache=True, nogil=True)
 def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_period, spp,
                  settle_periods, detect_tol, retry_periods, max_retries, t_tol, h_floor,
-                 max_steps_per_period):
+                 max_steps_per_period, max_steps):
     """The whole stepped-sine steady state of one frequency (see ``exact.steady_state``).
 
     Returns a tuple ``(outcome, k, x0, mult, kres, nk, tried, ntried, periods,
@@ -1021,6 +1035,7 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
     F = freq_data(D, omega)
     x = x0.copy()
     stats = new_stats()
+    stats[S_BUDGET] = max_steps
     st0 = new_stats()
     err = np.full(4, np.nan)
     err[E_CODE] = 0.0
@@ -1104,7 +1119,7 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
                     # verify the unevaluated last step on the sampling pass
                     st0 = new_stats()
                     ts, xs, codes, xend, M, code = sample(
-                        D, F, xk, k, T, spp, st0, True, max_sw_per_period, t_tol, h_floor,
+                        D, F, xk, k, T, spp, st0, _TRUE, max_sw_per_period, t_tol, h_floor,
                         max_steps_per_period, err)
                     if code != OK:
                         break
@@ -1143,7 +1158,7 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
         if not have_sample:
             st0 = new_stats()
             ts, xs, codes, xend, _M, code = sample(
-                D, F, xk, k, T, spp, st0, False, max_sw_per_period, t_tol, h_floor,
+                D, F, xk, k, T, spp, st0, _FALSE, max_sw_per_period, t_tol, h_floor,
                 max_steps_per_period, err)
         if code == OK:
             kmin = _minimal_period(xs, spp, k, scale, max(1e3 * newton_tol, 1e-6))
@@ -1157,7 +1172,7 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
                     k = kmin
                     st0 = new_stats()
                     ts, xs, codes, xend, _M, code = sample(
-                        D, F, xk, k, T, spp, st0, False, max_sw_per_period, t_tol, h_floor,
+                        D, F, xk, k, T, spp, st0, _FALSE, max_sw_per_period, t_tol, h_floor,
                         max_steps_per_period, err)
         if code == OK:
             closure = _scaled_max(xend, xk, scale)
@@ -1177,7 +1192,7 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
         outcome = PT_NOT_PERIODIC if (n_unst > 0 and n_newt == 0) else PT_NO_CONVERGENCE
     # flagged failure: one period of the trajectory from the current state
     ferr = np.zeros(4)
-    ts, xs, codes, _xe, _M, fcode = sample(D, F, x, 1, T, spp, new_stats(), False,
+    ts, xs, codes, _xe, _M, fcode = sample(D, F, x, _ONE, T, spp, new_stats(), _FALSE,
                                            max_sw_per_period, t_tol, h_floor,
                                            max_steps_per_period, ferr)
     if fcode != OK:

@@ -14,12 +14,13 @@ turns them into :class:`SolverError` with a message naming the frequency.
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import SolverError  # re-exported: solvers raise it
+from ..errors import InputError, SolverError  # re-exported: solvers raise them
 
 
 class Status(enum.Enum):
@@ -30,6 +31,7 @@ class Status(enum.Enum):
     DIVERGED = "diverged (state not finite)"
     NO_CONVERGENCE = "no convergence"
     TOO_MANY_SWITCHES = "too many contact/friction switches"
+    BUDGET_EXHAUSTED = "computation budget exhausted"  # steps or wall time (settings)
 
 
 @dataclass
@@ -49,6 +51,13 @@ class SteadyState:
     periods_used : number of excitation periods integrated in all
     stable, floquet_max_abs : stability, where the solver computes it (else None)
     extra : solver-specific diagnostics (steps, switches, ...)
+
+    Contract of a failed point (``ok`` False, any status but PERIODIC):
+    ``period_multiple == 0``, ``stable is None``, ``floquet_max_abs is None``.
+    Its ``t``/``x``, when not empty, are the last stretch of the simulated
+    trajectory, kept as a diagnostic time history: they are *not* a steady
+    state and no steady-state quantity may be derived from them. ``x0`` is the
+    last finite state (a sweep may carry it on to the next frequency) or empty.
     """
 
     frequency_hz: float
@@ -64,18 +73,72 @@ class SteadyState:
     floquet_max_abs: float | None = None
     extra: dict = field(default_factory=dict)
 
+    def __post_init__(self):
+        if self.status is not Status.PERIODIC:
+            # a failed point carries no steady-state numbers (issue 12, item 1)
+            self.period_multiple = 0
+            self.stable = None
+            self.floquet_max_abs = None
+
     @property
     def ok(self) -> bool:
+        """True exactly when the status is :attr:`Status.PERIODIC`."""
         return self.status is Status.PERIODIC
 
     def raise_for_status(self) -> SteadyState:
+        """``self`` if ok, else :class:`SolverError` naming the frequency and the reason."""
+        if self.status is Status.BUDGET_EXHAUSTED and self.message:
+            raise SolverError(self.message)  # names the frequency, the budget and what to try
         if not self.ok:
             raise SolverError(f"at {self.frequency_hz:g} Hz: {self.status.value}"
                               + (f" ({self.message})" if self.message else ""))
         return self
 
 
+def check_settings(what: str, given: dict | None, spec: dict, defaults: dict) -> dict:
+    """``defaults`` updated by ``given``, every given key known and every value checked.
+
+    Parameters
+    ----------
+    what : owner of the settings in the messages (``"time solver"``)
+    given : the caller's settings (None: none)
+    spec : name -> ``("int", low, high)`` or ``("float", low, high)`` (open bounds;
+        ``None``: unbounded), ``("bool",)`` or ``("choice", allowed_values)``
+    defaults : the values of the keys not given
+
+    Raises
+    ------
+    InputError
+        One line: an unknown key (with the valid ones), or a value of the wrong
+        type or out of range (with the allowed range). NumPy scalars are numbers.
+    """
+    from .. import validation as V
+
+    given = V.options(what, given, spec)
+    s = dict(defaults)
+    for key, value in given.items():
+        kind = spec[key]
+        name = f"{what} setting {key}"
+        if kind[0] == "int":
+            s[key] = V.integer(name, value, kind[1], kind[2])
+        elif kind[0] == "float":
+            lo = -math.inf if kind[1] is None else kind[1]
+            hi = math.inf if kind[2] is None else kind[2]
+            s[key] = V.number(name, value, lo, hi)
+        elif kind[0] == "bool":
+            s[key] = V.flag(name, value)
+        else:
+            allowed = kind[1]
+            ok = [a for a in allowed if V.is_number(value) and value == a]
+            if not ok:
+                raise InputError(f"{name} = {value!r} is not known; allowed: "
+                                 f"{', '.join(str(a) for a in allowed)}")
+            s[key] = ok[0]
+    return s
+
+
 BUILTIN_SOLVERS = ("time_integration", "exact")
+_BUILTIN_NAMES = {"time": "time_integration", "exact": "exact"}
 
 # name -> callable(system, frequency_hz, x0, settings) -> SteadyState
 REGISTRY: dict[str, Callable] = {}
@@ -92,10 +155,16 @@ def register(name: str):
 
 
 def get_solver(name: str) -> Callable:
-    """The steady-state solver called ``name`` (importing the built-in ones)."""
+    """The steady-state solver called ``name`` (importing only the module that defines it)."""
     import importlib
 
-    for module in BUILTIN_SOLVERS:  # registration is a side effect of the import
+    if not isinstance(name, str):
+        raise InputError(f"method = {name!r} is not a solver name; allowed: exact, time")
+    if name in REGISTRY:
+        modules = ()
+    else:
+        modules = (_BUILTIN_NAMES[name],) if name in _BUILTIN_NAMES else BUILTIN_SOLVERS
+    for module in modules:  # registration is a side effect of the import
         try:
             importlib.import_module(f"{__package__}.{module}")
         except ModuleNotFoundError as exc:
@@ -104,5 +173,5 @@ def get_solver(name: str) -> Callable:
     try:
         return REGISTRY[name]
     except KeyError:
-        raise ValueError(f"method = '{name}' is not known; allowed: "
+        raise InputError(f"method = {name!r} is not known; allowed: "
                          f"{', '.join(sorted(REGISTRY))}") from None

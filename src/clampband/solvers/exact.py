@@ -83,6 +83,21 @@ t_tol : 1e-13
     Switching-time tolerance (s).
 h_floor : 1e-9
     Smallest bounded step (s); below it a probe step is taken (grazing).
+max_steps_per_period : 200000
+    Bounded steps per excitation period (persistent grazing ends the point
+    with :attr:`Status.NO_CONVERGENCE`).
+max_steps : 2e7
+    Budget of one call: bounded steps in all (a baseline point takes at most
+    ~1e5); when it runs out the point ends with :attr:`Status.BUDGET_EXHAUSTED`.
+    There is no wall-clock budget here: the compiled pipeline is bounded by the
+    step budget, ``max_retries`` and ``max_newton``.
+flip_search : True
+    When no stable orbit is found, look for the stable period-2k orbit beside
+    an unstable period-k orbit that lost stability by a flip (multiplier below
+    -1, just past a period doubling), which the trajectory leaves too slowly to
+    be settled; see :func:`_flip_orbit`.
+
+Unknown keys and values out of range are refused (:class:`~clampband.errors.InputError`).
 """
 
 from __future__ import annotations
@@ -91,14 +106,29 @@ import math
 
 import numpy as np
 
+from .. import validation as V
 from ..dynamics import DynamicSystem
 from . import _exact_kernels as K
-from .base import Status, SteadyState, register
+from .base import SolverError, Status, SteadyState, check_settings, register
+
+#: total bounded steps of one call (a baseline sweep point takes at most ~1e5: measured
+#: over 20-600 Hz; the per-period bound max_steps_per_period stays the grazing guard)
+MAX_STEPS_DEFAULT = 20_000_000
 
 DEFAULTS = dict(kmax=4, newton_tol=1e-9, max_newton=30, max_switches_per_period=2000,
                 samples_per_period=256, settle_periods=2, detect_tol=1e-2, retry_periods=30,
                 max_retries=3,
-                t_tol=1e-13, h_floor=1e-9, max_steps_per_period=200_000)
+                t_tol=1e-13, h_floor=1e-9, max_steps_per_period=200_000,
+                max_steps=MAX_STEPS_DEFAULT, flip_search=True)
+
+#: kinds and open ranges of the settings (checked by :func:`check_exact_settings`)
+SETTINGS = dict(kmax=("int", 1, 64), newton_tol=("float", 0.0, 1.0),
+                max_newton=("int", 1, 10**4), max_switches_per_period=("int", 1, 10**9),
+                samples_per_period=("int", 2, 10**6), settle_periods=("int", 1, 10**6),
+                detect_tol=("float", 0.0, None), retry_periods=("int", 1, 10**6),
+                max_retries=("int", 0, 10**4), t_tol=("float", 0.0, 1.0),
+                h_floor=("float", 0.0, 1.0), max_steps_per_period=("int", 1, 10**12),
+                max_steps=("int", 1, 10**15), flip_search=("bool",))
 
 __all__ = ["DEFAULTS", "ExactModel", "periodic_map", "simulate", "steady_state",
            "locate_bifurcations", "STATE_NAMES"]
@@ -106,10 +136,10 @@ __all__ = ["DEFAULTS", "ExactModel", "periodic_map", "simulate", "steady_state",
 STATE_NAMES = K.STATE_NAMES
 
 _ERR_STATUS = {K.ERR_SWITCHES: Status.TOO_MANY_SWITCHES, K.ERR_STEPS: Status.NO_CONVERGENCE,
-               K.ERR_NONFINITE: Status.DIVERGED}
+               K.ERR_NONFINITE: Status.DIVERGED, K.ERR_BUDGET: Status.BUDGET_EXHAUSTED}
 
 
-class KernelError(RuntimeError):
+class KernelError(SolverError):
     """A failure inside the compiled integration (carries a :class:`Status`)."""
 
     def __init__(self, status: Status, message: str):
@@ -117,20 +147,18 @@ class KernelError(RuntimeError):
         self.status = status
 
 
-def _settings(settings: dict | None) -> dict:
-    s = dict(DEFAULTS)
-    if settings:
-        unknown = set(settings) - set(DEFAULTS)
-        # settings shared with other solvers (e.g. "time") are ignored, not errors
-        s.update({k: v for k, v in settings.items() if k not in unknown})
-    if int(s["kmax"]) < 1:
-        raise ValueError(f"kmax = {s['kmax']} must be >= 1")
-    if int(s["samples_per_period"]) < 2:
-        raise ValueError(f"samples_per_period = {s['samples_per_period']} must be >= 2")
-    for key in ("settle_periods", "retry_periods"):
-        if int(s[key]) < 1:
-            raise ValueError(f"{key} = {s[key]} must be >= 1")
-    return s
+def check_exact_settings(settings: dict | None) -> dict:
+    """:data:`DEFAULTS` updated by ``settings``, each key known and each value in range.
+
+    Raises :class:`~clampband.errors.InputError` (one line) on an unknown key
+    (naming the valid ones, e.g. the time solver's ``rtol``) or a bad value.
+    """
+    if settings is None:
+        return dict(DEFAULTS)
+    return check_settings("exact solver", settings, SETTINGS, DEFAULTS)
+
+
+_settings = check_exact_settings  # the name used by clampband.analysis
 
 
 _SETTINGS_DEFAULT = _settings(None)
@@ -200,7 +228,12 @@ class ExactModel:
         return int(st), starts
 
 
-def _err_message(err, s, t, t_stop, t_reached=None):
+def _err_message(err, s, t, t_stop, t_reached=None, frequency_hz=None):
+    if err == K.ERR_BUDGET:
+        where = f" at {frequency_hz:g} Hz" if frequency_hz is not None else ""
+        return (f"computation budget exhausted{where}: step budget of {s['max_steps']} "
+                f"bounded steps (setting max_steps) used up between t = {t:.6g} s and "
+                f"{t_stop:.6g} s; raise max_steps, or lower max_retries / retry_periods")
     if err == K.ERR_SWITCHES:
         return (f"more than {s['max_switches_per_period']} contact/friction switches per "
                 f"period between t = {t:.6g} s and {t_stop:.6g} s"
@@ -213,13 +246,13 @@ def _err_message(err, s, t, t_stop, t_reached=None):
     return f"state not finite between t = {t:.6g} s and {t_stop:.6g} s"
 
 
-def _kernel_error(err, s):
+def _kernel_error(err, s, frequency_hz=None):
     """The :class:`KernelError` of a kernel error record ``(code, t, t_stop, t_reached)``."""
     code = int(err[K.E_CODE])
     tr = float(err[K.E_TREACHED])
     return KernelError(_ERR_STATUS[code],
                        _err_message(code, s, float(err[K.E_TA]), float(err[K.E_TB]),
-                                    None if math.isnan(tr) else tr))
+                                    None if math.isnan(tr) else tr, frequency_hz))
 
 
 def _limits(s):
@@ -242,9 +275,10 @@ def _map(model: ExactModel, x0, k, fd, T, s, stats=None, want_phi=True):
     return xe, phi
 
 
-def _new_stats():
+def _new_stats(max_steps=None):
     st = np.zeros(K.N_STATS)
     st[K.S_MINTRANS] = np.inf
+    st[K.S_BUDGET] = np.inf if max_steps is None else float(max_steps)
     return st
 
 
@@ -338,8 +372,8 @@ def simulate(system: DynamicSystem, frequency_hz, x0: np.ndarray | None, t_end: 
     t = np.arange(n) * dt
     xs = np.empty((n, 4))
     codes = np.empty(n, np.int64)
-    x = np.array(system.static_state() if x0 is None else x0, dtype=float)
-    stats = _new_stats()
+    x = _check_x0(x0, model)
+    stats = _new_stats(s["max_steps"])
     phi = np.eye(4)
     phase = 0.0
     j = 0
@@ -407,7 +441,124 @@ def _sample(model, x0, k, fd, T, s, stats, want_phi=False):
     return ts, xs, codes, x, phi
 
 
+#: bounded steps the flip search may take in all (a converged point takes ~1e4 to 5e4)
+FLIP_STEP_BUDGET = 400_000
+
+
+def _flip_orbit(model, x, f, s, periods, deltas=(1e-3, 1e-2, 0.1)):
+    """The stable period-2k orbit beside an unstable period-k orbit that lost stability by a flip.
+
+    Past a period doubling the stepped-sine trajectory leaves the unstable
+    period-k orbit along the eigenvector of its multiplier below -1, but only
+    by that multiplier's modulus per k periods (barely above 1 near the
+    doubling), so settling and shooting from the trajectory fall back onto the
+    unstable orbit. Here the period-k orbit is converged, the trajectory is
+    pushed off it along that eigenvector (a few sizes, both signs), and Newton
+    on the 2k map is started there; the first stable orbit found that is not
+    the period-k one is returned as the steady state (``extra["found_by"]``
+    says so). None if there is none. Its cost is bounded by
+    :data:`FLIP_STEP_BUDGET` bounded steps in all.
+    """
+    fd = model.freq(f)
+    T = 1.0 / f
+    kmax = int(s["kmax"])
+    tol = float(s["newton_tol"])
+    stats = _new_stats(min(int(s["max_steps"]), FLIP_STEP_BUDGET))  # shared: one budget
+    for k in range(1, kmax // 2 + 1):
+        try:
+            xe, _ = _map(model, x, k, fd, T, s, stats)
+            scale = _scales(np.vstack([x, xe]), model, fd[0])
+            x1, _M, conv, _its, _res = _newton(model, x, k, fd, T, s, scale, stats)
+            _, _, _, xend, phi = _sample(model, x1, k, fd, T, s, stats, True)
+        except KernelError:
+            continue
+        if conv is False or np.max(np.abs(xend - x1) / scale) > 1e3 * tol:
+            continue
+        mult, vecs = np.linalg.eig(phi)
+        i = int(np.argmin(mult.real))
+        if abs(mult[i].imag) > 1e-9 or mult[i].real >= -1.0:
+            continue  # not a flip instability
+        v = np.real(vecs[:, i])
+        v = v / np.max(np.abs(v) / scale)
+        for delta in deltas:
+            for sign in (1.0, -1.0):
+                ss = _shoot_stable(model, x1 + sign * delta * v, 2 * k, f, s, scale, x1,
+                                   periods, stats)
+                if ss is not None:
+                    return ss
+                if stats[K.S_STEPS] >= stats[K.S_BUDGET]:
+                    return None
+    return None
+
+
+def _shoot_stable(model, y, k, f, s, scale, avoid, periods, stats):
+    """A stable period-``k`` orbit by Newton from ``y`` that is not ``avoid``, or None.
+
+    ``stats`` carries the step budget shared by the whole search.
+    """
+    fd = model.freq(f)
+    T = 1.0 / f
+    tol = float(s["newton_tol"])
+    try:
+        xk, _M, conv, its, res = _newton(model, y, k, fd, T, s, scale, stats)
+        if conv is False:
+            return None
+        # the sampling pass alone gives the orbit's statistics, within what is left
+        st0 = _new_stats(max(stats[K.S_BUDGET] - stats[K.S_STEPS], 1.0))
+        ts, xs, codes, xend, phi = _sample(model, xk, k, fd, T, s, st0, True)
+        stats[K.S_STEPS] += st0[K.S_STEPS]
+    except KernelError:
+        return None
+    closure = float(np.max(np.abs(xend - xk) / scale))
+    if conv is False or closure > 1e3 * tol:
+        return None
+    if np.max(np.abs(xk - avoid) / scale) < 1e3 * tol:
+        return None  # fell back onto the unstable orbit
+    mult = np.linalg.eigvals(phi)
+    mabs = float(np.max(np.abs(mult)))
+    if not mabs < 1.0:
+        return None
+    # the orbit's own period: it may close after a divisor of k
+    for kd in range(1, k):
+        if k % kd == 0:
+            n = len(ts) * kd // k
+            if np.max(np.abs(xs[n] - xk) / scale) < 1e3 * tol:
+                return None  # a lower-period orbit: the kernel would have found it
+    stick = codes == K.ST_S
+    mintrans = float(st0[K.S_MINTRANS])
+    extra = dict(
+        multipliers=mult.tolist(),
+        switches_per_period=float(st0[K.S_SWITCHES] / k),
+        stick_phases=int(st0[K.S_STICKS]),
+        grazing=bool(st0[K.S_GRAZE] > 0 or st0[K.S_NEARMISS] > 0),
+        grazing_events=int(st0[K.S_GRAZE]),
+        grazing_near_misses=int(st0[K.S_NEARMISS]),
+        min_transversality=mintrans if math.isfinite(mintrans) else None,
+        newton_iterations=int(its), newton_residual=float(res), closure=closure,
+        stick_zr_min=float(xs[stick, 1].min()) if stick.any() else None,
+        state_codes=codes, k_residuals={},
+        found_by="period-doubling direction of the unstable lower-period orbit",
+        steps=int(stats[K.S_STEPS]))
+    return SteadyState(frequency_hz=f, period_multiple=k, t=ts, x=xs, x0=xk,
+                       status=Status.PERIODIC, transient_time=periods * T,
+                       periods_used=periods + k, stable=True, floquet_max_abs=mabs,
+                       extra=extra)
+
+
 _POINT_ARGS: dict = {}
+
+
+def _check_x0(x0, model) -> np.ndarray:
+    if x0 is None:
+        return np.array(model.rest, dtype=float)
+    try:
+        x = None if isinstance(x0, str | bytes) else np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        x = None
+    if x is None or x.shape != (4,) or not np.all(np.isfinite(x)):
+        raise V.InputError(f"x0 = {x0!r}: expected 4 finite numbers (z, z_r, dz/dt, dz_r/dt) "
+                           "or None (rest)")
+    return x
 
 
 def _point_args(settings, s):
@@ -418,7 +569,7 @@ def _point_args(settings, s):
          int(s["max_switches_per_period"]), int(s["samples_per_period"]),
          int(s["settle_periods"]), float(s["detect_tol"]), int(s["retry_periods"]),
          int(s["max_retries"]), float(s["t_tol"]), float(s["h_floor"]),
-         int(s["max_steps_per_period"]))
+         int(s["max_steps_per_period"]), int(s["max_steps"]))
     if settings is None:
         _POINT_ARGS["default"] = a
     return a
@@ -454,19 +605,17 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | No
         ``grazing_events``, ``newton_iterations``, ``newton_residual``,
         ``min_transversality``, ``stick_zr_min`` (smallest ``z_r`` of a stick
         phase, m), ``state_codes`` (contact state of each sample), ``k_residuals``.
-        On failure ``status``/``message`` give the reason and ``t``/``x`` hold
+        On failure ``status``/``message`` give the reason, ``period_multiple`` is 0,
+        ``stable``/``floquet_max_abs`` None, ``x0`` the trajectory's last state at
+        phase 0 (empty if not finite), and ``t``/``x`` hold
         the last excitation period of the trajectory (flagged, never NaN).
     """
-    s = _SETTINGS_DEFAULT if settings is None else _settings(settings)
-    f = float(frequency_hz)
-    if not (f > 0.0 and math.isfinite(f)):
-        raise ValueError(f"frequency_hz = {frequency_hz} must be positive and finite")
+    s = _SETTINGS_DEFAULT if settings is None else check_exact_settings(settings)
+    f = V.frequency("frequency_hz", frequency_hz)
     model = ExactModel.of(system)
     T = 1.0 / f
     omega = 2.0 * math.pi * f
-    x = np.array(model.rest if x0 is None else x0, dtype=float)
-    if x.shape != (4,) or not np.all(np.isfinite(x)):
-        raise ValueError(f"x0 must be 4 finite numbers, got {x0!r}")
+    x = _check_x0(x0, model)
     (outcome, k, xk, mult, kres, nk, tried, ntried, periods, newton_its, res, closure, _scale,
      stats, st0, err, ts, xs, codes) = K.steady_point(model.D, omega, T, x,
                                                       *_point_args(settings, s))
@@ -498,7 +647,7 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | No
                            periods_used=periods + k, stable=True, floquet_max_abs=mabs,
                            extra=extra)
     if outcome == K.PT_KERNEL_ERROR:
-        exc = _kernel_error(err, s)
+        exc = _kernel_error(err, s, f)
         status, message = exc.status, str(exc)
     else:
         status = Status.NOT_PERIODIC if outcome == K.PT_NOT_PERIODIC else Status.NO_CONVERGENCE
@@ -512,12 +661,19 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | No
                 msgs.append(f"k={int(kk)}: unstable orbit, max |multiplier| = {val:.4g}")
         message = ("no stable periodic orbit with k <= "
                    f"{kmax} after {periods} periods: " + "; ".join(msgs[-kmax:]))
-    # flagged failure: one period of the trajectory from the current state
-    return SteadyState(frequency_hz=f, period_multiple=1, t=ts, x=xs, x0=xk,
+    if outcome != K.PT_KERNEL_ERROR and s["flip_search"]:
+        found = _flip_orbit(model, np.asarray(xk, float), f, s, periods)
+        if found is not None:
+            return found
+    # flagged failure (SteadyState contract): period 0, no stability; t/x one period of
+    # the trajectory from its last state, a diagnostic time history, not a steady state
+    xk = np.asarray(xk, float)
+    return SteadyState(frequency_hz=f, period_multiple=0, t=ts, x=xs,
+                       x0=xk.copy() if np.all(np.isfinite(xk)) else np.empty(0),
                        status=status, message=message, transient_time=periods * T,
                        periods_used=periods, stable=None, floquet_max_abs=None,
-                       extra=dict(state_codes=codes, steps=int(stats[K.S_STEPS])))
-
+                       extra=dict(state_codes=codes, steps=int(stats[K.S_STEPS]),
+                                  diagnostic_samples=True))
 
 
 # the per-point pipeline runs in one nogil compiled call: sweeps may use threads

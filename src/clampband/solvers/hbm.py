@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from .. import validation as V
 from ..contact import ATAN
 from ..dynamics import I_FW, I_KS, I_R0, I_ZH, DynamicSystem
 from ._hbm_kernels import flange_force_kernel
@@ -91,13 +92,29 @@ MAX_SUBHARMONIC = 6
 
 
 def check_hbm_arguments(H, k=1, n_time=None):
-    """Check harmonics ``H``, period multiple ``k`` and samples ``N`` (one-line errors)."""
-    if not isinstance(H, int | np.integer) or not (1 <= H <= MAX_HARMONICS):
-        raise ValueError(f"harmonics H = {H}: must be an integer in 1..{MAX_HARMONICS}")
-    if not isinstance(k, int | np.integer) or not (1 <= k <= MAX_SUBHARMONIC):
-        raise ValueError(f"period multiple k = {k}: must be an integer in 1..{MAX_SUBHARMONIC}")
-    if n_time is not None and (not isinstance(n_time, int | np.integer) or n_time < 4 * H):
-        raise ValueError(f"time samples N = {n_time}: must be an integer >= 4 H = {4 * H}")
+    """Check harmonics ``H``, period multiple ``k`` and samples ``N`` (one-line errors).
+
+    Python or NumPy integers are accepted; booleans, floats, strings and values out
+    of range raise :class:`~clampband.errors.InputError`.
+    """
+    def whole(v):
+        return isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_)
+
+    if not whole(H) or not (1 <= H <= MAX_HARMONICS):
+        raise V.InputError(f"harmonics H = {H!r}: must be an integer in 1..{MAX_HARMONICS}")
+    if not whole(k) or not (1 <= k <= MAX_SUBHARMONIC):
+        raise V.InputError(f"period multiple k = {k!r}: must be an integer in "
+                           f"1..{MAX_SUBHARMONIC}")
+    if n_time is not None and (not whole(n_time) or not 4 * H <= n_time <= 2**20):
+        raise V.InputError(f"time samples N = {n_time!r}: must be an integer in "
+                           f"{4 * H}..{2**20} (>= 4 H)")
+    return int(H), int(k), None if n_time is None else int(n_time)
+
+
+def check_solve_settings(tol, max_iter):
+    """Check the Newton settings of :meth:`HarmonicBalance.solve` (one-line errors)."""
+    return (V.number("harmonic balance tol", tol, 0.0, 1.0),
+            V.integer("harmonic balance max_iter", max_iter, 1, 10**4))
 
 
 @dataclass
@@ -150,7 +167,8 @@ class HarmonicBalance:
 
     def __init__(self, system: DynamicSystem, harmonics: int, period_multiple: int = 1,
                  n_time: int | None = None, mode: int = ATAN):
-        check_hbm_arguments(harmonics, period_multiple, n_time)
+        harmonics, period_multiple, n_time = check_hbm_arguments(harmonics, period_multiple,
+                                                                 n_time)
         self.system = system
         self.H = int(harmonics)
         self.k = int(period_multiple)
@@ -321,7 +339,12 @@ class HarmonicBalance:
     # --- solving -------------------------------------------------------------
     def solve(self, Q0: np.ndarray, frequency_hz: float, tol: float = 1e-9,
               max_iter: int = 40) -> HBMSolution:
-        """Newton (with backtracking) on the HBM residual at fixed frequency."""
+        """Newton (with backtracking) on the HBM residual at fixed frequency.
+
+        ``tol``: residual bound (scaled max-norm, in (0, 1)); ``max_iter``: Newton
+        iterations (the budget of the call, >= 1).
+        """
+        tol, max_iter = check_solve_settings(tol, max_iter)
         Q = np.array(Q0, float)
         R = self.residual(Q, frequency_hz, jacobian=False)
         res = float(np.max(np.abs(R)))

@@ -23,12 +23,15 @@ fixed point estimated from the map's contraction, below ``tol``.
 from __future__ import annotations
 
 import math
+import time
 
 import numba
 import numpy as np
 
+from .. import validation as V
+from ..contact import ATAN, SIGN
 from ..dynamics import I_KS, I_M, I_MR, I_R0, DynamicSystem, jacobian_kernel, rhs_kernel
-from .base import Status, SteadyState, register
+from .base import SolverError, Status, SteadyState, check_settings, register
 
 # status codes of the compiled integrator
 OK, DIVERGED, MAX_STEPS, MAX_SWITCHES, STEP_UNDERFLOW = 0, 1, 2, 3, 4
@@ -46,8 +49,20 @@ EXC_HARMONIC, EXC_LOGSWEEP = 0.0, 1.0
 # (m/s^2, displacement = level / w^2) if is_accel_i else a displacement (m)
 EXC_SPEC_SWEEP = 2.0
 
+#: total integrator steps of one call (a baseline point takes at most ~2e6, eps = 1e-9 ~1e5
+#: per period) and its wall-clock time (s; a baseline point takes at most ~1 s)
+MAX_STEPS_DEFAULT = 50_000_000
+MAX_WALL_S_DEFAULT = 300.0
 DEFAULTS = dict(rtol=3e-5, atol=3e-5, tol=1e-5, kmax=4, max_periods=4000, min_periods=4,
-                samples_per_period=256, max_switches_per_period=200, chunk=8)
+                samples_per_period=256, max_switches_per_period=200, chunk=8, mode=0,
+                max_steps=MAX_STEPS_DEFAULT, max_wall_s=MAX_WALL_S_DEFAULT)
+
+#: kinds and open ranges of the settings (checked by :func:`check_time_settings`)
+SETTINGS = dict(rtol=("float", 0.0, 0.1), atol=("float", 0.0, 0.1), tol=("float", 0.0, 1.0),
+                kmax=("int", 1, 64), max_periods=("int", 1, 10**8), min_periods=("int", 1, 10**8),
+                samples_per_period=("int", 2, 10**6), max_switches_per_period=("int", 1, 10**9),
+                chunk=("int", 1, 10**6), mode=("choice", (ATAN, SIGN)),
+                max_steps=("int", 1, 10**15), max_wall_s=("float", 0.0, 1e9))
 
 _D = 1.0 / (2.0 + math.sqrt(2.0))
 _E32 = 6.0 + math.sqrt(2.0)
@@ -327,6 +342,15 @@ def harmonic_excitation(Z_H: float, frequency_hz: float, phase: float = 0.0) -> 
     return np.array([EXC_HARMONIC, Z_H, 2.0 * math.pi * frequency_hz, phase, 0.0, 0.0])
 
 
+def warm_up(system: DynamicSystem, frequency_hz: float) -> None:
+    """Compile the integrator (one period from rest), e.g. before forking worker processes.
+
+    Forked workers inherit the compiled code; without this each of them compiles it
+    again on a cold cache, at the same time.
+    """
+    Integrator(system, frequency_hz, system.static_state(), dict(DEFAULTS)).run(1)
+
+
 class Integrator:
     """Stateful wrapper: integrate Eq. (22) period by period at one frequency."""
 
@@ -346,21 +370,76 @@ class Integrator:
         self.switches = 0
         self.periods = 0
 
-    def run(self, n_periods: int, samples: np.ndarray | None = None):
-        """Integrate ``n_periods``; return the period-end states, shape (n, 4)."""
+    def run(self, n_periods: int, samples: np.ndarray | None = None,
+            max_steps: int | None = None):
+        """Integrate ``n_periods``; return the status and the period-end states, shape (n, 4).
+
+        ``max_steps`` caps the steps of this call below the per-period bound
+        (a budget); the status is then ``MAX_STEPS`` when it runs out.
+        """
         poincare = np.empty((n_periods, 4))
         smp = samples if samples is not None else np.empty((0, 4))
         dt = self.period / self.s["samples_per_period"] if samples is not None else 0.0
+        cap = 200_000 * n_periods
+        if max_steps is not None:
+            cap = max(min(cap, int(max_steps)), 0)
         st, t, y, closed, h, steps, sw, npc = integrate(
             self.system.P, self.mode, self.E, self.t, self.y, self.closed,
             self.t + n_periods * self.period, self.period, self.s["rtol"],
             self.s["atol"] * self.system.params.Z_H, self.h, self.t, dt, smp, poincare,
-            200_000 * n_periods, self.s["max_switches_per_period"] * n_periods)
+            cap, self.s["max_switches_per_period"] * n_periods)
         self.t, self.y, self.closed, self.h = t, y, closed, h
         self.steps += steps
         self.switches += sw
         self.periods += npc
         return st, poincare[:npc]
+
+
+def check_time_settings(settings: dict | None) -> dict:
+    """:data:`DEFAULTS` updated by ``settings``, each key known and each value in range.
+
+    Raises :class:`~clampband.errors.InputError` (one line) on an unknown key
+    (naming the valid ones) or a bad value.
+    """
+    if settings is None:
+        return dict(DEFAULTS)
+    return check_settings("time solver", settings, SETTINGS, DEFAULTS)
+
+
+def _check_x0(x0, system) -> np.ndarray:
+    if x0 is None:
+        return system.static_state()
+    try:
+        x = None if isinstance(x0, str | bytes) else np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        x = None
+    if x is None or x.shape != (4,):
+        raise V.InputError(f"x0 = {x0!r}: expected 4 numbers (z, z_r, dz/dt, dz_r/dt) "
+                           "or None (rest)")
+    return x  # not finite: integrated, and reported as DIVERGED (a carried failed state)
+
+
+_TRY = "try --method exact, a larger eps, or raise"
+
+
+def budget_message(frequency_hz: float, what: str, s: dict, steps: int, periods: int,
+                   elapsed: float) -> str:
+    """One line: where the budget ran out, what ran out (with the numbers), what to try."""
+    if what == "steps":
+        used = (f"step budget of {s['max_steps']} integrator steps (setting max_steps) used up "
+                f"in {elapsed:.3g} s")
+        hint = f"{_TRY} max_steps"
+    else:
+        used = (f"wall-clock budget of {s['max_wall_s']:g} s (setting max_wall_s, --budget) "
+                f"used up after {elapsed:.3g} s and {steps} steps")
+        hint = f"{_TRY} --budget (max_wall_s)"
+    return (f"computation budget exhausted at {frequency_hz:g} Hz: {used}, {periods} "
+            f"excitation periods simulated; {hint}")
+
+
+def _last_state(y) -> np.ndarray:
+    y = np.asarray(y, float)
+    return y.copy() if np.all(np.isfinite(y)) else np.empty(0)
 
 
 def _return_map_period(history: np.ndarray, scale: np.ndarray, kmax: int, tol: float):
@@ -406,27 +485,52 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0=None,
     system : the model
     frequency_hz : excitation frequency f (Hz)
     x0 : state at phase 0 to start from (default: the rest state)
-    settings : overrides of :data:`DEFAULTS`: ``rtol`` and ``atol`` (relative to
-        ``Z_H``; velocities to ``Z_H f``) of the integrator; ``tol`` of the return
-        map (relative to ``Z_H``, and ``Z_H w`` for velocities); ``kmax``;
-        ``max_periods``; ``samples_per_period``.
+    settings : overrides of :data:`DEFAULTS` (checked, see :data:`SETTINGS`): ``rtol``
+        and ``atol`` (relative to ``Z_H``; velocities to ``Z_H f``) of the integrator;
+        ``tol`` of the return map (relative to ``Z_H``, and ``Z_H w`` for
+        velocities); ``kmax``; ``min_periods``, ``max_periods``; ``chunk`` (periods
+        between return-map checks); ``samples_per_period``;
+        ``max_switches_per_period``; ``mode`` (friction law: 0 arc tangent, 1 sign);
+        the budget of the call: ``max_steps`` (integrator steps in all) and
+        ``max_wall_s`` (wall-clock seconds, checked between chunks; a first-run
+        compilation of the kernels is not counted).
+
+    Returns
+    -------
+    SteadyState
+        Periodic: one response period. Not periodic within ``max_periods``:
+        status NOT_PERIODIC, ``period_multiple`` 0, and ``t``/``x`` the last
+        ``kmax`` periods of the trajectory as a diagnostic time history (not a
+        steady state). Budget exhausted (status BUDGET_EXHAUSTED) or another
+        failure: ``period_multiple`` 0, empty ``t``/``x``, ``x0`` the last finite
+        state (or empty), the reason in ``message``.
     """
-    s = {**DEFAULTS, **(settings or {})}
-    if not (frequency_hz > 0 and math.isfinite(frequency_hz)):
-        raise ValueError(f"frequency = {frequency_hz} Hz must be > 0 and finite")
-    x0 = system.static_state() if x0 is None else np.asarray(x0, float)
-    mode = s.get("mode", 0)
-    integ = Integrator(system, frequency_hz, x0, s, mode)
+    s = DEFAULTS if settings is None else check_time_settings(settings)
+    frequency_hz = V.frequency("frequency_hz", frequency_hz)
+    x0 = _check_x0(x0, system)
+    t_start = time.perf_counter()
+    integ = Integrator(system, frequency_hz, x0, s, s["mode"])
     ZH = system.params.Z_H
     w = 2.0 * math.pi * frequency_hz
     scale = np.array([ZH, ZH, ZH * w, ZH * w])
     history = [x0.copy()]
     k = 0
     status = OK
+    budget = ""
+    max_steps, max_wall = s["max_steps"], s["max_wall_s"]
+    compiled = bool(integrate.signatures)  # else the first chunk compiles: not counted
     while integ.periods < s["max_periods"]:
-        st, pc = integ.run(s["chunk"])
+        # budget checks between chunks (a chunk of 8 periods: ~0.1 s at baseline)
+        if time.perf_counter() - t_start > max_wall:
+            budget = "seconds"
+            break
+        st, pc = integ.run(s["chunk"], max_steps=max_steps - integ.steps)
+        if not compiled:
+            t_start, compiled = time.perf_counter(), True
         history.extend(pc)
         if st != OK:
+            if st == MAX_STEPS and integ.steps >= max_steps:
+                budget = "steps"
             status = st
             break
         if integ.periods >= s["min_periods"]:
@@ -437,22 +541,34 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0=None,
     transient = integ.t
     base = dict(frequency_hz=frequency_hz, transient_time=transient,
                 extra={"steps": integ.steps, "switches": integ.switches})
-    if status != OK:
+
+    def failed(st_, start):
+        if budget:
+            elapsed = time.perf_counter() - t_start
+            base["extra"]["wall_s"] = elapsed
+            return SteadyState(period_multiple=0, t=np.empty(0), x=np.empty((0, 4)),
+                               x0=_last_state(start), status=Status.BUDGET_EXHAUSTED,
+                               message=budget_message(frequency_hz, budget, s, integ.steps,
+                                                      integ.periods, elapsed),
+                               periods_used=integ.periods, **base)
         return SteadyState(period_multiple=0, t=np.empty(0), x=np.empty((0, 4)),
-                           x0=integ.y.copy(), status=_STATUS[status],
-                           message=_MESSAGES[status], periods_used=integ.periods, **base)
+                           x0=_last_state(start), status=_STATUS[st_],
+                           message=_MESSAGES[st_], periods_used=integ.periods, **base)
+
+    if status != OK or budget:
+        return failed(status, integ.y)
     periodic = bool(k)
     if not periodic:
-        # still sample kmax periods: the response exists, it is only not periodic
+        # still sample kmax periods: a diagnostic time history, not a steady state
         k = s["kmax"]
     start = integ.y.copy()
     n = s["samples_per_period"] * k
     samples = np.empty((n, 4))
-    st, _ = integ.run(k, samples)
+    st, _ = integ.run(k, samples, max_steps=max_steps - integ.steps)
     if st != OK:
-        return SteadyState(period_multiple=0, t=np.empty(0), x=np.empty((0, 4)), x0=start,
-                           status=_STATUS[st], message=_MESSAGES[st],
-                           periods_used=integ.periods, **base)
+        if st == MAX_STEPS and integ.steps >= max_steps:
+            budget = "steps"
+        return failed(st, start)
     t = np.arange(n) * (integ.period / s["samples_per_period"])
     base["extra"] = {"steps": integ.steps, "switches": integ.switches,
                      "switches_per_period": integ.switches / max(integ.periods, 1)}
@@ -460,41 +576,90 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0=None,
         return SteadyState(period_multiple=0, t=t, x=samples, x0=start,
                            status=Status.NOT_PERIODIC,
                            message=f"no k <= {s['kmax']} within {integ.periods - k} periods "
-                                   "(quasi-periodic or chaotic?)",
+                                   "(quasi-periodic or chaotic?); the samples are the last "
+                                   f"{k} periods of the trajectory, not a steady state",
                            periods_used=integ.periods, **base)
     return SteadyState(period_multiple=k, t=t, x=samples, x0=start, periods_used=integ.periods,
                        **base)
 
 
+#: periods integrated per compiled call of :func:`simulate` (wall budget checked between)
+SIMULATE_CHUNK_PERIODS = 256
+
+
 def simulate(system: DynamicSystem, schedule, x0=None, samples_per_period: int = 64,
-             settings: dict | None = None, mode: int = 0):
+             settings: dict | None = None, mode: int | None = None):
     """Time history under a piecewise-constant frequency schedule (phase continuous).
 
     ``schedule`` is a list of ``(frequency_hz, duration_s)``. Returns
     ``(t, x, f)``: sample times, states, and the excitation frequency at each sample.
+    ``settings`` as for :func:`steady_state` (``rtol``, ``atol``,
+    ``max_switches_per_period``, ``mode`` and the budget ``max_steps``,
+    ``max_wall_s`` of the whole call are used); ``mode`` overrides ``settings["mode"]``.
+
+    Raises
+    ------
+    SolverError
+        On divergence, too many switches, or an exhausted budget (the message
+        names the frequency, what ran out and what to try).
     """
-    s = {**DEFAULTS, **(settings or {})}
-    y = system.static_state() if x0 is None else np.asarray(x0, float)
+    s = check_time_settings(settings)
+    if mode is not None:
+        s["mode"] = V.integer("mode", mode, 0, 1)
+    spp = V.integer("samples_per_period", samples_per_period, 1, 10**6)
+    y = _check_x0(x0, system)
+    if isinstance(schedule, str | bytes) or not hasattr(schedule, "__iter__"):
+        raise V.InputError(f"schedule = {schedule!r}: expected (frequency_hz, duration_s) pairs")
+    schedule = list(schedule)
+    if not schedule:
+        raise V.InputError("schedule: the list of (frequency_hz, duration_s) pairs is empty")
+    for entry in schedule:
+        if len(entry) != 2 or not (V.is_number(entry[0]) and V.is_number(entry[1])
+                                   and entry[0] > 0 and entry[1] > 0
+                                   and math.isfinite(entry[0]) and math.isfinite(entry[1])):
+            raise V.InputError(f"schedule entry {entry!r}: expected (f > 0 Hz, duration > 0 s)")
+    t_start = time.perf_counter()
+    compiled = bool(integrate.signatures)  # else the first call compiles: not counted
     closed = bool(y[1] <= 0.0)
     t0, phase, h = 0.0, 0.0, None
+    steps = periods = 0
     ts, xs, fs = [], [], []
     for f, dur in schedule:
-        if not (f > 0 and dur > 0):
-            raise ValueError(f"schedule entry ({f} Hz, {dur} s) must have f > 0, duration > 0")
+        f, dur = float(f), float(dur)
         period = 1.0 / f
         E = harmonic_excitation(system.params.Z_H, f, phase - 2 * math.pi * f * t0)
-        dt = period / samples_per_period
+        dt = period / spp
         n = int(round(dur / dt))
         smp = np.empty((n, 4))
-        st, t, y, closed, h, *_ = integrate(
-            system.P, mode, E, t0, y, closed, t0 + dur, period, s["rtol"],
-            s["atol"] * system.params.Z_H,
-            h or period / 200, t0, dt, smp, np.empty((int(dur * f) + 2, 4)),
-            200_000 * (int(dur * f) + 2), s["max_switches_per_period"] * (int(dur * f) + 2))
-        if st != OK:
-            from .base import SolverError
-
-            raise SolverError(f"at {f:g} Hz, t = {t:.4g} s: {_MESSAGES[st]}")
+        t_seg_end = t0 + dur
+        # whole chunks of periods, then the rest: the wall budget is checked between them
+        ta = t0
+        while True:
+            if time.perf_counter() - t_start > s["max_wall_s"]:
+                raise SolverError(budget_message(f, "seconds", s, steps, periods,
+                                                 time.perf_counter() - t_start))
+            tb = ta + SIMULATE_CHUNK_PERIODS * period
+            last = tb >= t_seg_end - 1e-9 * period
+            if last:
+                tb = t_seg_end
+            npc = int((tb - ta) * f) + 2
+            cap = min(200_000 * npc, s["max_steps"] - steps)
+            st, t, y, closed, h, nst, _sw, done = integrate(
+                system.P, s["mode"], E, ta, y, closed, tb, period, s["rtol"],
+                s["atol"] * system.params.Z_H, h or period / 200, t0, dt, smp,
+                np.empty((npc, 4)), max(cap, 0), s["max_switches_per_period"] * npc)
+            steps += nst
+            periods += done
+            if not compiled:
+                t_start, compiled = time.perf_counter(), True
+            if st == MAX_STEPS and steps >= s["max_steps"]:
+                raise SolverError(budget_message(f, "steps", s, steps, periods,
+                                                 time.perf_counter() - t_start))
+            if st != OK:
+                raise SolverError(f"at {f:g} Hz, t = {t:.4g} s: {_MESSAGES[st]}")
+            if last:
+                break
+            ta = tb
         ts.append(t0 + np.arange(n) * dt)
         xs.append(smp)
         fs.append(np.full(n, f))

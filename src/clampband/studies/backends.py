@@ -17,8 +17,11 @@ the order in which cases finish does.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
+import signal
+import threading
 from collections.abc import Callable, Iterator, Sequence
 
 
@@ -97,10 +100,13 @@ class DaskBackend:
         if self.address:
             self._client = connect(self.address, self.timeout_s)
         else:
-            self._cluster = distributed.LocalCluster(
-                n_workers=self.n_workers, threads_per_worker=self.threads_per_worker,
-                processes=True, dashboard_address=None, silence_logs=logging.ERROR)
-            self._client = distributed.Client(self._cluster)
+            # the workers must not see a Ctrl-C (tracebacks); and a half-made cluster
+            # cannot be closed (a traceback at exit)
+            with _sigint_ignored():
+                self._cluster = distributed.LocalCluster(
+                    n_workers=self.n_workers, threads_per_worker=self.threads_per_worker,
+                    processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+                self._client = distributed.Client(self._cluster)
         return self._client
 
     def close(self) -> None:
@@ -134,6 +140,25 @@ class DaskBackend:
         finally:
             for fut in futures:
                 fut.cancel()
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """Ignore SIGINT for the block: processes started inside inherit it.
+
+    The local cluster's workers then never see the Ctrl-C meant for this process
+    (which closes them), so none prints a traceback of its own. A Ctrl-C during
+    the block itself (the few seconds the cluster starts) is lost.
+    """
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or previous is None:
+        yield  # only the main thread sets handlers; None: one not set from Python
+        return
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _probe(address: str, timeout_s: float) -> None:

@@ -7,19 +7,23 @@ JSON file ``<root>/<key[:2]>/<key>.json`` written atomically
 (:func:`clampband.io.atomic_write`): an interrupted study leaves whole entries
 only, so it resumes where it stopped, and a repeated study costs nothing.
 
-Every entry stores the SHA-256 of its own result; an entry that does not
-parse, belongs to another key or fails that check is reported as corrupted,
-ignored and recomputed (then overwritten).
+Every entry stores the SHA-256 of its own result; an entry that is a folder,
+cannot be read, does not parse, belongs to another key or fails that check is
+ignored with its reason (:attr:`CaseCache.problems`, :func:`collect_problems`),
+recomputed and replaced. Temporary files of interrupted writes are never read
+as entries (and are removed by the next write of their entry).
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
+import shutil
 from pathlib import Path
 
-from ..io import atomic_write
+from ..io import atomic_write, is_temp_name
 
 DEFAULT_DIR = Path("~/.cache/clampband/studies")
 
@@ -40,6 +44,31 @@ def case_key(description: dict) -> str:
     return hashlib.sha256(canonical(description).encode()).hexdigest()
 
 
+_collectors: list[list[tuple[str, str]]] = []
+
+
+@contextlib.contextmanager
+def collect_problems():
+    """Gather ``(entry path, reason)`` of every bad entry a :class:`CaseCache` meets in the block.
+
+    Yields the list (filled as entries are read), so a command can say what was wrong.
+    """
+    found: list[tuple[str, str]] = []
+    _collectors.append(found)
+    try:
+        yield found
+    finally:
+        _collectors.remove(found)
+
+
+def describe_problems(found) -> str:
+    """One line: how many entries of each reason, e.g. ``2 is a folder, 1 checksum mismatch``."""
+    counts: dict[str, int] = {}
+    for _, reason in found:
+        counts[reason] = counts.get(reason, 0) + 1
+    return ", ".join(f"{n} {reason}" for reason, n in counts.items())
+
+
 class CaseCache:
     """A folder of cached case results.
 
@@ -49,43 +78,75 @@ class CaseCache:
 
     Attributes
     ----------
-    corrupted : keys of entries found corrupted since this object was made
+    corrupted : keys of entries found bad since this object was made
+    problems : the reason for each of them: "is a folder", "its folder is a file",
+        "unreadable: <system message>", "not valid JSON", "not a cache entry",
+        "belongs to another key" or "checksum mismatch"
     """
 
     def __init__(self, root: str | Path):
         self.root = Path(root).expanduser()
         self.corrupted: list[str] = []
+        self.problems: dict[str, str] = {}
 
     def path(self, key: str) -> Path:
         return self.root / key[:2] / f"{key}.json"
 
+    def _bad(self, key: str, reason: str) -> None:
+        self.corrupted.append(key)
+        self.problems[key] = reason
+        for found in _collectors:
+            found.append((str(self.path(key)), reason))
+
     def load(self, key: str) -> dict | None:
-        """The cached result of ``key``, or None (missing or corrupted)."""
+        """The cached result of ``key``, or None (missing, or bad: see :attr:`problems`)."""
         path = self.path(key)
         try:
-            text = path.read_text()
+            text = path.read_bytes().decode()
         except FileNotFoundError:
             return None
-        except OSError:
-            self.corrupted.append(key)
-            return None
+        except IsADirectoryError:
+            return self._bad(key, "is a folder")
+        except NotADirectoryError:
+            return self._bad(key, "its folder is a file")
+        except UnicodeDecodeError:
+            return self._bad(key, "not valid JSON")
+        except OSError as exc:
+            return self._bad(key, f"unreadable: {exc.strerror or exc}")
         try:
             entry = json.loads(text)
-            result = entry["result"]
-            ok = (entry.get("key") == key and entry.get("sha256")
-                  == hashlib.sha256(canonical(result).encode()).hexdigest())
-        except (ValueError, KeyError, TypeError, AttributeError):
-            ok = False
-        if not ok:
-            self.corrupted.append(key)
-            return None
+        except ValueError:
+            return self._bad(key, "not valid JSON")
+        if not isinstance(entry, dict) or not isinstance(entry.get("result"), dict):
+            return self._bad(key, "not a cache entry")
+        if entry.get("key") != key:
+            return self._bad(key, "belongs to another key")
+        result = entry["result"]
+        if entry.get("sha256") != hashlib.sha256(canonical(result).encode()).hexdigest():
+            return self._bad(key, "checksum mismatch")
         return result
+
+    def _make_room(self, path: Path) -> None:
+        """Remove what stands where an entry goes: a file in place of its folder, a folder
+        or a link in place of the entry (all inside the cache)."""
+        parent = path.parent
+        if not parent.is_dir() and (parent.exists() or parent.is_symlink()):
+            parent.unlink()
+        if path.is_symlink():
+            path.unlink()
+        elif path.is_dir():
+            shutil.rmtree(path)
 
     def store(self, key: str, result: dict, description: dict | None = None) -> Path:
         """Write ``result`` for ``key`` atomically (with its checksum and description)."""
         entry = {"key": key, "sha256": hashlib.sha256(canonical(result).encode()).hexdigest(),
                  "result": result, "case": description}
-        return atomic_write(self.path(key), lambda tmp: tmp.write_text(canonical(entry)))
+        path = self.path(key)
+        self._make_room(path)
+        return atomic_write(path, lambda tmp: tmp.write_text(canonical(entry)))
 
     def __len__(self) -> int:
-        return sum(1 for _ in self.root.glob("??/*.json")) if self.root.exists() else 0
+        if not self.root.exists():
+            return 0
+        return sum(1 for p in self.root.glob("??/*.json")
+                   if not is_temp_name(p.name) and p.is_file())

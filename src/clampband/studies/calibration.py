@@ -473,7 +473,11 @@ def _explain(obj, best, targets, max_nfev, sub_nfev, diff_step, conflicts, unrea
 
 
 def preset_path() -> Path:
-    """Where the ``paper-calibrated`` preset lives (the presets folder of the package)."""
+    """The shipped ``paper-calibrated`` preset (read by the report).
+
+    :func:`calibrate` and ``clampband calibrate`` never write it on their own: the
+    command writes only the file ``--out`` names.
+    """
     from .. import presets
 
-    return Path(presets.__file__).parent / "paper-calibrated.toml"
+    return presets.path("paper-calibrated")

@@ -38,7 +38,7 @@ import warnings
 
 import numpy as np
 
-from ..analysis.frf import SweepResult, detect_jumps
+from ..analysis.frf import SweepResult, carried_state, sweep_jumps
 from ..analysis.harmonics import summarise
 from ..coefficients import derive, linear_resonance_hz
 from ..dynamics import DynamicSystem
@@ -47,7 +47,7 @@ from ..parameters import JointParameters
 from ..solvers.base import get_solver
 
 #: Bump when a feature's definition changes: it is part of every cache key.
-FEATURES_VERSION = 1
+FEATURES_VERSION = 2  # 2: failed points NaN and counted; jumps confirmed by re-stepping
 
 ANALYSES = ("sweep", "static", "steady", "branch")
 
@@ -164,7 +164,7 @@ def feature_schema(analysis: str, s: dict) -> dict[str, dict]:
             "subharmonic_amplitude_m": f("m", "payload amplitude at the subharmonic peak"),
             "n_subharmonic_ranges": f("1", "number of separate period-2 ranges (up sweep)"),
             "jumps_up_hz": f("Hz", "jump frequencies of the up sweep, ascending "
-                                   f"(located to {s['refine_step']:g} Hz)", jdim),
+                                   "(confirmed and located to 0.01 Hz by re-stepping)", jdim),
             "jumps_down_hz": f("Hz", "jump frequencies of the down sweep (NaN if not swept)",
                                jdim),
             "gap_max_m": f("m", "maximum joint gap Z_R = 2 z_r over the coarse sweep points"),
@@ -175,7 +175,11 @@ def feature_schema(analysis: str, s: dict) -> dict[str, dict]:
             "linear_resonance_hz": f("Hz", "Eq. (24) as printed, sqrt(k_s/(2m))/(2 pi)"),
             "linear_resonance_paper_hz": f("Hz", "Eq. (24) with k_s, sqrt(k_s/m)/(2 pi): the "
                                                  "paper's 242 Hz convention"),
-            "n_not_periodic": f("1", "coarse sweep points not periodic within the bound"),
+            "n_not_periodic": f("1", "coarse sweep points that did not converge (not "
+                                     "periodic, or a solver failure)"),
+            "n_points": f("1", "steady states computed (coarse and refined)"),
+            "n_failed_points": f("1", "steady states that did not converge (coarse and "
+                                      "refined); every feature is read from the others"),
         }
         return out
     if analysis == "branch":
@@ -208,12 +212,14 @@ def feature_schema(analysis: str, s: dict) -> dict[str, dict]:
         "amplitude_m": f("m", "payload amplitude (half peak-to-peak of z), steady state "
                               "from rest", fdim),
         "mean_m": f("m", "payload balance position (mean of z)", fdim),
-        "period_multiple": f("1", "response period in excitation periods (0: not "
-                                  "periodic)", fdim),
+        "period_multiple": f("1", "response period in excitation periods (NaN: not "
+                                  "converged)", fdim),
         "gap_max_m": f("m", "maximum joint gap Z_R = 2 z_r", fdim),
         "tension_max_N": f("N", "maximum axial joint load T(t)", fdim),
         "slip_capacity_N": f("N", "slip capacity T_max"),
         "slip_margin_N": f("N", "T_max - max T(t)", fdim),
+        "n_points": f("1", "steady states computed"),
+        "n_failed_points": f("1", "steady states that did not converge (their values NaN)"),
     }
 
 
@@ -228,8 +234,11 @@ def nan_features(analysis: str, s: dict) -> dict:
 
 # --- helpers -----------------------------------------------------------------------
 def _tension_max(ss, p: JointParameters, k_s: float) -> float:
-    """Largest ``T(t) = 2 pi R0 ((k_s/2)(z - z_H) - k_s z_r)`` of a steady state (N)."""
-    if len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
+    """Largest ``T(t) = 2 pi R0 ((k_s/2)(z - z_H) - k_s z_r)`` of a steady state (N).
+
+    NaN for a point that did not converge (its trajectory is no steady state).
+    """
+    if not ss.ok or len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
         return float("nan")
     zh = p.Z_H * np.sin(2.0 * math.pi * ss.frequency_hz * np.asarray(ss.t))
     pt = 0.5 * k_s * (ss.x[:, 0] - zh) - k_s * ss.x[:, 1]
@@ -240,27 +249,52 @@ def _good(x0) -> bool:
     return x0 is not None and len(x0) > 0 and bool(np.all(np.isfinite(x0)))
 
 
-def _step(system, solver, solver_settings, freqs, x0):
-    """Stepped sine over ``freqs`` from state ``x0``: summaries (and states)."""
+class _Context:
+    """What the refinement steps share: the system, the solver, and a failure count."""
+
+    def __init__(self, system, solver, solver_settings, refine_step):
+        self.system, self.solver, self.sset, self.h = (system, solver, solver_settings,
+                                                       refine_step)
+        self.points = 0
+        self.failed = 0
+
+    def count(self, pt):
+        self.points += 1
+        self.failed += 0 if pt.converged else 1
+        return pt
+
+    def counted(self, system, f, x0, settings):
+        """The solver, counting its points (for the refinement done elsewhere)."""
+        ss = self.solver(system, f, x0, settings)
+        self.points += 1
+        self.failed += 0 if ss.ok else 1
+        return ss
+
+
+def _step(ctx: _Context, freqs, x0):
+    """Stepped sine over ``freqs`` from state ``x0``: summaries (failed ones are NaN)."""
     pts = []
     for f in freqs:
-        ss = solver(system, float(f), x0 if _good(x0) else None, solver_settings)
-        pts.append(summarise(ss))
-        x0 = ss.x0 if _good(ss.x0) else None
+        ss = ctx.solver(ctx.system, float(f), x0 if _good(x0) else None, ctx.sset)
+        pts.append(ctx.count(summarise(ss)))
+        x0 = carried_state(ss)
     return pts
 
 
-def _coarse_sweep(system, solver, sset, direction, freqs) -> SweepResult:
+def _coarse_sweep(ctx: _Context, direction, freqs) -> SweepResult:
     """A stepped-sine sweep as :func:`~clampband.analysis.frf.frequency_sweep` does it
     (each steady state starts from the previous one), keeping every state."""
     x0 = None
     pts, states = [], []
-    for f in freqs:
-        ss = solver(system, float(f), x0, sset)
-        pts.append(summarise(ss))
+    carried = np.full((len(freqs), 4), np.nan)
+    for n, f in enumerate(freqs):
+        ss = ctx.solver(ctx.system, float(f), x0, ctx.sset)
+        pts.append(ctx.count(summarise(ss)))
         states.append(ss)
-        x0 = ss.x0 if _good(ss.x0) else None
-    return SweepResult(direction, np.asarray(freqs, float), pts, 0.0, states)
+        x0 = carried_state(ss)
+        if x0 is not None:
+            carried[n] = x0
+    return SweepResult(direction, np.asarray(freqs, float), pts, 0.0, states, carried)
 
 
 def _fine(fa: float, fb: float, h: float) -> np.ndarray:
@@ -288,12 +322,11 @@ def _vertex(f, a, i):
 
 def _refine_peak(ctx, f, states, i, k_required):
     """Re-step from the coarse point before ``i`` to the one after; parabolic vertex."""
-    system, solver, sset, h = ctx
     lo = max(i - 1, 0)
     hi = min(i + 1, len(f) - 1)
     x0 = states[lo - 1].x0 if lo > 0 else None
-    fine_f = np.concatenate([[f[lo]], _fine(f[lo], f[hi], h)])
-    pts = _step(system, solver, sset, fine_f, x0)
+    fine_f = np.concatenate([[f[lo]], _fine(f[lo], f[hi], ctx.h)])
+    pts = _step(ctx, fine_f, x0)
     a = np.array([p.amplitude if p.period_multiple == k_required else np.nan for p in pts])
     if not np.any(np.isfinite(a)):  # the refined points lost the period: keep the coarse one
         return float(f[i]), float(summarise(states[i]).amplitude)
@@ -320,43 +353,27 @@ def _refine_edge(ctx, f_from, f_to, x_from, from_inside, k_inside):
     ``x_from``) has period ``k_inside``; the edge is the midpoint of the first
     refined step across which that changes.
     """
-    system, solver, sset, h = ctx
-    fine_f = _fine(f_from, f_to, h)
-    pts = _step(system, solver, sset, fine_f, x_from)
+    fine_f = _fine(f_from, f_to, ctx.h)
+    pts = _step(ctx, fine_f, x_from)
     prev_f = f_from
     for ff, pt in zip(fine_f, pts):
+        if not pt.converged:
+            continue  # no period known there: the edge lies beyond
         if (pt.period_multiple == k_inside) != from_inside:
             return float(0.5 * (prev_f + ff))
         prev_f = ff
     return float(0.5 * (f_from + f_to))
 
 
-def _refine_jumps(ctx, sweep, max_jumps):
-    """Jumps of one sweep direction, each re-stepped at ``refine_step`` across its interval."""
-    system, solver, sset, h = ctx
-    f = np.asarray(sweep.frequency_hz)  # as swept
-    a = sweep.array("amplitude")
-    k = sweep.array("period_multiple")
-    order = np.argsort(f)
-    coarse = detect_jumps(f[order], a[order], k[order])
-    out = []
-    for fj in coarse:
-        # the swept interval that contains fj: consecutive sweep points around it
-        idx = [i for i in range(len(f) - 1)
-               if min(f[i], f[i + 1]) < fj < max(f[i], f[i + 1])]
-        if not idx:
-            continue
-        i = idx[0]
-        x_from = sweep.steady_states[i].x0 if sweep.steady_states else None
-        fine_f = np.concatenate([[f[i]], _fine(f[i], f[i + 1], h)])
-        pts = [summarise(sweep.steady_states[i])] + _step(system, solver, sset, fine_f[1:],
-                                                         x_from)
-        fa = np.array([p.amplitude for p in pts])
-        ka = np.array([p.period_multiple for p in pts])
-        o = np.argsort(fine_f)
-        found = detect_jumps(fine_f[o], fa[o], ka[o])
-        out.extend(found)
-    out = sorted(out)[:max_jumps]
+def _refine_jumps(ctx: _Context, sweep, max_jumps):
+    """Jumps of one sweep direction, each confirmed and located by re-stepping
+    (:func:`~clampband.analysis.frf.confirm_jump`, to 0.01 Hz).
+
+    Read from converged points only: a candidate's interval runs between the two
+    converged sweep points around it, whatever failed points lie between; a steep
+    but continuous change (a supercritical period doubling) is not a jump.
+    """
+    out = sweep_jumps(sweep, ctx.system, ctx.counted, ctx.sset)[:max_jumps]
     return out + [float("nan")] * (max_jumps - len(out))
 
 
@@ -368,15 +385,15 @@ def sweep_features(p: JointParameters, method: str, s: dict) -> dict:
     freqs = sweep_grid(s)
     sset = dict(s["solver"])
     system = DynamicSystem.from_params(p)
-    solver = get_solver(method)
-    ctx = (system, solver, sset, s["refine_step"])
-    up = _coarse_sweep(system, solver, sset, "up", freqs)
-    down = _coarse_sweep(system, solver, sset, "down", freqs[::-1]) \
-        if s["direction"] == "both" else None
-    f = np.asarray(up.frequency_hz)
-    a = up.array("amplitude")
-    k = up.array("period_multiple")
-    st = up.steady_states
+    ctx = _Context(system, get_solver(method), sset, s["refine_step"])
+    up = _coarse_sweep(ctx, "up", freqs)
+    down = _coarse_sweep(ctx, "down", freqs[::-1]) if s["direction"] == "both" else None
+    # features from the converged points of the up sweep (ascending) only
+    conv = up.converged
+    f = np.asarray(up.frequency_hz)[conv]
+    a = up.array("amplitude")[conv]
+    k = up.array("period_multiple")[conv]
+    st = [ss for ss, c in zip(up.steady_states, conv) if c]
     nan = float("nan")
     out = dict.fromkeys(feature_schema("sweep", s), nan)
 
@@ -420,8 +437,9 @@ def sweep_features(p: JointParameters, method: str, s: dict) -> dict:
     out["slip_margin_N"] = c.slip_capacity_N - tmax
     out["linear_resonance_hz"] = linear_resonance_hz(p, 0.5)
     out["linear_resonance_paper_hz"] = linear_resonance_hz(p, 1.0)
-    out["n_not_periodic"] = float(sum(int(np.sum(sw.array("status") != "periodic"))
-                                      for sw in sweeps))
+    out["n_not_periodic"] = float(sum(len(sw.failed()) for sw in sweeps))
+    out["n_points"] = float(ctx.points)
+    out["n_failed_points"] = float(ctx.failed)
     return {k: (float(v) if not isinstance(v, list) else [float(x) for x in v])
             for k, v in out.items()}
 
@@ -453,11 +471,13 @@ def steady_features(p: JointParameters, method: str, s: dict) -> dict:
     solver = get_solver(method)
     cols = {k: [] for k in ("amplitude_m", "mean_m", "period_multiple", "gap_max_m",
                             "tension_max_N", "slip_margin_N")}
+    failed = 0
     for f in s["freqs"]:
         ss = solver(system, float(f), None, dict(s["solver"]))
         sm = summarise(ss)
-        ok = ss.status.name not in ("DIVERGED", "NO_CONVERGENCE", "TOO_MANY_SWITCHES")
-        t = _tension_max(ss, p, c.k_s) if ok else float("nan")
+        ok = sm.converged
+        failed += 0 if ok else 1
+        t = _tension_max(ss, p, c.k_s)
         cols["amplitude_m"].append(sm.amplitude if ok else float("nan"))
         cols["mean_m"].append(sm.mean if ok else float("nan"))
         cols["period_multiple"].append(float(sm.period_multiple) if ok else float("nan"))
@@ -466,6 +486,8 @@ def steady_features(p: JointParameters, method: str, s: dict) -> dict:
         cols["slip_margin_N"].append(c.slip_capacity_N - t)
     out = {k: [float(x) for x in v] for k, v in cols.items()}
     out["slip_capacity_N"] = float(c.slip_capacity_N)
+    out["n_points"] = float(len(s["freqs"]))
+    out["n_failed_points"] = float(failed)
     return out
 
 

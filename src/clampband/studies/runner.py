@@ -22,14 +22,20 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..parameters import FIELDS, JointParameters, ParameterError, unknown_symbol_message
+from ..parameters import (
+    FIELDS,
+    JointParameters,
+    ParameterError,
+    check_value,
+    unknown_symbol_message,
+)
+from ..progress import Progress
 from .cache import CaseCache, case_key, default_dir
 from .features import (
     FEATURES_VERSION,
@@ -45,10 +51,15 @@ MAX_CASES = 200_000
 
 # --- parsing -----------------------------------------------------------------------
 def parse_values(symbol: str, text: str) -> np.ndarray:
-    """``START:STOP:STEP`` (STOP included when on the grid), ``V1,V2,...`` or ``V``."""
+    """``START:STOP:STEP`` (STOP included when on the grid), ``V1,V2,...`` or ``V``.
+
+    Each value must lie in the parameter's range (:data:`~clampband.parameters.FIELDS`);
+    the geometry of each case is checked when the case is built.
+    """
     check_symbol(symbol)
     text = str(text).strip()
-    where = f"{symbol} = '{text}'"
+    shown = f"'{text}'" if text.isprintable() and len(text) <= 60 else repr(text)[:60]
+    where = f"{symbol} = {shown}"
     if ":" in text:
         parts = text.split(":")
         try:
@@ -59,18 +70,23 @@ def parse_values(symbol: str, text: str) -> np.ndarray:
             raise StudyError(f"{where}: values must be finite")
         if step <= 0 or stop < start:
             raise StudyError(f"{where}: empty range (need START <= STOP and STEP > 0)")
-        n = int(math.floor((stop - start) / step + 1e-9)) + 1
-        if n > MAX_CASES:
-            raise StudyError(f"{where} gives {n} values; at most {MAX_CASES}")
-        return start + step * np.arange(n)
-    try:
-        vals = np.array([float(v) for v in text.split(",") if v.strip()])
-    except ValueError:
-        raise StudyError(f"{where} is not START:STOP:STEP, V1,V2,... or a number") from None
-    if vals.size == 0:
-        raise StudyError(f"{where}: empty list of values")
-    if not np.all(np.isfinite(vals)):
-        raise StudyError(f"{where}: values must be finite")
+        span = (stop - start) / step  # may overflow to inf for extreme values
+        if not math.isfinite(span) or span + 1 > MAX_CASES:
+            count = f"{int(span) + 1}" if math.isfinite(span) else "too many"
+            raise StudyError(f"{where} gives {count} values; at most {MAX_CASES}")
+        vals = start + step * np.arange(int(math.floor(span + 1e-9)) + 1)
+    else:
+        try:
+            vals = np.array([float(v) for v in text.split(",") if v.strip()])
+        except ValueError:
+            raise StudyError(f"{where} is not START:STOP:STEP, V1,V2,... or a number") \
+                from None
+        if vals.size == 0:
+            raise StudyError(f"{where}: empty list of values")
+        if not np.all(np.isfinite(vals)):
+            raise StudyError(f"{where}: values must be finite")
+    for v in (vals.min(), vals.max()):  # the range is an interval: its ends suffice
+        check_value(symbol, float(v))
     return vals
 
 
@@ -250,8 +266,21 @@ class Study:
         return int(np.prod(self.shape))
 
 
+def case_status(features: dict) -> str:
+    """``"ok"``, or ``"partial: ..."`` when some of the case's steady states did not converge.
+
+    A partial case's features are read from its converged points only.
+    """
+    n_failed = int(features.get("n_failed_points", 0) or 0)
+    if n_failed:
+        n = int(features.get("n_points", 0) or 0)
+        return (f"partial: {n_failed} of {n} steady states did not converge (left out of "
+                f"the features)")
+    return "ok"
+
+
 def evaluate_case(description: dict) -> dict:
-    """Run one case (on whatever backend): ``{"status": "ok"|message, "features": ...}``.
+    """Run one case (on whatever backend): ``{"status": "ok"|"partial: ..."|message, ...}``.
 
     A failure of the case itself (a solver error, an invalid parameter set) is
     part of its result (NaN features, the message as status), so a study never
@@ -263,7 +292,7 @@ def evaluate_case(description: dict) -> dict:
     try:
         p = JointParameters(**description["params"])
         feats = evaluate(p, analysis, description["method"], settings)
-        status = "ok"
+        status = case_status(feats)
     except (SolverError, ParameterError, FloatingPointError, np.linalg.LinAlgError) as exc:
         feats = nan_features(analysis, settings)
         status = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
@@ -283,12 +312,18 @@ class StudyResult:
     n_failed: int
     backend: str
     wall_time_s: float
+    n_partial: int = 0  # cases with some steady states that did not converge
 
     def summary(self) -> dict:
         return {"cases": self.n_cases, "cases_cached": self.n_cached,
                 "cases_computed": self.n_computed, "cache_entries_corrupted": self.n_corrupted,
-                "cases_failed": self.n_failed, "backend": self.backend,
-                "wall_time_s": self.wall_time_s}
+                "cases_failed": self.n_failed, "cases_partial": self.n_partial,
+                "backend": self.backend, "wall_time_s": self.wall_time_s}
+
+    @property
+    def complete(self) -> bool:
+        """True when every case is "ok" (none failed, none partial)."""
+        return self.n_failed == 0 and self.n_partial == 0
 
 
 def _backend_of(backend):
@@ -339,12 +374,7 @@ def run_study(study: Study, backend=None, cache: str | Path | bool | None = None
         first.setdefault(keys[i], i)
     unique = sorted(first.values())
     n_cached = len(descs) - len(todo)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(descs), initial=n_cached, unit="case", desc=study.name,
-                   file=sys.stderr)
+    bar = Progress(len(descs), study.name, enabled=progress, unit="case", initial=n_cached)
     backend_name = "none (all cached)"
     if unique:
         be, owned = _backend_of(backend)
@@ -358,20 +388,19 @@ def run_study(study: Study, backend=None, cache: str | Path | bool | None = None
                 for m in todo:
                     if keys[m] == keys[i]:
                         results[m] = res
-                        if bar is not None:
-                            bar.update(1)
+                        bar.update(1)
         finally:
             if owned:
                 be.close()
-            if bar is not None:
-                bar.close()
-    elif bar is not None:
+            bar.close()
+    else:
         bar.close()
     ds = assemble(study, results)
-    n_failed = sum(1 for r in results if r["status"] != "ok")
+    n_partial = sum(1 for r in results if r["status"].startswith("partial"))
+    n_failed = sum(1 for r in results if r["status"] != "ok") - n_partial
     return StudyResult(ds, len(descs), n_cached, len(unique),
                        len(store.corrupted) if store else 0, n_failed, backend_name,
-                       time.perf_counter() - t0)
+                       time.perf_counter() - t0, n_partial)
 
 
 def _attr(v):
@@ -398,7 +427,7 @@ def assemble(study: Study, results: list[dict]):
         data[name] = (dims + extra, arr, {"units": meta["units"],
                                           "long_name": meta["long_name"]})
     data["status"] = (dims, np.array([r["status"] for r in results], dtype=str).reshape(shape),
-                      {"long_name": "case status ('ok' or the error)"})
+                      {"long_name": "case status ('ok', 'partial: ...' or the error)"})
     coords = {}
     for meta in schema.values():
         for dname, dvals, dattrs in meta["dims"]:

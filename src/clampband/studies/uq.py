@@ -1,6 +1,6 @@
 """Uncertainty propagation and global sensitivity (Sobol) of study features.
 
-Inputs and their distributions come from a TOML file (see ``examples/uq.toml``)::
+Inputs and their distributions come from a TOML file (as the shipped ``examples/uq.toml``)::
 
     seed = 1
     [inputs.S]
