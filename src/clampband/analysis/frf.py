@@ -404,8 +404,9 @@ def confirm_jump(system, solver, settings, f_a: float, x_a, amp_a: float, f_b: f
     ``resolution_hz``. A real jump (the response leaving its branch) survives
     any refinement; a steep but continuous change does not. Where the
     re-stepped points between two converged ones all fail to converge, the
-    bracket cannot shrink and the jump is located to that gap. Returns the
-    jump's frequency (midpoint of the final bracket) or None.
+    bracket cannot shrink: the change is not confirmed (None; those points are
+    flagged as failed where the sweep has them). Returns the jump's frequency
+    (midpoint of the final bracket) or None.
     """
     lo_f, lo_x, lo_a = float(f_a), x_a, float(amp_a)
     hi_f = float(f_b)
@@ -430,7 +431,7 @@ def confirm_jump(system, solver, settings, f_a: float, x_a, amp_a: float, f_b: f
             return None  # continuous at this resolution: no jump
         (lo_f, lo_x, lo_a), hi_f = best[1], best[2]
         if abs(hi_f - lo_f) > 0.5 * width:
-            break  # only failed points inside: located to this gap
+            return None  # only failed points inside: not resolvable, not confirmed
     return 0.5 * (lo_f + hi_f)
 
 

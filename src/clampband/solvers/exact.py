@@ -445,7 +445,7 @@ def _sample(model, x0, k, fd, T, s, stats, want_phi=False):
 FLIP_STEP_BUDGET = 400_000
 
 
-def _flip_orbit(model, x, f, s, periods, deltas=(1e-3, 1e-2, 0.1)):
+def _flip_orbit(model, x, f, s, periods, deltas=(1e-3, 1e-2, 3e-2, 0.1, 0.3)):
     """The stable period-2k orbit beside an unstable period-k orbit that lost stability by a flip.
 
     Past a period doubling the stepped-sine trajectory leaves the unstable
