@@ -33,15 +33,16 @@ def test_up_and_down_agree_outside_jump_regions(sweep):
 def test_subharmonic_region_found_at_baseline(sweep):
     """The 1/2 subharmonic appears and dies inside 190-330 Hz at baseline.
 
-    On this 5 Hz grid its steep onsets look like jumps (candidates), but they are
-    continuous (supercritical period doublings): re-stepped finely, no jump stays.
+    On this 5 Hz grid its steep onsets look like jumps: the time method reports them as
+    the grid's candidates (confirming them is the exact method's default, see
+    tests/test_trust_results.py, where they turn out to be continuous).
     """
     assert sweep.period_changes_hz
     k = sweep.ascending("up", "period_multiple")
     assert 2 in k and k[0] == 1 and k[-1] == 1
     a = sweep.ascending("up", "amplitude")
-    assert detect_jumps(sweep.frequency_hz, a, k), "the coarse grid shows candidates"
-    assert sweep.jumps_hz == []
+    assert sweep.jumps_hz and set(detect_jumps(sweep.frequency_hz, a, k)) <= set(
+        sweep.jumps_hz)
 
 
 def test_jump_detector_on_synthetic_data():

@@ -496,7 +496,8 @@ def hysteresis_regions(freqs, up, down, rel: float = 0.02) -> list[tuple[float, 
 def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: str = "both",
                     method: str = "time", settings: dict | None = None,
                     progress: bool = False, parallel: bool = True,
-                    keep_states: bool | None = None, contact=None) -> FrequencyResponse:
+                    keep_states: bool | None = None, contact=None,
+                    confirm_jumps: bool | None = None) -> FrequencyResponse:
     """Stepped-sine sweep(s) over ``freqs`` (Hz) with solver ``method``.
 
     Parameters
@@ -511,6 +512,12 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     keep_states : keep every SteadyState (default: for the ``exact`` method, whose
         Floquet data locate bifurcations)
     contact : optional identified contact law (see ``DynamicSystem.from_params``)
+    confirm_jumps : re-step every jump candidate down to :data:`JUMP_RESOLUTION_HZ` and
+        keep only real discontinuities (:func:`confirm_jump`), so that the jumps do
+        not depend on the grid. Default: for the ``exact`` method (a few ms per
+        candidate); for ``time`` it costs tens of seconds per candidate near a
+        period doubling (slow convergence), so its jumps are the grid's candidates
+        unless this is True.
     """
     if isinstance(params, DynamicSystem):
         params = params.params
@@ -520,6 +527,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     freqs = np.sort(V.frequencies("freqs", freqs, MAX_POINTS))
     settings = V.options(f"{method} solver", settings, None)
     keep = (method == "exact") if keep_states is None else keep_states
+    confirm = (method == "exact") if confirm_jumps is None else V.flag("confirm_jumps",
+                                                                         confirm_jumps)
     jobs = []
     if direction in ("up", "both"):
         jobs.append(("up", freqs))
@@ -601,7 +610,10 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         if sw is None:
             continue
         f, a, k = converged_ascending(sw)
-        jumps.extend(sweep_jumps(sw, system, solver, settings))
+        if confirm:
+            jumps.extend(sweep_jumps(sw, system, solver, settings))
+        else:
+            jumps.extend(detect_jumps(f, a, k))
         changes.extend(period_changes(f, k))
     jumps = sorted(set(round(j, 6) for j in jumps))
     changes = sorted(set(changes))
