@@ -441,6 +441,23 @@ def _sample(model, x0, k, fd, T, s, stats, want_phi=False):
     return ts, xs, codes, x, phi
 
 
+def _orbit_extra(mult, st0, xs, codes, k) -> dict:
+    """Diagnostics of a converged orbit from its sampling pass's statistics ``st0``."""
+    stick = codes == K.ST_S
+    mintrans = float(st0[K.S_MINTRANS])
+    return dict(
+        multipliers=mult.tolist(),
+        switches_per_period=float(st0[K.S_SWITCHES] / k),
+        stick_phases=int(st0[K.S_STICKS]),
+        grazing=bool(st0[K.S_GRAZE] > 0 or st0[K.S_NEARMISS] > 0),
+        grazing_events=int(st0[K.S_GRAZE]),
+        grazing_near_misses=int(st0[K.S_NEARMISS]),
+        min_transversality=mintrans if math.isfinite(mintrans) else None,
+        stick_zr_min=float(xs[stick, 1].min()) if stick.any() else None,
+        state_codes=codes,
+    )
+
+
 #: bounded steps the flip search may take in all (a converged point takes ~1e4 to 5e4)
 FLIP_STEP_BUDGET = 400_000
 
@@ -524,21 +541,11 @@ def _shoot_stable(model, y, k, f, s, scale, avoid, periods, stats):
             n = len(ts) * kd // k
             if np.max(np.abs(xs[n] - xk) / scale) < 1e3 * tol:
                 return None  # a lower-period orbit: the kernel would have found it
-    stick = codes == K.ST_S
-    mintrans = float(st0[K.S_MINTRANS])
     extra = dict(
-        multipliers=mult.tolist(),
-        switches_per_period=float(st0[K.S_SWITCHES] / k),
-        stick_phases=int(st0[K.S_STICKS]),
-        grazing=bool(st0[K.S_GRAZE] > 0 or st0[K.S_NEARMISS] > 0),
-        grazing_events=int(st0[K.S_GRAZE]),
-        grazing_near_misses=int(st0[K.S_NEARMISS]),
-        min_transversality=mintrans if math.isfinite(mintrans) else None,
+        _orbit_extra(mult, st0, xs, codes, k),
         newton_iterations=int(its), newton_residual=float(res), closure=closure,
-        stick_zr_min=float(xs[stick, 1].min()) if stick.any() else None,
-        state_codes=codes, k_residuals={},
-        found_by="period-doubling direction of the unstable lower-period orbit",
-        steps=int(stats[K.S_STEPS]))
+        k_residuals={}, steps=int(stats[K.S_STEPS]),
+        found_by="period-doubling direction of the unstable lower-period orbit")
     return SteadyState(frequency_hz=f, period_multiple=k, t=ts, x=xs, x0=xk,
                        status=Status.PERIODIC, transient_time=periods * T,
                        periods_used=periods + k, stable=True, floquet_max_abs=mabs,
@@ -622,23 +629,12 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | No
     k = int(k)
     periods = int(periods)
     if outcome == K.PT_PERIODIC:
-        stick = codes == K.ST_S
-        zr_stick = float(xs[stick, 1].min()) if stick.any() else None
         mabs = float(np.abs(mult).max())
-        mintrans = float(st0[K.S_MINTRANS])
         extra = dict(
-            multipliers=mult.tolist(),
-            switches_per_period=float(st0[K.S_SWITCHES] / k),
-            stick_phases=int(st0[K.S_STICKS]),
-            grazing=bool(st0[K.S_GRAZE] > 0 or st0[K.S_NEARMISS] > 0),
-            grazing_events=int(st0[K.S_GRAZE]),
-            grazing_near_misses=int(st0[K.S_NEARMISS]),
-            min_transversality=mintrans if math.isfinite(mintrans) else None,
+            _orbit_extra(mult, st0, xs, codes, k),
             newton_iterations=int(newton_its),
             newton_residual=float(res),
             closure=float(closure),
-            stick_zr_min=zr_stick,
-            state_codes=codes,
             k_residuals={i + 1: float(kres[i]) for i in range(nk)},
             steps=int(stats[K.S_STEPS] + st0[K.S_STEPS]),
         )
