@@ -7,19 +7,24 @@ What it measures: for each command below, the wall time of ``python -m clampband
 (``NUMBA_CACHE_DIR`` set to a fresh temporary folder, which numba uses for every
 ``cache=True`` kernel, so nothing compiled before is reused), then again with
 the cache that run filled (warm). ``cold - warm`` is the compile time of the
-kernels that command uses; ``warm / cold`` is printed too. Also counted: the
-cache index files (``*.nbi``: one per compiled kernel) the cold run wrote.
+kernels that command uses; ``warm / cold`` is printed too, and the same for the
+CPU time (user + system) of the subprocess, which a busy machine inflates much
+less than the wall time. Also counted: the cache index files (``*.nbi``: one
+per compiled kernel) and data files (``*.nbc``: one per compiled signature;
+more than one per kernel means a kernel was compiled twice) the cold run wrote.
 
 Commands: ``params`` (must compile nothing), ``simulate --freq 120`` (time
 solver), ``frf --freqs 20:600:20`` (time solver, up and down in two processes),
 ``frf --freqs 20:600:20 --method exact``. The machine is shared: run it when
-it is quiet, and compare ``cold - warm`` rather than absolute times.
+it is quiet, compare ``cold - warm`` rather than absolute times, and look at the
+CPU columns when the load average (printed) is above 1.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -34,13 +39,17 @@ COMMANDS = {
 }
 
 
-def run(argv, cache_dir) -> tuple[float, int, str]:
+def run(argv, cache_dir) -> tuple[float, float, int, str]:
+    """Wall and CPU (user + system) seconds of one ``python -m clampband argv``."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "clampband", *argv], env=env,
                        capture_output=True, text=True)
     dt = time.perf_counter() - t0
-    return dt, r.returncode, r.stderr
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+    return dt, cpu, r.returncode, r.stderr
 
 
 def main() -> None:
@@ -50,20 +59,26 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1, help="warm runs (the best is shown)")
     args = ap.parse_args()
     names = args.only or list(COMMANDS)
-    print(f"{'command':<10} {'cold s':>8} {'warm s':>8} {'compile s':>10} {'warm/cold':>9} "
-          f"{'kernels':>7}  message on cold start")
+    print(f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    print(f"{'command':<10} {'cold s':>7} {'warm s':>7} {'compile s':>9} {'warm/cold':>9} "
+          f"{'cold cpu':>8} {'warm cpu':>8} {'compile cpu':>11} {'kernels':>7} {'sigs':>5}"
+          "  message on cold start")
     for name in names:
         argv = COMMANDS[name]
         with tempfile.TemporaryDirectory(prefix="clampband-numba-") as d:
-            cold, rc, err = run(argv, d)
+            cold, cold_cpu, rc, err = run(argv, d)
             if rc != 0:
                 print(f"{name}: exit {rc}: {err.strip().splitlines()[-1:]}")
                 continue
             kernels = len(list(Path(d).rglob("*.nbi")))
+            sigs = len(list(Path(d).rglob("*.nbc")))
             said = "compiling solver kernels" in err
-            warm = min(run(argv, d)[0] for _ in range(max(args.repeat, 1)))
-        print(f"{name:<10} {cold:8.2f} {warm:8.2f} {cold - warm:10.2f} {warm / cold:9.2f} "
-              f"{kernels:7d}  {'yes' if said else 'no'}")
+            warm_runs = [run(argv, d) for _ in range(max(args.repeat, 1))]
+            warm = min(w[0] for w in warm_runs)
+            warm_cpu = min(w[1] for w in warm_runs)
+        print(f"{name:<10} {cold:7.2f} {warm:7.2f} {cold - warm:9.2f} {warm / cold:9.2f} "
+              f"{cold_cpu:8.2f} {warm_cpu:8.2f} {cold_cpu - warm_cpu:11.2f} {kernels:7d} "
+              f"{sigs:5d}  {'yes' if said else 'no'}")
 
 
 if __name__ == "__main__":

@@ -169,3 +169,15 @@ def flag(name: str, value) -> bool:
 def _short(value) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+def state(name: str, value) -> np.ndarray:
+    """A joint state: 4 finite numbers (z, z_r, dz/dt, dz_r/dt in m and m/s)."""
+    try:
+        x = None if isinstance(value, str | bytes) else np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        x = None
+    if x is None or x.shape != (4,) or not np.all(np.isfinite(x)):
+        raise InputError(f"{name} = {_short(value)}: expected 4 finite numbers (z, z_r, dz/dt, "
+                         "dz_r/dt in m and m/s)")
+    return x

@@ -149,10 +149,11 @@ class SweepResult:
 
 
 def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
-               keep_states=False, contact=None):
+               keep_states=False, contact=None, start_state=None):
     system = DynamicSystem.from_params(P_params, contact)
     solver = get_solver(method)
-    x0 = None
+    # the first point starts from start_state (e.g. an attractor's phase-0 state), else rest
+    x0 = None if start_state is None else np.array(start_state, dtype=float)
     pts = []
     states = [] if keep_states else None
     carried = np.full((len(freqs), 4), np.nan)
@@ -185,8 +186,8 @@ def carried_state(ss):
 
 
 def _worker(args):
-    params, freqs, method, settings, keep, contact = args
-    return _sweep_one(params, freqs, method, settings, _COUNTER, keep, contact)
+    params, freqs, method, settings, keep, contact, start_state = args
+    return _sweep_one(params, freqs, method, settings, _COUNTER, keep, contact, start_state)
 
 
 _COUNTER = None
@@ -497,7 +498,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
                     method: str = "time", settings: dict | None = None,
                     progress: bool = False, parallel: bool = True,
                     keep_states: bool | None = None, contact=None,
-                    confirm_jumps: bool | None = None) -> FrequencyResponse:
+                    confirm_jumps: bool | None = None,
+                    start_state=None) -> FrequencyResponse:
     """Stepped-sine sweep(s) over ``freqs`` (Hz) with solver ``method``.
 
     Parameters
@@ -518,6 +520,11 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         candidate); for ``time`` it costs tens of seconds per candidate near a
         period doubling (slow convergence), so its jumps are the grid's candidates
         unless this is True.
+    start_state : 4 numbers (z, z_r, dz/dt, dz_r/dt in m and m/s), optional
+        The state at phase 0 at the first frequency of each direction swept (the
+        lowest for ``up``, the highest for ``down``), e.g. the phase-0 point of an
+        attractor (:func:`clampband.attractors.find_attractors`) so that the sweep
+        starts on that branch. Default: rest, as a test from rest.
     """
     if isinstance(params, DynamicSystem):
         params = params.params
@@ -526,6 +533,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     get_solver(method)  # fail early on an unknown method
     freqs = np.sort(V.frequencies("freqs", freqs, MAX_POINTS))
     settings = V.options(f"{method} solver", settings, None)
+    if start_state is not None:
+        start_state = V.state("start_state", start_state)
     keep = (method == "exact") if keep_states is None else keep_states
     confirm = (method == "exact") if confirm_jumps is None else V.flag("confirm_jumps",
                                                                          confirm_jumps)
@@ -556,7 +565,7 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         with _bar(len(freqs) * len(jobs), progress) as bar, \
                 ThreadPoolExecutor(len(jobs)) as pool:
             futures = {name: pool.submit(_sweep_one, params, fr, method, settings,
-                                         _StoppableTick(bar), keep, contact)
+                                         _StoppableTick(bar), keep, contact, start_state)
                        for name, fr in jobs}
             try:
                 for name, fr in jobs:
@@ -588,7 +597,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
                 signal.signal(signal.SIGINT, sigint)
         with pool:
             async_res = {name: pool.apply_async(_worker, ((params, fr, method, settings,
-                                                                   keep, contact),))
+                                                                   keep, contact,
+                                                                   start_state),))
                          for name, fr in jobs}
             _wait_with_progress(async_res, counter, len(freqs) * len(jobs), progress)
             for name, fr in jobs:
@@ -598,7 +608,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         with _bar(len(freqs) * len(jobs), progress) as bar:
             for name, fr in jobs:
                 pts, wall, states, carried = _sweep_one(params, fr, method, settings,
-                                                        _Tick(bar), keep, contact)
+                                                        _Tick(bar), keep, contact,
+                                                        start_state)
                 results[name] = SweepResult(name, fr, pts, wall, states, carried)
     wall = time.perf_counter() - t0
     up, down = results.get("up"), results.get("down")

@@ -8,7 +8,6 @@ import numpy as np
 
 from .. import validation as V
 from ..dynamics import DynamicSystem
-from ..errors import InputError
 from ..parameters import JointParameters
 from ..solvers.base import Status, SteadyState, get_solver
 from .frf import carried_state
@@ -88,14 +87,7 @@ def steady_response(params: JointParameters, frequency_hz: float, method: str = 
 
 def _initial_state(x0) -> np.ndarray:
     """``x0`` as 4 finite numbers (z, z_r, z', z_r'), or an InputError."""
-    try:
-        x = np.asarray(x0, dtype=float)
-    except (TypeError, ValueError):
-        x = None
-    if x is None or x.shape != (4,) or not np.all(np.isfinite(x)):
-        raise InputError(f"x0 = {x0!r}: expected 4 finite numbers (z, z_r, dz/dt, dz_r/dt "
-                         f"in m and m/s)")
-    return x
+    return V.state("x0", x0)
 
 
 ENVELOPE_PERIODS = 4

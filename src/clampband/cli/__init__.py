@@ -31,6 +31,7 @@ COMMAND_MODULES = (
     "dynamics_cmd",
     "exact_cmd",
     "branch_cmd",
+    "attractors_cmd",
     "study_cmd",
     "fe_cmd",
     "sine_cmd",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import click
+import numpy as np
 
 from ..solvers.base import get_solver
 from .options import (
@@ -99,6 +100,97 @@ def _accuracy_options(fn):
     return fn
 
 
+def _start_options(fn):
+    fn = click.option("--samples", "start_samples", type=int, default=64, show_default=True,
+                      help="With --start-k / --start-attractor: initial states of the "
+                           "attractor search at --start-freq (as 'clampband attractors').")(fn)
+    fn = click.option("--start-freq", type=float, default=None, metavar="F",
+                      help="Frequency (Hz) at which the starting attractor is searched.")(fn)
+    fn = click.option("--start-attractor", type=int, default=None, metavar="I",
+                      help="Start on attractor I of 'clampband attractors --freq F' (sorted "
+                           "by amplitude, largest first; needs --start-freq).")(fn)
+    fn = click.option("--start-k", type=int, default=None, metavar="K",
+                      help="Start on the stable period-K response (1/K subharmonic) found at "
+                           "--start-freq (the largest one if several).")(fn)
+    return fn
+
+
+#: period multiples looked for by the attractor search of --start-k / --start-attractor
+START_KMAX = 6
+
+
+def _check_start(start_k, start_attractor, start_freq, samples):
+    """True when a start on an attractor is asked for; bad combinations are one line."""
+    if start_k is None and start_attractor is None:
+        if start_freq is not None:
+            raise click.UsageError("--start-freq needs --start-k K or --start-attractor I")
+        return False
+    if start_k is not None and start_attractor is not None:
+        raise click.UsageError("give one of --start-k and --start-attractor, not both")
+    name = "--start-k" if start_k is not None else "--start-attractor"
+    if start_freq is None:
+        raise click.UsageError(f"{name} needs --start-freq F (the frequency in Hz where the "
+                               "attractor is searched)")
+    if not (start_freq > 0 and math.isfinite(start_freq)):
+        raise click.BadParameter(f"--start-freq {start_freq}: must be > 0 Hz and finite")
+    if start_k is not None and not 1 <= start_k <= 64:
+        raise click.BadParameter(f"--start-k {start_k}: allowed 1..64")
+    if start_attractor is not None and start_attractor < 0:
+        raise click.BadParameter(f"--start-attractor {start_attractor}: must be >= 0 (the "
+                                 "index in the list of 'clampband attractors --freq F')")
+    if samples < 1:
+        raise click.BadParameter(f"--samples {samples}: must be >= 1")
+    return True
+
+
+def _start_kmax(start_k):
+    return max(START_KMAX, start_k or 0)
+
+
+def _find_start(params, start_k, start_attractor, start_freq, samples, quiet):
+    """The attractor chosen by --start-k / --start-attractor at --start-freq (one line if none).
+
+    The search is that of ``clampband attractors --freq F --samples N`` (seed 0), so
+    ``--start-attractor I`` is entry ``#I`` of its list.
+    """
+    from ..attractors import JointModel, find_attractors
+
+    kmax = _start_kmax(start_k)
+    info(quiet, f"searching attractors at {start_freq:g} Hz: {samples} samples, "
+                f"k <= {kmax} ...")
+    res = find_attractors(JointModel(params), start_freq, samples, kmax, 0)
+    found = ", ".join(f"#{i} k = {a.period_multiple} ({a.amplitude * 1e3:.4g} mm)"
+                      for i, a in enumerate(res.attractors)) or "none"
+    if start_attractor is not None:
+        if start_attractor >= len(res.attractors):
+            raise click.BadParameter(
+                f"--start-attractor {start_attractor}: {len(res.attractors)} attractor(s) "
+                f"at {start_freq:g} Hz ({found}); allowed 0..{len(res.attractors) - 1}")
+        i = start_attractor
+    else:
+        idx = [j for j, a in enumerate(res.attractors) if a.period_multiple == start_k]
+        if not idx:
+            raise click.BadParameter(
+                f"--start-k {start_k}: no stable period-{start_k} attractor at "
+                f"{start_freq:g} Hz from {samples} samples (found: {found}); try another "
+                "--start-freq or more --samples")
+        i = idx[0]  # sorted by amplitude: the largest one
+    a = res.attractors[i]
+    info(quiet, f"starting on #{i}: k = {a.period_multiple}, amplitude "
+                f"{a.amplitude * 1e3:.4g} mm at {start_freq:g} Hz (found: {found})")
+    return i, a, res
+
+
+def _start_json(i, a, res) -> dict:
+    return {"frequency_hz": res.frequency_hz, "attractor": i,
+            "period_multiple": a.period_multiple, "amplitude_m": a.amplitude,
+            "mean_m": a.mean, "floquet_max_abs": a.floquet_max_abs,
+            "basin_fraction": a.basin_fraction,
+            "state_at_phase0": [float(v) for v in a.points[0]],
+            "search": {"samples": res.samples, "kmax": res.kmax, "seed": res.seed,
+                       "attractors": len(res.attractors)}}
+
+
 def _matplotlib():
     import matplotlib
 
@@ -125,9 +217,10 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
         raise click.BadParameter(f"--freq {freq}: must be > 0 Hz and finite")
     _check_method(method)
     check_outputs(out_path, plot_path)
+    settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling
+    contact = _load_contact(contact_path)
     announce_kernels(quiet, method)
-    resp = steady_response(params, freq, method, _settings(rtol, tol, method, budget),
-                           contact=_load_contact(contact_path))
+    resp = steady_response(params, freq, method, settings, contact=contact)
     if out_path:
         save_dataset(resp.to_xarray(), out_path)
     if plot_path:
@@ -168,19 +261,43 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="Write the Fig. 13 analogue.")
 @click.option("--linear-scale", is_flag=True, help="Linear amplitude axis in the plot.")
+@_start_options
 def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, budget,
-                contact_path, serial, out_path, plot_path, linear_scale):
-    """Stepped-sine frequency response, up and/or down, with jumps and the linear reference."""
+                contact_path, serial, out_path, plot_path, linear_scale, start_k,
+                start_attractor, start_freq, start_samples):
+    """Stepped-sine frequency response, up and/or down, with jumps and the linear reference.
+
+    With --start-k K (or --start-attractor I) and --start-freq F both sweeps start on
+    that attractor at F: the up sweep over the grid points >= F, the down sweep over
+    those <= F, as a stepped sine along a subharmonic branch in a test, so that each
+    shows where the response jumps off the branch (F must be a grid point; --direction
+    is ignored).
+    """
     from ..analysis.frf import frequency_sweep, parse_frequencies
     from ..io import save_dataset
 
     grid = parse_frequencies(freqs)
     _check_method(method)
     check_outputs(out_path, plot_path)
+    settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling
+    if _check_start(start_k, start_attractor, start_freq, start_samples):
+        on = np.nonzero(np.abs(grid - start_freq) <= 1e-9 * start_freq)[0]
+        if not on.size:
+            near = grid[int(np.argmin(np.abs(grid - start_freq)))]
+            where = ("outside" if not grid[0] <= start_freq <= grid[-1] else "not a point of")
+            raise click.BadParameter(f"--start-freq {start_freq:g}: {where} the grid --freqs "
+                                     f"{freqs} ({grid[0]:g}..{grid[-1]:g} Hz; nearest point "
+                                     f"{near:g} Hz)")
+        announce_kernels(quiet, "exact", method)
+        start = _find_start(params, start_k, start_attractor, start_freq, start_samples, quiet)
+        _frf_from_attractor(params, grid, int(on[0]), start, method,
+                            settings, serial, contact_path,
+                            out_path, plot_path, linear_scale, as_json, quiet)
+        return
+    contact = _load_contact(contact_path)
     announce_kernels(quiet, method)
-    frf = frequency_sweep(params, grid, direction, method, _settings(rtol, tol, method, budget),
-                          progress=show_progress(quiet), parallel=not serial,
-                          contact=_load_contact(contact_path))
+    frf = frequency_sweep(params, grid, direction, method, settings,
+                          progress=show_progress(quiet), parallel=not serial, contact=contact)
     failed = frf.failed_points()
     for d, pt in failed[:10]:
         info(quiet, f"note: {d} sweep at {pt.frequency_hz:g} Hz: {pt.status}"
@@ -197,6 +314,156 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     else:
         _print_frf(frf, grid, direction, method, failed)
     exit_if_failed(len(failed), frf.n_points, "steady states")
+
+
+#: settling periods of the exact solver before each shooting in a sweep started on an
+#: attractor: from the carried state of a k > 1 orbit, two periods leave residuals above
+#: the detection tolerance and the period-1 Newton can land on the period-1 orbit, an
+#: artificial jump off the branch (paper-calibrated, k = 3: at 452 Hz instead of the fold
+#: at 461.17 Hz); ten periods follow the trajectory onto its own orbit first
+START_SETTLE_PERIODS = 10
+
+
+def _frf_from_attractor(params, grid, i0, start, method, settings, serial, contact_path,
+                        out_path, plot_path, linear_scale, as_json, quiet):
+    """``frf`` started on an attractor: up over ``grid[i0:]``, down over ``grid[:i0 + 1]``.
+
+    Each half is a complete single-direction sweep over its own grid (its own
+    :class:`~clampband.analysis.frf.FrequencyResponse`), so no point that was not
+    swept appears anywhere, as a failure or otherwise.
+    """
+    from ..analysis.frf import frequency_sweep
+
+    i, a, res = start
+    k = a.period_multiple
+    settings = dict(settings)
+    # the solver must look for the branch's own k (the search's kmax for the exact one)
+    settings["kmax"] = _start_kmax(k) if method == "exact" else max(4, k)
+    if method == "exact":
+        settings.setdefault("settle_periods", START_SETTLE_PERIODS)
+    contact = _load_contact(contact_path)
+    halves = {}
+    for d, g in (("up", grid[i0:]), ("down", grid[:i0 + 1])):
+        halves[d] = frequency_sweep(params, g, d, method, settings,
+                                    progress=show_progress(quiet), parallel=not serial,
+                                    contact=contact, start_state=a.points[0])
+    failed = [(d, pt) for d, fr in halves.items() for d2, pt in fr.failed_points()]
+    n_points = sum(fr.n_points for fr in halves.values())
+    for d, pt in failed[:10]:
+        info(quiet, f"note: {d} sweep at {pt.frequency_hz:g} Hz: {pt.status}"
+                    + (f" ({pt.message})" if pt.message else ""))
+    if len(failed) > 10:
+        info(quiet, f"note: ... and {len(failed) - 10} more points that did not converge")
+    leave = {d: _leaves_branch(fr, d, k) for d, fr in halves.items()}
+    out = {"frequency_hz": grid.tolist(), "method": method,
+           "start": _start_json(i, a, res),
+           "solver_settings": {kk: v for kk, v in settings.items()
+                               if isinstance(v, int | float)},
+           "halves": "up: the grid points >= start frequency, down: those <= it; each a "
+                     "complete single-direction sweep over its own frequency_hz",
+           "up": halves["up"].to_json(), "down": halves["down"].to_json(),
+           "leaves_branch_hz": leave, "points": n_points, "failed_points": len(failed)}
+    if out_path:
+        _save_halves(halves, out, out_path)
+    if plot_path:
+        _matplotlib()
+        save_figure(_plot_halves(halves, grid, a, res.frequency_hz, not linear_scale),
+                    plot_path)
+    if as_json:
+        emit_json(out)
+    else:
+        click.echo(f"{len(grid)} frequencies, method {method}, started on attractor #{i} at "
+                   f"{res.frequency_hz:g} Hz: k = {k}, amplitude {a.amplitude * 1e3:.4g} mm")
+        if failed:
+            click.echo(f"  {len(failed)} of {n_points} points did not converge: left out of "
+                       "everything below (status and message in --json / --out)")
+        for d, fr in halves.items():
+            g = fr.frequency_hz
+            lv = leave[d]
+            where = (f"leaves the k = {k} branch between {lv[0]:g} and {lv[1]:g} Hz"
+                     if lv else f"stays on the k = {k} branch")
+            folds = fr.bifurcations.get("folds_hz", [])
+            click.echo(f"  {d:4s} {g[0]:g}..{g[-1]:g} Hz ({len(g)} points): {where}; jumps "
+                       f"(Hz): {', '.join(f'{j:g}' for j in fr.jumps_hz) or 'none'}; folds "
+                       f"(Hz): {', '.join(f'{v:g}' for v in folds) or 'none'}")
+    exit_if_failed(len(failed), n_points, "steady states")
+
+
+def _leaves_branch(fr, direction, k):
+    """``[last f on the branch, first f off it]`` of a sweep started on a period-``k``
+    branch (sweep order; failed points skipped), or None if it stays on it."""
+    sw = fr.up if direction == "up" else fr.down
+    prev = None
+    for f, pt in zip(sw.frequency_hz, sw.points):
+        if not pt.converged:
+            continue
+        if pt.period_multiple != k:
+            return None if prev is None else [float(prev), float(f)]
+        prev = f
+    return None
+
+
+def _save_halves(halves, out, path):
+    """Both halves in one file: .json as printed by --json; .nc with the dimensions
+    ``frequency_up`` and ``frequency_down`` and the variables prefixed ``up_`` / ``down_``;
+    .csv one row per point swept, indexed by (direction, frequency)."""
+    import xarray as xr
+
+    from ..io import atomic_write, dumps, save_dataset
+
+    suffix = str(path).lower().rsplit(".", 1)[-1]
+    if suffix == "json":
+        atomic_write(path, lambda tmp: open(tmp, "w").write(dumps(out) + "\n"))
+        return
+    if suffix == "csv":  # one row per point swept, indexed by (direction, frequency)
+        import pandas as pd
+
+        df = pd.concat([fr.to_xarray().to_dataframe() for fr in halves.values()])
+        atomic_write(path, lambda tmp: df.to_csv(tmp))
+        return
+    parts = []
+    for d, fr in halves.items():
+        ds = fr.to_xarray().isel(direction=0, drop=True)
+        ds = ds.rename({v: f"{d}_{v}" for v in ds.data_vars}).rename(
+            {"frequency": f"frequency_{d}"})
+        ds.attrs = {}
+        parts.append(ds)
+    ds = xr.merge(parts)
+    st = out["start"]
+    ds.attrs = {"method": out["method"], "start_frequency_hz": st["frequency_hz"],
+                "start_attractor": st["attractor"],
+                "start_period_multiple": st["period_multiple"],
+                "start_amplitude_m": st["amplitude_m"],
+                "start_state_at_phase0": np.array(st["state_at_phase0"]),
+                "points": out["points"], "failed_points": out["failed_points"]}
+    save_dataset(ds, path)
+
+
+def _plot_halves(halves, grid, a, f0, log):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.6), layout="constrained")
+    fr_any = halves["up"]
+    styles = {"up": ("-", "tab:blue"), "down": ("--", "tab:orange")}
+    for d, fr in halves.items():
+        ls, col = styles[d]
+        ax.plot(fr.frequency_hz, fr.ascending(d, "amplitude") * 1e3, ls, color=col, lw=1.4,
+                marker=".", ms=3, label=f"stepped sine {d} from the k = "
+                                        f"{a.period_multiple} attractor")
+        for j in fr.jumps_hz:
+            ax.axvline(j, color="tab:red", ls=":", lw=0.9)
+    from ..dynamics import linear_reference_amplitude
+
+    ax.plot(grid, linear_reference_amplitude(fr_any.params, grid, 0.5) * 1e3, ":", color="k",
+            lw=1.0, label="rings fixed together, Eq. (24) (k_s/2)")
+    ax.plot([f0], [a.amplitude * 1e3], "o", color="tab:green", label="start")
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel("excitation frequency f (Hz)")
+    ax.set_ylabel("payload amplitude (mm)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    return fig
 
 
 def _print_frf(frf, grid, direction, method, failed) -> None:
@@ -233,9 +500,16 @@ def _print_frf(frf, grid, direction, method, failed) -> None:
               help="Write the Fig. 14 analogue.")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the time history (.nc, .csv or .json).")
+@_start_options
 def jump_command(params, as_json, quiet, f1, f2, hold, rtol, tol, budget, plot_path,
-                 out_path):
-    """Time simulation stepping the frequency f1 -> f2 -> f1 across a jump (Fig. 14)."""
+                 out_path, start_k, start_attractor, start_freq, start_samples):
+    """Time simulation stepping the frequency f1 -> f2 -> f1 across a jump (Fig. 14).
+
+    By default the run starts on the steady state an up sweep reaches at f1. With
+    --start-k K (or --start-attractor I) and --start-freq F1 (= --f1) it starts on that
+    attractor at f1 instead, e.g. on the upper (subharmonic) branch, to see whether the
+    response drops at f2 and stays on the lower branch back at f1 (Fig. 14).
+    """
     from ..analysis.response import jump_in_time
     from ..io import save_dataset
 
@@ -245,18 +519,35 @@ def jump_command(params, as_json, quiet, f1, f2, hold, rtol, tol, budget, plot_p
     if hold * max(f1, f2) > 20_000:
         raise click.BadParameter(f"--hold {hold}: at most 20000 excitation periods per step")
     check_outputs(out_path, plot_path)
+    start = None
+    settings = _settings(rtol, tol, "time", budget)  # bad options: before any compiling
+    if _check_start(start_k, start_attractor, start_freq, start_samples):
+        if abs(start_freq - f1) > 1e-9 * f1:
+            raise click.BadParameter(f"--start-freq {start_freq:g}: the schedule starts at "
+                                     f"--f1 {f1:g} Hz; give --start-freq {f1:g}")
+        announce_kernels(quiet, "exact")
+        start = _find_start(params, start_k, start_attractor, start_freq, start_samples,
+                            quiet)
     info(quiet, f"simulating {f1:g} -> {f2:g} -> {f1:g} Hz, {hold:g} s each ...")
     announce_kernels(quiet, "time")
-    sim = jump_in_time(params, f1, f2, hold, settings=_settings(rtol, tol, "time", budget))
+    x0 = None if start is None else start[1].points[0]
+    sim = jump_in_time(params, f1, f2, hold, x0=x0, settings=settings)
     if out_path:
         save_dataset(sim.to_xarray(), out_path)
     if plot_path:
         _matplotlib()
         save_figure(sim.plot(), plot_path)
     j = sim.to_json()
+    if start is not None:
+        j["start"] = _start_json(*start)
     if as_json:
         emit_json(j)
         return
+    if start is not None:
+        i, att, _ = start
+        click.echo(f"started on attractor #{i} at {f1:g} Hz: k = {att.period_multiple}, "
+                   f"amplitude {att.amplitude:.4g} m (exact solver; the time history "
+                   "integrates the smoothed law)")
     a = j["segment_end_amplitude_m"]
     click.echo(f"amplitude at the end of each step: {f1:g} Hz {a[0]:.4g} m, {f2:g} Hz "
                f"{a[1]:.4g} m, back at {f1:g} Hz {a[2]:.4g} m")

@@ -61,11 +61,19 @@ def _load_limits(text: str | None):
               help="Write the response plot (.png, .svg, .pdf).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the results as data (.nc).")
+@click.option("--worst-case", is_flag=True,
+              help="Margins from the largest stable response at each frequency (every "
+                   "coexisting steady state is searched, e.g. subharmonics a stepped sine "
+                   "does not reach) instead of the stepped sine's; costs an attractor "
+                   "search per frequency. Notching stays on the stepped sine.")
+@click.option("--worst-case-samples", type=int, default=32, show_default=True,
+              help="With --worst-case: initial states of the search at each frequency.")
 def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, direction,
-                 limits_path, points_per_octave, plot_path, out_path):
+                 limits_path, points_per_octave, plot_path, out_path, worst_case,
+                 worst_case_samples):
     """Payload and joint response to a sine spec (stepped and swept), margins, notching."""
     from ..sine.notching import notch
-    from ..sine.stepped import default_grid, stepped_sine
+    from ..sine.stepped import default_grid, stepped_sine, worst_case_sine
     from ..sine.swept import swept_sine
 
     if not (sweep_rate > 0 and math.isfinite(sweep_rate)):
@@ -75,6 +83,9 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
                                  "simulation runs for hours; use --stepped for the limit")
     if not 4 <= points_per_octave <= 1000:
         raise click.BadParameter(f"--points-per-octave {points_per_octave}: allowed 4..1000")
+    if not 1 <= worst_case_samples <= 100_000:
+        raise click.BadParameter(f"--worst-case-samples {worst_case_samples}: allowed "
+                                 "1..100000")
     if out_path and not out_path.lower().endswith(".nc"):
         raise click.BadParameter(f"--out {out_path}: use a .nc file name")
     check_outputs(plot_path=plot_path)
@@ -89,6 +100,12 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
                 f"{len(spec.bands)} band(s); stepped sine on {grid.size} frequencies ...")
     announce_kernels(quiet, "exact", *(() if stepped_only else ("time",)))
     stepped = [stepped_sine(params, spec, grid, d) for d in ("up", "down")]
+    wc = None
+    if worst_case:
+        info(quiet, f"worst case: attractor search at {grid.size} frequencies, "
+                    f"{worst_case_samples} samples each ...")
+        wc = worst_case_sine(params, spec, grid, worst_case_samples, seed_responses=stepped,
+                             progress=progress)
     nres = None
     if limits is not None:
         nres = notch(params, spec, limits, grid, "up", progress=progress)
@@ -111,7 +128,18 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
     if out_path:
         from ..io import save_dataset
 
-        save_dataset(_dataset(stepped, swept, nres, spec), out_path)
+        ds = _dataset(stepped, swept, nres, spec)
+        if wc is not None:
+            from ..sine.stepped import LONG_NAMES, QUANTITIES
+
+            for name, unit in QUANTITIES.items():
+                ds[f"worst_case_{name}"] = ("frequency", wc.data[name], {
+                    "units": unit, "long_name": "largest stable response: " + LONG_NAMES[name]})
+            ds["worst_case_period_multiple"] = ("frequency", wc.data["period_multiple"],
+                                                {"units": "1", "long_name": "its period "
+                                                 "multiple (0: none found)"})
+        ds.attrs["margins_from"] = _margins_from(wc)
+        save_dataset(ds, out_path)
     if plot_path:
         import matplotlib
 
@@ -122,13 +150,39 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
                         title=f"{spec.name}: {spec.description}"[:110])
         save_figure(fig, plot_path)
     result = _json(stepped, swept, nres, spec)
+    result["margins_from"] = _margins_from(wc)
+    if wc is not None:
+        result["stepped_up_margins"] = stepped[0].min_margins()
+        result.update(wc.min_margins())  # the reported margins are the worst case's
+        result["worst_case"] = {k: v for k, v in wc.to_json().items() if k != "kind"}
+        result["worst_case"]["period_multiple"] = wc.data["period_multiple"].astype(
+            int).tolist()
+        result["worst_case"]["n_attractors"] = wc.data["n_attractors"].astype(int).tolist()
     if as_json:
         emit_json(result)
     else:
         _print(result, stepped, swept, nres)
-    n_failed = sum(r.n_failed() for r in stepped) + (nres.n_failed() if nres else 0)
-    n_total = sum(r.frequency_hz.size for r in stepped) + (nres.factor.size if nres else 0)
+        if wc is not None:
+            click.echo(f"worst case: largest stable response at each frequency "
+                       f"({wc.attrs['samples']} samples, k <= {wc.attrs['kmax']}, "
+                       f"{wc.wall_time_s:.1f} s); coexisting responses at "
+                       f"{int(np.sum(wc.data['n_attractors'] > 1))} of {wc.frequency_hz.size} "
+                       "frequencies")
+            _summary(wc, "  worst")
+        click.echo(f"margins from: {result['margins_from']}")
+    n_failed = (sum(r.n_failed() for r in stepped) + (nres.n_failed() if nres else 0)
+                + (wc.n_failed() if wc is not None else 0))
+    n_total = (sum(r.frequency_hz.size for r in stepped) + (nres.factor.size if nres else 0)
+               + (wc.frequency_hz.size if wc is not None else 0))
     exit_if_failed(n_failed, n_total, "stepped-sine points")
+
+
+def _margins_from(wc) -> str:
+    """Which response the reported margins come from (said in every output)."""
+    if wc is None:
+        return "stepped sine up (the response a stepped sweep reaches)"
+    return ("worst case: largest stable response at each frequency (attractor search, "
+            f"{wc.attrs['samples']} samples, k <= {wc.attrs['kmax']})")
 
 
 def _json(stepped, swept, nres, spec) -> dict:

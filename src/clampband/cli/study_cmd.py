@@ -333,6 +333,11 @@ def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs,
 @click.option("--no-explain", is_flag=True,
               help="Skip the refits that tell conflicting from unreachable targets.")
 @click.option("--method", default="auto", show_default=True, help="Solver: auto, time, exact.")
+@click.option("--branch-folds", is_flag=True,
+              help="Let a jump target match a fold of any stable branch (the 1/k subharmonic "
+                   "branches that a sweep from rest never visits, found by 'clampband "
+                   "attractors'), not only a jump of the from-rest sweeps. Costs a search "
+                   "around the jump targets per evaluation.")
 @click.option("--out", "--preset-out", "out_path", type=click.Path(dir_okay=False),
               default=None, metavar="FILE.toml",
               help="Write the fitted parameter set (with its provenance) to this TOML file; "
@@ -340,7 +345,7 @@ def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs,
 @click.option("--no-save", is_flag=True, hidden=True,
               help="Write nothing (the default without --out; kept for old scripts).")
 def calibrate_command(params, as_json, quiet, unknowns, targets, bounds, tol, band, max_nfev,
-                      starts, no_explain, method, out_path, no_save):
+                      starts, no_explain, method, branch_folds, out_path, no_save):
     """Fit the parameters the paper does not give to the numbers it reports.
 
     The result is written only where --out says (the shipped paper-calibrated
@@ -373,7 +378,8 @@ def calibrate_command(params, as_json, quiet, unknowns, targets, bounds, tol, ba
         bnd[sym.strip()] = (lo, hi)
     unk = list(unknowns) or list(cal.DEFAULT_UNKNOWNS)
     res = cal.calibrate(tg, unk, params, bnd, _band(band), method, max_nfev, starts,
-                        explain=not no_explain, log=lambda s: info(quiet, s))
+                        explain=not no_explain, log=lambda s: info(quiet, s),
+                        branch_folds=branch_folds)
     path = res.save_preset(out_path) if out_path else None
     not_saved = ("calibrated set not saved: rerun with --out FILE.toml to write it, then use "
                  "it with --preset FILE.toml")

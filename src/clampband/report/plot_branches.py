@@ -15,6 +15,35 @@ def _runs(mask):
     return runs
 
 
+COLOURS = {1: "C0", 2: "C3", 3: "C2", 4: "C4", 5: "C1", 6: "C6"}
+
+
+def branch_name(k: int) -> str:
+    return "period-1" if k == 1 else f"1/{k} subharmonic"
+
+
+def draw_branch(ax, b, labelled: set) -> None:
+    """One continued branch: stable solid, unstable dashed, in the colour of its period
+    multiple (labelled once per kind in ``labelled``); folds (o) and period doublings,
+    Neimark-Sacker points and corners (s) marked."""
+    if len(b.value) == 0:
+        return
+    c = COLOURS.get(b.period_multiple, "C5")
+    for i0, i1, st in _runs(np.asarray(b.stable, bool)):
+        key = (b.period_multiple, st)
+        lab = None
+        if key not in labelled:
+            labelled.add(key)
+            lab = f"{branch_name(b.period_multiple)}, {'stable' if st else 'unstable'}"
+        ax.plot(b.value[i0:i1], b.amplitude[i0:i1] * 1e3, color=c, ls="-" if st else "--",
+                lw=1.4 if st else 1.0, label=lab)
+    for p in b.special:
+        if p.kind in ("fold", "period_doubling", "neimark_sacker"):
+            j = int(np.clip(p.index, 0, len(b.value) - 1))
+            ax.plot(p.value, b.amplitude[j] * 1e3, "o" if p.kind == "fold" else "s",
+                    mfc="none", color="k", ms=6)
+
+
 def plot_branches(branch_set, ax=None, sweep=None, log: bool = True):
     """Draw the branches of a :class:`~clampband.analysis.branches.BranchSet`.
 
@@ -27,27 +56,9 @@ def plot_branches(branch_set, ax=None, sweep=None, log: bool = True):
 
     if ax is None:
         _, ax = plt.subplots(figsize=(7.0, 4.6))
-    colours = {1: "C0", 2: "C3", 3: "C2", 4: "C4"}
-    labelled = set()
+    labelled: set = set()
     for b in branch_set.branches:
-        if len(b.value) == 0:
-            continue
-        c = colours.get(b.period_multiple, "C5")
-        for i0, i1, st in _runs(np.asarray(b.stable, bool)):
-            key = (b.period_multiple, st)
-            lab = None
-            if key not in labelled:
-                labelled.add(key)
-                name = "period-1" if b.period_multiple == 1 else \
-                    f"1/{b.period_multiple} subharmonic"
-                lab = f"{name}, {'stable' if st else 'unstable'}"
-            ax.plot(b.value[i0:i1], b.amplitude[i0:i1] * 1e3, color=c,
-                    ls="-" if st else "--", lw=1.4 if st else 1.0, label=lab)
-        for p in b.special:
-            if p.kind in ("fold", "period_doubling", "neimark_sacker"):
-                j = int(np.clip(p.index, 0, len(b.value) - 1))
-                ax.plot(p.value, b.amplitude[j] * 1e3, "o" if p.kind == "fold" else "s",
-                        mfc="none", color="k", ms=6)
+        draw_branch(ax, b, labelled)
     if sweep is not None:
         for d, mk in (("up", "^"), ("down", "v")):
             if getattr(sweep, d, None) is not None:

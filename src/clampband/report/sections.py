@@ -394,10 +394,12 @@ def jump_in_time(ctx: ReportContext) -> Section:
     fig_path = ctx.save_fig(sim.plot(), "fig14_jump")
     j = sim.to_json()
     a = j["segment_end_amplitude_m"]
+    every = ctx.cache.get("coexisting", {}).get(ctx.preset)
     ctx.find("Fig. 14: after f1 -> f2 -> f1 the response stays on the other branch",
              "hysteresis", j["verdict"], verdict="agrees" if j["hysteresis"] else "differs",
-             reason="" if j["hysteresis"] else "our baseline's jumps are the edges of the 1/2 "
-             "subharmonic region (period doublings), not folds with two stable branches")
+             reason="" if j["hysteresis"] else "started from rest at the from-rest sweep's "
+             "highest jump; on every branch (Coexisting responses): "
+             + (every["hysteresis"][1] if every else "not computed in this run"))
     body = (f"<p>Frequency schedule {f1:g} Hz -> {f2:g} Hz -> {f1:g} Hz, {hold:g} s each, "
             f"starting on the branch a sweep up reaches. Amplitude at the end of each step: "
             f"{a[0] * 1e3:.4g} mm, {a[1] * 1e3:.4g} mm, {a[2] * 1e3:.4g} mm. "
@@ -408,6 +410,218 @@ def jump_in_time(ctx: ReportContext) -> Section:
                    body=body, figures=[(fig_path, "Fig. 14 analogue")],
                    data=[ctx.save_data(sim.to_xarray(), "jump")],
                    verdict=j["verdict"])
+
+
+# --- coexisting responses (issue 13): every steady state, not only the one from rest ---
+
+COEXIST_TITLE = "Coexisting responses: every stable steady state (beyond the paper)"
+#: the paper's jumps (Fig. 13), its Fig. 14 step and its Fig. 12b subharmonic frequency
+PAPER_JUMPS_HZ = (412.0, 463.0)
+FIG14_HZ = (462.8, 462.9)
+FIG12B_HZ = 120.0
+
+
+def _coexist_settings(quick: bool) -> dict:
+    """Grids of the section: quick runs search a coarse grid and continue only in the
+    band of the paper's jumps (the continuation dominates the cost)."""
+    if quick:
+        return {"step": 20.0, "samples": 8, "band": (390.0, 490.0), "band_step": 4.0,
+                "band_samples": 16, "basin_grid": (12, 12), "basin_samples": 16, "kmax": 6}
+    return {"step": 2.0, "samples": 64, "band": None, "basin_grid": (48, 48),
+            "basin_samples": 64, "kmax": 6}
+
+
+def _coexist_diagram(model, grid, cs):
+    """The attractor diagram over ``grid``: in full runs the lead's whole diagram with every
+    branch continued; quick: independent searches on the grid plus the branches of a
+    diagram of the band around the paper's jumps."""
+    from ..attractors.diagram import AttractorDiagram, attractor_diagram
+    from ..attractors.search import find_attractors
+
+    if cs["band"] is None:
+        return attractor_diagram(model, grid, cs["samples"], cs["kmax"], 0,
+                                 continue_branches=True)
+    sets = [find_attractors(model, f, cs["samples"], cs["kmax"], 0) for f in grid]
+    lo, hi = cs["band"]
+    band = attractor_diagram(model, np.arange(lo, hi + 1e-9, cs["band_step"]),
+                             cs["band_samples"], cs["kmax"], 0, continue_branches=True)
+    bs = band.branches
+    return AttractorDiagram(
+        frequencies_hz=np.asarray(grid, float), sets=sets, branches=bs,
+        folds_hz=list(band.folds_hz), period_doublings_hz=list(band.period_doublings_hz),
+        neimark_sacker_hz=list(band.neimark_sacker_hz), samples=cs["samples"],
+        kmax=cs["kmax"], seed=0, notes=[f"branches continued in {lo:g}-{hi:g} Hz only "
+                                        "(quick run)"] + list(band.notes))
+
+
+def _step_across(model, diagram, end, kmax: int, df: float = 0.1):
+    """Fig. 14 on a branch: the exact stepped sine f1 -> f2 -> f1 across the end ``end``
+    of a stable part (``df`` Hz each side), started on that branch at f1.
+    Returns three ``(frequency_hz, k, amplitude_m)``."""
+    b = diagram.branches[end["branch"]]
+    f0 = end["frequency_hz"]
+    f1, f2 = (f0 - df, f0 + df) if end["direction"] == "up" else (f0 + df, f0 - df)
+    st = np.nonzero(np.asarray(b.stable, bool))[0]
+    i = int(st[np.argmin(np.abs(b.value[st] - f1))])
+    x = b.extra["states"][i]
+    out = []
+    for f in (f1, f2, f1):
+        ss = model.steady_state(f, x, kmax)
+        if not ss.ok:
+            out.append((f, 0, float("nan")))
+            break
+        out.append((f, int(ss.period_multiple), model.describe(ss.x)["amplitude"]))
+        x = ss.x0
+    while len(out) < 3:
+        out.append((f1, 0, float("nan")))
+    return out
+
+
+def coexisting(ctx: ReportContext) -> Section:
+    """Every stable steady state 20-600 Hz, basins, the worst case; the paper's jumps,
+    Fig. 14 and Fig. 12b against every branch (issue 13)."""
+    from .. import presets
+    from ..analysis.frf import frequency_sweep
+    from ..attractors import JointModel
+    from ..attractors.basins import basin_map
+    from ..attractors.search import find_attractors
+    from ..studies.calibration import stable_ends
+    from . import plot_attractors as PA
+
+    plt = _plt()
+    cs = _coexist_settings(ctx.quick)
+    grid = np.arange(20.0, 600.0 + 1e-9, cs["step"])
+    runs = [(ctx.preset, ctx.params)] + [(n, presets.get(n)) for n in
+                                         ("baseline", "paper-calibrated") if n != ctx.preset]
+    figs, data, body, diagrams = [], [], [], {}
+    cache = ctx.cache.setdefault("coexisting", {})
+    for name, params in runs:
+        model = JointModel(params)
+        d = _coexist_diagram(model, grid, cs)
+        diagrams[name] = d
+        sweep = ctx.cache.get("frf_exact") if name == ctx.preset else None
+        if sweep is None:
+            sweep = frequency_sweep(params, grid, "both", "exact", parallel=False)
+        tag = name.replace(" ", "_")
+        fig = d.plot(sweep=sweep)
+        figs.append((ctx.save_fig(fig, f"attractors_{tag}"),
+                     f"{name}: every branch (stable solid, unstable dashed), the attractors "
+                     f"found on the grid (dot size: basin share) and the from-rest stepped "
+                     f"sine (triangles)"))
+        try:
+            data.append(ctx.save_data(d.to_xarray(), f"attractors_{tag}"))
+        except Exception:  # noqa: BLE001  (the JSON keeps everything the NetCDF would)
+            from ..io import atomic_write, dumps
+
+            p = ctx.data / f"attractors_{tag}.json"
+            atomic_write(p, lambda tmp, d=d, m=model: tmp.write_text(dumps(d.to_json(m))))
+            data.append(f"data/attractors_{tag}.json")
+        ends = stable_ends(d.branches)
+        jv = PA.jump_verdicts(PAPER_JUMPS_HZ, ends)
+        for v in jv:
+            e = v["end"]
+            ctx.find(f"Fig. 13: jump near {v['target']:g} Hz, every branch ({name})",
+                     v["target"], e["frequency_hz"] if e else "no stable branch ends there",
+                     "Hz", verdict=v["verdict"], reason=v["text"])
+        # Fig. 14: the fold a sweep up leaves a stable branch at, nearest the paper's jump
+        ups = [e for e in ends if e["kind"] == "fold" and e["direction"] == "up"]
+        hyst = None
+        if ups:
+            e = min(ups, key=lambda e: abs(e["frequency_hz"] - FIG14_HZ[1]))
+            steps = _step_across(model, d, e, cs["kmax"])
+            ok, text = PA.hysteresis_verdict(steps)
+            rel = (e["frequency_hz"] - FIG14_HZ[1]) / FIG14_HZ[1]
+            verdict = ("agrees" if abs(rel) <= 0.05 else "close" if abs(rel) <= 0.15
+                       else "differs") if ok else "differs"
+            hyst = (ok, f"fold of the stable {PA._name(e['period_multiple'])} branch at "
+                        f"{e['frequency_hz']:.2f} Hz ({rel:+.1%}); exact stepped sine: {text}",
+                    e["frequency_hz"])
+            ctx.find(f"Fig. 14: 462.8 -> 462.9 -> 462.8 Hz hysteresis, every branch ({name})",
+                     FIG14_HZ[1], e["frequency_hz"], "Hz", verdict=verdict, reason=hyst[1])
+        else:
+            hyst = (False, "no branch of any k has a stable part that a sweep up leaves at a "
+                           "fold: no jump with two coexisting responses", float("nan"))
+            ctx.find(f"Fig. 14: 462.8 -> 462.9 -> 462.8 Hz hysteresis, every branch ({name})",
+                     "hysteresis", "no fold of a stable branch", verdict="differs",
+                     reason=hyst[1])
+        # Fig. 12b: every attractor at 120 Hz
+        s120 = find_attractors(model, FIG12B_HZ, max(cs["samples"], 16), cs["kmax"], 0)
+        k2 = [float(f) for f, s in zip(d.frequencies_hz, d.sets)
+              if any(a.period_multiple == 2 for a in s.attractors)]
+        v12, t12 = PA.subharmonic_verdict(s120.attractors, FIG12B_HZ, 2, k2)
+        ctx.find(f"Fig. 12b: 1/2 subharmonic at 120 Hz, every attractor ({name})",
+                 "1/2 subharmonic", ", ".join(f"k = {a.period_multiple}"
+                                              for a in s120.attractors) or "none",
+                 verdict=v12, reason=t12)
+        top = PA.largest_ratios(d, 8)
+        if top:
+            r = top[0]
+            ctx.find(f"(beyond the paper) largest stable response / from-rest response "
+                     f"({name})", "-", f"{r['ratio']:.3g} x at {r['frequency_hz']:g} Hz",
+                     verdict="measured",
+                     reason=f"{PA._name(r['k'])} {r['largest_m'] * 1e3:.3g} mm against "
+                            f"{r['from_rest_m'] * 1e3:.3g} mm from rest")
+        cache[name] = {"diagram": d, "ends": ends, "jumps": jv, "hysteresis": hyst,
+                       "subharmonic_120": (v12, t12)}
+        co = d.coexisting()
+        body.append(f"<h3>{html.escape(name)}</h3><p>{len(grid)} grid frequencies, "
+                    f"{d.samples} samples each, k &lt;= {d.kmax}; "
+                    + (f"coexisting stable responses at {len(co)} of them "
+                       f"({co[0][0]:g}..{co[-1][0]:g} Hz, up to {max(n for _, n in co)})"
+                       if co else "one stable response at every grid frequency")
+                    + f"; {html.escape('; '.join(d.notes)) or 'no notes'}.</p>")
+        body.append(_table([(r["branch"], r["period_multiple"],
+                             "-" if r["frequency_span_hz"] is None else
+                             f"{r['frequency_span_hz'][0]:.2f}-{r['frequency_span_hz'][1]:.2f}",
+                             r["points"], "yes" if r["closed"] else "no",
+                             ", ".join(f"{v:.2f}" for v in r["folds_hz"]) or "-",
+                             ", ".join(f"{v:.2f}" for v in r["period_doublings_hz"]) or "-")
+                            for r in d.branch_summary()],
+                           ["branch", "k", "range (Hz)", "points", "closed", "folds (Hz)",
+                            "period doublings (Hz)"]))
+        body.append("<p>Ends of stable parts (where a stepped sine on that branch jumps "
+                    "off):</p>" + _table([(f"{e['frequency_hz']:.2f}", e["period_multiple"],
+                                           PA.KIND_TEXT.get(e["kind"], e["kind"]),
+                                           e["direction"]) for e in ends],
+                                         ["f (Hz)", "k", "kind", "leaves it going"]))
+        body.append("<p>Largest stable response against the one from rest (largest "
+                    "ratios):</p>" + _table(
+                        [(f"{r['frequency_hz']:g}", f"{r['largest_m'] * 1e3:.4g}", r["k"],
+                          f"{r['from_rest_m'] * 1e3:.4g}", r["k_rest"], f"{r['ratio']:.3g}")
+                         for r in top], ["f (Hz)", "largest (mm)", "k", "from rest (mm)",
+                                         "k", "ratio"]))
+    fig, ax = plt.subplots(figsize=(7.4, 4.4), layout="constrained")
+    PA.plot_largest_vs_rest(diagrams, ax=ax)
+    figs.append((ctx.save_fig(fig, "attractors_largest_vs_rest"),
+                 "largest stable response per grid frequency against the from-rest one"))
+    basin_at = ("paper-calibrated", (412.0, 440.0))
+    if basin_at[0] in dict(runs):
+        model = JointModel(dict(runs)[basin_at[0]])
+        for f in basin_at[1]:
+            bm = basin_map(model, f, grid=cs["basin_grid"], kmax=cs["kmax"],
+                           samples=cs["basin_samples"])
+            figs.append((ctx.save_fig(bm.plot(), f"basins_{int(f)}Hz"),
+                         f"{basin_at[0]}: basins of attraction at {f:g} Hz (initial z "
+                         f"against initial z_r, velocities zero)"))
+    ctx.cache["coexisting_settings"] = cs
+    summary = []
+    for name in cache:
+        c = cache[name]
+        j = "; ".join(f"{v['target']:g} Hz: {v['verdict']}" for v in c["jumps"])
+        summary.append(f"{name}: jumps {j}; Fig. 14 "
+                       f"{'shown' if c['hysteresis'][0] else 'not shown'}; 120 Hz 1/2 "
+                       f"subharmonic {c['subharmonic_120'][0]}")
+    return Section("coexisting", COEXIST_TITLE,
+                   claim="(beyond the paper) the paper's jumps near 412 and 463 Hz, its "
+                         "Fig. 14 hysteresis and its 120 Hz 1/2 subharmonic are compared "
+                         "with every stable steady state of the model, not only the one a "
+                         "sweep from rest reaches.",
+                   body="<p>Attractors searched at each grid frequency (scrambled Sobol "
+                        "initial states, exact solver, shooting and Floquet multipliers) and "
+                        "every branch continued; a stepped sine on a stable branch jumps off "
+                        "where its stable part ends (fold, period doubling).</p>"
+                        + "".join(body), figures=figs, data=data,
+                   verdict=" | ".join(summary))
 
 
 # --- Secs. 5.2 and 5.3: wedge angle and preload --------------------------------------
@@ -500,18 +714,28 @@ def calibration(ctx: ReportContext) -> Section:
     prov = doc["provenance"]
     fitted = [(k, f"{v['value']:.6g} {v['unit']}", f"{v['start']:.4g}",
                f"[{v['low']:.4g}, {v['high']:.4g}]") for k, v in prov["fitted"].items()]
-    targets = [(k, f"{t['target']:g}", t["achieved"] if isinstance(t["achieved"], str) else
-                f"{t['achieved']:.5g}", "" if isinstance(t["residual_rel"], str) else
-                f"{t['residual_rel']:+.2%}", "met" if t["met"] else "not met")
+    targets = [(k, f"{t['target']:g}", "not shown by the from-rest sweeps"
+                if isinstance(t["achieved"], str) else f"{t['achieved']:.5g}",
+                "" if isinstance(t["residual_rel"], str) else f"{t['residual_rel']:+.2%}",
+                "met" if t["met"] else "not met")
                for k, t in prov["targets"].items()]
     conflicts = "".join(f"<li>{html.escape(c)}</li>" for c in prov.get("conflicts", []))
     notes = "".join(f"<li>{html.escape(n)}</li>" for n in prov.get("notes", []))
+    every = ctx.cache.get("coexisting", {}).get("paper-calibrated")
+    on_branch = {}
     for k, t in prov["targets"].items():
+        reason = "" if t["met"] else "not met by the from-rest sweeps the fit used"
+        if t["feature"] == "jump" and not t["met"]:
+            # the fit saw only the from-rest sweeps: look at every branch as well
+            v = next((v for v in every["jumps"] if v["target"] == t["target"]), None) \
+                if every else None
+            on_branch[k] = v
+            reason += ("; every branch (Coexisting responses): " + v["text"] + f" ({v['verdict']})"
+                       if v else "; every branch: not computed in this run")
         ctx.find(f"calibration target {k} (paper-calibrated preset)", t["target"],
-                 t["achieved"] if not isinstance(t["achieved"], str) else t["achieved"],
-                 "Hz", verdict="agrees" if t["met"] else "differs",
-                 reason="" if t["met"] else "conflicts with the other targets (see the "
-                 "calibration section)")
+                 t["achieved"] if not isinstance(t["achieved"], str) else
+                 "no from-rest jump", "Hz", verdict="agrees" if t["met"] else "differs",
+                 reason=reason)
     body = ("<p>Bounded least squares of R2, R3, t0 and an effective l_s to the paper's "
             "reported frequencies (<code>clampband calibrate</code>; "
             f"{prov.get('evaluations', '?')} evaluations, method {prov.get('method', '?')}). "
@@ -525,8 +749,12 @@ def calibration(ctx: ReportContext) -> Section:
     return Section("calibration", "Calibration of the missing parameters (beyond the paper)",
                    claim="(not in the paper) R2, R3, t0 are not given; Eq. (24)'s 242 Hz "
                          "needs an effective shell length.",
-                   body=body, verdict=f"{met} of {len(prov['targets'])} targets met together; "
-                   "the jumps near 412 and 463 Hz conflict with the other targets")
+                   body=body, verdict=f"{met} of {len(prov['targets'])} targets met together "
+                   "by the from-rest sweeps; " + (", ".join(
+                       f"{k}: {v['verdict']} with a stable branch's end ({v['text']})"
+                       if v else f"{k}: no stable branch ends near it"
+                       for k, v in on_branch.items()) if every else
+                       "every branch not computed in this run"))
 
 
 # --- Sec. 3: FE identification ---------------------------------------------------------
@@ -748,5 +976,5 @@ def _hbm_convergence(system, solver, freqs, Hs) -> list[tuple]:
 
 
 SECTIONS = [table1, self_lock, static_test, time_responses, frequency_response, stability,
-            branches, jump_in_time, wedge_study, preload_study, calibration, fe_identification,
-            convergence]
+            branches, coexisting, jump_in_time, wedge_study, preload_study, calibration,
+            fe_identification, convergence]

@@ -164,6 +164,13 @@ def point_response(system: DynamicSystem, frequency_hz: float, displacement_m: f
     """
     sysz = with_amplitude(system, displacement_m)
     ss = get_solver(method)(sysz, float(frequency_hz), x0, settings or None)
+    return response_of(sysz, frequency_hz, displacement_m, ss)
+
+
+def response_of(sysz: DynamicSystem, frequency_hz: float, displacement_m: float, ss
+                ) -> PointResponse:
+    """Response quantities of a steady state ``ss`` of ``sysz`` (base amplitude
+    ``displacement_m``), as :func:`point_response` gives them."""
     w = 2.0 * math.pi * frequency_hz
     inp = displacement_m * w * w / G0_M_S2
     if not ss.ok or len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
@@ -206,6 +213,7 @@ class SineResponse:
     attrs: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
     messages: np.ndarray | None = None  # why a point did not converge ("" if it did)
+    states_x0: np.ndarray | None = None  # (n, 4) state at phase 0 of each point (NaN: none)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.data[name]
@@ -368,6 +376,77 @@ def stepped_sine(params: JointParameters | DynamicSystem, spec: SineSpec, freqs=
             bar.update(1)
     freqs_asc, data, status, messages = _finish(f, pts, direction)
     caps = joint_capacities(system)
+    x0s = np.array([p.x0 for p in pts], float)[np.argsort(f)]
     return SineResponse("stepped", direction, freqs_asc, add_margins(data, caps), caps,
                         status=status, attrs={"method": method, "spec": spec.name},
-                        wall_time_s=time.perf_counter() - t0, messages=messages)
+                        wall_time_s=time.perf_counter() - t0, messages=messages,
+                        states_x0=x0s)
+
+
+def worst_case_sine(params: JointParameters | DynamicSystem, spec: SineSpec, freqs=None,
+                    samples: int = 32, kmax: int = 6, seed: int | None = 0,
+                    seed_responses=(), progress: bool = False) -> SineResponse:
+    """The response to ``spec`` on the largest stable steady state at each frequency.
+
+    At each frequency (``Z_H`` the spec's level there) every stable steady state
+    the attractor search finds (:func:`clampband.attractors.find_attractors`,
+    exact solver: ``samples`` initial states, ``k <= kmax``, seeded with the
+    previous frequency's attractors and the states of ``seed_responses``, e.g.
+    the stepped sweeps, at that frequency) is a candidate; the one of largest
+    payload amplitude is the worst case, and its response quantities and margins
+    are those reported. ``kind = "worst_case"``, ``direction = "all"``; a
+    frequency where no stable response was found has NaN values and status
+    ``not_periodic``. ``attrs`` has the search settings; per frequency the period
+    multiple and the number of stable responses are in ``data["period_multiple"]``
+    and ``data["n_attractors"]``.
+    """
+    from ..attractors import JointModel, find_attractors
+
+    if not isinstance(spec, SineSpec):
+        raise InputError(f"spec = {spec!r} is not a SineSpec")
+    system = params if isinstance(params, DynamicSystem) else DynamicSystem.from_params(
+        V.joint_parameters("params", params))
+    f = default_grid(spec) if freqs is None else np.sort(V.frequencies("freqs", freqs))
+    samples = V.integer("samples", samples, 1)
+    kmax = V.integer("kmax", kmax, 1, 64)
+    Z = spec.displacement_m(f)
+    t0 = time.perf_counter()
+    pts, ks, ns = [], [], []
+    prev = np.empty((0, 4))
+    with Progress(f.size, "worst case (attractor search)", enabled=progress) as bar:
+        for fi, zi in zip(f, Z):
+            sysz = with_amplitude(system, float(zi))
+            seeds = [prev]
+            for r in seed_responses:
+                if r.states_x0 is not None:
+                    j = np.nonzero(np.isclose(r.frequency_hz, fi, rtol=1e-12, atol=0))[0]
+                    seeds.append(r.states_x0[j])
+            seeds = np.concatenate(seeds) if seeds else prev
+            seeds = seeds[np.all(np.isfinite(seeds), axis=1)]
+            res = find_attractors(JointModel(sysz.params), float(fi), samples, kmax, seed,
+                                  seed_states=seeds if len(seeds) else None)
+            best = res.largest()
+            if best is None:
+                nan = float("nan")
+                inp = float(zi) * (2 * math.pi * fi) ** 2 / G0_M_S2
+                pts.append(PointResponse(float(fi), inp, nan, nan, nan, nan, nan, nan,
+                                         Status.NOT_PERIODIC.value, 0, np.full(4, nan),
+                                         "no stable response found by the attractor search"))
+            else:
+                pts.append(response_of(sysz, float(fi), float(zi), best.steady_state))
+            ks.append(best.period_multiple if best is not None else 0)
+            ns.append(len(res.attractors))
+            prev = np.array([a.points[0] for a in res.attractors]).reshape(-1, 4)
+            bar.update(1)
+    freqs_asc, data, status, messages = _finish(f, pts, "all")
+    caps = joint_capacities(system)
+    data = add_margins(data, caps)
+    data["period_multiple"] = np.asarray(ks, float)
+    data["n_attractors"] = np.asarray(ns, float)
+    return SineResponse("worst_case", "all", freqs_asc, data, caps, status=status,
+                        attrs={"method": "exact", "spec": spec.name, "samples": samples,
+                               "kmax": kmax, "seed": -1 if seed is None else seed,
+                               "selection": "largest stable response amplitude at each "
+                                            "frequency (attractor search)"},
+                        wall_time_s=time.perf_counter() - t0, messages=messages,
+                        states_x0=np.array([p.x0 for p in pts], float))

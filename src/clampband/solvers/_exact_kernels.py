@@ -74,12 +74,16 @@ _TRUE = np.bool_(True)
 _FALSE = np.bool_(False)
 _ONE = np.int64(1)
 _NO_EVENT = np.int64(-1)
+_NONE = np.int64(0)  # first sample index; length of the unused sample arrays
+# array sizes for the allocation helpers (a literal 4 would be a separate specialisation)
+_N2, _N4, _N5 = np.int64(2), np.int64(4), np.int64(5)
 
 # stats slots
 S_SWITCHES, S_STICKS, S_GRAZE, S_STEPS, S_MINTRANS, S_NEARMISS = range(6)
 S_STATE_STEPS = 6  # 6..9: bounded steps taken in each contact state
 S_BUDGET = 10  # total bounded-step budget of the call (inf: none), compared with S_STEPS
 N_STATS = 11
+_NSTATS = np.int64(N_STATS)
 # a crossing with |g'| below this fraction of its bound L1 is called grazing
 GRAZE_TRANS = 1e-6
 
@@ -207,20 +211,104 @@ def frequency_data(sd: dict, omega: float):
                            sd["EVZ"])
 
 
+# --- allocation helpers -------------------------------------------------------------
+# Every np.empty / np.zeros call with another argument type compiles numba's
+# implementation again, in every kernel that has it (some 30 compilations, ~2.5 s
+# of the cold start); these few kernels are compiled once and shared.
+
+@numba.njit(cache=True)
+def _vec(n):
+    return np.empty(n)
+
+
+@numba.njit(cache=True)
+def _cvec(n):
+    return np.empty(n, np.complex128)
+
+
+@numba.njit(cache=True)
+def _ivec(n):
+    return np.empty(n, np.int64)
+
+
+@numba.njit(cache=True)
+def _mat(n, m):
+    return np.empty((n, m))
+
+
+@numba.njit(cache=True)
+def _cmat(n, m):
+    return np.empty((n, m), np.complex128)
+
+
+@numba.njit(cache=True)
+def _filled(n, v):
+    """``np.full(n, v)`` (float)."""
+    a = np.empty(n)
+    for i in range(n):
+        a[i] = v
+    return a
+
+
+@numba.njit(cache=True)
+def _zeros_mat(n, m):
+    a = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            a[i, j] = 0.0
+    return a
+
+
+@numba.njit(cache=True)
+def _eye4():
+    a = _zeros_mat(_N4, _N4)
+    for i in range(4):
+        a[i, i] = 1.0
+    return a
+
+
+# --- copies as explicit loops ------------------------------------------------------
+# (a slice assignment ``a[:] = b`` compiles numba's broadcasting with its error
+# message formatting: some 10 s of the cold compile for a handful of 4-vectors)
+
+@numba.njit(cache=True)
+def _copy_vec(dst, src):
+    for r in range(dst.shape[0]):
+        dst[r] = src[r]
+
+
+@numba.njit(cache=True)
+def _copy_row(dst, src, i):
+    """``dst[:] = src[i]`` for a 2-D ``src``."""
+    for r in range(dst.shape[0]):
+        dst[r] = src[i, r]
+
+
+@numba.njit(cache=True)
+def _copy_mat(dst, src):
+    for r in range(dst.shape[0]):
+        for c in range(dst.shape[1]):
+            dst[r, c] = src[r, c]
+
+
 @numba.njit(cache=True)
 def freq_data(D, omega):
     """:class:`FreqData` at ``omega`` (rad/s)."""
     XH, HG = _frequency_data(omega, D.ZH, D.LAM, D.V, D.VI, D.B, D.EVL, D.EVZ)
-    return FreqData(omega, XH, HG, np.abs(HG))
+    HABS = _mat(_N4, _N2)
+    for st in range(4):
+        for e in range(2):
+            HABS[st, e] = abs(HG[st, e])
+    return FreqData(omega, XH, HG, HABS)
 
 
 @numba.njit(cache=True)
 def _frequency_data(omega, ZH, LAM, V, VI, B, EVL, EVZ):
-    XH = np.zeros((4, 4), np.complex128)
-    HG = np.zeros((4, 2), np.complex128)
+    XH = _cmat(_N4, _N4)
+    HG = _cmat(_N4, _N2)
     for st in range(4):
         # X_h = V diag(1/(i w - lambda)) V^-1 B Z_H
-        y = np.zeros(4, np.complex128)
+        y = _cvec(_N4)
         for i in range(4):
             acc = 0.0j
             for j in range(4):
@@ -241,7 +329,7 @@ def _frequency_data(omega, ZH, LAM, V, VI, B, EVL, EVZ):
 
 # --- compiled kernels -------------------------------------------------------------
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _zh(t, omega, ZH):
     return ZH * math.sin(omega * t)
 
@@ -280,7 +368,7 @@ def _field(st, x, t, omega, ZH, A, b, B, out):
         out[r] = acc
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _modal_coords(st, x, t, omega, VI, XC, XH, q, y):
     ew = cmath.exp(1j * omega * t)
     for r in range(4):
@@ -292,7 +380,7 @@ def _modal_coords(st, x, t, omega, VI, XC, XH, q, y):
         q[i] = acc
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _eval_state(st, q, te, t, omega, LAM, W, V, XC, XH, E, out):
     """The closed form at ``t``; a conjugate pair is evaluated as twice its first mode."""
     ew = cmath.exp(1j * omega * t)
@@ -376,8 +464,8 @@ def _g_eval(st, e, aco, acoabs, tau, t, omega, LAM, W, LABS, LABS2, G0c, HG, HAB
     call inside :func:`advance`'s loop keeps all its members live there,
     which slowed the whole step loop down by some 40 %.)
     """
-    E = np.empty(4, np.complex128)
-    Em = np.empty(4)
+    E = _cvec(_N4)
+    Em = _vec(_N4)
     _modal_exp(st, tau, LAM, W, E, Em)
     return _g_from(st, e, aco, acoabs, E, Em, math.cos(omega * t), math.sin(omega * t),
                    omega, LAM, LABS, LABS2, G0c, HG, HABS)
@@ -426,7 +514,7 @@ def _locate(st, e, aco, acoabs, ta, tb, te, t_tol, omega, LAM, W, LABS, LABS2, G
     return hi
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _segment_phi(st, tau, LAM, W, PM, phi, tmp):
     """phi <- Re(V e^{Lambda tau} V^-1) phi (state-transition matrix of the segment).
 
@@ -451,7 +539,7 @@ def _segment_phi(st, tau, LAM, W, PM, phi, tmp):
             phi[r, c] = tmp[r, 0] * p0 + tmp[r, 1] * p1 + tmp[r, 2] * p2 + tmp[r, 3] * p3
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _saltation(st_old, st_new, x, t, omega, ZH, A, b, B, EVL, e, phi, fm, fp, nphi):
     """phi <- S phi with the saltation matrix S = I + (f+ - f-) n^T / (n . f-).
 
@@ -531,20 +619,20 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
     LABS, LABS2, G0c = D.LABS, D.LABS2, D.G0c
     lf, FR, PM = D.lf, D.FR, D.PM
     XH, HG, HABS = F.XH, F.HG, F.HABS
-    q = np.empty(4, np.complex128)
-    Ev = np.empty(4, np.complex128)
-    Em = np.empty(4)
-    Es = np.empty(4, np.complex128)
-    zq = np.empty(4, np.complex128)
-    dz = np.empty(4, np.complex128)
-    aco = np.empty((2, 4), np.complex128)
-    acoabs = np.empty((2, 4))
-    xe = np.empty(4)
-    y = np.empty(4)
-    tmp = np.empty((4, 4))
-    fm = np.empty(4)
-    fp = np.empty(4)
-    nphi = np.empty(4)
+    q = _cvec(_N4)
+    Ev = _cvec(_N4)
+    Em = _vec(_N4)
+    Es = _cvec(_N4)
+    zq = _cvec(_N4)
+    dz = _cvec(_N4)
+    aco = _cmat(_N2, _N4)
+    acoabs = _mat(_N2, _N4)
+    xe = _vec(_N4)
+    y = _vec(_N4)
+    tmp = _mat(_N4, _N4)
+    fm = _vec(_N4)
+    fp = _vec(_N4)
+    nphi = _vec(_N4)
     ns = ts.shape[0]
     nsw = 0
     while True:
@@ -707,24 +795,24 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
             return st, j, ERR_SWITCHES, t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # attractor samples run in threads
 def advance_periods(D, F, st, x, t0, n, T, starts, stats, max_sw_per_period, t_tol, h_floor,
                     max_steps):
     """Advance ``n`` excitation periods, storing the state at each period start in ``starts``.
 
     Returns ``(state, periods done, error code)``.
     """
-    phi = np.eye(4)
-    ts = np.empty(0)
-    xs = np.empty((0, 4))
-    codes = np.empty(0, np.int64)
+    phi = _eye4()
+    ts = _vec(_NONE)
+    xs = _mat(_NONE, _N4)
+    codes = _ivec(_NONE)
     for r in range(4):
         starts[0, r] = x[r]
     err = OK
     for i in range(n):
-        st, _jj, err, _t = advance(D, F, st, x, t0 + i * T, t0 + (i + 1) * T, _FALSE, phi, ts, 0,
-                                   0.0, xs, codes, stats, max_sw_per_period, t_tol, h_floor,
-                                   max_steps)
+        st, _jj, err, _t = advance(D, F, st, x, t0 + i * T, t0 + (i + 1) * T, _FALSE, phi, ts,
+                                   _NONE, 0.0, xs, codes, stats, max_sw_per_period, t_tol,
+                                   h_floor, max_steps)
         if err != OK:
             return st, i, err
         for r in range(4):
@@ -751,13 +839,13 @@ NW_FAIL, NW_CONV, NW_UNVERIFIED = 0, 1, 2
 
 @numba.njit(cache=True)
 def new_stats():
-    st = np.zeros(N_STATS)
+    st = _filled(_NSTATS, 0.0)
     st[S_MINTRANS] = np.inf
     st[S_BUDGET] = np.inf
     return st
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _scaled_max(a, b, scale):
     """``max(|a - b| / scale)`` (NaN if any term is NaN, as ``np.max``)."""
     m = -np.inf
@@ -776,7 +864,7 @@ def scales(D, starts, omega):
     zr0 = D.zr0
     zh = D.ZH
     zf = max(zr0, 1e-6 * zh)
-    out = np.empty(4)
+    out = _vec(_N4)
     out[0] = 1e-3 * zh
     out[1] = zf
     out[2] = 1e-3 * zh * omega
@@ -848,8 +936,8 @@ def map_k(D, F, x0, k, T, stats, max_sw_per_period, t_tol, h_floor, max_steps_pe
             phi[r, c] = 1.0 if r == c else 0.0
     n = max(k, 1)
     _st, _j, code, t_reached = advance(
-        D, F, st, xout, 0.0, k * T, _TRUE, phi, np.empty(0), 0, 0.0, np.empty((0, 4)),
-        np.empty(0, np.int64), stats,
+        D, F, st, xout, 0.0, k * T, _TRUE, phi, _vec(_NONE), _NONE, 0.0, _mat(_NONE, _N4),
+        _ivec(_NONE), stats,
         max_sw_per_period * n, t_tol, h_floor, int(stats[S_STEPS] + max_steps_per_period * n))
     if code != OK:
         err[E_CODE] = code
@@ -865,17 +953,18 @@ def sample(D, F, x0, k, T, spp, stats, want_phi, max_sw_per_period, t_tol, h_flo
     """Uniform samples of ``k`` periods from phase 0: (t, x, codes, x_end, monodromy, error)."""
     n = spp * k
     dt = T / spp
-    ts = np.empty(n)
+    ts = _vec(n)
     for i in range(n):
         ts[i] = i * dt
-    xs = np.empty((n, 4))
-    codes = np.empty(n, np.int64)
-    x = x0.copy()
+    xs = _mat(n, _N4)
+    codes = _ivec(n)
+    x = _vec(_N4)
+    _copy_vec(x, x0)
     st = classify(x, 0.0, F.omega, D.ZH, D.lf, D.FR)
-    phi = np.eye(4)
+    phi = _eye4()
     nn = max(k, 1)
     _st, _j, code, t_reached = advance(
-        D, F, st, x, 0.0, k * T, want_phi, phi, ts, 0, dt, xs, codes, stats,
+        D, F, st, x, 0.0, k * T, want_phi, phi, ts, _NONE, dt, xs, codes, stats,
         max_sw_per_period * nn, t_tol, h_floor, int(stats[S_STEPS] + max_steps_per_period * nn))
     if code != OK:
         err[E_CODE] = code
@@ -891,7 +980,7 @@ def solve4(M, F, dx):
 
     Returns False when a pivot is exactly zero (singular, as LAPACK's getrf).
     """
-    a = np.empty((4, 5))
+    a = _mat(_N4, _N5)
     for r in range(4):
         for c in range(4):
             a[r, c] = M[r, c] - (1.0 if r == c else 0.0)
@@ -935,37 +1024,38 @@ def newton(D, F, x, k, T, scale, stats, newton_tol, max_newton, max_sw_per_perio
     :data:`NW_CONV`, :data:`NW_FAIL` or :data:`NW_UNVERIFIED` (the last
     quadratically convergent step taken without evaluating the map).
     """
-    xc = x.copy()
-    xe = np.empty(4)
-    M = np.empty((4, 4))
-    Fv = np.empty(4)
-    dx = np.empty(4)
-    xn = np.empty(4)
-    Mn = np.empty((4, 4))
+    xc = _vec(_N4)
+    _copy_vec(xc, x)
+    xe = _vec(_N4)
+    M = _mat(_N4, _N4)
+    Fv = _vec(_N4)
+    dx = _vec(_N4)
+    xn = _vec(_N4)
+    Mn = _mat(_N4, _N4)
     code = map_k(D, F, xc, k, T, stats, max_sw_per_period, t_tol, h_floor,
                  max_steps_per_period, xe, M, err)
     if code != OK:
         return NW_FAIL, 0, np.nan, code
     for r in range(4):
         Fv[r] = xe[r] - xc[r]
-    zero = np.zeros(4)
+    zero = _filled(_N4, 0.0)
     res = _scaled_max(Fv, zero, scale)
     sq = math.sqrt(newton_tol) * 1e-1
     for it in range(max_newton):
         if res < newton_tol:
-            xout[:] = xc
-            Mout[:, :] = M
+            _copy_vec(xout, xc)
+            _copy_mat(Mout, M)
             return NW_CONV, it, res, OK
         ok = solve4(M, Fv, dx)
         if not ok or not (math.isfinite(dx[0]) and math.isfinite(dx[1])
                           and math.isfinite(dx[2]) and math.isfinite(dx[3])):
-            xout[:] = xc
-            Mout[:, :] = M
+            _copy_vec(xout, xc)
+            _copy_mat(Mout, M)
             return NW_FAIL, it, res, OK
         if res < sq:
             for r in range(4):
                 xout[r] = xc[r] - dx[r]
-            Mout[:, :] = M
+            _copy_mat(Mout, M)
             return NW_UNVERIFIED, it + 1, res, OK
         lam = 1.0
         rn = np.nan
@@ -990,10 +1080,10 @@ def newton(D, F, x, k, T, scale, stats, newton_tol, max_newton, max_sw_per_perio
         for r in range(4):
             Fv[r] = xe[r] - xn[r]
             xc[r] = xn[r]
-        M[:, :] = Mn
+        _copy_mat(M, Mn)
         res = rn
-    xout[:] = xc
-    Mout[:, :] = M
+    _copy_vec(xout, xc)
+    _copy_mat(Mout, M)
     return (NW_CONV if res < newton_tol else NW_FAIL), max_newton, res, OK
 
 
@@ -1033,38 +1123,43 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
     samples (on failure one period from ``x0``; codes -1 if even that failed).
     """
     F = freq_data(D, omega)
-    x = x0.copy()
+    x = _vec(_N4)
+    _copy_vec(x, x0)
     stats = new_stats()
     stats[S_BUDGET] = max_steps
     st0 = new_stats()
-    err = np.full(4, np.nan)
+    err = _filled(_N4, np.nan)
     err[E_CODE] = 0.0
     periods = 0
     st = classify(x, 0.0, omega, D.ZH, D.lf, D.FR)
     newton_its = 0
     ntmax = (max_retries + 1) * kmax
-    tried = np.zeros((ntmax, 4))
+    tried = _zeros_mat(ntmax, _N4)
     ntried = 0
-    order = np.zeros(kmax, np.int64)
-    kres = np.zeros(kmax)
+    order = _ivec(kmax)
+    for i in range(kmax):
+        order[i] = 0
+    kres = _filled(kmax, 0.0)
     nk = 0
-    scale = np.ones(4)
-    mult = np.zeros(4, np.complex128)
-    xk = np.empty(4)
-    M = np.eye(4)
+    scale = _filled(_N4, 1.0)
+    mult = _cvec(_N4)
+    for i in range(4):
+        mult[i] = 0.0
+    xk = _vec(_N4)
+    M = _eye4()
     res = np.nan
     outcome = PT_NO_CONVERGENCE
     code = OK
     found = False
     have_sample = False
-    ts = np.empty(0)
-    xs = np.empty((0, 4))
-    codes = np.empty(0, np.int64)
-    xend = np.empty(4)
+    ts = _vec(_NONE)
+    xs = _mat(_NONE, _N4)
+    codes = _ivec(_NONE)
+    xend = _vec(_N4)
     k = 1
     n_settle = settle_periods
     for _attempt in range(max_retries + 1):
-        starts = np.empty((n_settle + 1, 4))
+        starts = _mat(n_settle + 1, _N4)
         st, done, code = advance_periods(
             D, F, st, x, 0.0, n_settle, T, starts, stats, max_sw_per_period, t_tol, h_floor,
             int(stats[S_STEPS] + max_steps_per_period * max(n_settle, 1)))
@@ -1074,7 +1169,7 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
             err[E_TB] = (done + 1) * T
             break
         periods += n_settle
-        x[:] = starts[n_settle]
+        _copy_row(x, starts, n_settle)
         scale = scales(D, starts, omega)
         nk = _k_order(starts, kmax, scale, order, kres)
         kr_min = np.inf
@@ -1083,7 +1178,7 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
         if kr_min > detect_tol and n_settle < 2 * kmax:
             # no period visible yet: follow the trajectory until k <= kmax can be seen
             extra_n = 2 * kmax - n_settle
-            more = np.empty((extra_n + 1, 4))
+            more = _mat(extra_n + 1, _N4)
             st, done, code = advance_periods(
                 D, F, st, x, 0.0, extra_n, T, more, stats, max_sw_per_period, t_tol, h_floor,
                 int(stats[S_STEPS] + max_steps_per_period * max(extra_n, 1)))
@@ -1093,16 +1188,20 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
                 err[E_TB] = (done + 1) * T
                 break
             periods += extra_n
-            all_starts = np.empty((n_settle + extra_n + 1, 4))
-            all_starts[:n_settle + 1] = starts
-            all_starts[n_settle + 1:] = more[1:]
+            all_starts = _mat(n_settle + extra_n + 1, _N4)
+            for i in range(n_settle + 1):
+                for r in range(4):
+                    all_starts[i, r] = starts[i, r]
+            for i in range(1, extra_n + 1):
+                for r in range(4):
+                    all_starts[n_settle + i, r] = more[i, r]
             starts = all_starts
-            x[:] = starts[starts.shape[0] - 1]
+            _copy_row(x, starts, starts.shape[0] - 1)
             scale = scales(D, starts, omega)
             nk = _k_order(starts, kmax, scale, order, kres)
         for oi in range(kmax):
             k = order[oi]
-            xk[:] = x
+            _copy_vec(xk, x)
             conv = False
             its = 0
             for _verify in range(3):
@@ -1164,7 +1263,7 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
             kmin = _minimal_period(xs, spp, k, scale, max(1e3 * newton_tol, 1e-6))
             if kmin != k:
                 # a lower-period orbit found as a fixed point of P^k: report it at its own period
-                xe = np.empty(4)
+                xe = _vec(_N4)
                 code = map_k(D, F, xk, kmin, T, new_stats(), max_sw_per_period, t_tol,
                              h_floor, max_steps_per_period, xe, M, err)
                 if code == OK:
@@ -1191,15 +1290,20 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
                 n_newt += 1
         outcome = PT_NOT_PERIODIC if (n_unst > 0 and n_newt == 0) else PT_NO_CONVERGENCE
     # flagged failure: one period of the trajectory from the current state
-    ferr = np.zeros(4)
+    ferr = _filled(_N4, 0.0)
     ts, xs, codes, _xe, _M, fcode = sample(D, F, x, _ONE, T, spp, new_stats(), _FALSE,
                                            max_sw_per_period, t_tol, h_floor,
                                            max_steps_per_period, ferr)
     if fcode != OK:
-        ts = np.arange(spp) * (T / spp)
-        xs = np.empty((spp, 4))
+        ts = _vec(spp)
         for i in range(spp):
-            xs[i] = x
-        codes = np.full(spp, -1, np.int64)
+            ts[i] = i * (T / spp)
+        xs = _mat(spp, _N4)
+        for i in range(spp):
+            for r in range(4):
+                xs[i, r] = x[r]
+        codes = _ivec(spp)
+        for i in range(spp):
+            codes[i] = -1
     return (outcome, 1, x, mult, kres, nk, tried, ntried, periods, newton_its, res, np.nan,
             scale, stats, st0, err, ts, xs, codes)

@@ -61,7 +61,9 @@ class Target:
 
     def model_value(self, feats: dict) -> float:
         if self.feature == "jump":
+            # with ``branch_folds`` the folds of every stable branch count as jumps too
             jumps = [j for j in list(feats["jumps_up_hz"]) + list(feats["jumps_down_hz"])
+                     + list(feats.get("branch_folds_hz", []))
                      if math.isfinite(j) and abs(j - self.value) <= self.window * self.value]
             return min(jumps, key=lambda j: abs(j - self.value)) if jumps else float("nan")
         return float(feats[self.feature])
@@ -83,6 +85,66 @@ PAPER_TARGETS = (
 )
 
 DEFAULT_UNKNOWNS = ("R2", "R3", "t0", "l_s")
+
+#: the attractor diagram of ``calibrate(branch_folds=True)``: a band around the jump targets
+BRANCH_FOLDS = {"step": 4.0, "samples": 16, "kmax": 6}
+
+
+def stable_ends(branches, kinds=("fold", "period_doubling", "neimark_sacker")) -> list[dict]:
+    """Where a stepped sine along the stable part of a branch leaves it.
+
+    Every special point of ``kinds`` at which a branch's stability changes (stable
+    on one side, unstable on the other), as ``{"frequency_hz", "kind",
+    "period_multiple", "direction", "amplitude_m", "branch"}``; ``direction`` is
+    ``"up"`` when the stable side lies below (a sweep up on it jumps off there),
+    else ``"down"``. The same point met on two branches (one branch continued from
+    two attractors) is listed once; sorted by frequency.
+    """
+    out: list[dict] = []
+    for ib, b in enumerate(branches):
+        n = len(b.value)
+        for p in b.special:
+            if p.kind not in kinds or n < 2:
+                continue
+            # the stability change nearest the located point (its index may be off by
+            # one or two: the point is located between the tested ones)
+            st = np.asarray(b.stable, bool)
+            i0 = int(np.clip(p.index, 0, n - 2))
+            near = [j for j in range(max(i0 - 3, 0), min(i0 + 4, n - 1)) if st[j] != st[j + 1]]
+            if not near:  # e.g. a fold between two unstable parts
+                continue
+            i = min(near, key=lambda j: abs(j - i0))
+            before = bool(st[i])
+            side = float(b.value[i] if before else b.value[i + 1])
+            e = {"frequency_hz": float(p.value), "kind": p.kind,
+                 "period_multiple": int(b.period_multiple),
+                 "direction": "up" if side < p.value else "down",
+                 "amplitude_m": float(b.amplitude[i if before else i + 1]), "branch": ib}
+            if not any(o["kind"] == e["kind"] and o["period_multiple"] == e["period_multiple"]
+                       and abs(o["frequency_hz"] - e["frequency_hz"]) <= 1e-4 * e["frequency_hz"]
+                       for o in out):
+                out.append(e)
+    return sorted(out, key=lambda e: e["frequency_hz"])
+
+
+def stable_branch_folds(params: JointParameters, f_lo: float, f_hi: float, step: float = 4.0,
+                 samples: int = 16, kmax: int = 6) -> tuple[list[float], object]:
+    """Folds that end a stable part of any branch between ``f_lo`` and ``f_hi`` (Hz).
+
+    Every attractor on the grid ``f_lo..f_hi`` (``step``) is found
+    (:func:`clampband.attractors.diagram.attractor_diagram`, ``samples`` per
+    frequency, ``k <= kmax``) and every branch through them is continued within
+    the band. Returns the fold frequencies (:func:`stable_ends`) and the diagram.
+    """
+    from ..attractors import JointModel
+    from ..attractors.diagram import attractor_diagram
+
+    grid = np.arange(f_lo, f_hi + 1e-9 * f_hi, step)
+    d = attractor_diagram(JointModel(params), grid, samples=samples, kmax=kmax,
+                          continue_branches=True)
+    folds = [e["frequency_hz"] for e in stable_ends(d.branches, kinds=("fold",))
+             if f_lo <= e["frequency_hz"] <= f_hi]
+    return folds, d
 
 
 def geometry_bounds(base: JointParameters) -> dict[str, tuple[float, float]]:
@@ -234,9 +296,10 @@ def _finite_or(v, default="not shown by the model"):
 class _Objective:
     """Residuals in normalised coordinates ``u in [1, 2]`` (memoised evaluations)."""
 
-    def __init__(self, base, unknowns, bounds, targets, method, settings):
+    def __init__(self, base, unknowns, bounds, targets, method, settings, folds=None):
         self.base, self.unknowns, self.bounds = base, unknowns, bounds
         self.targets, self.method, self.settings = targets, method, settings
+        self.folds = folds  # None, or the band and settings of branch_folds
         self.memo: dict[tuple, dict] = {}
 
     def params(self, u) -> JointParameters:
@@ -248,7 +311,11 @@ class _Objective:
         key = tuple(round(float(x), 12) for x in u)
         if key not in self.memo:
             try:
-                self.memo[key] = sweep_features(self.params(u), self.method, self.settings)
+                p = self.params(u)
+                feats = sweep_features(p, self.method, self.settings)
+                if self.folds is not None:
+                    feats = {**feats, "branch_folds_hz": stable_branch_folds(p, **self.folds)[0]}
+                self.memo[key] = feats
             except ParameterError:
                 self.memo[key] = None
         return self.memo[key]
@@ -281,7 +348,8 @@ def calibrate(targets=PAPER_TARGETS, unknowns=DEFAULT_UNKNOWNS,
               base: JointParameters | None = None, bounds: dict | None = None,
               settings: dict | None = None, method: str = "auto", max_nfev: int = 25,
               starts: int = 2, diff_step: float = 0.02, explain: bool = True,
-              sub_nfev: int = 8, log=None) -> CalibrationResult:
+              sub_nfev: int = 8, log=None, branch_folds: bool | dict = False,
+              start: dict | None = None) -> CalibrationResult:
     """Fit ``unknowns`` to ``targets`` by bounded least squares (see the module docstring).
 
     Parameters
@@ -300,6 +368,12 @@ def calibrate(targets=PAPER_TARGETS, unknowns=DEFAULT_UNKNOWNS,
         target alone to tell conflicts from unreachable targets
     sub_nfev : evaluations of each of those refits
     log : callable receiving progress lines (or None)
+    branch_folds : also match each jump target to the folds of every stable branch,
+        not only to the jumps of the from-rest sweeps: each evaluation then adds
+        :func:`stable_branch_folds` on the band from the lowest jump target minus its
+        window to the highest plus its window (True: :data:`BRANCH_FOLDS`; a dict
+        overrides its ``step``, ``samples``, ``kmax``)
+    start : starting values of some unknowns (default: those of ``base``)
     """
     import time
 
@@ -327,10 +401,25 @@ def calibrate(targets=PAPER_TARGETS, unknowns=DEFAULT_UNKNOWNS,
     bnds = {k: (float(b[k][0]), float(b[k][1])) for k in unknowns}
     method = resolve_method(method)
     sweep = normalise_settings("sweep", {**CALIBRATION_SWEEP, **(settings or {})})
-    obj = _Objective(base, unknowns, bnds, targets, method, sweep)
+    folds = None
+    if branch_folds:
+        jt = [t for t in targets if t.feature == "jump"]
+        if not jt:
+            raise StudyError("branch_folds: no jump target to match folds to")
+        extra = branch_folds if isinstance(branch_folds, dict) else {}
+        unknown = set(extra) - set(BRANCH_FOLDS)
+        if unknown:
+            raise StudyError(f"branch_folds: unknown setting(s) {', '.join(sorted(unknown))}; "
+                             f"allowed: {', '.join(BRANCH_FOLDS)}")
+        folds = {**BRANCH_FOLDS, **extra,
+                 "f_lo": min(t.value * (1 - t.window) for t in jt),
+                 "f_hi": max(t.value * (1 + t.window) for t in jt)}
+    obj = _Objective(base, unknowns, bnds, targets, method, sweep, folds)
     say = log or (lambda s: None)
 
-    start_vals = {k: min(max(getattr(base, k), bnds[k][0]), bnds[k][1]) for k in unknowns}
+    given = start or {}
+    start_vals = {k: min(max(float(given.get(k, getattr(base, k))), bnds[k][0]), bnds[k][1])
+                  for k in unknowns}
     u_starts = [np.clip(obj.u_of(start_vals), 1.0, 2.0)]
     design = (0.5, 0.25, 0.75)
     for j in range(1, starts):  # the box centre, then a fixed spread of points
@@ -375,6 +464,9 @@ def calibrate(targets=PAPER_TARGETS, unknowns=DEFAULT_UNKNOWNS,
                         + list(feats["jumps_down_hz"]) if math.isfinite(j)})
         notes.append("jumps of the fitted set (Hz): " + (", ".join(f"{j:g}" for j in jumps)
                                                           or "none"))
+        if "branch_folds_hz" in feats:
+            notes.append("folds of stable branches of the fitted set (Hz): "
+                         + (", ".join(f"{j:.2f}" for j in feats["branch_folds_hz"]) or "none"))
     from ..static import zero_load_state
 
     extra = {"linear_resonance_paper_hz": float(feats["linear_resonance_paper_hz"])

@@ -13,7 +13,11 @@ Three analyses, each a pure function ``(params, method, settings) -> {feature: v
     superharmonic bump below it, the widest period-2 (1/2 subharmonic)
     range and its peak, the jumps of each sweep direction, the maximum gap
     opening ``Z_R = 2 z_r`` and the slip margin ``T_max - max T(t)``, plus the
-    linear resonance of Eq. (24) in both conventions (ERRATA).
+    linear resonance of Eq. (24) in both conventions (ERRATA). Opt-in
+    (setting ``worst_case = true``; it costs an attractor search per grid
+    frequency): the largest stable response over the band among *all*
+    coexisting responses (:mod:`clampband.attractors.worst_case`), its
+    frequency and period multiple.
 ``static``
     The Eq. (23) load cycle to ``load_max``: maximum gap, gap at zero load,
     branch compliances and the slip margin ``T_max - load_max``.
@@ -61,6 +65,15 @@ SWEEP_DEFAULTS = {
     "superharmonic_ratio": 0.75,  # search the bump below this fraction of the resonance
     "solver": {},
 }
+#: opt-in sweep settings of the worst-case feature (largest stable response over the band,
+#: an attractor search per frequency with the exact solver); absent from the normalised
+#: settings while ``worst_case`` is off, so the cache keys of existing studies do not change
+WORST_CASE_DEFAULTS = {
+    "worst_case": False,
+    "worst_case_samples": 32,  # initial states per frequency
+    "worst_case_kmax": 6,  # largest period multiple looked for
+    "worst_case_step": None,  # Hz; default: the coarse sweep step
+}
 STATIC_DEFAULTS = {"load_max": 100e3, "points_per_phase": 200}  # N
 STEADY_DEFAULTS = {"freqs": [60.0, 120.0, 300.0, 500.0], "solver": {}}  # Hz
 BRANCH_DEFAULTS = {"f_min": 60.0, "f_max": 200.0, "continuation": "hbm", "harmonics": 0,
@@ -79,10 +92,11 @@ def normalise_settings(analysis: str, settings: dict | None) -> dict:
     defaults = {"sweep": SWEEP_DEFAULTS, "static": STATIC_DEFAULTS,
                 "steady": STEADY_DEFAULTS, "branch": BRANCH_DEFAULTS}[analysis]
     settings = dict(settings or {})
-    unknown = sorted(set(settings) - set(defaults))
+    allowed = {**defaults, **(WORST_CASE_DEFAULTS if analysis == "sweep" else {})}
+    unknown = sorted(set(settings) - set(allowed))
     if unknown:
         raise StudyError(f"{analysis} setting '{unknown[0]}' is not known; allowed: "
-                         f"{', '.join(defaults)}")
+                         f"{', '.join(allowed)}")
     s = {**defaults, **settings}
     s["solver"] = dict(s.get("solver") or {}) if "solver" in defaults else None
     if s["solver"] is None:
@@ -104,6 +118,7 @@ def normalise_settings(analysis: str, settings: dict | None) -> dict:
         s["max_jumps"] = int(s["max_jumps"])
         if s["max_jumps"] < 1:
             raise StudyError("max_jumps must be >= 1")
+        _normalise_worst_case(s)
     elif analysis == "branch":
         s["f_min"], s["f_max"] = float(s["f_min"]), float(s["f_max"])
         if not (0 < s["f_min"] < s["f_max"] and math.isfinite(s["f_max"])):
@@ -128,6 +143,48 @@ def normalise_settings(analysis: str, settings: dict | None) -> dict:
                              f"{freqs}")
         s["freqs"] = freqs
     return s
+
+
+def _normalise_worst_case(s: dict) -> None:
+    """Check the worst-case settings in place; drop them all while the feature is off."""
+    on = s.get("worst_case", False)
+    if not isinstance(on, bool | np.bool_):
+        raise StudyError(f"sweep setting worst_case = {on!r}: allowed true, false")
+    if not on:
+        given = sorted(k for k in WORST_CASE_DEFAULTS if k in s and k != "worst_case")
+        if given:
+            raise StudyError(f"sweep setting {given[0]} applies with worst_case = true only")
+        s.pop("worst_case", None)
+        return
+    for k, v in WORST_CASE_DEFAULTS.items():
+        s.setdefault(k, v)
+    s["worst_case"] = True
+    for k, lo, hi in (("worst_case_samples", 1, 100_000), ("worst_case_kmax", 1, 64)):
+        v = s[k]
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or not lo <= v <= hi:
+            raise StudyError(f"sweep setting {k} = {v!r}: allowed integers {lo}..{hi}")
+        s[k] = int(v)
+    step = s["worst_case_step"]
+    if step is None:
+        s["worst_case_step"] = s["step"]
+    else:
+        try:
+            step = float(step)
+        except (TypeError, ValueError):
+            step = math.nan
+        if not (step > 0 and math.isfinite(step)):
+            raise StudyError(f"sweep setting worst_case_step = {s['worst_case_step']!r}: "
+                             "must be > 0 Hz and finite")
+        if (s["f_max"] - s["f_min"]) / step > 20_000:
+            raise StudyError("worst-case grid has more than 20000 points; use a coarser "
+                             "worst_case_step")
+        s["worst_case_step"] = step
+
+
+def worst_case_grid(s: dict) -> np.ndarray:
+    """The frequency grid of the worst-case search of a sweep analysis (Hz)."""
+    n = int(math.floor((s["f_max"] - s["f_min"]) / s["worst_case_step"] + 1e-9)) + 1
+    return s["f_min"] + s["worst_case_step"] * np.arange(n)
 
 
 def sweep_grid(s: dict) -> np.ndarray:
@@ -181,6 +238,17 @@ def feature_schema(analysis: str, s: dict) -> dict[str, dict]:
             "n_failed_points": f("1", "steady states that did not converge (coarse and "
                                       "refined); every feature is read from the others"),
         }
+        if s.get("worst_case"):
+            how = (f"attractor search with the exact solver every {s['worst_case_step']:g} "
+                   f"Hz, {s['worst_case_samples']} samples, k <= {s['worst_case_kmax']}")
+            out.update({
+                "worst_case_amplitude_m": f("m", "largest stable response amplitude over the "
+                                                 f"band, any coexisting response ({how}); "
+                                                 "NaN: none found"),
+                "worst_case_hz": f("Hz", "frequency of that response (a grid frequency of "
+                                         "the search)"),
+                "worst_case_k": f("1", "its period multiple k (1/k subharmonic; NaN: none)"),
+            })
         return out
     if analysis == "branch":
         def pdim(name):
@@ -440,6 +508,14 @@ def sweep_features(p: JointParameters, method: str, s: dict) -> dict:
     out["n_not_periodic"] = float(sum(len(sw.failed()) for sw in sweeps))
     out["n_points"] = float(ctx.points)
     out["n_failed_points"] = float(ctx.failed)
+    if s.get("worst_case"):
+        from ..attractors.worst_case import worst_case_response
+
+        wc = worst_case_response(p, worst_case_grid(s), s["worst_case_samples"],
+                                 s["worst_case_kmax"], 0)
+        amp, f_wc, k_wc = wc.worst()
+        out["worst_case_amplitude_m"], out["worst_case_hz"] = amp, f_wc
+        out["worst_case_k"] = float(k_wc) if k_wc else nan
     return {k: (float(v) if not isinstance(v, list) else [float(x) for x in v])
             for k, v in out.items()}
 

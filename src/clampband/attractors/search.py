@@ -1,0 +1,411 @@
+"""Every stable steady state at one excitation frequency, with its basin share.
+
+The method follows the two mappers of Attractors.jl, made exact for a
+non-smooth system whose periodic orbits can be shot:
+
+1. **Discovery.** From the state at rest, from given seed states (e.g. the
+   attractors of a neighbouring frequency) and from any sample that does not
+   approach a known attractor, :meth:`OrbitModel.steady_state` settles the
+   trajectory, guesses the period multiple ``k <= kmax`` from its return map,
+   converges the orbit by Newton shooting and accepts it only if its Floquet
+   multipliers are inside the unit circle. An attractor is thus an exact
+   periodic orbit, not a recurrence on a grid.
+2. **Proximity (basin shares).** Each initial state of a scrambled Sobol
+   design over a box (:meth:`OrbitModel.box`) is followed by whole periods of
+   the stroboscopic map until it stays within ``eps`` of one phase-0 point of
+   a known orbit for ``hits`` consecutive periods, in consistent phase order;
+   it then belongs to that attractor's basin. ``eps`` is a fraction of the
+   box (scaled max-norm) and at most a quarter of the smallest distance
+   between two known attractors, so that a sample is never assigned to the
+   wrong one of two close orbits. A sample that neither approaches an
+   attractor nor leads to a new one within ``max_periods`` is *not settled*
+   (chaotic, quasi-periodic, a period above ``kmax``, or a very slow
+   transient), and counted as such.
+
+A period-``k`` orbit is one attractor whichever of its ``k`` phases it is met
+at (its ``k`` phase-0 points are compared). Results are deterministic for a
+given ``seed``: each sample's fate depends only on the sample and the
+attractors known before the samples are followed; attractors found during
+the proximity pass are merged in sample order.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import validation as V
+from ..errors import InputError, SolverError
+from ..solvers.base import SteadyState
+from .model import OrbitModel, poincare_points
+
+#: scaled max-norm below which two orbits of the same period multiple are one attractor
+SAME_ORBIT_TOL = 1e-5
+#: z-value of the 95 % two-sided confidence interval of a basin share
+Z95 = 1.959963984540054
+
+
+def wilson_interval(count: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a binomial share ``count / n`` (95 % by default).
+
+    Better than the normal approximation for shares near 0 or 1 and for small
+    ``n`` (it never leaves ``[0, 1]``).
+    """
+    if n <= 0:
+        return (0.0, 1.0)
+    p = count / n
+    d = 1.0 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+@dataclass
+class Attractor:
+    """A stable periodic orbit at one frequency.
+
+    Attributes
+    ----------
+    frequency_hz : excitation frequency (Hz)
+    period_multiple : k, the orbit's period is k / f
+    points : its states at phase 0 of each of its k periods, shape (k, dim)
+    steady_state : the converged orbit (samples over k periods, multipliers)
+    amplitude, mean : half peak-to-peak and mean of the response component (SI)
+    floquet_max_abs : largest Floquet multiplier modulus (< 1: stable)
+    describe : all quantities of :meth:`OrbitModel.describe` (e.g. ``zr_min``, ``zr_max``)
+    basin_count, basin_fraction, basin_ci : samples that end on it, their share, and
+        its 95 % Wilson interval
+    found_by : "rest", "seed" or "sample"
+    """
+
+    frequency_hz: float
+    period_multiple: int
+    points: np.ndarray
+    steady_state: SteadyState
+    amplitude: float
+    mean: float
+    floquet_max_abs: float
+    describe: dict
+    stable: bool = True
+    basin_count: int = 0
+    basin_fraction: float = 0.0
+    basin_ci: tuple[float, float] = (0.0, 1.0)
+    found_by: str = "sample"
+
+    @classmethod
+    def from_steady_state(cls, model: OrbitModel, ss: SteadyState, found_by: str) -> Attractor:
+        d = model.describe(ss.x)
+        return cls(frequency_hz=float(ss.frequency_hz), period_multiple=int(ss.period_multiple),
+                   points=poincare_points(ss), steady_state=ss, amplitude=d["amplitude"],
+                   mean=d["mean"], floquet_max_abs=float(ss.floquet_max_abs),
+                   describe=d, stable=bool(ss.stable), found_by=found_by)
+
+    @property
+    def multipliers(self) -> np.ndarray:
+        return np.asarray(self.steady_state.extra.get("multipliers", []), complex)
+
+    def distance(self, x: np.ndarray, scale: np.ndarray) -> float:
+        """Scaled max-norm distance of a state from the nearest of the orbit's phase-0 points."""
+        return float(np.min(np.max(np.abs(self.points - x) / scale, axis=1)))
+
+    def same_as(self, other: Attractor, scale: np.ndarray, tol: float = SAME_ORBIT_TOL) -> bool:
+        return (self.period_multiple == other.period_multiple
+                and self.distance(other.points[0], scale) < tol)
+
+    def to_json(self, model: OrbitModel | None = None) -> dict:
+        unit = model.state_units[model.response] if model is not None else "m"
+        suffix = "_m" if unit == "m" else ""
+        out = {"period_multiple": self.period_multiple,
+               f"amplitude{suffix}": self.amplitude, f"mean{suffix}": self.mean}
+        for key in ("zr_min", "zr_max"):
+            if key in self.describe:
+                out[f"{key}_m"] = self.describe[key]
+        out.update({"stable": self.stable, "floquet_max_abs": self.floquet_max_abs,
+                    "basin_fraction": self.basin_fraction, "basin_ci": list(self.basin_ci),
+                    "basin_count": self.basin_count, "found_by": self.found_by,
+                    "state_at_phase0": [float(v) for v in self.points[0]]})
+        return out
+
+
+@dataclass
+class AttractorSet:
+    """The attractors found at one frequency, with the samples' fates.
+
+    ``labels[i]`` is the index in ``attractors`` of the attractor that sample
+    ``i`` (initial state ``initial_states[i]``) ends on, or -1 if it did not
+    settle. ``attractors`` are sorted by amplitude, largest first.
+    """
+
+    frequency_hz: float
+    samples: int
+    kmax: int
+    seed: int | None
+    attractors: list[Attractor]
+    labels: np.ndarray
+    initial_states: np.ndarray
+    box_centre: np.ndarray
+    box_half_width: np.ndarray
+    not_settled_reasons: dict = field(default_factory=dict)
+    from_rest: int | None = None  # index of the attractor reached from rest (None: none)
+    wall_time_s: float = 0.0
+    state_names: tuple = ()
+
+    @property
+    def not_settled(self) -> int:
+        return int(np.sum(self.labels < 0))
+
+    def largest(self) -> Attractor | None:
+        """The stable response of largest amplitude (the worst case), or None."""
+        return self.attractors[0] if self.attractors else None
+
+    def to_json(self, model: OrbitModel | None = None) -> dict:
+        return {"frequency_hz": self.frequency_hz, "samples": self.samples,
+                "not_settled": self.not_settled,
+                "not_settled_share": self.not_settled / self.samples if self.samples else 0.0,
+                "not_settled_reasons": dict(self.not_settled_reasons),
+                "kmax": self.kmax, "seed": self.seed,
+                "from_rest": self.from_rest,
+                "box": {"centre": self.box_centre.tolist(),
+                        "half_width": self.box_half_width.tolist(),
+                        "state": list(self.state_names)},
+                "attractors": [a.to_json(model) for a in self.attractors],
+                "wall_time_s": self.wall_time_s}
+
+
+# --- the search -----------------------------------------------------------------------
+
+def sobol_states(centre: np.ndarray, half: np.ndarray, n: int, seed: int | None) -> np.ndarray:
+    """``n`` initial states of a scrambled Sobol design over the box ``centre +- half``."""
+    import warnings
+
+    from scipy.stats import qmc
+
+    sob = qmc.Sobol(d=len(centre), scramble=True, seed=seed)
+    with warnings.catch_warnings():  # n not a power of 2: balance slightly off, still fine
+        warnings.simplefilter("ignore", UserWarning)
+        u = sob.random(n)
+    return centre + half * (2.0 * u - 1.0)
+
+
+def _insert(known: list[Attractor], a: Attractor, scale) -> int:
+    """Index of ``a`` in ``known`` (appended when new)."""
+    for i, b in enumerate(known):
+        if b.same_as(a, scale):
+            return i
+    known.append(a)
+    return len(known) - 1
+
+
+def _eps(known: list[Attractor], scale, eps: float) -> float:
+    """Proximity radius: ``eps``, at most a quarter of the closest distance of two attractors."""
+    e = eps
+    for i, a in enumerate(known):
+        for b in known[i + 1:]:
+            d = min(a.distance(p, scale) for p in b.points)
+            e = min(e, 0.25 * d)
+    return e
+
+
+@dataclass
+class _Fate:
+    label: int = -1  # index into known + local (local ones offset by len(known))
+    local: list = field(default_factory=list)
+    reason: str = ""
+
+
+def _match(starts, pts, owner, phase, scale, eps, hits, kinds):
+    """First index ``i`` where ``starts[i..i+hits-1]`` follow one orbit's points in phase order."""
+    d = np.max(np.abs(starts[:, None, :] - pts[None, :, :]) / scale, axis=2)  # (n, m)
+    near = d < eps
+    for i in range(len(starts) - hits + 1):
+        for j in np.nonzero(near[i])[0]:
+            o, ph, k = owner[j], phase[j], kinds[owner[j]]
+            ok = True
+            for h in range(1, hits):
+                jj = np.nonzero((owner == o) & (phase == (ph + h) % k))[0][0]
+                if not near[i + h, jj]:
+                    ok = False
+                    break
+            if ok:
+                return int(o)
+    return -1
+
+
+def _follow(model, f, x0, known, scale, eps, kmax, hits, chunk, max_periods, max_discoveries):
+    """The fate of one initial state (see the module docstring)."""
+    fate = _Fate()
+    orbits = list(known)
+    x = np.array(x0, float)
+    done = 0
+    discoveries = 0
+    while done < max_periods:
+        n = min(chunk, max_periods - done)
+        try:
+            starts = model.periods(f, x, n)
+        except SolverError as exc:
+            fate.reason = type(exc).__name__ if not str(exc) else str(exc).split(":")[0][:60]
+            return fate
+        if not np.all(np.isfinite(starts)):
+            fate.reason = "diverged"
+            return fate
+        pts = np.concatenate([a.points for a in orbits])
+        owner = np.concatenate([np.full(a.period_multiple, i) for i, a in enumerate(orbits)])
+        phase = np.concatenate([np.arange(a.period_multiple) for a in orbits])
+        kinds = np.array([a.period_multiple for a in orbits])
+        e = _eps(orbits, scale, eps) if len(orbits) > len(known) else eps
+        lab = _match(starts, pts, owner, phase, scale, e, hits, kinds)
+        if lab >= 0:
+            fate.label = lab
+            return fate
+        x = starts[-1]
+        done += n
+        # discover only where the trajectory has settled onto something unknown (it
+        # recurs after k <= kmax periods), or once half-way as a last resort
+        recurs = any(np.max(np.abs(starts[-1] - starts[-1 - k]) / scale) < 0.1 * e
+                     for k in range(1, min(kmax, n) + 1))
+        halfway = done >= max_periods // 2 and discoveries == 0
+        if (recurs or halfway) and discoveries < max_discoveries and done < max_periods:
+            discoveries += 1
+            ss = model.steady_state(f, x, kmax)
+            if ss.ok:
+                a = Attractor.from_steady_state(model, ss, "sample")
+                if not any(b.same_as(a, scale) for b in orbits):
+                    orbits.append(a)
+                    fate.local.append(a)
+    fate.reason = f"no attractor approached within {max_periods} periods"
+    return fate
+
+
+def check_search_arguments(samples, kmax, eps=None, max_periods=None):
+    samples = V.integer("samples", samples, 1)
+    kmax = V.integer("kmax", kmax, 1, 64)
+    if eps is not None:
+        eps = V.number("eps", eps, 0.0, 1.0, high_inclusive=True)
+    if max_periods is not None:
+        max_periods = V.integer("max_periods", max_periods, 1)
+    return samples, kmax, eps, max_periods
+
+
+def find_attractors(model: OrbitModel, frequency_hz: float, samples: int = 256, kmax: int = 6,
+                    seed: int | None = 0, seed_states=None, box=None, eps: float = 1e-2,
+                    hits: int = 3, chunk: int = 20, max_periods: int = 2000,
+                    max_discoveries: int = 2, workers: int | None = None,
+                    initial_states: np.ndarray | None = None) -> AttractorSet:
+    """Every stable periodic response at ``frequency_hz`` that the samples reach.
+
+    Parameters
+    ----------
+    model : OrbitModel
+        E.g. :class:`~clampband.attractors.model.JointModel`.
+    frequency_hz : float
+        Excitation frequency (Hz), > 0.
+    samples : int
+        Initial states of the scrambled Sobol design over the box (>= 1).
+    kmax : int
+        Largest period multiple looked for (>= 1).
+    seed : int or None
+        Seed of the scrambling (same seed, same result).
+    seed_states : array (m, dim), optional
+        Further states to discover attractors from (not counted as samples),
+        e.g. the phase-0 points of the attractors of a neighbouring frequency.
+    box : (centre, half_width), optional
+        The box of initial states (default :meth:`OrbitModel.box`).
+    eps : float
+        Proximity radius in the box-scaled max-norm (see the module docstring).
+    hits : int
+        Consecutive periods within ``eps`` needed to assign a sample.
+    chunk, max_periods, max_discoveries : int
+        Periods integrated between checks; the bound of a sample's trajectory;
+        how many times a sample that approaches no known attractor starts a
+        discovery (``steady_state``) from where it is.
+    workers : int, optional
+        Threads (default: the CPU count, when the model releases the GIL).
+    initial_states : array (n, dim), optional
+        Use these initial states instead of the Sobol design (``samples`` is then ``n``).
+
+    Returns
+    -------
+    AttractorSet
+    """
+    t0 = time.perf_counter()
+    f = model.check_frequency(frequency_hz)
+    if initial_states is not None:
+        X = np.asarray(initial_states, float)
+        if X.ndim != 2 or X.shape[1] != model.n or not np.all(np.isfinite(X)):
+            raise InputError(f"initial_states: expected finite states of shape (n, {model.n})")
+        samples = len(X)
+    samples, kmax, eps, max_periods = check_search_arguments(samples, kmax, eps, max_periods)
+    hits = V.integer("hits", hits, 1, 100)
+    chunk = V.integer("chunk", chunk, hits, 100000)
+    max_discoveries = V.integer("max_discoveries", max_discoveries, 0)
+
+    rest = model.steady_state(f, model.rest_state(), kmax)
+    if box is None:
+        box = model.box(f, rest if rest.ok else None)
+    centre, half = (np.asarray(b, float) for b in box)
+    if half.shape != (model.n,) or not np.all(half > 0):
+        raise InputError(f"box half-widths {half.tolist()}: need {model.n} values > 0")
+    scale = half
+    if initial_states is None:
+        X = sobol_states(centre, half, samples, seed)
+
+    known: list[Attractor] = []
+    from_rest = None
+    if rest.ok:
+        from_rest = _insert(known, Attractor.from_steady_state(model, rest, "rest"), scale)
+    for xs in ([] if seed_states is None else np.atleast_2d(np.asarray(seed_states, float))):
+        ss = model.steady_state(f, xs, kmax)
+        if ss.ok:
+            _insert(known, Attractor.from_steady_state(model, ss, "seed"), scale)
+    eps0 = _eps(known, scale, eps)
+
+    def run(x):
+        return _follow(model, f, x, known, scale, eps0, kmax, hits, chunk, max_periods,
+                       max_discoveries)
+
+    n_workers = workers or (_cpu_count() if model.releases_gil() else 1)
+    if n_workers > 1 and samples > 1:
+        with ThreadPoolExecutor(n_workers) as ex:
+            fates = list(ex.map(run, X))
+    else:
+        fates = [run(x) for x in X]
+
+    merged = list(known)
+    raw = np.empty(samples, int)
+    reasons: dict[str, int] = {}
+    for i, fate in enumerate(fates):
+        local_index = [_insert(merged, a, scale) for a in fate.local]
+        if fate.label < 0:
+            raw[i] = -1
+            reasons[fate.reason] = reasons.get(fate.reason, 0) + 1
+        elif fate.label < len(known):
+            raw[i] = fate.label
+        else:
+            raw[i] = local_index[fate.label - len(known)]
+    order = sorted(range(len(merged)), key=lambda i: -merged[i].amplitude)
+    new_index = {old: new for new, old in enumerate(order)}
+    labels = np.array([new_index[r] if r >= 0 else -1 for r in raw], int)
+    attractors = [merged[i] for i in order]
+    for i, a in enumerate(attractors):
+        a.basin_count = int(np.sum(labels == i))
+        a.basin_fraction = a.basin_count / samples
+        a.basin_ci = wilson_interval(a.basin_count, samples)
+    return AttractorSet(
+        frequency_hz=f, samples=samples, kmax=kmax, seed=seed, attractors=attractors,
+        labels=labels, initial_states=X, box_centre=centre, box_half_width=half,
+        not_settled_reasons=reasons,
+        from_rest=None if from_rest is None else new_index[from_rest],
+        wall_time_s=time.perf_counter() - t0, state_names=tuple(model.state_names))
+
+
+def _cpu_count() -> int:
+    import os
+
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover (not Linux)
+        return max(1, os.cpu_count() or 1)

@@ -1,0 +1,203 @@
+"""``clampband attractors``: every stable steady state, basins, the bifurcation diagram."""
+
+from __future__ import annotations
+
+import click
+
+from .options import (
+    announce_kernels,
+    check_outputs,
+    check_suffix,
+    check_writable,
+    emit_json,
+    info,
+    parameter_options,
+    save_figure,
+    show_progress,
+)
+
+
+def _fmt_attractor(i, a, zr=True) -> str:
+    ci = f"[{a.basin_ci[0]:.2f}, {a.basin_ci[1]:.2f}]"
+    extra = ""
+    if zr and "zr_min" in a.describe:
+        extra = (f", z_r {a.describe['zr_min'] * 1e6:.3g}..{a.describe['zr_max'] * 1e6:.3g}"
+                 " um")
+    return (f"  #{i}: k = {a.period_multiple}, amplitude {a.amplitude * 1e3:.4g} mm, "
+            f"mean {a.mean * 1e3:.4g} mm{extra}, max |multiplier| {a.floquet_max_abs:.3f}, "
+            f"basin {100 * a.basin_fraction:.1f} % {ci} ({a.found_by})")
+
+
+@click.command("attractors")
+@parameter_options
+@click.option("--freq", type=float, default=None,
+              help="One excitation frequency (Hz): list its attractors (and map basins).")
+@click.option("--freqs", default=None, metavar="A:B:STEP",
+              help="A frequency grid (Hz): attractors at each, the diagram over the range.")
+@click.option("--samples", type=int, default=None,
+              help="Initial states per frequency (scrambled Sobol design); default 256 for "
+                   "--freq, 64 for --freqs.")
+@click.option("--kmax", type=int, default=6, show_default=True,
+              help="Largest period multiple looked for (1/k subharmonics).")
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="Seed of the design (same seed, same result).")
+@click.option("--box-factor", type=float, default=5.0, show_default=True,
+              help="Half-widths of the box of initial states, in units of the response scale "
+                   "(linear amplitude, the from-rest response and its joint opening).")
+@click.option("--continue", "do_continue", is_flag=True,
+              help="With --freqs: continue every branch found (stable and unstable parts, "
+                   "folds, period doublings).")
+@click.option("--basin-grid", default=None, metavar="NxM",
+              help="With --freq: map the basins on an N x M grid of initial states "
+                   "(default 60x60 when --plot is given).")
+@click.option("--basin-axes", default="z,z_r", show_default=True, metavar="A,B",
+              help="The two state components of the basin slice (z, z_r, dz, dz_r); the "
+                   "others are the box centre with zero velocities.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+              help="--freq: the basin map; --freqs: the diagram with the from-rest stepped "
+                   "sine on top (.png, .svg, .pdf).")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+              help="Write the result as data (.json; with --freqs also .nc or .csv).")
+def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed, box_factor,
+                       do_continue, basin_grid, basin_axes, plot_path, out_path):
+    """Every stable steady state at a frequency (basin shares), or over a frequency range."""
+    from .. import validation as V
+    from ..analysis.frf import parse_frequencies
+    from ..attractors.basins import parse_grid
+    from ..attractors.model import JointModel
+    from ..attractors.search import check_search_arguments
+
+    if (freq is None) == (freqs is None):
+        raise click.UsageError("give exactly one of --freq F or --freqs A:B:STEP")
+    if freq is not None:
+        V.frequency("--freq", freq)
+        if do_continue:
+            raise click.BadParameter("--continue needs a range: use --freqs A:B:STEP")
+        if out_path:
+            check_suffix(out_path, ("json",), "--out")
+    else:
+        grid = parse_frequencies(freqs)
+        if basin_grid:
+            raise click.BadParameter("--basin-grid applies to --freq (one frequency)")
+    samples = samples if samples is not None else (256 if freq is not None else 64)
+    check_search_arguments(samples, kmax)
+    V.number("--box-factor", box_factor, 0.0)
+    axes = tuple(a.strip() for a in basin_axes.split(","))
+    if len(axes) != 2 or any(a not in JointModel.state_names for a in axes) or \
+            axes[0] == axes[1]:
+        raise click.BadParameter(f"--basin-axes {basin_axes}: give two different of "
+                                 f"{', '.join(JointModel.state_names)}, e.g. z,z_r")
+    if basin_grid:
+        parse_grid(basin_grid)
+    check_outputs(out_path, plot_path)
+    check_writable(out_path, "--out")
+    model = JointModel(params, box_factor=box_factor)
+    announce_kernels(quiet, "exact")
+    if freq is not None:
+        _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path,
+                       out_path, as_json, quiet)
+    else:
+        _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, as_json,
+               quiet)
+
+
+def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path, out_path,
+                   as_json, quiet):
+    from ..attractors.basins import basin_map
+    from ..attractors.search import find_attractors
+    from ..io import atomic_write, dumps
+
+    info(quiet, f"searching attractors at {freq:g} Hz: {samples} samples, k <= {kmax} ...")
+    res = find_attractors(model, freq, samples, kmax, seed)
+    out = res.to_json(model)
+    basins = None
+    if basin_grid or plot_path:
+        grid = basin_grid or "60x60"
+        info(quiet, f"mapping basins on a {grid} grid of initial {axes[0]}, {axes[1]} ...")
+        basins = basin_map(model, freq, axes, grid, kmax=kmax, samples=samples, seed=seed)
+        out["basins"] = basins.to_json(model)
+    if plot_path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        save_figure(basins.plot(), plot_path)
+    if out_path:
+        atomic_write(out_path, lambda tmp: open(tmp, "w").write(dumps(out) + "\n"))
+    if as_json:
+        emit_json(out)
+        return
+    click.echo(f"{res.frequency_hz:g} Hz: {len(res.attractors)} stable steady state"
+               f"{'s' if len(res.attractors) != 1 else ''} from {res.samples} samples "
+               f"(k <= {kmax}), {res.not_settled} not settled, {res.wall_time_s:.2f} s")
+    for i, a in enumerate(res.attractors):
+        click.echo(_fmt_attractor(i, a) + ("  <- from rest" if i == res.from_rest else ""))
+    if res.not_settled_reasons:
+        for why, n in res.not_settled_reasons.items():
+            click.echo(f"  not settled ({n}): {why}")
+    if basins is not None:
+        shares = ", ".join(f"#{i} {100 * s:.0f} %" for i, s in enumerate(basins.shares()))
+        click.echo(f"  basin slice {axes[0]} x {axes[1]}: {shares}")
+
+
+def _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, as_json, quiet):
+    from ..attractors.diagram import attractor_diagram
+    from ..progress import Progress
+
+    info(quiet, f"searching attractors at {len(grid)} frequencies "
+                f"{grid[0]:g}..{grid[-1]:g} Hz: {samples} samples each, k <= {kmax}"
+                + (", then continuing every branch" if do_continue else "") + " ...")
+    with Progress(len(grid), "frequencies", enabled=show_progress(quiet), unit="f") as bar:
+        d = attractor_diagram(model, grid, samples, kmax, seed, continue_branches=do_continue,
+                              progress=bar)
+    sweep = None
+    if plot_path:
+        from ..analysis.frf import frequency_sweep
+
+        info(quiet, "from-rest stepped sine (exact) for the plot ...")
+        sweep = frequency_sweep(model.params, grid, "both", "exact", parallel=False)
+    if out_path:
+        suffix = out_path.rsplit(".", 1)[-1].lower()
+        if suffix == "json":
+            from ..io import atomic_write, dumps
+
+            atomic_write(out_path, lambda tmp: open(tmp, "w").write(dumps(d.to_json(model))
+                                                                   + "\n"))
+        else:
+            from ..io import save_dataset
+
+            save_dataset(d.to_xarray(), out_path)
+    if plot_path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        save_figure(d.plot(sweep=sweep), plot_path)
+    if as_json:
+        emit_json(d.to_json(model))
+        return
+    co = d.coexisting()
+    click.echo(f"{grid[0]:g}..{grid[-1]:g} Hz, {len(grid)} frequencies: search "
+               f"{d.search_time_s:.1f} s" + (f", continuation {d.continuation_time_s:.1f} s"
+                                             if do_continue else ""))
+    if co:
+        click.echo(f"  coexisting stable responses at {len(co)} frequencies: "
+                   f"{co[0][0]:g}..{co[-1][0]:g} Hz (up to {max(n for _, n in co)})")
+    else:
+        click.echo("  one stable response at every grid frequency")
+    ks = sorted({a.period_multiple for s in d.sets for a in s.attractors})
+    for k in ks:
+        fs = [f for f, s in zip(d.frequencies_hz, d.sets)
+              if any(a.period_multiple == k for a in s.attractors)]
+        click.echo(f"  k = {k}: attractors at {len(fs)} grid frequencies, "
+                   f"{min(fs):g}..{max(fs):g} Hz")
+    for row in d.branch_summary():
+        span = row["frequency_span_hz"]
+        click.echo(f"  branch {row['branch']}: k = {row['period_multiple']}, "
+                   f"{span[0]:.6g}..{span[1]:.6g} Hz, {row['points']} points"
+                   + (", closed" if row["closed"] else "")
+                   + (f", folds {', '.join(f'{v:.4f}' for v in row['folds_hz'])} Hz"
+                      if row["folds_hz"] else ""))
+    for n in d.notes:
+        click.echo(f"  note: {n}")
+
+
+COMMANDS = [attractors_command]
