@@ -85,49 +85,49 @@ def test_bad_settings():
 def test_piecewise_linear_oscillator_closed_form():
     """1-DOF bilinear oscillator, free period: 2 w1 w2 / (w1 + w2) (ERRATA closed form).
 
-    x'' + k(x) x = 0, k = k1 (x > 0), k2 (x <= 0): the half-periods pi/w1 and pi/w2
-    add up; checked with an HBM residual of the same AFT form continued in
-    the amplitude (the frequency does not depend on it).
+    x'' + k(x) x = 0, k = w1^2 (x > 0), w2^2 (x <= 0). Its free oscillation is even in
+    time, ``x = c0 + sum a_j cos(j w t)``; continued by the core in the amplitude
+    ``a1 = lam`` (unknowns ``c0, a2..aH`` and ``w``), the frequency must stay at the closed
+    form along the whole branch: it does not depend on the amplitude.
     """
     w1, w2 = 1.0, 3.0
     N, H = 512, 15
     th = 2 * math.pi * (np.arange(N) + 0.5) / N
+    cos = np.cos(np.outer(np.arange(H + 1), th))  # (H + 1, N)
 
     class Bilinear(Problem):
-        n = 2 * H + 1  # c0, a1, b1..: phase fixed by b1 = 0 replaced by amplitude a1 = lam
+        n = H + 1  # c0, a2..aH, w
 
-        def _x(self, y, lam):
-            c = np.concatenate([[y[0]], [lam], y[1:]])  # a1 = lam, unknowns c0, b1, a2...
-            x = np.full(N, c[0])
-            for j in range(1, H + 1):
-                x += c[2 * j - 1] * np.cos(j * th) + c[2 * j] * np.sin(j * th)
-            return c, x
-
-        def evaluate(self, y, lam, jacobian=True):
-            w = y[-1]
-            c, x = self._x(y[:-1], lam)
+        def _residual(self, y, lam):
+            c = np.concatenate([[y[0], lam], y[1:H]])  # c0, a1 = lam, a2..aH
+            w = y[H]
+            x = c @ cos
             f = np.where(x > 0, w1 ** 2, w2 ** 2) * x
-            R = np.empty(2 * H + 2)
-            R[0] = np.mean(f)
-            for j in range(1, H + 1):
-                R[2 * j - 1] = -(j * w) ** 2 * c[2 * j - 1] + 2 * np.mean(f * np.cos(j * th))
-                R[2 * j] = -(j * w) ** 2 * c[2 * j] + 2 * np.mean(f * np.sin(j * th))
-            R = np.concatenate([R[:2 * H + 1], [c[2]]])  # phase: b1 = 0
+            R = 2 * (cos @ f) / N - (np.arange(H + 1) * w) ** 2 * c
+            R[0] = np.mean(f)  # the mean balance: no inertia term
             return R
 
-    # one fixed-amplitude solve by Newton with finite differences (test only)
-    prob = Bilinear()
-    y = np.zeros(2 * H + 1)
-    y[-1] = 1.5
-    y[0] = -0.3
-    for _ in range(50):
-        R = prob.evaluate(y, 1.0)[: 2 * H + 1]
-        J = np.empty((2 * H + 1, 2 * H + 1))
-        for i in range(2 * H + 1):
-            d = np.zeros(2 * H + 1)
-            d[i] = 1e-7
-            J[:, i] = (prob.evaluate(y + d, 1.0)[: 2 * H + 1] - R) / 1e-7
-        y = y - np.linalg.solve(J, R)
-        if np.max(np.abs(R)) < 1e-12:
-            break
-    assert abs(y[-1] - 2 * w1 * w2 / (w1 + w2)) < 5e-3
+        def evaluate(self, y, lam, jacobian=True):
+            R = self._residual(y, lam)
+            if not jacobian:
+                return R
+            h = 1e-7
+            J = np.column_stack([(self._residual(y + h * e, lam) - R) / h
+                                 for e in np.eye(self.n)])
+            Rl = (self._residual(y, lam + h) - R) / h
+            return R, J, Rl
+
+        def monitor(self, y, lam):
+            return {"amplitude": lam}
+
+    y0 = np.zeros(H + 1)
+    y0[0], y0[H] = -0.3, 1.4  # a rough guess: the core corrects it at lam = 1
+    br = continue_branch(Bilinear(), y0, 1.0, (1.0, 2.0),
+                         ContinuationSettings(ds=0.05, ds_max=0.2, max_steps=200))
+    assert br.end_reason.startswith("reached the bound"), br.end_reason
+    assert len(br.lam) > 4 and br.lam.max() >= 2.0
+    # the frequency, to the truncation error of H = 15 harmonics of a kinked signal
+    assert np.all(np.abs(br.y[:, H] - 2 * w1 * w2 / (w1 + w2)) < 5e-3)
+    # the mean shifts with the amplitude, linearly (homogeneous problem): c0 / a1 constant
+    ratio = br.y[:, 0] / br.lam
+    assert np.ptp(ratio) < 1e-6

@@ -1,4 +1,4 @@
-"""Exact piecewise-linear solver: closed forms and the event core (issue 4)."""
+"""Exact piecewise-linear solver: closed forms and the event core."""
 
 from __future__ import annotations
 

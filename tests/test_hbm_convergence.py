@@ -1,6 +1,5 @@
-"""Harmonic balance of Eq. (22): convergence in H, agreement with time integration, Duffing."""
+"""Harmonic balance of Eq. (22): convergence in H, agreement with time integration."""
 
-import math
 
 import numpy as np
 import pytest
@@ -94,18 +93,3 @@ def test_hill_multipliers_of_a_linear_state_are_exact(system):
 def test_bad_harmonics_or_period_multiple(H, k):
     with pytest.raises(ValueError, match="must be an integer"):
         check_hbm_arguments(H, k)
-
-
-def test_duffing_backbone_by_the_same_aft_scheme():
-    """Duffing x'' + x + b x^3 = 0 free oscillation: w(A) = 1 + 3 b A^2 / 8 to first order.
-
-    A one-harmonic balance (which our AFT reduces to for a cubic) gives
-    w^2 = 1 + 3 b A^2 / 4 exactly; check the AFT projection of the cubic term.
-    """
-    N = 64
-    th = 2 * math.pi * np.arange(N) / N
-    for A, b in ((0.1, 1.0), (1.0, 0.5)):
-        x = A * np.cos(th)
-        c1 = 2 * np.mean(b * x ** 3 * np.cos(th))
-        w2 = 1 + c1 / A
-        assert abs(w2 - (1 + 0.75 * b * A ** 2)) < 1e-12

@@ -58,10 +58,11 @@ def test_contact_stick_range_is_set_valued(p):
     r = load_cycle(p, 0.9 * c.slip_capacity_N, points_per_phase=2000)
     load = [i for i, ph in enumerate(r.phase) if ph == "tension-loading"]
     states = [r.state[i] for i in load]
-    if "contact-stick" in states:
-        k = [i for i in load if r.state[i] == "contact-stick"]
-        assert np.all(r.Z_R[k] == 0.0)
-        assert np.all((r.f_v[k] >= c.f_v_closed) & (r.f_v[k] <= c.f_v_opening))
+    assert "contact-stick" in states  # the baseline's loading passes through it
+    k = [i for i in load if r.state[i] == "contact-stick"]
+    assert len(k) > 10
+    assert np.all(r.Z_R[k] == 0.0)
+    assert np.all((r.f_v[k] >= c.f_v_closed) & (r.f_v[k] <= c.f_v_opening))
     # Z_R along the loading path is continuous
     assert np.max(np.abs(np.diff(r.Z_R[load]))) < 5 * np.max(np.diff(r.T[load])) * r.slopes()[
         "open"]
@@ -100,12 +101,21 @@ def test_warns_beyond_capacity():
 
 
 def test_gap_case_gives_positive_zero_load():
-    """A geometry whose preload opens the joint (thin flange lever): Z_R(0) > 0."""
-    p = presets.get("baseline").replace(t0=0.05, R3=0.55)
+    """A geometry whose preload opens the joint: Z_R(0) > 0.
+
+    A thin flange (t0 = 5 mm) and a steep wedge (35 deg): the preload's moment about the
+    rotation centre beats the closing wedge force (the numerator of Eq. (23) is > 0).
+    """
+    p = presets.get("baseline").replace(t0=0.005, R3=0.59, R2=0.6, alpha=35.0)
     c = derive(p)
     n = (c.t_r - c.t_f / 2) * c.p_s - 2 * (p.R1 - p.Rf0) * c.f_v_closed
+    assert n > 0  # the preload's moment opens this joint ...
     j_state = zero_load_state(p)
-    assert (j_state > 0) == (n > 0)
+    assert j_state > 0  # ... so the flanges stand open at zero load, on the open branch
+    assert j_state == pytest.approx(n / c.k_r, rel=1e-12)
+    # and the load cycle starts from that state
+    r = load_cycle(p, 0.5 * c.slip_capacity_N, points_per_phase=20)
+    assert r.Z_R_at_zero_load == pytest.approx(j_state, rel=1e-9)
 
 
 def test_equilibrium_is_self_consistent():

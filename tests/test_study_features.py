@@ -53,9 +53,6 @@ def test_joint_load_is_the_shell_force_of_eq22():
 
 
 def test_branch_analysis_agrees_with_the_sweep():
-    import pytest
-
-    pytest.importorskip("clampband.analysis.branches")
     p = JointParameters(alpha=12.0)
     method = resolve_method("auto")
     br = evaluate(p, "branch", method, {"f_min": 80.0, "f_max": 180.0})

@@ -7,9 +7,7 @@ Two discretisations share the continuation core of
   stability by Hill's method;
 * :class:`ShootingProblem`: Newton shooting on the exact ``k T`` return map
   (``clampband.solvers.exact.periodic_map``: no truncation, set-valued
-  friction, monodromy from state-transition and saltation matrices), or, where
-  that map does not exist, on the time integrator's map with a
-  finite-difference monodromy.
+  friction, monodromy from state-transition and saltation matrices).
 
 Both continue in the excitation frequency or in any other parameter of
 :class:`~clampband.parameters.JointParameters` (``alpha``, ``S``, ``Z_H``,
@@ -160,15 +158,6 @@ def _odd_norm(Qm, k):
     return float(np.sqrt(np.sum(Qm[:, 2 * j[sel] - 1] ** 2 + Qm[:, 2 * j[sel]] ** 2)))
 
 
-def _exact_map():
-    """The exact return map of issue 4, if it exists."""
-    try:
-        from ..solvers import exact
-    except ImportError:
-        return None
-    return getattr(exact, "periodic_map", None)
-
-
 class ShootingProblem(_ParamMixin, Problem):
     """Shooting on the ``k T`` return map as a continuation problem.
 
@@ -180,8 +169,7 @@ class ShootingProblem(_ParamMixin, Problem):
 
     def __init__(self, params: JointParameters, period_multiple: int = 1,
                  parameter: str = "frequency_hz", frequency_hz: float | None = None,
-                 settings: dict | None = None, use_exact: bool | None = None,
-                 samples_per_period: int = 256):
+                 settings: dict | None = None, samples_per_period: int = 256):
         self._setup_param(params, parameter, frequency_hz)
         self.base_system = DynamicSystem.from_params(params)
         check_hbm_arguments(1, period_multiple)
@@ -190,13 +178,9 @@ class ShootingProblem(_ParamMixin, Problem):
         ZH = params.Z_H if params.Z_H > 0 else 1e-3
         self.scale = np.array([ZH, ZH, ZH * 2 * math.pi * F_SCALE, ZH * 2 * math.pi * F_SCALE])
         self.settings = settings
-        emap = _exact_map()
-        if use_exact is None:
-            use_exact = emap is not None
-        if use_exact and emap is None:
-            raise ValueError("the exact return map (solvers/exact.periodic_map) is not available")
-        self.exact = bool(use_exact)
-        self._map = emap if self.exact else _time_periodic_map
+        from ..solvers.exact import periodic_map
+
+        self._map = periodic_map
         self.spp = samples_per_period
         self.calls = 0
 
@@ -225,20 +209,11 @@ class ShootingProblem(_ParamMixin, Problem):
         x = y * self.scale
         f = self.freq_at(lam)
         system = self.system_at(lam)
-        k = self.period_multiple
-        if self.exact:
-            from ..solvers import exact
+        from ..solvers import exact
 
-            _, xs, _ = exact.simulate(system, f, x, k / f * (1 - 1e-12), self.spp,
-                                      self.settings)
-            return xs
-        from ..solvers.time_integration import DEFAULTS, Integrator
-
-        s = {**DEFAULTS, "samples_per_period": self.spp, **(self.settings or {})}
-        integ = Integrator(system, f, x, s)
-        samples = np.empty((self.spp * k, 4))
-        integ.run(k, samples)
-        return samples
+        _, xs, _ = exact.simulate(system, f, x, self.period_multiple / f * (1 - 1e-12),
+                                  self.spp, self.settings)
+        return xs
 
     def monitor(self, y, lam):
         xs = self.orbit(y, lam)
@@ -251,34 +226,6 @@ class ShootingProblem(_ParamMixin, Problem):
             x1, _ = self._pmap(y * self.scale, lam, k=1)
             out["subharmonic_norm"] = float(np.max(np.abs(x1 - y * self.scale) / self.scale))
         return out
-
-
-def _time_periodic_map(system, frequency_hz, x0, k, settings=None):
-    """Return map of the time integrator with a finite-difference monodromy (prototype).
-
-    Used only where the exact map does not exist: 5 integrations of ``k T``.
-    """
-    from ..solvers.time_integration import DEFAULTS, Integrator
-
-    s = {**DEFAULTS, "rtol": 1e-8, "atol": 1e-9, **(settings or {})}
-
-    def run(x):
-        integ = Integrator(system, frequency_hz, x, s)
-        st, pc = integ.run(k)
-        if st != 0 or len(pc) < k:
-            raise RuntimeError(f"time integration failed at {frequency_hz:g} Hz")
-        return pc[-1]
-
-    x0 = np.asarray(x0, float)
-    xe = run(x0)
-    ZH = system.params.Z_H or 1e-3
-    sc = np.array([ZH, ZH, ZH * 2 * math.pi * frequency_hz, ZH * 2 * math.pi * frequency_hz])
-    M = np.empty((4, 4))
-    for i in range(4):
-        d = np.zeros(4)
-        d[i] = 1e-6 * sc[i]
-        M[:, i] = (run(x0 + d) - xe) / d[i]
-    return xe, M
 
 
 # --- starting points ------------------------------------------------------------

@@ -29,7 +29,6 @@ COMMAND_MODULES = (
     "params_cmd",
     "static_cmd",
     "dynamics_cmd",
-    "exact_cmd",
     "branch_cmd",
     "attractors_cmd",
     "study_cmd",
@@ -51,12 +50,7 @@ def cli():
 
 def _register() -> None:
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"{__name__}.{name}":
-                continue  # that part is not built (yet)
-            raise
+        module = importlib.import_module(f"{__name__}.{name}")
         for command in module.COMMANDS:
             cli.add_command(command)
 

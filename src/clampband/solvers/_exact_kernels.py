@@ -205,12 +205,6 @@ def pack_system(sd: dict, zr0: float) -> SysData:
                    c(sd["FR"]), c(PM))
 
 
-def frequency_data(sd: dict, omega: float):
-    """Harmonic particular solutions ``X_h`` and switching-function harmonics (per frequency)."""
-    return _frequency_data(omega, sd["ZH"], sd["LAM"], sd["V"], sd["VI"], sd["B"], sd["EVL"],
-                           sd["EVZ"])
-
-
 # --- allocation helpers -------------------------------------------------------------
 # Every np.empty / np.zeros call with another argument type compiles numba's
 # implementation again, in every kernel that has it (some 30 compilations, ~2.5 s

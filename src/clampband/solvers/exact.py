@@ -27,7 +27,7 @@ at a tiny opening ``z_r = delta > 0``: when the closed flange reaches
 ``z_r = 0`` the wedge force jumps from ``f_vc`` to ``f_vu``, the light flange
 (``m_r`` ~ 0.018 kg) stops within some 10 microseconds, and sticks with
 ``f_req`` between the slip limits. At baseline ``delta`` is of order
-picometres to nanometres (measured in ``tests/test_exact_physics.py`` and
+picometres to nanometres (measured in ``tests/test_exact_core.py`` and
 reported in ``extra["stick_zr_min"]``).
 
 Inside a state the solution is closed form (modal homogeneous part plus
@@ -261,8 +261,8 @@ def _limits(s):
             int(s["max_steps_per_period"]))
 
 
-def _map(model: ExactModel, x0, k, fd, T, s, stats=None, want_phi=True):
-    """``(P^k(x0), monodromy)``; ``want_phi`` is accepted for compatibility (always computed)."""
+def _map(model: ExactModel, x0, k, fd, T, s, stats=None):
+    """``(P^k(x0), monodromy)`` of the compiled ``map_k``."""
     if stats is None:
         stats = _new_stats()
     xe = np.empty(4)

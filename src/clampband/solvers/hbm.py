@@ -58,7 +58,7 @@ def single_thread_blas():
 
     Why: HBM and shooting solve many small dense systems (n ~ 20..400), for
     which OpenBLAS threads cost more than they give (measured 30x slower on
-    this 2-core machine when another process is busy). A no-op where the
+    a machine with few cores when another process is busy). A no-op where the
     libraries cannot be found.
     """
     import ctypes
