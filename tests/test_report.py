@@ -210,7 +210,7 @@ def test_plot_methods_return_the_figure_and_save(tmp_path):
                          np.column_stack([z, z]), np.full(t.size, f), t[::n_per],
                          np.abs(z[::n_per]))
     # a period-2 response: the 4-period envelope is steady, not alternating
-    from clampband.report.plotting import period_envelope
+    from clampband.plotting.response import period_envelope
 
     z2 = np.sin(np.pi * f * t) + 0.5 * np.sin(2 * np.pi * f * t)
     _, hi, lo = period_envelope(t, z2, t[::n_per])

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from clampband.analysis.continuation import Branch, SpecialPoint
-from clampband.report import plot_attractors as PA
 from clampband.report import sections as S
+from clampband.report import verdicts as PA
 from clampband.studies.calibration import PENALTY, Target, stable_ends
 
 

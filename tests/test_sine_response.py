@@ -7,7 +7,7 @@ import pytest
 
 from clampband import JointParameters
 from clampband.dynamics import DynamicSystem
-from clampband.report.plot_sine import swept_minus_stepped
+from clampband.plotting.sine import swept_minus_stepped
 from clampband.sine.notching import Limits, LimitsError, load_limits, notch
 from clampband.sine.spec import G0_M_S2, SineSpec
 from clampband.sine.stepped import stepped_sine

@@ -154,7 +154,7 @@ class TimeHistory:
         """Payload displacement and flange opening against time (mm); returns the figure."""
         import matplotlib.pyplot as plt
 
-        from .report.plotting import finish
+        from .plotting.common import finish
 
         if ax is None:
             _, ax = plt.subplots(figsize=(7.0, 3.6))

@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from .errors import InputError
 from .parameters import JointParameters
 
 ATAN = 0
@@ -119,7 +120,7 @@ def _mode(regularisation: str) -> int:
     try:
         return REGULARISATIONS[regularisation]
     except KeyError:
-        raise ValueError(
+        raise InputError(
             f"regularisation = '{regularisation}' is not known; allowed: "
             f"{', '.join(REGULARISATIONS)}"
         ) from None

@@ -30,6 +30,7 @@ import numpy as np
 
 from .coefficients import derive
 from .contact import ATAN, REGULARISATIONS
+from .errors import InputError
 from .parameters import JointParameters
 from .solvers._contact_kernels import wedge_force_kernel
 
@@ -72,9 +73,9 @@ class DynamicSystem:
             kp = eff["k_p"]
             cr_closed = 2.0 * p.xi * math.sqrt((c.k_r + kp + c.k_s * r0) * c.m_r)
             if not (lever_fv > 0 and r0 > 0 and kp > 0):
-                raise ValueError(f"identified contact gives non-physical levers or k_p "
+                raise InputError(f"identified contact gives non-physical levers or k_p "
                                  f"(R1 - R_f - r_c = {lever_fv:g} m, r0 - r_c = {r0:g} m, "
-                                 f"k_p = {kp:g} N/m)")
+                                 f"k_p = {kp:g} N/m; each must be > 0)")
         P = np.empty(N_P)
         P[I_M] = c.m
         P[I_C] = c.c
@@ -214,5 +215,5 @@ def regularisation_mode(name: str) -> int:
     try:
         return REGULARISATIONS[name]
     except KeyError:
-        raise ValueError(f"regularisation = '{name}' is not known; allowed: "
+        raise InputError(f"regularisation = '{name}' is not known; allowed: "
                          f"{', '.join(REGULARISATIONS)}") from None

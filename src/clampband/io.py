@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import InputError
+
 #: Temporary files of :func:`atomic_write` are ``.<name>.tmp-<host>-<pid>-<token><suffix>``
 #: beside their target: the host and pid tell a stale one (its process is gone) from a live one.
 TEMP_MARK = ".tmp-"
@@ -182,7 +184,7 @@ def save_dataset(ds, path: str | Path) -> Path:
         return atomic_write(path, lambda tmp: ds.to_dataframe().to_csv(tmp))
     if suffix == ".json":
         return atomic_write(path, lambda tmp: tmp.write_text(dumps(ds.to_dict())))
-    raise ValueError(f"output file '{path}': unknown format '{suffix}' (allowed .nc, .csv, .json)")
+    raise InputError(f"output file '{path}': unknown format '{suffix}' (allowed .nc, .csv, .json)")
 
 
 def read_toml(path: str | Path, what: str, error: type[Exception]) -> dict:

@@ -168,7 +168,8 @@ class StaticResult:
         Draws into ``ax`` (a new figure without it), saves to ``path`` when given
         (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
         """
-        from .report.plotting import finish, plot_static
+        from .plotting.common import finish
+        from .plotting.static import plot_static
 
         return finish(plot_static(self, ax=ax, extensometer=extensometer, label=label), path)
 

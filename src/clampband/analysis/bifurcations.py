@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
+
 
 def _amp(ss):
     z = ss.x[:, 0]
@@ -137,7 +139,8 @@ def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
     model = E.ExactModel.of(system)
     freqs = np.asarray(freqs_hz, float)
     if len(freqs) != len(steady_states):
-        raise ValueError("freqs_hz and steady_states differ in length")
+        raise InputError(f"freqs_hz has {len(freqs)} values and steady_states "
+                         f"{len(steady_states)}; allowed: the same length")
     folds, pds, events = [], [], []
     for run in _runs(freqs):
         good = [i for i in run if steady_states[i].ok]

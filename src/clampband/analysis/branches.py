@@ -58,9 +58,11 @@ class _ParamMixin:
             self.p_scale = F_SCALE
         else:
             if parameter not in params.to_dict():
-                raise ValueError(f"parameter '{parameter}' is not a field of JointParameters")
+                raise InputError(f"parameter = '{parameter}' is not a field of JointParameters; "
+                                 f"allowed: frequency_hz or a field name")
             if frequency_hz is None:
-                raise ValueError(f"continuation in {parameter} needs a fixed frequency")
+                raise InputError(f"continuation in {parameter} needs a fixed frequency "
+                                 f"(frequency_hz = None; allowed: a frequency > 0)")
             self.frequency_hz = float(frequency_hz)
             self.p_scale = _param_scale(parameter, float(getattr(params, parameter)))
         self._systems: dict[float, DynamicSystem] = {}
@@ -311,8 +313,8 @@ class BranchSet:
         Draws into ``ax`` (a new figure without it), saves to ``path`` when given
         (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
         """
-        from ..report.plot_branches import plot_branches
-        from ..report.plotting import finish
+        from ..plotting.branches import plot_branches
+        from ..plotting.common import finish
 
         return finish(plot_branches(self, ax=ax, sweep=sweep, log=log), path)
 
@@ -332,7 +334,7 @@ def make_problem(method, params, k, harmonics=None, parameter="frequency_hz",
                           frequency_hz)
     if method == "shooting":
         return ShootingProblem(params, k, parameter, frequency_hz, settings)
-    raise ValueError(f"method = '{method}'; allowed: hbm, shooting")
+    raise InputError(f"method = '{method}'; allowed: hbm, shooting")
 
 
 def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None,

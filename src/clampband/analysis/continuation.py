@@ -39,6 +39,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
+
 
 class Problem(abc.ABC):
     """What a discretisation gives the continuation core (all in scaled variables).
@@ -83,10 +85,10 @@ class ContinuationSettings:
 
     def check(self):
         if not (0 < self.ds_min <= self.ds <= self.ds_max):
-            raise ValueError(f"continuation steps need 0 < ds_min <= ds <= ds_max; got "
+            raise InputError(f"continuation steps need 0 < ds_min <= ds <= ds_max; got "
                              f"{self.ds_min}, {self.ds}, {self.ds_max}")
         if self.max_steps < 1:
-            raise ValueError(f"max_steps = {self.max_steps}: must be >= 1")
+            raise InputError(f"max_steps = {self.max_steps}: must be >= 1")
 
 
 @dataclass

@@ -330,7 +330,8 @@ class FrequencyResponse:
         Draws into ``ax`` (a new figure without it), saves to ``path`` when given
         (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
         """
-        from ..report.plotting import finish, plot_frf
+        from ..plotting.common import finish
+        from ..plotting.frf import plot_frf
 
         return finish(plot_frf(self, ax=ax, log=log), path)
 

@@ -56,7 +56,8 @@ class SteadyResponse:
         when given (.png, .svg, .pdf) and returns the
         :class:`matplotlib.figure.Figure`.
         """
-        from ..report.plotting import finish, plot_time_response, plot_time_trace
+        from ..plotting.common import finish
+        from ..plotting.response import plot_time_response, plot_time_trace
 
         if ax is not None:
             return finish(plot_time_trace(self, ax), path)
@@ -163,7 +164,8 @@ class JumpSimulation:
         Draws into ``ax`` (a new figure without it), saves to ``path`` when given
         (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
         """
-        from ..report.plotting import finish, plot_jump
+        from ..plotting.common import finish
+        from ..plotting.response import plot_jump
 
         return finish(plot_jump(self, ax=ax), path)
 

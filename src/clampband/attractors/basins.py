@@ -61,8 +61,8 @@ class BasinMap:
         Draws into ``ax`` (a new figure without it), saves to ``path`` when given and
         returns the :class:`matplotlib.figure.Figure`.
         """
-        from ..report.plot_attractors import plot_basins
-        from ..report.plotting import finish
+        from ..plotting.attractors import plot_basins
+        from ..plotting.common import finish
 
         return finish(plot_basins(self, ax=ax), path)
 

@@ -167,8 +167,8 @@ class AttractorDiagram:
         Draws into ``ax`` (a new figure without it), saves to ``path`` when given and
         returns the :class:`matplotlib.figure.Figure`.
         """
-        from ..report.plot_attractors import plot_diagram
-        from ..report.plotting import finish
+        from ..plotting.attractors import plot_diagram
+        from ..plotting.common import finish
 
         return finish(plot_diagram(self, ax=ax, sweep=sweep, log=log), path)
 

@@ -212,5 +212,5 @@ def poincare_points(ss: SteadyState) -> np.ndarray:
 def require_ok(ss: SteadyState) -> SteadyState:
     """``ss`` if it converged, else :class:`~clampband.errors.SolverError` with its reason."""
     if not ss.ok:
-        raise SolverError(ss.message or ss.status.value)
+        raise SolverError(ss.message or ss.status.value, ss.status)
     return ss

@@ -367,7 +367,8 @@ class ForcedOscillator(OrbitModel):
         the real positive roots. Duffing about ``x = 0`` only.
         """
         if self.kind != KIND_DUFFING:
-            raise ValueError("harmonic_balance: Duffing oscillators only")
+            raise InputError(f"harmonic_balance: kind = {self.kind}; allowed: {KIND_DUFFING} "
+                             f"(Duffing oscillators only)")
         w = 2 * math.pi * frequency_hz
         a = self.k1 - self.m * w * w
         b = 0.75 * self.k3
@@ -453,7 +454,7 @@ class ForcedOscillator(OrbitModel):
         st, starts, _, _, _ = self._run(f, self._check_x(x0), n)
         if st != 0:
             raise SolverError(f"at {f:g} Hz: the state diverged (|x| > {BIG:g} times the "
-                              "state scale)")
+                              "state scale)", Status.DIVERGED)
         return starts
 
     def period_map(self, frequency_hz: float, x0, k: int = 1):
@@ -461,7 +462,7 @@ class ForcedOscillator(OrbitModel):
         f = float(frequency_hz)
         st, starts, _, M, _ = self._run(f, np.asarray(x0, float), int(k))
         if st != 0:
-            raise SolverError(f"at {f:g} Hz: the state diverged")
+            raise SolverError(f"at {f:g} Hz: the state diverged", Status.DIVERGED)
         return starts[-1].copy(), M.copy()
 
     def orbit(self, frequency_hz: float, x0, k: int) -> np.ndarray:
@@ -469,7 +470,7 @@ class ForcedOscillator(OrbitModel):
         f = float(frequency_hz)
         st, _, smp, _, _ = self._run(f, np.asarray(x0, float), int(k), samples=True)
         if st != 0:
-            raise SolverError(f"at {f:g} Hz: the state diverged")
+            raise SolverError(f"at {f:g} Hz: the state diverged", Status.DIVERGED)
         return smp
 
     def _newton(self, f, x, k, sc):

@@ -106,7 +106,7 @@ def _exit_code(exc: BaseException, interrupted: bool) -> int:
     if isinstance(exc, click.UsageError):
         click.echo(f"error: {exc.format_message()}", err=True)
         return 2
-    if isinstance(exc, InputError | ParameterError | ValueError):
+    if isinstance(exc, InputError | ParameterError):  # ParameterError is an InputError
         click.echo(f"error: {exc}", err=True)
         return 2
     if isinstance(exc, SolverError):
@@ -124,14 +124,21 @@ def _exit_code(exc: BaseException, interrupted: bool) -> int:
         what = f"'{exc.filename}': " if exc.filename else ""
         click.echo(f"error: {what}{exc.strerror or exc}", err=True)
         return 1
+    if isinstance(exc, ValueError):
+        # not ours (numpy's LinAlgError, say): a failure inside, not bad input
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        click.echo(f"error: internal: {type(exc).__name__}: {first}", err=True)
+        return 1
     raise exc
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning errors into one line and an exit code.
 
-    Bad input: 2; a numerical failure or a failed write (disk full, ...): 1;
-    Ctrl-C: the line "interrupted" and 130.
+    Bad input (:class:`~clampband.errors.InputError`, a click usage error): 2; a
+    numerical failure (:class:`~clampband.errors.SolverError`), a failed write (disk
+    full, ...) or another ``ValueError`` ("error: internal: ..."): 1; Ctrl-C: the line
+    "interrupted" and 130.
     """
     with _Sigint() as sigint:
         try:

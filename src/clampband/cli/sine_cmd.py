@@ -144,7 +144,7 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
         import matplotlib
 
         matplotlib.use("Agg")
-        from ..report.plot_sine import plot_sine
+        from ..plotting.sine import plot_sine
 
         fig = plot_sine(stepped, swept, nres, limits,
                         title=f"{spec.name}: {spec.description}"[:110])

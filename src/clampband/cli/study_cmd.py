@@ -150,7 +150,7 @@ def wedge_command(params, as_json, quiet, alpha_text, band, refine, analysis, ex
     res = _run(st, ex, quiet)
     ds = res.dataset
     if ex["plot_path"]:
-        from ..report.plot_studies import plot_wedge
+        from ..plotting.studies import plot_wedge
 
         _matplotlib()
         save_figure(plot_wedge(ds), ex["plot_path"])
@@ -193,7 +193,7 @@ def preload_command(params, as_json, quiet, S_text, freqs, ex):
     st = preload_study(S, parse_frequencies(freqs).tolist(), params, ex["method"])
     ds = _run(st, ex, quiet).dataset
     if ex["plot_path"]:
-        from ..report.plot_studies import plot_preload
+        from ..plotting.studies import plot_preload
 
         _matplotlib()
         save_figure(plot_preload(ds), ex["plot_path"])
@@ -244,7 +244,7 @@ def uq_command(params, as_json, quiet, samples, inputs_path, seed, band, no_sobo
     if out_path:
         save_dataset(ds, out_path)
     if ex["plot_path"]:
-        from ..report.plot_studies import plot_uq
+        from ..plotting.studies import plot_uq
 
         _matplotlib()
         save_figure(plot_uq(ds, summary), ex["plot_path"])
@@ -296,7 +296,7 @@ def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs,
     st = Study.grid_study(grid, analysis, settings, params, ex["method"], name="run")
     res = _run(st, ex, quiet)
     if ex["plot_path"]:
-        from ..report.plot_studies import plot_grid
+        from ..plotting.studies import plot_grid
 
         _matplotlib()
         save_figure(plot_grid(res.dataset), ex["plot_path"])

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..io import atomic_write, dumps
 
 
@@ -54,12 +55,13 @@ class IdentifiedContact:
         Rf = np.asarray(self.R_f, dtype=float)
         rc = np.asarray(self.r_c, dtype=float)
         if not (z.ndim == 1 and z.shape == Rf.shape == rc.shape and z.size >= 2):
-            raise ValueError("IdentifiedContact: z_r, R_f, r_c must be 1-D arrays of one "
-                             "length >= 2")
+            raise InputError(f"IdentifiedContact: z_r, R_f, r_c have shapes {z.shape}, "
+                             f"{Rf.shape}, {rc.shape}; allowed: 1-D arrays of one length >= 2")
         if not np.all(np.diff(z) > 0):
-            raise ValueError("IdentifiedContact: z_r must be strictly increasing")
+            raise InputError("IdentifiedContact: z_r must be strictly increasing")
         if not (np.all(np.isfinite(Rf)) and math.isfinite(self.k_p) and self.k_p >= 0):
-            raise ValueError("IdentifiedContact: R_f must be finite and k_p >= 0")
+            raise InputError(f"IdentifiedContact: k_p = {self.k_p:g} N/m; allowed: "
+                             f"R_f finite and k_p >= 0")
         object.__setattr__(self, "z_r", z)
         object.__setattr__(self, "R_f", Rf)
         object.__setattr__(self, "r_c", rc)
@@ -90,7 +92,7 @@ class IdentifiedContact:
             z_r_min = 0.5 * (self.z_r[0] + self.z_r[-1])
         sel = self.z_r >= z_r_min
         if not np.any(sel):
-            raise ValueError(f"z_r_min = {z_r_min:g} m is above the tabulated range "
+            raise InputError(f"z_r_min = {z_r_min:g} m is above the tabulated range "
                              f"(max {self.z_r[-1]:g} m)")
         rc = self.r_c[sel]
         rc = rc[np.isfinite(rc)]
@@ -115,7 +117,7 @@ class IdentifiedContact:
                        k_p_eq14=float(d.get("k_p_eq14_N_per_m") or math.nan),
                        Rf0=float(d.get("Rf0_m") or math.nan), meta=dict(d.get("meta", {})))
         except KeyError as exc:
-            raise ValueError(f"not an identified contact law: missing {exc}") from None
+            raise InputError(f"not an identified contact law: missing {exc}") from None
 
     def to_xarray(self):
         import xarray as xr
@@ -137,14 +139,14 @@ class IdentifiedContact:
         if path.suffix.lower() == ".nc":
             ds = self.to_xarray()
             return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
-        raise ValueError(f"file '{path}': unknown format (allowed .json, .nc)")
+        raise InputError(f"file '{path}': unknown format (allowed .json, .nc)")
 
     @classmethod
     def load(cls, path: str | Path) -> IdentifiedContact:
         """Read a law written by :meth:`save`."""
         path = Path(path)
         if not path.exists():
-            raise ValueError(f"identified contact file '{path}' does not exist")
+            raise InputError(f"identified contact file '{path}' does not exist")
         if path.suffix.lower() == ".json":
             return cls.from_dict(json.loads(path.read_text()))
         if path.suffix.lower() == ".nc":
@@ -156,4 +158,4 @@ class IdentifiedContact:
                            k_p_eq14=float(ds.attrs.get("k_p_eq14_N_per_m", math.nan)),
                            Rf0=float(ds.attrs.get("Rf0_m", math.nan)),
                            meta=json.loads(ds.attrs.get("meta_json", "{}")))
-        raise ValueError(f"file '{path}': unknown format (allowed .json, .nc)")
+        raise InputError(f"file '{path}': unknown format (allowed .json, .nc)")

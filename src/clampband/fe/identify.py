@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..coefficients import contact_stiffness_k_p, derive, slip_capacity_T_max
+from ..errors import InputError
 from ..parameters import JointParameters, ParameterError
 from .deck import PAIRS, LoadProgram, initial_delta_T, write_deck
 from .geometry import FEGeometry, build_section
@@ -274,9 +275,18 @@ class FEResult:
         )
 
     def plot(self, path: str | None = None):
-        from .plots import plot_fe_identification
+        """The Fig. 7 and Fig. 8 analogues in one Figure; saved atomically to ``path``
+        (.png, .svg or .pdf) when given."""
+        from ..io import atomic_write
+        from ..plotting.fe import plot_fe_identification
 
-        return plot_fe_identification(self, path)
+        fig = plot_fe_identification(self)
+        if path:
+            suffix = path.rsplit(".", 1)[-1].lower()
+            if suffix not in ("png", "svg", "pdf"):
+                raise InputError(f"plot file '{path}': use .png, .svg or .pdf")
+            atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, format=suffix))
+        return fig
 
 
 def default_program(p: JointParameters, load_fraction: float = 0.8, **kw) -> LoadProgram:

@@ -35,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
+
 _HEADER = re.compile(
     r"^\s*(?P<what>[a-z][a-z ]*?)\s*\((?P<cols>[^)]*)\)\s*for\s+"
     r"(?:set\s+(?P<set>\S+)|all contact elements)\s+and time\s+(?P<time>\S+)\s*$")
@@ -163,7 +165,7 @@ def parse_dat(path: str | Path) -> DatFile:
                 continue
             nums = _numbers(line)
             if nums is None or stats_key is None:
-                raise ValueError(f"{path}:{lineno}: unexpected line in contact statistics: "
+                raise InputError(f"{path}:{lineno}: unexpected line in contact statistics: "
                                  f"{line.strip()[:60]!r}")
             setattr(cur_stats, stats_key, np.array(nums))
             stats_key = None
@@ -171,11 +173,11 @@ def parse_dat(path: str | Path) -> DatFile:
         if cur_block is not None:
             nums = _numbers(line)
             if nums is None:
-                raise ValueError(f"{path}:{lineno}: unexpected line in block "
+                raise InputError(f"{path}:{lineno}: unexpected line in block "
                                  f"'{cur_block.what}': {line.strip()[:60]!r}")
             cur_block.rows.append(nums)
             continue
-        raise ValueError(f"{path}:{lineno}: data outside any block: {line.strip()[:60]!r}")
+        raise InputError(f"{path}:{lineno}: data outside any block: {line.strip()[:60]!r}")
     return DatFile(blocks=blocks, contact=contact)
 
 

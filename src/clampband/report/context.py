@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..errors import ClampbandError
 from ..parameters import JointParameters
 
 
@@ -21,7 +22,7 @@ class Finding:
     reason: str = ""
 
 
-class SectionSkipped(Exception):  # noqa: N818  (not an error: the section did not run)
+class SectionSkipped(ClampbandError):  # noqa: N818  (not an error: the section did not run)
     """Raised by a section that cannot run here (an optional tool is missing).
 
     The report marks the section "not run" with ``reason`` at the top and in

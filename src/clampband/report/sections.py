@@ -485,8 +485,9 @@ def coexisting(ctx: ReportContext) -> Section:
     from ..attractors import JointModel
     from ..attractors.basins import basin_map
     from ..attractors.search import find_attractors
+    from ..plotting.attractors import plot_largest_vs_rest
     from ..studies.calibration import stable_ends
-    from . import plot_attractors as PA
+    from . import verdicts as PA
 
     plt = _plt()
     cs = _coexist_settings(ctx.quick)
@@ -591,7 +592,7 @@ def coexisting(ctx: ReportContext) -> Section:
                          for r in top], ["f (Hz)", "largest (mm)", "k", "from rest (mm)",
                                          "k", "ratio"]))
     fig, ax = plt.subplots(figsize=(7.4, 4.4), layout="constrained")
-    PA.plot_largest_vs_rest(diagrams, ax=ax)
+    plot_largest_vs_rest(diagrams, ax=ax)
     figs.append((ctx.save_fig(fig, "attractors_largest_vs_rest"),
                  "largest stable response per grid frequency against the from-rest one"))
     basin_at = ("paper-calibrated", (412.0, 440.0))
@@ -627,7 +628,7 @@ def coexisting(ctx: ReportContext) -> Section:
 # --- Secs. 5.2 and 5.3: wedge angle and preload --------------------------------------
 
 def wedge_study(ctx: ReportContext) -> Section:
-    from ..report.plot_studies import plot_wedge
+    from ..plotting.studies import plot_wedge
     from ..studies.paper_studies import wedge_study as study
     from ..studies.paper_studies import wedge_trends
     from ..studies.runner import run_study
@@ -666,7 +667,7 @@ def wedge_study(ctx: ReportContext) -> Section:
 
 
 def preload_study(ctx: ReportContext) -> Section:
-    from ..report.plot_studies import plot_preload
+    from ..plotting.studies import plot_preload
     from ..studies.paper_studies import preload_study as study
     from ..studies.paper_studies import preload_trends
     from ..studies.runner import run_study
@@ -768,7 +769,7 @@ def fe_identification(ctx: ReportContext) -> Section:
     from ..analysis.frf import frequency_sweep
     from ..fe.geometry import FEGeometry
     from ..fe.identify import default_program, identify
-    from ..fe.plots import plot_fe_identification
+    from ..plotting.fe import plot_fe_identification
 
     plt = _plt()
     if ctx.quick:  # the coarse settings of the FE tests: one cycle, a coarse far shell

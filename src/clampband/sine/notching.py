@@ -318,9 +318,9 @@ def notch(params: JointParameters | DynamicSystem, spec: SineSpec, limits: Limit
     NotchResult
     """
     if direction not in ("up", "down"):
-        raise ValueError(f"direction = '{direction}'; allowed: up, down")
+        raise InputError(f"direction = '{direction}'; allowed: up, down")
     if not (0 < tol < 0.5):
-        raise ValueError(f"tol = {tol} must be in (0, 0.5)")
+        raise InputError(f"tol = {tol} must be in (0, 0.5)")
     system = params if isinstance(params, DynamicSystem) else DynamicSystem.from_params(params)
     f = default_grid(spec) if freqs is None else np.sort(np.asarray(freqs, float))
     order = f if direction == "up" else f[::-1]

@@ -263,10 +263,10 @@ class SineResponse:
         Saves to ``path`` when given (.png, .svg, .pdf) and returns the
         :class:`matplotlib.figure.Figure`.
         """
-        from ..report.plotting import finish
+        from ..plotting.common import finish
 
         if ax is None:
-            from ..report.plot_sine import plot_sine
+            from ..plotting.sine import plot_sine
 
             return finish(plot_sine([self]), path)
         ax.plot(self.frequency_hz, self.data["payload_g"], label=f"{self.kind} {self.direction}")
@@ -318,7 +318,8 @@ def default_grid(spec: SineSpec, points_per_octave: int = 48, f_lo_hz: float | N
     lo = spec.f_min_hz if f_lo_hz is None else f_lo_hz
     hi = spec.f_max_hz if f_hi_hz is None else f_hi_hz
     if not (0 < lo < hi):
-        raise ValueError(f"frequency range {lo:g}-{hi:g} Hz: need 0 < f_lo < f_hi")
+        raise InputError(f"frequency range f_lo_hz-f_hi_hz = {lo:g}-{hi:g} Hz: "
+                         f"need 0 < f_lo < f_hi")
     n = max(2, int(math.ceil(math.log2(hi / lo) * points_per_octave)) + 1)
     f = np.geomspace(lo, hi, n)
     edges = [b.f_lo_hz for b in spec.bands[1:] if lo < b.f_lo_hz < hi]

@@ -30,9 +30,10 @@ from ..contact import ATAN
 from ..dynamics import DynamicSystem
 from ..parameters import JointParameters
 from ..progress import Progress
-from ..solvers.base import SolverError
+from ..solvers.base import InputError, SolverError
 from ..solvers.time_integration import (
     _MESSAGES,
+    _STATUS,
     DEFAULTS,
     EXC_SPEC_SWEEP,
     OK,
@@ -164,15 +165,17 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
     """
     s = {**SWEPT_DEFAULTS, **(settings or {})}
     if direction not in ("up", "down"):
-        raise ValueError(f"direction = '{direction}'; allowed: up, down")
+        raise InputError(f"direction = '{direction}'; allowed: up, down")
     if not (rate_oct_per_min > 0 and math.isfinite(rate_oct_per_min)):
-        raise ValueError(f"sweep rate {rate_oct_per_min} oct/min must be > 0 and finite")
+        raise InputError(f"rate_oct_per_min = {rate_oct_per_min}: the sweep rate must be "
+                         f"> 0 and finite (oct/min)")
     lo = spec.f_min_hz if f_lo_hz is None else float(f_lo_hz)
     hi = spec.f_max_hz if f_hi_hz is None else float(f_hi_hz)
     if not (0 < lo < hi):
-        raise ValueError(f"sweep range {lo:g}-{hi:g} Hz: need 0 < f_lo < f_hi")
+        raise InputError(f"sweep range f_lo_hz-f_hi_hz = {lo:g}-{hi:g} Hz: "
+                         f"need 0 < f_lo < f_hi")
     if lo < spec.f_min_hz * (1 - 1e-9) or hi > spec.f_max_hz * (1 + 1e-9):
-        raise ValueError(f"sweep range {lo:g}-{hi:g} Hz leaves the spec "
+        raise InputError(f"sweep range {lo:g}-{hi:g} Hz leaves the spec "
                          f"({spec.f_min_hz:g}-{spec.f_max_hz:g} Hz)")
     base = params if isinstance(params, DynamicSystem) else DynamicSystem.from_params(params)
     zmax = spec.max_displacement_m(lo, hi)
@@ -184,7 +187,8 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
     E = spec_sweep_descriptor(spec, f0, r, zmax)
     n_total = int(math.floor((f1 - f0) / r + 1e-9))  # complete cycles in the sweep
     if n_total < 1:
-        raise ValueError(f"sweep {f0:g} -> {f1:g} Hz has less than one cycle")
+        raise InputError(f"sweep {f0:g} -> {f1:g} Hz at {rate_oct_per_min:g} oct/min has "
+                         f"less than one cycle; allowed: a range or a rate giving >= 1 cycle")
     duration = _cycle_time(n_total, f0, r)
     if x0 is None or (isinstance(x0, str) and x0 == "steady"):
         y = _steady_start(base, spec, f0)
@@ -221,7 +225,7 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
         if st != OK:
             bar.close()
             raise SolverError(f"swept sine {direction} at {f0 + r * k:.4g} Hz "
-                              f"(t = {t:.4g} s): {_MESSAGES[st]}")
+                              f"(t = {t:.4g} s): {_MESSAGES[st]}", _STATUS[st])
         red.add(system, spec, ta + np.arange(ns) * dt, smp, f0, r, k, n)
         k += n
         bar.update(n)

@@ -55,6 +55,7 @@ from ..dynamics import (
     I_ZH,
     DynamicSystem,
 )
+from ..errors import SolverError
 
 ST_C, ST_U, ST_D, ST_S = 0, 1, 2, 3
 STATE_NAMES = ("closed", "open-opening", "open-closing", "stick")
@@ -145,8 +146,10 @@ def build_system_data(system: DynamicSystem) -> dict:
         if st != ST_S:
             XC[st] = -np.linalg.solve(A[st], b[st])
     if np.any(LAM.real > 1e-9 * np.abs(LAM).max()):
-        raise ValueError("a contact state of Eq. (22) has an unstable mode; the exact "
-                         "solver's crossing bounds assume Re(lambda) <= 0")
+        # the system, not the caller's syntax, is at fault: a numerical limit of this solver
+        raise SolverError(f"a contact state of Eq. (22) has an unstable mode (max Re(lambda) = "
+                          f"{LAM.real.max():.3g} 1/s); the exact solver's crossing bounds "
+                          f"assume Re(lambda) <= 0")
     # f_req = lf . x + lf0 + lfz z_H: wedge force that holds the flange (stick)
     a = P[I_A]
     ks, r0 = P[I_KS], P[I_R0]

@@ -88,10 +88,11 @@ class SteadyState:
     def raise_for_status(self) -> SteadyState:
         """``self`` if ok, else :class:`SolverError` naming the frequency and the reason."""
         if self.status is Status.BUDGET_EXHAUSTED and self.message:
-            raise SolverError(self.message)  # names the frequency, the budget and what to try
+            # the message names the frequency, the budget and what to try
+            raise SolverError(self.message, self.status)
         if not self.ok:
             raise SolverError(f"at {self.frequency_hz:g} Hz: {self.status.value}"
-                              + (f" ({self.message})" if self.message else ""))
+                              + (f" ({self.message})" if self.message else ""), self.status)
         return self
 
 

@@ -109,7 +109,7 @@ import numpy as np
 from .. import validation as V
 from ..dynamics import DynamicSystem
 from . import _exact_kernels as K
-from .base import SolverError, Status, SteadyState, check_settings, register
+from .base import InputError, SolverError, Status, SteadyState, check_settings, register
 
 #: total bounded steps of one call (a baseline sweep point takes at most ~1e5: measured
 #: over 20-600 Hz; the per-period bound max_steps_per_period stays the grazing guard)
@@ -140,11 +140,7 @@ _ERR_STATUS = {K.ERR_SWITCHES: Status.TOO_MANY_SWITCHES, K.ERR_STEPS: Status.NO_
 
 
 class KernelError(SolverError):
-    """A failure inside the compiled integration (carries a :class:`Status`)."""
-
-    def __init__(self, status: Status, message: str):
-        super().__init__(message)
-        self.status = status
+    """A failure inside the compiled integration (``status``: a :class:`Status`)."""
 
 
 def check_exact_settings(settings: dict | None) -> dict:
@@ -211,7 +207,7 @@ class ExactModel:
             int(s["max_switches_per_period"] * n), float(s["t_tol"]), float(s["h_floor"]),
             int(stats[K.S_STEPS] + s["max_steps_per_period"] * n))
         if err != K.OK:
-            raise KernelError(_ERR_STATUS[err], _err_message(err, s, t, t_stop, t_reached))
+            raise KernelError(_err_message(err, s, t, t_stop, t_reached), _ERR_STATUS[err])
         self.t_reached = t_reached
         return st, j
 
@@ -223,8 +219,8 @@ class ExactModel:
             float(s["t_tol"]), float(s["h_floor"]),
             int(stats[K.S_STEPS] + s["max_steps_per_period"] * max(n, 1)))
         if err != K.OK:
-            raise KernelError(_ERR_STATUS[err],
-                              _err_message(err, s, t0 + done * T, t0 + (done + 1) * T))
+            raise KernelError(_err_message(err, s, t0 + done * T, t0 + (done + 1) * T),
+                              _ERR_STATUS[err])
         return int(st), starts
 
 
@@ -250,9 +246,9 @@ def _kernel_error(err, s, frequency_hz=None):
     """The :class:`KernelError` of a kernel error record ``(code, t, t_stop, t_reached)``."""
     code = int(err[K.E_CODE])
     tr = float(err[K.E_TREACHED])
-    return KernelError(_ERR_STATUS[code],
-                       _err_message(code, s, float(err[K.E_TA]), float(err[K.E_TB]),
-                                    None if math.isnan(tr) else tr, frequency_hz))
+    return KernelError(_err_message(code, s, float(err[K.E_TA]), float(err[K.E_TB]),
+                                    None if math.isnan(tr) else tr, frequency_hz),
+                       _ERR_STATUS[code])
 
 
 def _limits(s):
@@ -365,7 +361,8 @@ def simulate(system: DynamicSystem, frequency_hz, x0: np.ndarray | None, t_end: 
     else:
         schedule = [(float(a), float(b)) for a, b in frequency_hz]
         if not schedule or schedule[0][0] != 0.0:
-            raise ValueError("a frequency schedule must start at t = 0")
+            start = f"t = {schedule[0][0]:g} s" if schedule else "empty"
+            raise InputError(f"frequency_hz schedule: {start}; allowed: (t, f) pairs from t = 0")
     f0 = schedule[0][1]
     dt = 1.0 / f0 / int(samples_per_period)
     n = int(math.floor(t_end / dt + 1e-9)) + 1

@@ -637,7 +637,8 @@ def simulate(system: DynamicSystem, schedule, x0=None, samples_per_period: int =
         while True:
             if time.perf_counter() - t_start > s["max_wall_s"]:
                 raise SolverError(budget_message(f, "seconds", s, steps, periods,
-                                                 time.perf_counter() - t_start))
+                                                 time.perf_counter() - t_start),
+                                  Status.BUDGET_EXHAUSTED)
             tb = ta + SIMULATE_CHUNK_PERIODS * period
             last = tb >= t_seg_end - 1e-9 * period
             if last:
@@ -654,9 +655,10 @@ def simulate(system: DynamicSystem, schedule, x0=None, samples_per_period: int =
                 t_start, compiled = time.perf_counter(), True
             if st == MAX_STEPS and steps >= s["max_steps"]:
                 raise SolverError(budget_message(f, "steps", s, steps, periods,
-                                                 time.perf_counter() - t_start))
+                                                 time.perf_counter() - t_start),
+                                  Status.BUDGET_EXHAUSTED)
             if st != OK:
-                raise SolverError(f"at {f:g} Hz, t = {t:.4g} s: {_MESSAGES[st]}")
+                raise SolverError(f"at {f:g} Hz, t = {t:.4g} s: {_MESSAGES[st]}", _STATUS[st])
             if last:
                 break
             ta = tb

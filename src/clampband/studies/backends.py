@@ -7,7 +7,7 @@
 - :class:`DaskBackend` with an address (``--scheduler tcp://HOST:PORT`` or the
   ``DASK_SCHEDULER_ADDRESS`` variable): an existing cluster, whose workers
   must have ``clampband`` installed. The connection times out after a few
-  seconds with a one-line :class:`ValueError`.
+  seconds with a one-line :class:`~clampband.errors.InputError`.
 
 Dask is an optional extra (``pip install clampband[dask]``), imported only
 here and only when a Dask backend is used. Every backend runs the same
@@ -23,6 +23,8 @@ import os
 import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
+
+from ..errors import InputError
 
 
 class SerialBackend:
@@ -53,7 +55,7 @@ def _import_distributed():
     try:
         import distributed
     except ImportError:
-        raise ValueError("Dask is not installed: pip install 'clampband[dask]' "
+        raise InputError("Dask is not installed: pip install 'clampband[dask]' "
                          "(or run with --serial)") from None
     return distributed
 
@@ -73,7 +75,7 @@ class DaskBackend:
     def __init__(self, address: str | None = None, n_workers: int | None = None,
                  threads_per_worker: int = 1, timeout_s: float = 3.0):
         if n_workers is not None and n_workers < 1:
-            raise ValueError(f"workers = {n_workers}: must be >= 1")
+            raise InputError(f"workers = {n_workers}: must be >= 1")
         self.address = address
         self.n_workers = n_workers or os.cpu_count() or 1
         self.threads_per_worker = threads_per_worker
@@ -175,7 +177,7 @@ def _probe(address: str, timeout_s: float) -> None:
 
 
 def connect(address: str, timeout_s: float = 3.0):
-    """A ``distributed.Client`` for ``address``, or a one-line :class:`ValueError`.
+    """A ``distributed.Client`` for ``address``, or a one-line :class:`InputError`.
 
     The address is probed first with a bare Dask comm (so a port that answers
     with something else than a Dask scheduler fails cleanly), then a client
@@ -184,7 +186,7 @@ def connect(address: str, timeout_s: float = 3.0):
     distributed = _import_distributed()
     address = address.strip()
     if "://" not in address and ":" not in address:
-        raise ValueError(f"scheduler address '{address}' is not of the form tcp://HOST:PORT")
+        raise InputError(f"scheduler address '{address}' is not of the form tcp://HOST:PORT")
     try:
         _probe(address, timeout_s)
         return distributed.Client(address, timeout=f"{timeout_s:g}s", set_as_default=False)
@@ -192,7 +194,7 @@ def connect(address: str, timeout_s: float = 3.0):
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         what = "" if isinstance(exc, OSError | TimeoutError) else \
             "something answered, but not as a Dask scheduler: "
-        raise ValueError(f"cannot reach the Dask scheduler at {address} within "
+        raise InputError(f"cannot reach the Dask scheduler at {address} within "
                          f"{timeout_s:g} s ({what}{type(exc).__name__}: {msg[:120]})") from None
 
 
@@ -205,7 +207,7 @@ def make_backend(serial: bool = False, scheduler: str | None = None,
     """
     if serial:
         if scheduler:
-            raise ValueError("--serial and --scheduler exclude each other")
+            raise InputError("--serial and --scheduler exclude each other")
         return SerialBackend()
     address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
     if address:
@@ -213,7 +215,7 @@ def make_backend(serial: bool = False, scheduler: str | None = None,
         return DaskBackend(address=address)
     try:
         _import_distributed()
-    except ValueError:
+    except InputError:
         import warnings
 
         warnings.warn("Dask is not installed; running the study serially", stacklevel=2)

@@ -1,111 +1,16 @@
-"""Figures of coexisting responses: the bifurcation diagram and basins of attraction."""
+"""What the report compares with the paper about coexisting responses.
+
+Pure functions (testable on made-up input): the largest-against-from-rest
+ratios, the match of the paper's jumps to ends of stable branch parts, and
+the verdicts on hysteresis (Fig. 14) and on the 1/2 subharmonic (Fig. 12b).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .plot_branches import COLOURS, draw_branch
-from .plot_branches import branch_name as _name
+from ..plotting.branches import branch_name as _name
 
-
-def plot_diagram(diagram, ax=None, sweep=None, log: bool = True):
-    """Draw an :class:`~clampband.attractors.diagram.AttractorDiagram`.
-
-    Continued branches: stable solid, unstable dashed, one colour per period
-    multiple, folds (o) and period doublings (s) marked; the attractors found
-    on the grid as dots whose size grows with their basin share; the from-rest
-    stepped sine of ``sweep`` (a :class:`~clampband.analysis.frf.FrequencyResponse`)
-    as grey triangles on top.
-    """
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=(7.4, 4.8))
-    labelled: set = set()
-    for b in diagram.branches:
-        draw_branch(ax, b, labelled)
-    seen = set()
-    for f, s in zip(diagram.frequencies_hz, diagram.sets):
-        for a in s.attractors:
-            k = a.period_multiple
-            lab = None if k in seen else f"attractor {_name(k)} (size: basin share)"
-            seen.add(k)
-            ax.plot(f, a.amplitude * 1e3, "o", color=COLOURS.get(k, "C5"),
-                    ms=2.0 + 6.0 * np.sqrt(a.basin_fraction), alpha=0.8, ls="none",
-                    label=lab)
-    if sweep is not None:
-        for d, mk in (("up", "^"), ("down", "v")):
-            if getattr(sweep, d, None) is not None:
-                ax.plot(sweep.frequency_hz, sweep.ascending(d, "amplitude") * 1e3, mk,
-                        ms=2.5, color="0.3", alpha=0.6, ls="none", label=f"from rest, {d}")
-    if log:
-        ax.set_yscale("log")
-    ax.set_xlabel("excitation frequency f (Hz)")
-    ax.set_ylabel("payload amplitude (mm)")
-    ax.set_title(f"every steady state: {diagram.samples} samples per frequency, "
-                 f"k <= {diagram.kmax}; dashed: unstable", fontsize=9)
-    ax.legend(fontsize=7, loc="best")
-    ax.grid(True, which="both", alpha=0.3)
-    return ax
-
-
-def plot_basins(basins, ax=None):
-    """Draw a :class:`~clampband.attractors.basins.BasinMap`: one colour per attractor,
-    grey where the trajectory reached none; legend with k, amplitude and slice share."""
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.0, 4.8))
-    n = len(basins.attractors)
-    palette = ["0.75"] + [f"C{i % 10}" for i in range(n)]
-    cmap = ListedColormap(palette)
-    ext = [basins.x[0], basins.x[-1], basins.y[0], basins.y[-1]]
-    ax.imshow(basins.labels + 1, origin="lower", extent=ext, aspect="auto", cmap=cmap,
-              vmin=-0.5, vmax=n + 0.5, interpolation="nearest")
-    shares = basins.shares()
-    handles = [Patch(color=palette[i + 1],
-                     label=f"#{i}: k = {a.period_multiple}, amplitude {a.amplitude * 1e3:.3g} "
-                           f"mm, {100 * shares[i]:.0f} %")
-               for i, a in enumerate(basins.attractors)]
-    if np.any(basins.labels < 0):
-        handles.append(Patch(color=palette[0], label="not settled"))
-    ax.legend(handles=handles, fontsize=7, loc="upper right")
-    ux, uy = basins.units
-    ax.set_xlabel(f"initial {basins.axes[0]}" + (f" ({ux})" if ux else ""))
-    ax.set_ylabel(f"initial {basins.axes[1]}" + (f" ({uy})" if uy else ""))
-    ax.set_title(f"basins of attraction at {basins.frequency_hz:g} Hz "
-                 f"({len(basins.x)} x {len(basins.y)} initial states)", fontsize=9)
-    return ax
-
-
-def plot_largest_vs_rest(diagrams, ax=None):
-    """Largest stable response per grid frequency (solid) against the from-rest one (dotted).
-
-    ``diagrams`` maps a label (e.g. a preset name) to an
-    :class:`~clampband.attractors.diagram.AttractorDiagram`; one colour each.
-    """
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=(7.4, 4.4))
-    for i, (name, d) in enumerate(diagrams.items()):
-        c = f"C{i}"
-        ax.semilogy(d.frequencies_hz, d.largest_amplitude() * 1e3, "-", color=c, lw=1.3,
-                    label=f"{name}: largest stable response")
-        ax.semilogy(d.frequencies_hz, d.from_rest_amplitude() * 1e3, ":", color=c, lw=1.3,
-                    label=f"{name}: response from rest")
-    ax.set_xlabel("excitation frequency f (Hz)")
-    ax.set_ylabel("payload amplitude (mm)")
-    ax.set_title("worst case (largest stable steady state) against the from-rest response",
-                 fontsize=9)
-    ax.legend(fontsize=7, loc="best")
-    ax.grid(True, which="both", alpha=0.3)
-    return ax
-
-
-# --- what the report compares with the paper (pure functions: testable on made-up input) --
 
 def largest_ratios(diagram, n: int = 8) -> list[dict]:
     """The ``n`` grid frequencies where the largest stable response most exceeds the

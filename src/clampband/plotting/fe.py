@@ -75,8 +75,8 @@ def plot_fe_fig8(result, axes=None):
     return axes
 
 
-def plot_fe_identification(result, path: str | None = None):
-    """Both figures in one; saved atomically to ``path`` (PNG/SVG/PDF) when given."""
+def plot_fe_identification(result):
+    """Both figures in one (a Figure; :meth:`clampband.fe.identify.FEResult.plot` saves it)."""
     import matplotlib.pyplot as plt
 
     fig = plt.figure(figsize=(11, 9))
@@ -103,11 +103,4 @@ def plot_fe_identification(result, path: str | None = None):
     for ax in ax8:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    if path:
-        from ..io import atomic_write
-
-        suffix = path.rsplit(".", 1)[-1].lower()
-        if suffix not in ("png", "svg", "pdf"):
-            raise ValueError(f"plot file '{path}': use .png, .svg or .pdf")
-        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, format=suffix))
     return fig

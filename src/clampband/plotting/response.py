@@ -1,90 +1,10 @@
-"""Figures in the paper's style. matplotlib is imported here only."""
+"""Time responses: the steady period with its spectra (Fig. 12) and a frequency step (Fig. 14)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-
-def finish(artist, path=None, dpi: int = 130):
-    """The figure of ``artist`` (an Axes or a Figure), saved to ``path`` when given.
-
-    Every result's ``plot(ax=None, path=None)`` ends here, so a script gets the
-    figure back (``fig.show()``, ``plt.show()``) and a path writes the file
-    (the format from its suffix: .png, .svg, .pdf).
-    """
-    fig = getattr(artist, "figure", artist)
-    if path is not None:
-        fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    return fig
-
-
-def _axes(ax=None, figsize=(6.4, 4.4)):
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=figsize, layout="constrained")
-    return ax
-
-
-def plot_static(result, ax=None, extensometer: bool = True, label: str | None = None):
-    """Axial force against relative axial displacement, Fig. 11."""
-    ax = _axes(ax)
-    S = result.params.S
-    name = label or f"S = {S / 1e3:g} kN"
-    ax.plot(result.Z_R * 1e3, result.T / 1e3, "-", lw=1.8, label=f"Eq. (23), {name}")
-    if extensometer:
-        ax.plot(result.Z_R_extensometer * 1e3, result.T / 1e3, "--", lw=1.2,
-                label=f"extensometer reading, {name}")
-    ax.axhline(result.slip_capacity_N / 1e3, color="0.5", lw=0.8, ls=":")
-    ax.text(ax.get_xlim()[0], result.slip_capacity_N / 1e3, " T_max", va="bottom",
-            color="0.4", fontsize=8)
-    ax.axvline(0.0, color="0.7", lw=0.6)
-    ax.set_xlabel("relative axial displacement Z_R (mm)")
-    ax.set_ylabel("axial force T (kN)")
-    ax.legend(fontsize=8, loc="lower right")
-    ax.grid(alpha=0.3)
-    return ax
-
-
-def mark_jumps(ax, jumps_hz, **kw):
-    for f in np.atleast_1d(jumps_hz):
-        ax.axvline(f, color="tab:red", ls="--", lw=0.9, **kw)
-
-
-def plot_frf(frf, ax=None, log: bool = True):
-    """Payload amplitude against excitation frequency, with and without the joint (Fig. 13)."""
-    ax = _axes(ax, figsize=(7.5, 4.6))
-    f = frf.frequency_hz
-    if frf.up is not None:
-        ax.plot(f, frf.ascending("up", "amplitude") * 1e3, "-", color="tab:blue", lw=1.4,
-                label="clamp band joint, sweep up")
-    if frf.down is not None:
-        ax.plot(f, frf.ascending("down", "amplitude") * 1e3, "--", color="tab:orange", lw=1.2,
-                label="clamp band joint, sweep down")
-    ax.plot(f, frf.linear_amplitude * 1e3, ":", color="k", lw=1.2,
-            label="rings fixed together, Eq. (24) (k_s/2)")
-    ax.plot(f, frf.linear_amplitude_paper * 1e3, ":", color="0.55", lw=1.0,
-            label="Eq. (24) with k_s (paper's 242 Hz)")
-    for d in ("up", "down"):
-        sw = getattr(frf, d)
-        if sw is None:
-            continue
-        pm = frf.ascending(d, "period_multiple")
-        sub = pm > 1
-        if np.any(sub):
-            ax.plot(f[sub], frf.ascending(d, "amplitude")[sub] * 1e3, ".", ms=3,
-                    color="tab:green", label=f"subharmonic (k > 1), {d}" if d == "up" else None)
-    mark_jumps(ax, frf.jumps_hz)
-    if len(frf.jumps_hz):
-        ax.plot([], [], color="tab:red", ls="--", lw=0.9, label="jumps")
-    if log:
-        ax.set_yscale("log")
-    ax.set_xlabel("excitation frequency f (Hz)")
-    ax.set_ylabel("payload amplitude (mm)")
-    ax.set_title(f"Z_H = {frf.params.Z_H * 1e3:g} mm, method: {frf.method}", fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3, which="both")
-    return ax
+from .common import new_axes
 
 
 def plot_time_response(resp, fig=None, periods_shown: int | None = None):
@@ -177,7 +97,7 @@ def plot_jump(sim, ax=None):
     smallest displacement of each excitation period (peak hold), so the branch
     the response is on, and the jump between branches, stay visible.
     """
-    ax = _axes(ax, figsize=(8.0, 3.8))
+    ax = new_axes(ax, figsize=(8.0, 3.8))
     z = sim.x[:, 0] * 1e3
     ax.plot(sim.t, z, lw=0.3, color="tab:blue", alpha=0.35, rasterized=True,
             label="payload z (raw trace)")

@@ -1,0 +1,216 @@
+"""The import graph of clampband: layers point down, plotting is a leaf, no cycles.
+
+Every ``import`` statement of every module under ``src/clampband`` is read with
+:mod:`ast`, those inside functions included (the lazy ones), and resolved to
+the clampband module it names. The nodes of the cycle check are the top-level
+subpackages and modules (``analysis``, ``solvers``, ``contact``, ...); imports
+inside one subpackage are not edges.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+import clampband
+
+SRC = Path(clampband.__file__).parent
+
+# The CLI and the report sit on top: only they (and ``python -m clampband``) may
+# import them.
+TOP_LAYERS = {"report", "cli", "__main__"}
+
+# Arrows that close a cycle today, each to be removed by the issue 14 item named; the
+# cycle check ignores exactly these directed arrows (importer -> imported), nothing else.
+KNOWN_BACK_ARROWS = {
+    # solvers/exact.py re-exports analysis/bifurcations, which drives exact's private
+    # helpers: one module split over two packages (issue 14, item 2).
+    ("solvers", "analysis"): "solvers/exact.py re-exports analysis.bifurcations",
+    # contact.contact_stiffness imports coefficients.contact_stiffness_k_p and
+    # coefficients.derive imports contact's wedge forces (issue 14, item 1: joint elements).
+    ("contact", "coefficients"): "contact.py <-> coefficients.py",
+    # The compiled contact kernels live in solvers/_contact_kernels.py but the model
+    # modules call them (issue 14, item 1: the joint element owns its law).
+    ("contact", "solvers"): "contact.py imports solvers._contact_kernels",
+    ("dynamics", "solvers"): "dynamics.py imports solvers._contact_kernels",
+    # validation.joint_parameters imports JointParameters for its isinstance check
+    # (issue 14, items 1 and 4: parameters apart from the excitation).
+    ("validation", "parameters"): "validation.joint_parameters imports parameters",
+}
+
+
+def module_names(src: Path) -> dict[str, bool]:
+    """Dotted name -> is a package, for every ``.py`` file under ``src``."""
+    out = {}
+    for p in src.rglob("*.py"):
+        parts = list(p.relative_to(src.parent).with_suffix("").parts)
+        is_pkg = parts[-1] == "__init__"
+        out[".".join(parts[:-1] if is_pkg else parts)] = is_pkg
+    return out
+
+
+def imports(src: Path) -> list[tuple[str, str, int]]:
+    """``(importer, imported, line)`` for every import of a package module under ``src``.
+
+    ``from X import name`` names the module ``X.name`` when that is a module of
+    the tree, else ``X``; relative imports are resolved against the importer.
+    """
+    pkg = src.name
+    names = module_names(src)
+    out = []
+    for mod, is_pkg in names.items():
+        path = src.parent.joinpath(*mod.split("."))
+        path = path / "__init__.py" if is_pkg else path.with_suffix(".py")
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = mod.split(".") if is_pkg else mod.split(".")[:-1]
+                    base = base[: len(base) - (node.level - 1)]
+                    base_name = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    base_name = node.module or ""
+                targets = [f"{base_name}.{a.name}" if f"{base_name}.{a.name}" in names
+                           else base_name for a in node.names]
+            else:
+                continue
+            out += [(mod, t, node.lineno) for t in targets
+                    if t == pkg or t.startswith(pkg + ".")]
+    return out
+
+
+def top(name: str) -> str:
+    """The top-level subpackage or module of a dotted name (the package itself for it)."""
+    parts = name.split(".")
+    return parts[1] if len(parts) > 1 else parts[0]
+
+
+def upward_imports(src: Path) -> list[str]:
+    """Imports of the report or the CLI from anywhere else."""
+    return [f"{a}:{n} imports {b}" for a, b, n in imports(src)
+            if top(b) in TOP_LAYERS and top(a) not in TOP_LAYERS]
+
+
+def plotting_imports(src: Path) -> list[str]:
+    """Imports of the package, other than of plotting itself, made by plotting."""
+    return [f"{a}:{n} imports {b}" for a, b, n in imports(src)
+            if top(a) == "plotting" and top(b) != "plotting"]
+
+
+def arrows(src: Path) -> dict[tuple[str, str], str]:
+    """Top-level arrows ``(importer, imported)`` -> one import that makes it."""
+    out = {}
+    for a, b, n in imports(src):
+        if top(a) != top(b):
+            out.setdefault((top(a), top(b)), f"{a}:{n} imports {b}")
+    return out
+
+
+def find_cycle(edges) -> list[str] | None:
+    """One cycle ``[a, b, ..., a]`` of the directed graph ``edges``, or None."""
+    graph: dict[str, list[str]] = {}
+    for a, b in sorted(edges):
+        graph.setdefault(a, []).append(b)
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(v):
+        state[v] = 1
+        path.append(v)
+        for w in graph.get(v, ()):
+            if state.get(w) == 1:
+                return path[path.index(w):] + [w]
+            if w not in state and (c := visit(w)):
+                return c
+        path.pop()
+        state[v] = 2
+        return None
+
+    for v in sorted(graph):
+        if v not in state and (c := visit(v)):
+            return c
+    return None
+
+
+def cycle_text(src: Path, known=KNOWN_BACK_ARROWS) -> str | None:
+    """The first cycle between top-level parts outside ``known``, with an import per arrow."""
+    a = {k: v for k, v in arrows(src).items() if k not in known}
+    c = find_cycle(a)
+    if c is None:
+        return None
+    return " -> ".join(c) + "\n" + "\n".join(a[(x, y)] for x, y in zip(c, c[1:]))
+
+
+# --- the package -------------------------------------------------------------------------
+
+def test_the_parser_sees_top_level_and_lazy_imports():
+    found = set(imports(SRC))
+    # a module-level relative import and one inside a method
+    assert any(a == "clampband.analysis.frf" and b == "clampband.dynamics" for a, b, _ in found)
+    assert ("clampband.static", "clampband.plotting.static") in {(a, b) for a, b, _ in found}
+    assert ("clampband.__main__", "clampband.cli") in {(a, b) for a, b, _ in found}
+
+
+def test_nothing_below_imports_the_report_or_the_cli():
+    bad = upward_imports(SRC)
+    assert not bad, "imports up to the report or the CLI:\n" + "\n".join(bad)
+
+
+def test_plotting_is_a_leaf():
+    assert (SRC / "plotting" / "__init__.py").is_file()
+    bad = plotting_imports(SRC)
+    assert not bad, "plotting imports the rest of clampband:\n" + "\n".join(bad)
+
+
+def test_no_import_cycle_between_top_level_parts():
+    text = cycle_text(SRC)
+    assert text is None, f"import cycle between top-level parts: {text}"
+
+
+def test_each_known_back_arrow_still_exists():
+    # one that is gone must leave the list, so that it cannot come back unnoticed
+    gone = sorted(set(KNOWN_BACK_ARROWS) - set(arrows(SRC)))
+    assert not gone, f"no longer imported, remove from KNOWN_BACK_ARROWS: {gone}"
+
+
+# --- the checks themselves, on a made-up tree --------------------------------------------
+
+def _tree(tmp_path, files: dict[str, str]) -> Path:
+    src = tmp_path / "clampband"
+    for name, text in {"__init__.py": "", **files}.items():
+        p = src / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(text)
+    return src
+
+
+@pytest.fixture
+def bad_tree(tmp_path):
+    return _tree(tmp_path, {
+        "report/__init__.py": "",
+        "report/sections.py": "from ..analysis import frf\n",
+        "plotting/__init__.py": "",
+        "plotting/frf.py": "import numpy as np\n\ndef f():\n    from ..analysis.frf import x\n",
+        "analysis/__init__.py": "",
+        "analysis/frf.py": "def plot():\n    from ..report.sections import y\n"
+                           "from clampband.solvers import exact\n",
+        "solvers/__init__.py": "",
+        "solvers/exact.py": "from .. import analysis\n",
+    })
+
+
+def test_the_checks_fail_on_a_tree_that_breaks_them(bad_tree):
+    assert upward_imports(bad_tree) == ["clampband.analysis.frf:2 imports "
+                                        "clampband.report.sections"]
+    assert plotting_imports(bad_tree) == ["clampband.plotting.frf:4 imports "
+                                          "clampband.analysis.frf"]
+    text = cycle_text(bad_tree, known={})
+    assert text.splitlines()[0] == "analysis -> report -> analysis"
+    text = cycle_text(bad_tree, known={("analysis", "report"): ""})
+    assert text.splitlines()[0] == "analysis -> solvers -> analysis"
+    assert "clampband.solvers.exact:1 imports clampband.analysis" in text
+    assert cycle_text(bad_tree, known={("analysis", "report"): "",
+                                       ("solvers", "analysis"): ""}) is None
