@@ -92,3 +92,17 @@ def test_sweep_front_door():
     fr = clampband.sweep("baseline", [100.0, 110.0, 120.0], direction="up")
     assert fr.method == "exact" and fr.up is not None and fr.down is None
     assert np.all(np.isfinite(fr.up.array("amplitude")))
+
+
+def test_attractor_set_has_the_two_methods(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    res = clampband.find_attractors("paper-calibrated", 412.0, samples=8)
+    ds = res.to_xarray()
+    assert ds.sizes["attractor"] == len(res.attractors) and ds.sizes["sample"] == 8
+    assert ds["amplitude"].attrs["units"] == "m"
+    assert list(ds["period_multiple"].values) == [a.period_multiple for a in res.attractors]
+    out = tmp_path / "a.png"
+    res.plot(path=str(out))
+    assert out.stat().st_size > 1000

@@ -162,6 +162,51 @@ class AttractorSet:
         """The stable response of largest amplitude (the worst case), or None."""
         return self.attractors[0] if self.attractors else None
 
+    def to_xarray(self):
+        """The attractors along ``attractor`` (largest first) and the samples' fates along
+        ``sample``, with units."""
+        import xarray as xr
+
+        A = self.attractors
+        names = list(self.state_names) or [f"x{i}" for i in range(self.initial_states.shape[1])]
+        ds = xr.Dataset(
+            {"period_multiple": ("attractor", np.array([a.period_multiple for a in A], int)),
+             "amplitude": ("attractor", np.array([a.amplitude for a in A], float),
+                           {"long_name": "half peak-to-peak of the response component"}),
+             "mean": ("attractor", np.array([a.mean for a in A], float)),
+             "floquet_max_abs": ("attractor", np.array([a.floquet_max_abs for a in A], float),
+                                 {"units": "1"}),
+             "basin_fraction": ("attractor", np.array([a.basin_fraction for a in A], float),
+                                {"units": "1"}),
+             "basin_ci_low": ("attractor", np.array([a.basin_ci[0] for a in A], float),
+                              {"units": "1", "long_name": "95 % Wilson interval"}),
+             "basin_ci_high": ("attractor", np.array([a.basin_ci[1] for a in A], float),
+                               {"units": "1"}),
+             "state_at_phase0": (("attractor", "state"),
+                                 np.array([a.points[0] for a in A], float).reshape(len(A),
+                                                                                   len(names))),
+             "initial_state": (("sample", "state"), self.initial_states),
+             "label": ("sample", self.labels.astype(np.int32),
+                       {"long_name": "attractor index of the sample, -1: not settled"})},
+            coords={"attractor": np.arange(len(A)), "sample": np.arange(self.samples),
+                    "state": names},
+            attrs={"frequency_hz": self.frequency_hz, "samples": self.samples,
+                   "kmax": self.kmax, "seed": -1 if self.seed is None else self.seed,
+                   "not_settled": self.not_settled,
+                   "from_rest": -1 if self.from_rest is None else self.from_rest})
+        if names and names[0] == "z":
+            for v in ("amplitude", "mean"):
+                ds[v].attrs["units"] = "m"
+        return ds
+
+    def plot(self, ax=None, path=None):
+        """Each attractor's orbit in the (response, its velocity) plane, labelled with k,
+        amplitude and basin share. Returns the figure; saves it given ``path``."""
+        from ..plotting.attractors import plot_attractor_set
+        from ..plotting.common import finish
+
+        return finish(plot_attractor_set(self, ax=ax), path)
+
     def to_json(self, model: OrbitModel | None = None) -> dict:
         return {"frequency_hz": self.frequency_hz, "samples": self.samples,
                 "not_settled": self.not_settled,

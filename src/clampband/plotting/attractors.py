@@ -103,3 +103,27 @@ def plot_largest_vs_rest(diagrams, ax=None):
     ax.legend(fontsize=7, loc="best")
     ax.grid(True, which="both", alpha=0.3)
     return ax
+
+
+def plot_attractor_set(res, ax=None):
+    """The orbits of an :class:`~clampband.attractors.search.AttractorSet` in the plane of
+    the response and its velocity (components 0 and n/2), largest first."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.0, 4.6))
+    names = list(res.state_names) or ["x", "v"]
+    iv = len(names) // 2
+    for i, a in enumerate(res.attractors):
+        x = a.steady_state.x
+        ax.plot(x[:, 0], x[:, iv], lw=1.0, color=f"C{i % 10}",
+                label=f"#{i}: k = {a.period_multiple}, amplitude {a.amplitude:.3g}, "
+                      f"basin {100 * a.basin_fraction:.0f} %")
+        ax.plot(a.points[:, 0], a.points[:, iv], "o", ms=4, color=f"C{i % 10}")
+    ax.set_xlabel(names[0])
+    ax.set_ylabel(names[iv])
+    ax.set_title(f"stable steady states at {res.frequency_hz:g} Hz ({res.samples} samples, "
+                 f"{res.not_settled} not settled); dots: phase 0", fontsize=9)
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(True, alpha=0.3)
+    return ax

@@ -55,7 +55,7 @@ def converged_note(frf) -> str:
 
 
 def change_text(before: float, after: float, step: float, unit: str = "Hz") -> str:
-    """'from 122.0 to 125.0 Hz', or 'unchanged within the grid step (5 Hz)'."""
+    """'moves it from 100.0 to 105.0 Hz', or 'leaves it unchanged within the grid step (5 Hz...'."""
     if not (math.isfinite(before) and math.isfinite(after)):
         return "not computed (no converged point)"
     if abs(after - before) < step:

@@ -11,7 +11,6 @@ summary table.
 
 from __future__ import annotations
 
-import html
 import shutil
 import tempfile
 import time
@@ -57,26 +56,6 @@ class ReportResult:
         return [s for s in self.sections if s.skipped]
 
 
-def _last_line(text: str) -> str:
-    lines = [ln for ln in text.strip().splitlines() if ln.strip()]
-    return lines[-1] if lines else text
-
-
-def _status_notes(sections: list[Section]) -> str:
-    """The boxes at the top: every failed section, every section not run, with why."""
-    out = []
-    for s in sections:
-        if s.error:
-            out.append(f"<div class='failed' id='status-{s.key}'><b>Failed:</b> "
-                       f"<a href='#{s.key}'>{html.escape(s.title)}</a>: "
-                       f"{html.escape(_last_line(s.error))}</div>")
-        elif s.skipped:
-            out.append(f"<div class='notrun' id='status-{s.key}'>"
-                       f"<a href='#{s.key}'>{html.escape(s.title)}</a>: "
-                       f"<b>not run: {html.escape(s.skipped)}</b></div>")
-    return "\n".join(out)
-
-
 def _caused_by_interrupt(exc: BaseException) -> bool:
     """True if ``exc`` stems from a KeyboardInterrupt (numba wraps one in a SystemError)."""
     seen = set()
@@ -89,66 +68,13 @@ def _caused_by_interrupt(exc: BaseException) -> bool:
 
 
 def _render(ctx: ReportContext, sections: list[Section], seconds: float) -> str:
-    p = ctx.params
-    out = [f"<!doctype html><html lang='en'><head><meta charset='utf-8'>"
-           f"<title>clampband reproduction report</title><style>{CSS}</style></head><body>",
-           "<h1>Reproduction report: <i>Dynamic analysis of clamp band joint system "
-           "subjected to axial vibration</i> (Qin, Yan &amp; Chu, JSV 2010)</h1>",
-           f"<p>Preset <b>{html.escape(ctx.preset)}</b>, method <b>{ctx.method}</b>, "
-           f"{'quick (coarse grids)' if ctx.quick else 'full'} run in {seconds:.0f} s. "
-           f"Parameters: <a href='parameters.toml'>parameters.toml</a> (alpha = "
-           f"{p.alpha:g} deg, S = {p.S:g} N, t0 = {p.t0:g} m, R2 = {p.R2:g} m, R3 = "
-           f"{p.R3:g} m). Errata and the equations as we read them: docs/errata.md and "
-           "docs/equations.md of the clampband sources.</p>"]
-    out.append(_status_notes(sections))
-    out.append("<h2 id='summary'>Summary: every number the paper reports</h2>")
-    rows = []
-    for s in sections:  # what could not be compared, first
-        if s.error or s.skipped:
-            state = "failed" if s.error else "not run"
-            why = _last_line(s.error) if s.error else s.skipped
-            rows.append(f"<tr><td><a href='#{s.key}'>{html.escape(s.title)}</a></td><td>-</td>"
-                        f"<td>{state}</td><td></td><td class='{state.replace(' ', '-')}'>"
-                        f"{state}</td><td>{html.escape(why)}</td></tr>")
-    for f in ctx.findings:
-        rel = "" if f.rel_diff is None else f"{f.rel_diff:+.1%}"
-        cls = f.verdict.replace(" ", "-")
-        rows.append(f"<tr><td>{html.escape(f.item)}</td><td>{html.escape(f.paper)}</td>"
-                    f"<td>{html.escape(f.ours)}</td><td>{rel}</td>"
-                    f"<td class='{cls}'>{html.escape(f.verdict)}</td>"
-                    f"<td>{html.escape(f.reason)}</td></tr>")
-    out.append("<table id='summary-table'><thead><tr><th>item</th><th>paper</th><th>ours</th>"
-               "<th>rel. diff</th><th>verdict</th><th>reason where they differ</th></tr>"
-               "</thead><tbody>" + "".join(rows) + "</tbody></table>")
-    out.append("<p>Sections: " + ", ".join(f"<a href='#{s.key}'>{html.escape(s.title)}</a>"
-                                           for s in sections) + "</p>")
-    for s in sections:
-        out.append(f"<h2 id='{s.key}'>{html.escape(s.title)}</h2>")
-        if s.claim:
-            out.append(f"<div class='claim'><b>Paper:</b> {html.escape(s.claim)}</div>")
-        if s.error:
-            out.append(f"<div class='failed'><b>This section failed.</b><pre>"
-                       f"{html.escape(s.error)}</pre></div>")
-            continue
-        if s.skipped:
-            out.append(f"<div class='notrun'><b>not run: {html.escape(s.skipped)}</b></div>")
-            continue
-        out.append(s.body)
-        for path, caption in s.figures:
-            out.append(f"<figure><img src='{path}' alt='{html.escape(caption)}'>"
-                       f"<figcaption>{html.escape(caption)}</figcaption></figure>")
-        if s.data:
-            out.append("<p>Data: " + ", ".join(f"<a href='{d}'>{d}</a>" for d in s.data)
-                       + "</p>")
-        out.append(f"<p class='verdict'>Verdict: {html.escape(s.verdict)}</p>"
-                   f"<p class='time'>Section wall time: {s.seconds:.1f} s</p>")
-    # a self-check a browser runs: how many images failed to load (read by the tests)
-    out.append("<script>window.addEventListener('load',function(){var n=0,b=0;"
-               "for(const i of document.images){n++;if(!(i.complete&&i.naturalWidth>0))b++;}"
-               "document.body.setAttribute('data-images',n);"
-               "document.body.setAttribute('data-broken-images',b);});</script>")
-    out.append("</body></html>")
-    return "\n".join(out)
+    """The page, through ``templates/index.html.j2`` (autoescaped)."""
+    from .paper import rows as paper_rows
+    from .templating import render
+
+    return render("index.html.j2", css=CSS, preset=ctx.preset, method=ctx.method,
+                  quick=ctx.quick, seconds=seconds, p=ctx.params, sections=sections,
+                  findings=ctx.findings, paper_rows=paper_rows())
 
 
 def reproduce(params: JointParameters, out: str | Path = "report", preset: str = "baseline",

@@ -4,6 +4,11 @@ Each function takes the :class:`~clampband.report.context.ReportContext`,
 computes what the paper computed, records the numbers it can compare in
 ``ctx.findings`` and returns a :class:`~clampband.report.context.Section`.
 Nothing is tuned to match: where ours differs, the reason is stated.
+
+The paper's numbers come from :mod:`.paper` (one table, each with its figure,
+equation or section); every sentence about the model's result is built from
+the numbers of this run. Tables are rendered through the Jinja2 templates of
+:mod:`.templating`; the page itself by :func:`.reproduce._render`.
 """
 
 from __future__ import annotations
@@ -12,17 +17,13 @@ import html
 
 import numpy as np
 
+from .. import api
 from ..coefficients import derive
 from ..parameters import FIELDS
+from . import paper as P
 from .compare import change_text, converged_note, match_distinct
 from .context import ReportContext, Section, SectionSkipped
-
-
-def _table(rows, header) -> str:
-    h = "".join(f"<th>{html.escape(str(c))}</th>" for c in header)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>"
-                   for r in rows)
-    return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
+from .templating import table as _table
 
 
 def _plt():
@@ -66,10 +67,13 @@ def table1(ctx: ReportContext) -> Section:
 
 def self_lock(ctx: ReportContext) -> Section:
     c = derive(ctx.params)
-    ctx.find("self-locking angle arctan(mu)", 7.1, c.self_lock_angle_deg, "deg", tol=0.01,
-             reason="the paper rounds 7.125 deg")
+    lock, mu = P.number("self_lock_angle"), P.value("friction_coefficient")
+    ctx.find("self-locking angle arctan(mu)", lock.value, c.self_lock_angle_deg, "deg",
+             tol=0.01, reason=f"the paper states {lock.text()} for mu = {mu:g}; here mu = "
+                              f"{ctx.params.mu:g} gives {c.self_lock_angle_deg:.3f} deg")
     return Section("selflock", "Self-locking limit (Sec. 5.2)",
-                   claim="The maximum alpha that may lead to self-lock is 7.1 deg for mu = 0.125.",
+                   claim=f"The maximum alpha that may lead to self-lock is {lock.text()} for "
+                         f"mu = {mu:g} ({lock.source}).",
                    body=f"<p>arctan(mu) = {c.self_lock_angle_deg:.3f} deg; Eq. (18)'s "
                    f"denominator sin(alpha) - mu cos(alpha) changes sign there, and clampband "
                    f"refuses alpha at or below it.</p>", verdict="agrees")
@@ -85,8 +89,10 @@ def static_test(ctx: ReportContext) -> Section:
 
     plt = _plt()
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
-    rows, data = [], []
-    for ax, S, Tmax_test in ((axs[0], 400.0, 9e3), (axs[1], 700.0, 15e3)):
+    rows, data, zr0 = [], [], []
+    tests = ((axs[0], P.value("static_preload_low"), P.value("static_load_low")),
+             (axs[1], P.value("static_preload_high"), P.value("static_load_high")))
+    for ax, S, Tmax_test in tests:
         p = specimen(S=S, base=ctx.params)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -94,6 +100,7 @@ def static_test(ctx: ReportContext) -> Section:
         r.plot(ax=ax)
         ax.set_title(f"specimen, S = {S / 1e3:g} kN, T up to {Tmax_test / 1e3:g} kN", fontsize=9)
         data.append(ctx.save_data(r.to_xarray(), f"static_S{int(S)}"))
+        zr0.append((float(r.Z_R_at_zero_load), float(np.max(np.abs(r.Z_R)))))
         rows.append((f"{S / 1e3:g}", f"{Tmax_test / 1e3:g}", f"{r.slip_capacity_N / 1e3:.3f}",
                      f"{r.Z_R_at_zero_load:.3e}", f"{r.Z_R.max():.3e}",
                      "; ".join(r.warnings) or "-"))
@@ -118,10 +125,13 @@ def static_test(ctx: ReportContext) -> Section:
             + _table(rows, ["S (kN)", "max T (kN)", "T_max (kN)", "Z_R at T = 0 (m)",
                             "max Z_R (m)", "warnings"]))
     gap = "closes" if rows[0][3].startswith("-") else "opens a gap in"
+    offset = abs(zr0[0][0]) / zr0[0][1] if zr0[0][1] > 0 else float("nan")
     body += (f"<p>The preload {gap} the specimen's joint at zero load (Z_R(0) = {rows[0][3]} m). "
              "The paper's 'negative relative displacement' under compression is the "
-             "extensometer offset; with our geometry the closed-joint offset is tiny, so both "
-             "curves nearly coincide in compression.</p>")
+             f"extensometer offset; here the offset at zero load is {offset:.1%} of the "
+             "largest |Z_R| of the cycle"
+             + (", so both curves nearly coincide in compression" if offset < 0.05 else "")
+             + ".</p>")
     ctx.find("static test: initial gap from the preload (Sec. 4.2)", "gap",
              "closed joint" if gap == "closes" else "gap",
              verdict="differs" if gap == "closes" else "agrees",
@@ -129,7 +139,8 @@ def static_test(ctx: ReportContext) -> Section:
                     "(not in Table 1); docs/errata.md: we do not force a gap")
     return Section("static", "Static test of the scaled joint (Sec. 4, Fig. 11)",
                    claim="Eq. (23) agrees with the measured force-displacement curves at "
-                         "S = 0.4 and 0.7 kN once the initial gap is subtracted.",
+                         f"S = {tests[0][1] / 1e3:g} and {tests[1][1] / 1e3:g} kN once the "
+                         "initial gap is subtracted.",
                    body=body, figures=[(fig_path, "Fig. 11 analogue")], data=data,
                    verdict="Model curves computed; the measured data are not available, so "
                            "only the model side and the load levels are compared.")
@@ -138,14 +149,13 @@ def static_test(ctx: ReportContext) -> Section:
 # --- Sec. 5.1: time responses and FRF ------------------------------------------------
 
 def time_responses(ctx: ReportContext) -> Section:
-    from ..analysis.response import steady_response
-
     figs, rows, data = [], [], []
-    claims = {60: "2nd harmonic", 120: "1/2 subharmonic", 300: "1/2 subharmonic",
-              500: "no obvious multiharmonic"}
+    fa, fb, fc, fd = P.fig12_hz()
+    claims = {fa: "2nd harmonic", fb: "1/2 subharmonic", fc: "1/2 subharmonic",
+              fd: "no obvious multiharmonic"}
     means = []
-    for f in (60.0, 120.0, 300.0, 500.0):
-        r = steady_response(ctx.params, f, ctx.method)
+    for f in claims:
+        r = api.steady_state(ctx.params, f, ctx.method)
         s = r.summary
         fig = r.plot()
         figs.append((ctx.save_fig(fig, f"fig12_{int(f)}Hz"), f"f = {f:g} Hz"))
@@ -157,28 +167,30 @@ def time_responses(ctx: ReportContext) -> Section:
         means.append(s.mean)
         orders = {float(h.order): h.amplitude for h in s.harmonics_z}
         first = orders.get(1.0, 0.0) or 1e-300
-        if f == 60:
+        if f == fa:
             ours = f"2f / 1f = {orders.get(2.0, 0.0) / first:.3f}"
-            ctx.find("Fig. 12a: 60 Hz has a 2nd harmonic", "2nd harmonic", ours,
+            ctx.find(f"Fig. 12a: {f:g} Hz has a 2nd harmonic", "2nd harmonic", ours,
                      verdict="agrees" if orders.get(2.0, 0) > 0.02 * first else "differs")
-        elif f in (120, 300):
+        elif f in (fb, fc):
             sub = s.period_multiple == 2
             ctx.find(f"Fig. 12: {f:g} Hz has a 1/2 subharmonic", "1/2 subharmonic",
                      f"period {s.period_multiple}", verdict="agrees" if sub else "differs",
-                     reason="" if sub else "our period-2 region lies near twice our primary "
-                     "resonance (see the Fig. 13 section); the missing parameters move both")
+                     reason="" if sub else "where the model's period-2 responses lie: the "
+                     "subharmonic ranges of the Fig. 13 section; R2, R3, t0 (not in Table 1) "
+                     "move them")
         else:
             ok = s.period_multiple == 1
-            ctx.find("Fig. 12d: 500 Hz shows no obvious multiharmonic", "period 1",
+            ctx.find(f"Fig. 12d: {f:g} Hz shows no obvious multiharmonic", "period 1",
                      f"period {s.period_multiple}", verdict="agrees" if ok else "differs")
     rising = bool(means[-1] > means[0])
     ctx.find("Fig. 12: balance position of the payload moves up with frequency", "rises",
-             f"{means[0] * 1e3:.3g} mm (60 Hz) -> {means[-1] * 1e3:.3g} mm (500 Hz)",
+             f"{means[0] * 1e3:.3g} mm ({fa:g} Hz) -> {means[-1] * 1e3:.3g} mm ({fd:g} Hz)",
              verdict="agrees" if rising else "differs")
     body = _table(rows, ["f (Hz)", "period (T)", "amplitude (mm)", "mean (mm)",
                          "max z_r (mm)", "largest lines of z"])
-    return Section("fig12", "Time responses at 60, 120, 300, 500 Hz (Fig. 12)",
-                   claim="; ".join(f"{k} Hz: {v}" for k, v in claims.items()) +
+    return Section("fig12", f"Time responses at {', '.join(f'{f:g}' for f in claims)} Hz "
+                            "(Fig. 12)",
+                   claim="; ".join(f"{k:g} Hz: {v}" for k, v in claims.items()) +
                    "; the balance position moves up as frequency rises.",
                    body=body, figures=figs, data=data,
                    verdict="see the summary table for each claim")
@@ -186,76 +198,118 @@ def time_responses(ctx: ReportContext) -> Section:
 
 def frequency_response(ctx: ReportContext) -> Section:
     from ..analysis.features import local_peak, subharmonic_ranges
-    from ..analysis.frf import frequency_sweep
 
     step = 5.0 if ctx.quick else 1.0
     grid = np.arange(20.0, 600.0 + 1e-9, step)
-    frf = frequency_sweep(ctx.params, grid, "both", ctx.method)
+    frf = api.sweep(ctx.params, grid, "both", ctx.method)
     ctx.cache["frf"] = frf
     fig_path = ctx.save_fig(frf.plot(), "fig13_frf")
     data = [ctx.save_data(frf.to_xarray(), "frf")]
     c = derive(ctx.params)
+    lin, res = P.number("linear_resonance"), P.number("primary_resonance")
+    sup, sub = P.number("superharmonic_peak"), P.number("subharmonic_peak")
     f_res, a_res = frf.primary_resonance("up")
-    ctx.find("Eq. (24) linear resonance, rings fixed (k_s/2 as printed)", 242.0,
+    ctx.find("Eq. (24) linear resonance, rings fixed (k_s/2 as printed)", lin.value,
              c.linear_resonance_hz, "Hz",
-             reason="Eq. (24) with Table 1 gives 171.7 Hz; 242 Hz is sqrt(k_s/m) (docs/errata.md)")
-    ctx.find("Eq. (24) linear resonance with k_s (paper's convention)", 242.0,
+             reason=f"Eq. (24) as printed gives {c.linear_resonance_hz:.1f} Hz with these "
+                    f"parameters, sqrt(k_s/m) gives {c.linear_resonance_paper_hz:.1f} Hz "
+                    "(docs/errata.md)")
+    ctx.find("Eq. (24) linear resonance with k_s (paper's convention)", lin.value,
              c.linear_resonance_paper_hz, "Hz", reason="l_s/2 effective shell length")
-    ctx.find("Fig. 13: primary resonance of the joint system", 130.0, f_res, "Hz",
-             reason="R2, R3, t0 not in Table 1; the open-joint stiffness k_r sets it")
-    f66, _ = local_peak(frf, 40.0, 100.0)
-    ctx.find("Fig. 13: component near 66 Hz (superharmonic of the primary)", 66.0, f66, "Hz",
-             reason="half the primary resonance: follows it")
-    f254, _ = local_peak(frf, 150.0, 600.0, period_multiple=2)
-    ctx.find("Fig. 13: component near 254 Hz (1/2 subharmonic)", 254.0, f254, "Hz",
-             reason="subharmonic peak ~ twice the primary resonance")
+    ctx.find("Fig. 13: primary resonance of the joint system", res.value, f_res, "Hz",
+             reason=f"R2, R3, t0 are not in Table 1 (preset {ctx.preset}); with them they set "
+                    "the open-joint stiffness k_r")
+    sup_band, sub_band = (40.0, 100.0), (150.0, 600.0)  # where each peak is searched
+    f66, _ = local_peak(frf, *sup_band)
+    ctx.find(f"Fig. 13: component near {sup.value:g} Hz (superharmonic of the primary)",
+             sup.value, f66, "Hz", reason=_ratio_text(f66, f_res))
+    f254, _ = local_peak(frf, *sub_band, period_multiple=2)
+    ctx.find(f"Fig. 13: component near {sub.value:g} Hz (1/2 subharmonic)", sub.value, f254,
+             "Hz", reason=_ratio_text(f254, f_res))
     jumps = frf.jumps_hz
-    targets = (412.0, 463.0)
+    targets = P.jumps_hz()
+    changes = list(frf.period_changes_hz)
     for target, near in zip(targets, match_distinct(targets, jumps)):
         if near is None:
             ctx.find(f"Fig. 13: jump near {target:g} Hz", target, "no model jump left",
                      verdict="differs", reason=f"the model has {len(jumps)} jump(s) for the "
                      f"paper's {len(targets)}; each paper jump is matched to a distinct one")
             continue
+        at_change = bool(changes) and min(abs(near - v) for v in changes) <= step
         ctx.find(f"Fig. 13: jump near {target:g} Hz", target, near, "Hz",
-                 reason="matched in order, each paper jump to a distinct model jump; ours are "
-                        "the birth/death of the 1/2 subharmonic and sit lower with the "
-                        "missing parameters")
+                 reason="matched in order, each paper jump to a distinct model jump; ours "
+                        + ("is a change of the response period (birth or death of a "
+                           "subharmonic)" if at_change else "keeps the response period"))
     subs = subharmonic_ranges(frf)
     body = (f"<p>Stepped-sine sweeps up and down, {step:g} Hz steps, state carried from one "
             f"frequency to the next; {len(grid)} frequencies each way in "
             f"{frf.wall_time_s:.1f} s (method: {ctx.method}); {converged_note(frf)}.</p>"
             + _table([("primary resonance", f"{f_res:g} Hz", f"{a_res * 1e3:.3g} mm"),
-                      ("superharmonic peak (40-100 Hz)", f"{f66:g} Hz", ""),
+                      (f"superharmonic peak ({sup_band[0]:g}-{sup_band[1]:g} Hz)",
+                       f"{f66:g} Hz", ""),
                       ("subharmonic peak (period 2)", f"{f254:g} Hz", ""),
                       ("jumps", ", ".join(f"{j:g}" for j in jumps) or "none", ""),
-                      ("period changes", ", ".join(f"{j:g}" for j in frf.period_changes_hz)
-                       or "none", ""),
+                      ("period changes", ", ".join(f"{j:g}" for j in changes) or "none", ""),
                       ("subharmonic ranges", ", ".join(f"{a:g}-{b:g} Hz" for a, b in subs)
                        or "none", ""),
                       ("up/down hysteresis", ", ".join(f"{a:g}-{b:g} Hz" for a, b in
                                                       frf.hysteresis_hz) or "none", "")],
                      ["feature", "value", "amplitude"]))
     return Section("fig13", "Frequency response with and without the joint (Fig. 13)",
-                   claim="Linear system (rings fixed) resonates at 242 Hz; the joint system's "
-                         "primary resonance is 130 Hz, with large components near 66 and "
-                         "254 Hz and jumps near 412 and 463 Hz.",
+                   claim=f"Linear system (rings fixed) resonates at {lin.text()}; the joint "
+                         f"system's primary resonance is {res.text()}, with large components "
+                         f"near {sup.value:g} and {sub.text()} and jumps near {targets[0]:g} "
+                         f"and {targets[1]:g} Hz.",
                    body=body, figures=[(fig_path, "Fig. 13 analogue")], data=data,
-                   verdict="Qualitatively the same structure (softened primary resonance, "
-                           "superharmonic at half of it, 1/2 subharmonic region near twice "
-                           "it, jumps at its edges); frequencies differ by the missing "
-                           "parameters.")
+                   verdict=fig13_verdict(c.linear_resonance_hz, f_res, f66, f254, jumps,
+                                         subs, step))
+
+
+def _ratio_text(f: float, f_res: float) -> str:
+    """``f`` as a multiple of the primary resonance, or why it is not one."""
+    if not (np.isfinite(f) and np.isfinite(f_res) and f_res > 0):
+        return "no such peak, or no primary resonance, in this run"
+    return f"{f / f_res:.2f} x the model's primary resonance ({f_res:g} Hz)"
+
+
+def _times(f: float, f_res: float) -> str:
+    return f"{f / f_res:.2f} x" if np.isfinite(f) else "no peak found"
+
+
+def fig13_verdict(f_linear, f_res, f_super, f_sub, jumps, sub_ranges, step) -> str:
+    """The Fig. 13 verdict from this run's features: which parts of the paper's structure
+    (softened primary resonance, superharmonic at half of it, 1/2 subharmonic near twice
+    it, jumps at the subharmonic region's edges) the model shows."""
+    ok = [np.isfinite(v) and v > 0 for v in (f_linear, f_res)]
+    if not all(ok):
+        return "no primary resonance in this run: the structure of Fig. 13 is not compared"
+    parts = [("softened primary resonance", f_res < f_linear,
+              f"{f_res:g} Hz against {f_linear:.1f} Hz of Eq. (24)"),
+             ("superharmonic at half of it", np.isfinite(f_super)
+              and abs(f_super / f_res - 0.5) <= 0.1, _times(f_super, f_res)),
+             ("1/2 subharmonic near twice it", np.isfinite(f_sub)
+              and abs(f_sub / f_res - 2.0) <= 0.2, _times(f_sub, f_res))]
+    edges = [e for r in sub_ranges for e in r]
+    at_edge = [j for j in jumps if edges and min(abs(j - e) for e in edges) <= step]
+    parts.append(("jumps at its edges", bool(jumps) and len(at_edge) == len(jumps),
+                  f"{len(at_edge)} of {len(jumps)} jumps within one step" if jumps
+                  else "no jump"))
+    shown = [f"{name} ({why})" for name, yes, why in parts if yes]
+    missing = [f"{name} ({why})" for name, yes, why in parts if not yes]
+    text = ("shows: " + "; ".join(shown)) if shown else "shows none of the paper's structure"
+    if missing:
+        text += "; does not show: " + "; ".join(missing)
+    return "The model " + text + ". Frequencies: see the summary table."
 
 
 def stability(ctx: ReportContext) -> Section:
     """Exact solver: stability of each point, folds and period doublings (beyond the paper)."""
-    from ..analysis.frf import frequency_sweep
     from ..solvers.base import get_solver
 
     get_solver("exact")
     plt = _plt()
     grid = np.arange(20.0, 600.0 + 1e-9, 1.0)
-    ex = frequency_sweep(ctx.params, grid, "both", "exact")
+    ex = api.sweep(ctx.params, grid, "both", "exact")
     ctx.cache["frf_exact"] = ex
     fig, ax = plt.subplots(figsize=(7.5, 4.4), layout="constrained")
     a = ex.ascending("up", "amplitude")
@@ -265,7 +319,7 @@ def stability(ctx: ReportContext) -> Section:
     ax.semilogy(grid[flagged], a[flagged] * 1e3, "x", color="tab:red", ms=4,
                 label="not converged to a stable orbit (flagged)")
     ref = ctx.cache.get("frf")
-    rows = []
+    rows, worst = [], None
     if ref is not None:
         fa = np.interp(grid, ref.frequency_hz, ref.ascending("up", "amplitude"))
         ax.semilogy(ref.frequency_hz, ref.ascending("up", "amplitude") * 1e3, ".", ms=3,
@@ -302,25 +356,41 @@ def stability(ctx: ReportContext) -> Section:
              ("points flagged (no stable orbit with k <= kmax)",
               ", ".join(f"{f:g}" for f in grid[flagged]) or "none")]
     if pds:
-        ctx.find("Fig. 13 jumps: period doubling (birth of the 1/2 subharmonic), exact solver",
-                 "412 Hz", f"{min(pds):.2f} Hz", verdict="differs",
-                 reason="the subharmonic region sits lower with the assumed R2, R3, t0")
+        low = P.value("jump_low")
+        ctx.find("Fig. 13 lower jump against the lowest period doubling, exact solver",
+                 low, min(pds), "Hz",
+                 reason=f"{len(pds)} period doubling(s) on the exact sweep; the lowest is "
+                        f"{'below' if min(pds) < low else 'above'} the paper's lower jump")
     return Section("stability", "Stability, folds and period doublings (exact solver)",
                    claim="(beyond the paper) the jumps of Fig. 13 are bifurcations of the "
                          "periodic response.",
                    body=_table(rows, ["quantity", "value"]),
                    figures=[(fig_path, "exact sweep with stability, folds and period "
                              "doublings")], data=[ctx.save_data(ex.to_xarray(), "frf_exact")],
-                   verdict="the exact (set-valued friction) solution and the smoothed time "
-                           "integration agree; the jumps are the period doublings that bound "
-                           "the 1/2 subharmonic region")
+                   verdict=_stability_verdict(worst, ref is not None, ex.jumps_hz, pds,
+                                              float(grid[1] - grid[0])))
+
+
+def _stability_verdict(worst, compared: bool, jumps, pds, step: float) -> str:
+    """What the exact sweep shows, from this run's numbers: its agreement with the time
+    integration and whether its jumps are period doublings."""
+    if worst is not None:
+        first = (f"the exact (set-valued friction) solution and the smoothed time "
+                 f"integration differ by at most {worst:.2%} where both have the same period")
+    elif compared:
+        first = "no point where both solvers converged with the same period to compare"
+    else:
+        first = "no time-integration sweep in this run to compare with"
+    if not jumps:
+        return first + "; the exact sweep has no jump"
+    at_pd = [j for j in jumps if pds and min(abs(j - d) for d in pds) <= step]
+    return (first + f"; {len(at_pd)} of its {len(jumps)} jump(s) lie within one step "
+            f"({step:g} Hz) of a period doubling")
 
 
 def branches(ctx: ReportContext) -> Section:
     """Continued branches, stable and unstable, with the 1/2 subharmonic attached (Fig. 13)."""
-    from ..analysis.branches import frequency_response_branches
-
-    bs = frequency_response_branches(ctx.params, 20.0, 600.0, "shooting")
+    bs = api.branches(ctx.params, 20.0, 600.0, "shooting")
     fig_path = ctx.save_fig(bs.plot(sweep=ctx.cache.get("frf")), "fig13_branches")
     j = bs.to_json()
     rows = [(br["period_multiple"], len(br["frequency_hz"]),
@@ -329,6 +399,7 @@ def branches(ctx: ReportContext) -> Section:
             for br in j["branches"]]
     frf = ctx.cache.get("frf")
     agree = _fold_note(ctx.cache.get("frf_exact"), bs)
+    said = "no stepped-sine sweep in this run to compare the doublings with"
     if frf is not None:
         jumps = frf.jumps_hz
         pds = bs.period_doublings_hz
@@ -354,8 +425,8 @@ def branches(ctx: ReportContext) -> Section:
                          f"</p>" + agree),
                    figures=[(fig_path, "branches (shooting)")],
                    data=[ctx.save_data(bs.to_xarray(), "branches")],
-                   verdict="the sweep's jumps are the period doublings that open and close the "
-                           "1/2-subharmonic branch")
+                   verdict=f"{len(bs.period_doublings_hz)} period doubling(s), "
+                           f"{len(bs.folds_hz)} fold(s); {said}")
 
 
 def _fold_note(ex, bs) -> str:
@@ -387,7 +458,7 @@ def jump_in_time(ctx: ReportContext) -> Section:
 
     frf = ctx.cache.get("frf")
     jumps = frf.jumps_hz if frf is not None else []
-    target = max(jumps) if jumps else 460.0
+    target = max(jumps) if jumps else P.value("jump_high")
     f1, f2 = round(target - 0.5, 1), round(target + 0.5, 1)
     hold = 0.3 if ctx.quick else 0.6
     sim = simulate_jump(ctx.params, f1, f2, hold)
@@ -405,8 +476,9 @@ def jump_in_time(ctx: ReportContext) -> Section:
             f"{a[0] * 1e3:.4g} mm, {a[1] * 1e3:.4g} mm, {a[2] * 1e3:.4g} mm. "
             f"{html.escape(j['verdict'])}.</p>")
     return Section("fig14", "Jump in time (Fig. 14)",
-                   claim="At 462.8 Hz the payload is on the upper branch; at 462.9 Hz it jumps "
-                         "to the lower one and stays there when the frequency returns.",
+                   claim=f"At {P.number('fig14_before').text()} the payload is on the upper "
+                         f"branch; at {P.number('fig14_after').text()} it jumps to the lower "
+                         "one and stays there when the frequency returns.",
                    body=body, figures=[(fig_path, "Fig. 14 analogue")],
                    data=[ctx.save_data(sim.to_xarray(), "jump")],
                    verdict=j["verdict"])
@@ -416,9 +488,10 @@ def jump_in_time(ctx: ReportContext) -> Section:
 
 COEXIST_TITLE = "Coexisting responses: every stable steady state (beyond the paper)"
 #: the paper's jumps (Fig. 13), its Fig. 14 step and its Fig. 12b subharmonic frequency
-PAPER_JUMPS_HZ = (412.0, 463.0)
-FIG14_HZ = (462.8, 462.9)
-FIG12B_HZ = 120.0
+PAPER_JUMPS_HZ = P.jumps_hz()
+FIG14_HZ = (P.value("fig14_before"), P.value("fig14_after"))
+FIG12B_HZ = P.value("fig12b")
+FIG14_TEXT = f"{FIG14_HZ[0]:g} -> {FIG14_HZ[1]:g} -> {FIG14_HZ[0]:g} Hz"
 
 
 def _coexist_settings(quick: bool) -> dict:
@@ -435,15 +508,14 @@ def _coexist_diagram(model, grid, cs):
     """The attractor diagram over ``grid``: in full runs the lead's whole diagram with every
     branch continued; quick: independent searches on the grid plus the branches of a
     diagram of the band around the paper's jumps."""
-    from ..attractors.diagram import AttractorDiagram, attractor_diagram
-    from ..attractors.search import find_attractors
+    from ..attractors.diagram import AttractorDiagram
 
     if cs["band"] is None:
-        return attractor_diagram(model, grid, cs["samples"], cs["kmax"], 0,
+        return api.attractor_map(model, grid, cs["samples"], cs["kmax"], 0,
                                  continue_branches=True)
-    sets = [find_attractors(model, f, cs["samples"], cs["kmax"], 0) for f in grid]
+    sets = [api.find_attractors(model, f, cs["samples"], cs["kmax"], 0) for f in grid]
     lo, hi = cs["band"]
-    band = attractor_diagram(model, np.arange(lo, hi + 1e-9, cs["band_step"]),
+    band = api.attractor_map(model, np.arange(lo, hi + 1e-9, cs["band_step"]),
                              cs["band_samples"], cs["kmax"], 0, continue_branches=True)
     bs = band.branches
     return AttractorDiagram(
@@ -484,7 +556,6 @@ def coexisting(ctx: ReportContext) -> Section:
     from ..analysis.frf import frequency_sweep
     from ..attractors import JointModel
     from ..attractors.basins import basin_map
-    from ..attractors.search import find_attractors
     from ..plotting.attractors import plot_largest_vs_rest
     from ..studies.calibration import stable_ends
     from . import verdicts as PA
@@ -537,20 +608,20 @@ def coexisting(ctx: ReportContext) -> Section:
             hyst = (ok, f"fold of the stable {PA._name(e['period_multiple'])} branch at "
                         f"{e['frequency_hz']:.2f} Hz ({rel:+.1%}); exact stepped sine: {text}",
                     e["frequency_hz"])
-            ctx.find(f"Fig. 14: 462.8 -> 462.9 -> 462.8 Hz hysteresis, every branch ({name})",
+            ctx.find(f"Fig. 14: {FIG14_TEXT} hysteresis, every branch ({name})",
                      FIG14_HZ[1], e["frequency_hz"], "Hz", verdict=verdict, reason=hyst[1])
         else:
             hyst = (False, "no branch of any k has a stable part that a sweep up leaves at a "
                            "fold: no jump with two coexisting responses", float("nan"))
-            ctx.find(f"Fig. 14: 462.8 -> 462.9 -> 462.8 Hz hysteresis, every branch ({name})",
+            ctx.find(f"Fig. 14: {FIG14_TEXT} hysteresis, every branch ({name})",
                      "hysteresis", "no fold of a stable branch", verdict="differs",
                      reason=hyst[1])
-        # Fig. 12b: every attractor at 120 Hz
-        s120 = find_attractors(model, FIG12B_HZ, max(cs["samples"], 16), cs["kmax"], 0)
+        # Fig. 12b: every attractor at the paper's subharmonic frequency
+        s120 = api.find_attractors(model, FIG12B_HZ, max(cs["samples"], 16), cs["kmax"], 0)
         k2 = [float(f) for f, s in zip(d.frequencies_hz, d.sets)
               if any(a.period_multiple == 2 for a in s.attractors)]
         v12, t12 = PA.subharmonic_verdict(s120.attractors, FIG12B_HZ, 2, k2)
-        ctx.find(f"Fig. 12b: 1/2 subharmonic at 120 Hz, every attractor ({name})",
+        ctx.find(f"Fig. 12b: 1/2 subharmonic at {FIG12B_HZ:g} Hz, every attractor ({name})",
                  "1/2 subharmonic", ", ".join(f"k = {a.period_multiple}"
                                               for a in s120.attractors) or "none",
                  verdict=v12, reason=t12)
@@ -595,7 +666,8 @@ def coexisting(ctx: ReportContext) -> Section:
     plot_largest_vs_rest(diagrams, ax=ax)
     figs.append((ctx.save_fig(fig, "attractors_largest_vs_rest"),
                  "largest stable response per grid frequency against the from-rest one"))
-    basin_at = ("paper-calibrated", (412.0, 440.0))
+    # basins at the paper's lower jump and between its two jumps
+    basin_at = ("paper-calibrated", (PAPER_JUMPS_HZ[0], 440.0))
     if basin_at[0] in dict(runs):
         model = JointModel(dict(runs)[basin_at[0]])
         for f in basin_at[1]:
@@ -610,11 +682,12 @@ def coexisting(ctx: ReportContext) -> Section:
         c = cache[name]
         j = "; ".join(f"{v['target']:g} Hz: {v['verdict']}" for v in c["jumps"])
         summary.append(f"{name}: jumps {j}; Fig. 14 "
-                       f"{'shown' if c['hysteresis'][0] else 'not shown'}; 120 Hz 1/2 "
+                       f"{'shown' if c['hysteresis'][0] else 'not shown'}; {FIG12B_HZ:g} Hz 1/2 "
                        f"subharmonic {c['subharmonic_120'][0]}")
     return Section("coexisting", COEXIST_TITLE,
-                   claim="(beyond the paper) the paper's jumps near 412 and 463 Hz, its "
-                         "Fig. 14 hysteresis and its 120 Hz 1/2 subharmonic are compared "
+                   claim=f"(beyond the paper) the paper's jumps near {PAPER_JUMPS_HZ[0]:g} and "
+                         f"{PAPER_JUMPS_HZ[1]:g} Hz, its Fig. 14 hysteresis and its "
+                         f"{FIG12B_HZ:g} Hz 1/2 subharmonic are compared "
                          "with every stable steady state of the model, not only the one a "
                          "sweep from rest reaches.",
                    body="<p>Attractors searched at each grid frequency (scrambled Sobol "
@@ -633,18 +706,20 @@ def wedge_study(ctx: ReportContext) -> Section:
     from ..studies.paper_studies import wedge_trends
     from ..studies.runner import run_study
 
-    alphas = np.arange(10.0, 20.0 + 1e-9, 2.5 if ctx.quick else 1.0)
+    lo, hi = P.value("wedge_angle_min"), P.value("wedge_angle_max")
+    alphas = np.arange(lo, hi + 1e-9, 2.5 if ctx.quick else 1.0)
     ds = run_study(study(alphas, base=ctx.params, method="exact"), backend="serial",
                    cache=False).dataset
     tr = wedge_trends(ds)
     fr = ds["resonance_hz"].values
     am = ds["resonance_amplitude_m"].values
     fig_path = ctx.save_fig(plot_wedge(ds), "fig15_wedge")
-    ctx.find("Fig. 15a: resonance frequency falls as alpha grows (10-20 deg)", "falls",
+    small = abs(tr["frequency_change_rel"]) < 0.05
+    ctx.find(f"Fig. 15a: resonance frequency falls as alpha grows ({lo:g}-{hi:g} deg)", "falls",
              f"{fr[0]:.4g} -> {fr[-1]:.4g} Hz ({tr['frequency_change_rel']:+.1%})",
              verdict="trend agrees" if tr["frequency_falls_overall"] else "differs",
              reason="a small change: alpha enters through f_v, t_f and t_r, and the open "
-                    "stiffness k_r hardly depends on it")
+                    "stiffness k_r hardly depends on it" if small else "")
     ctx.find("Fig. 15b: resonance amplitude rises as alpha grows", "rises",
              f"{am[0] * 1e3:.4g} -> {am[-1] * 1e3:.4g} mm ({tr['amplitude_change_rel']:+.1%})",
              verdict="trend agrees" if tr["amplitude_rises_overall"] else "differs")
@@ -655,15 +730,16 @@ def wedge_study(ctx: ReportContext) -> Section:
     rows = [(f"{a:g}", f"{f:.5g}", f"{m * 1e3:.4g}") for a, f, m in
             zip(ds["alpha"].values, fr, am)]
     return Section("fig15", "Effect of the wedge angle (Fig. 15)",
-                   claim="As alpha grows from 10 to 20 deg the primary resonance frequency "
-                         "falls and its amplitude rises, both at a decreasing rate.",
+                   claim=f"As alpha grows from {lo:g} to {hi:g} deg the primary resonance "
+                         "frequency falls and its amplitude rises, both at a decreasing rate.",
                    body="<p>clampband.studies wedge study (sweep up on a 5 Hz grid refined "
                         "to 0.5 Hz around the peak, exact solver).</p>"
                         + _table(rows, ["alpha (deg)", "resonance (Hz)", "amplitude (mm)"]),
                    figures=[(fig_path, "Fig. 15 analogue")],
                    data=[ctx.save_data(ds, "wedge_study")],
                    verdict=f"frequency {tr['frequency_change_rel']:+.1%}, amplitude "
-                           f"{tr['amplitude_change_rel']:+.1%} from 10 to 20 deg")
+                           f"{tr['amplitude_change_rel']:+.1%} from {alphas[0]:g} to "
+                           f"{alphas[-1]:g} deg")
 
 
 def preload_study(ctx: ReportContext) -> Section:
@@ -672,24 +748,24 @@ def preload_study(ctx: ReportContext) -> Section:
     from ..studies.paper_studies import preload_trends
     from ..studies.runner import run_study
 
-    S = np.arange(10e3, 40e3 + 1, 10e3 if ctx.quick else 5e3)
+    lo, hi = P.value("preload_min"), P.value("preload_max")
+    S = np.arange(lo, hi + 1, 10e3 if ctx.quick else 5e3)
     ds = run_study(study(S, base=ctx.params, method="exact"), backend="serial",
                    cache=False).dataset
     tr = preload_trends(ds)
     fig_path = ctx.save_fig(plot_preload(ds), "fig16_preload")
     worst = tr["max_relative_spread"]
     at = tr["frequency_hz"][int(np.nanargmax(tr["relative_spread"]))]
-    ctx.find("Fig. 16: amplitude insensitive to preload 10-40 kN", "no obvious change",
-             f"largest relative spread {worst:.1%} (at {at:g} Hz)",
+    ctx.find(f"Fig. 16: amplitude insensitive to preload {lo / 1e3:g}-{hi / 1e3:g} kN",
+             "no obvious change", f"largest relative spread {worst:.1%} (at {at:g} Hz)",
              verdict="trend agrees" if worst < 0.2 else "differs",
-             reason="" if worst < 0.2 else "that frequency sits at the edge of the 1/2 "
-             "subharmonic range, which the preload moves")
+             reason="" if worst < 0.2 else _preload_reason(ds, at))
     amp = ds["amplitude_m"].transpose("frequency", "S").values
     rows = [(f"{f:g}", *(f"{a * 1e3:.4g}" for a in row), f"{sp:.1%}")
             for f, row, sp in zip(tr["frequency_hz"], amp, tr["relative_spread"])]
     return Section("fig16", "Effect of the preload (Fig. 16)",
-                   claim="The response amplitude hardly changes as the preload goes from 10 "
-                         "to 40 kN.",
+                   claim=f"The response amplitude hardly changes as the preload goes from "
+                         f"{lo / 1e3:g} to {hi / 1e3:g} kN.",
                    body="<p>Steady states from rest at the frequencies of Fig. 12 (the paper "
                         "does not say which it used), exact solver.</p>"
                         + _table(rows, ["f (Hz)", *(f"S = {s / 1e3:g} kN (mm)" for s in S),
@@ -697,6 +773,18 @@ def preload_study(ctx: ReportContext) -> Section:
                    figures=[(fig_path, "Fig. 16 analogue")],
                    data=[ctx.save_data(ds, "preload_study")],
                    verdict=f"largest spread {worst:.1%} at {at:g} Hz")
+
+
+def _preload_reason(ds, at: float) -> str:
+    """Why the amplitude spreads at ``at`` Hz over the preloads, from the study's data."""
+    if "period_multiple" not in ds:
+        return "the study does not record the response period"
+    k = ds["period_multiple"].sel(frequency=at).values
+    ks = sorted({int(v) for v in k if np.isfinite(v)})
+    if len(ks) > 1:
+        return (f"the response period changes with the preload at {at:g} Hz (k = "
+                f"{', '.join(map(str, ks))}): a subharmonic range moves with S")
+    return f"the response period is the same at every preload there (k = {ks or '-'})"
 
 
 # --- calibration of the missing parameters -------------------------------------------
@@ -748,8 +836,9 @@ def calibration(ctx: ReportContext) -> Section:
             + (f"<p>Notes:</p><ul>{notes}</ul>" if notes else ""))
     met = sum(1 for t in prov["targets"].values() if t["met"])
     return Section("calibration", "Calibration of the missing parameters (beyond the paper)",
-                   claim="(not in the paper) R2, R3, t0 are not given; Eq. (24)'s 242 Hz "
-                         "needs an effective shell length.",
+                   claim=f"(not in the paper) R2, R3, t0 are not given; Eq. (24)'s "
+                         f"{P.number('linear_resonance').text()} needs an effective shell "
+                         "length.",
                    body=body, verdict=f"{met} of {len(prov['targets'])} targets met together "
                    "by the from-rest sweeps; " + (", ".join(
                        f"{k}: {v['verdict']} with a stable branch's end ({v['text']})"
@@ -896,7 +985,7 @@ def convergence(ctx: ReportContext) -> Section:
 
     solver = get_solver("time")
     rows = []
-    freqs = (120.0, 300.0)
+    freqs = (P.value("fig12b"), P.value("fig12c"))  # the paper's subharmonic responses
     system = DynamicSystem.from_params(ctx.params)
     rtols = (1e-4, 3e-5, 1e-6) if ctx.quick else (1e-4, 3e-5, 1e-5, 1e-6, 1e-7)
     ref = {}
@@ -927,7 +1016,11 @@ def convergence(ctx: ReportContext) -> Section:
                              f"{a * 1e3:.7g}", f"{abs(a / ref[f] - 1):.2e}"))
             except Exception as exc:  # noqa: BLE001  (reported in the table)
                 rows.append(("exact solver", f"{f:g}", "failed", str(exc)[:80], ""))
-    rows += _hbm_convergence(system, solver, (122.0, 300.0), (5, 10, 20) if ctx.quick
+    # harmonic balance at this run's primary resonance (period 1) and at a Fig. 12 frequency
+    frf = ctx.cache.get("frf")
+    f_res = frf.primary_resonance("up")[0] if frf is not None else float("nan")
+    f_hbm = (float(f_res) if np.isfinite(f_res) else freqs[0], freqs[1])
+    rows += _hbm_convergence(system, solver, f_hbm, (5, 10, 20) if ctx.quick
                              else (5, 10, 20, 40))
     body = ("<p>Payload amplitude of the steady state against the numerical settings; the "
             "last column is the relative difference to the finest setting of the same "
@@ -936,10 +1029,10 @@ def convergence(ctx: ReportContext) -> Section:
     return Section("convergence", "Convergence of the numbers",
                    claim="(not in the paper) the numbers above are converged in step size "
                          "and friction smoothing.", body=body,
-                   verdict=_convergence_verdict(rows))
+                   verdict=_convergence_verdict(rows, freqs))
 
 
-def _convergence_verdict(rows) -> str:
+def _convergence_verdict(rows, freqs=()) -> str:
     """The largest difference at each default setting, measured (not asserted)."""
     def worst(study, setting):
         vals = [float(r[4]) for r in rows if r[0].startswith(study) and r[2] == setting
@@ -948,7 +1041,8 @@ def _convergence_verdict(rows) -> str:
 
     parts = [f"step size: {worst('step size', '3e-05'):.2%} at the default rtol = atol = 3e-5",
              f"friction smoothing: {worst('friction', '0.0001'):.3%} at the default "
-             f"eps = 1e-4 m/s (against 1e-5 m/s, at 120 and 300 Hz)",
+             f"eps = 1e-4 m/s (against 1e-5 m/s, at "
+             f"{' and '.join(f'{f:g}' for f in freqs)} Hz)",
              f"harmonic balance at the default H = 10: "
              f"{worst('harmonic balance H (period 1)', 'H = 10'):.2%} (period 1), "
              f"{worst('harmonic balance H (period 2)', 'H = 10'):.2%} (period 2)"]

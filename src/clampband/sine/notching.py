@@ -62,8 +62,8 @@ class Limits:
 
     Attributes
     ----------
-    payload_g : peak payload acceleration |z''| (g)
-    interface_force_N : peak interface axial load |T| (N)
+    payload_g : peak payload acceleration ``|z''|`` (g)
+    interface_force_N : peak interface axial load ``|T|`` (N)
     zr_max_m : largest joint opening z_r (m); must be > 0 (0 would forbid the touching
         contact the exact solver resolves at picometre openings)
     """

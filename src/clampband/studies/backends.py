@@ -103,11 +103,13 @@ class DaskBackend:
             self._client = connect(self.address, self.timeout_s)
         else:
             # the workers must not see a Ctrl-C (tracebacks); and a half-made cluster
-            # cannot be closed (a traceback at exit)
+            # cannot be closed (a traceback at exit). Worker logs below CRITICAL stay
+            # quiet: a failed task reaches the client as its exception, and a worker's
+            # heartbeat to a scheduler already shut down by Ctrl-C is no error of the run
             with _sigint_ignored():
                 self._cluster = distributed.LocalCluster(
                     n_workers=self.n_workers, threads_per_worker=self.threads_per_worker,
-                    processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+                    processes=True, dashboard_address=None, silence_logs=logging.CRITICAL)
                 self._client = distributed.Client(self._cluster)
         return self._client
 

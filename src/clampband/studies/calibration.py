@@ -21,7 +21,7 @@ sit on the flange's rectangular part (``R3 <= R0 - t_s/2`` and
 ``l_s`` between a quarter and twice Table 1's 0.4 m.
 
 Cost: each evaluation is one ``sweep`` analysis (coarse 5 Hz grid, both
-directions, 0.5 Hz local refinement, see :mod:`.features`); a fit takes a few
+directions, 0.5 Hz local refinement, see :mod:`clampband.studies.features`); a fit takes a few
 dozen evaluations. When the targets cannot all be met, :func:`calibrate`
 tells which conflict: it refits leaving each target out in turn (a target
 whose removal lets all the others be met conflicts with them) and refits
