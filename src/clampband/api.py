@@ -151,21 +151,15 @@ class TimeHistory:
         return xr.Dataset(data, coords={"time": ("time", self.t, {"units": "s"})}, attrs=attrs)
 
     def plot(self, ax=None, path=None):
-        """Payload displacement and flange opening against time (mm); returns the figure."""
-        import matplotlib.pyplot as plt
+        """Payload displacement and flange opening against time (mm).
 
+        Draws into ``ax`` (a new figure without it), saves to ``path`` when given
+        (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
+        """
         from .plotting.common import finish
+        from .plotting.response import plot_time_history
 
-        if ax is None:
-            _, ax = plt.subplots(figsize=(7.0, 3.6))
-        ax.plot(self.t, self.x[:, 0] * 1e3, lw=0.8, label="payload z")
-        ax.plot(self.t, self.x[:, 1] * 1e3, lw=0.8, label="flange opening z_r")
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("displacement (mm)")
-        ax.set_title(f"time history ({self.method} solver)", fontsize=9)
-        ax.legend(fontsize=7)
-        ax.grid(True, alpha=0.3)
-        return finish(ax, path)
+        return finish(plot_time_history(self, ax=ax), path)
 
 
 def simulate(params, frequency_hz, duration_s: float | None = None, x0=None,

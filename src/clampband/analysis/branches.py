@@ -296,10 +296,14 @@ class BranchSet:
                            {"units": "Hz"}),
              "amplitude": ("point", np.array([b.amplitude[j] for _, b, j in rows]),
                            {"units": "m", "long_name": "payload amplitude (half p-p of z)"}),
-             "stable": ("point", np.array([bool(b.stable[j]) for _, b, j in rows])),
-             "floquet_max_abs": ("point", np.array([b.floquet_max_abs[j] for _, b, j in rows])),
-             "branch": ("point", np.array([i for i, _, _ in rows])),
-             "period_multiple": ("point", np.array([b.period_multiple for _, b, _ in rows]))},
+             "stable": ("point", np.array([bool(b.stable[j]) for _, b, j in rows], bool)),
+             "floquet_max_abs": ("point", np.array([b.floquet_max_abs[j] for _, b, j in rows]),
+                                 {"units": "1", "long_name": "largest Floquet multiplier "
+                                                             "modulus"}),
+             "branch": ("point", np.array([i for i, _, _ in rows]),
+                        {"units": "1", "long_name": "branch index"}),
+             "period_multiple": ("point", np.array([b.period_multiple for _, b, _ in rows]),
+                                 {"units": "1"})},
             attrs={"method": self.method, "harmonics": -1 if self.harmonics is None
                    else self.harmonics, "folds_hz": np.array(self.folds_hz, float),
                    "period_doublings_hz": np.array(self.period_doublings_hz, float),

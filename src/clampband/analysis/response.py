@@ -152,11 +152,20 @@ class JumpSimulation:
     def to_xarray(self):
         import xarray as xr
 
+        seg = self.segment_amplitudes()
+        hysteresis, verdict = self.verdict()
         return xr.Dataset(
-            {"z": ("time", self.x[:, 0], {"units": "m"}),
-             "z_r": ("time", self.x[:, 1], {"units": "m"}),
-             "frequency": ("time", self.f, {"units": "Hz"})},
-            coords={"time": ("time", self.t, {"units": "s"})})
+            {"z": ("time", self.x[:, 0], {"units": "m", "long_name": "payload displacement"}),
+             "z_r": ("time", self.x[:, 1], {"units": "m", "long_name": "flange opening z_r"}),
+             "frequency": ("time", self.f, {"units": "Hz", "long_name": "excitation "
+                                                                      "frequency"})},
+            # one dimension only, so that a .csv of it stays one row per sample
+            coords={"time": ("time", self.t, {"units": "s"})},
+            attrs={"schedule_frequency_hz": np.array([f for f, _ in self.schedule], float),
+                   "schedule_duration_s": np.array([d for _, d in self.schedule], float),
+                   "segment_end_amplitude_m": np.array(seg, float),
+                   "hysteresis": int(hysteresis), "verdict": verdict,
+                   **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
 
     def plot(self, ax=None, path=None):
         """Payload displacement through the frequency schedule, as Fig. 14.

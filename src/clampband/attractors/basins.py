@@ -55,6 +55,31 @@ class BasinMap:
                 "labels": self.labels.tolist(),
                 "wall_time_s": self.result.wall_time_s}
 
+    def to_xarray(self):
+        """The attractor index of each grid state on (``y``, ``x``) named after the two state
+        components, with the slice shares and the attractors' amplitudes along
+        ``attractor``."""
+        import xarray as xr
+
+        ax, ay = self.axes
+        A = self.attractors
+        return xr.Dataset(
+            {"label": ((ay, ax), self.labels.astype(np.int32),
+                       {"units": "1", "long_name": "attractor index of the initial state, "
+                                                   "-1: not settled"}),
+             "slice_share": ("attractor", np.array(self.shares(), float),
+                             {"units": "1", "long_name": "share of the slice's grid states"}),
+             "period_multiple": ("attractor", np.array([a.period_multiple for a in A], int),
+                                 {"units": "1"}),
+             "amplitude": ("attractor", np.array([a.amplitude for a in A], float),
+                           {"units": "m", "long_name": "half peak-to-peak of the "
+                                                          "response component"})},
+            coords={ax: (ax, self.x, {"units": self.units[0] or "1"}),
+                    ay: (ay, self.y, {"units": self.units[1] or "1"}),
+                    "attractor": np.arange(len(A))},
+            attrs={"frequency_hz": self.frequency_hz, "not_settled": int(np.sum(self.labels < 0)),
+                   "wall_time_s": self.result.wall_time_s})
+
     def plot(self, ax=None, path=None):
         """The slice coloured by attractor with a legend (k, amplitude); grey: not settled.
 

@@ -170,7 +170,8 @@ class AttractorSet:
         A = self.attractors
         names = list(self.state_names) or [f"x{i}" for i in range(self.initial_states.shape[1])]
         ds = xr.Dataset(
-            {"period_multiple": ("attractor", np.array([a.period_multiple for a in A], int)),
+            {"period_multiple": ("attractor", np.array([a.period_multiple for a in A], int),
+                                 {"units": "1"}),
              "amplitude": ("attractor", np.array([a.amplitude for a in A], float),
                            {"long_name": "half peak-to-peak of the response component"}),
              "mean": ("attractor", np.array([a.mean for a in A], float)),
@@ -184,19 +185,24 @@ class AttractorSet:
                                {"units": "1"}),
              "state_at_phase0": (("attractor", "state"),
                                  np.array([a.points[0] for a in A], float).reshape(len(A),
-                                                                                   len(names))),
-             "initial_state": (("sample", "state"), self.initial_states),
+                                                                                   len(names)),
+                                 {"units": "per state, see state_units"}),
+             "initial_state": (("sample", "state"), self.initial_states,
+                               {"units": "per state, see state_units"}),
              "label": ("sample", self.labels.astype(np.int32),
-                       {"long_name": "attractor index of the sample, -1: not settled"})},
+                       {"units": "1",
+                        "long_name": "attractor index of the sample, -1: not settled"})},
             coords={"attractor": np.arange(len(A)), "sample": np.arange(self.samples),
                     "state": names},
             attrs={"frequency_hz": self.frequency_hz, "samples": self.samples,
                    "kmax": self.kmax, "seed": -1 if self.seed is None else self.seed,
                    "not_settled": self.not_settled,
                    "from_rest": -1 if self.from_rest is None else self.from_rest})
-        if names and names[0] == "z":
-            for v in ("amplitude", "mean"):
-                ds[v].attrs["units"] = "m"
+        # both models' states are displacements (m) and their velocities (m/s: d*, v)
+        for v in ("amplitude", "mean"):
+            ds[v].attrs["units"] = "m"
+        ds["state_units"] = ("state", np.array(
+            ["m/s" if n.startswith("d") or n == "v" else "m" for n in names], str))
         return ds
 
     def plot(self, ax=None, path=None):

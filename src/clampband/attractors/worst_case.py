@@ -82,6 +82,29 @@ class WorstCase:
                    wall_time_s=self.wall_time_s)
         return out
 
+    def to_xarray(self):
+        """The per-frequency arrays of :data:`QUANTITIES` along ``frequency``, with units."""
+        import xarray as xr
+
+        data = {name: ("frequency", np.asarray(getattr(self, name)),
+                       {"units": u, "long_name": d}) for name, (u, d) in QUANTITIES.items()}
+        return xr.Dataset(data, coords={"frequency": ("frequency", self.frequency_hz,
+                                                      {"units": "Hz"})},
+                          attrs={"samples": self.samples, "kmax": self.kmax,
+                                 "seed": -1 if self.seed is None else self.seed,
+                                 "wall_time_s": self.wall_time_s})
+
+    def plot(self, ax=None, path=None):
+        """Largest stable amplitude and the from-rest amplitude against frequency.
+
+        Draws into ``ax`` (a new figure without it), saves to ``path`` when given
+        (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
+        """
+        from ..plotting.attractors import plot_worst_case
+        from ..plotting.common import finish
+
+        return finish(plot_worst_case(self, ax=ax), path)
+
 
 def worst_case_response(params, freqs, samples: int = 32, kmax: int = 6, seed: int | None = 0,
                         progress=None, **search) -> WorstCase:

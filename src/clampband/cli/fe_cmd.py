@@ -106,7 +106,9 @@ def identify_command(params, as_json, quiet, mesh_size, grading, out_dir, plot, 
 
         matplotlib.use("Agg")
         path = str((out or Path(".")) / "fe_identify.png")
-        result.plot(path)
+        from .options import save_figure
+
+        save_figure(result.plot(), path)  # atomically: no partial file on failure
         info(quiet, f"figure written to {path}")
     payload = {
         "ccx_version": summary["ccx_version"],

@@ -130,14 +130,11 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
 
         ds = _dataset(stepped, swept, nres, spec)
         if wc is not None:
-            from ..sine.stepped import LONG_NAMES, QUANTITIES
-
-            for name, unit in QUANTITIES.items():
-                ds[f"worst_case_{name}"] = ("frequency", wc.data[name], {
-                    "units": unit, "long_name": "largest stable response: " + LONG_NAMES[name]})
-            ds["worst_case_period_multiple"] = ("frequency", wc.data["period_multiple"],
-                                                {"units": "1", "long_name": "its period "
-                                                 "multiple (0: none found)"})
+            w = wc.to_xarray()
+            ds = ds.merge(w[[v for v in w.data_vars if v not in ("status", "message")]]
+                          .rename({v: f"worst_case_{v}" for v in w.data_vars
+                                   if v not in ("status", "message")}),
+                          combine_attrs="override")
         ds.attrs["margins_from"] = _margins_from(wc)
         save_dataset(ds, out_path)
     if plot_path:
@@ -251,41 +248,26 @@ def _summary(r, lead) -> None:
 def _dataset(stepped, swept, nres, spec):
     import xarray as xr
 
-    from ..analysis.frf import status_attributes, status_codes
-    from ..sine.stepped import LONG_NAMES, QUANTITIES
-
-    data = {}
-    f = stepped[0].frequency_hz
-    for name, unit in QUANTITIES.items():
-        data[name] = (("direction", "frequency"),
-                      np.stack([r.data[name] for r in stepped]),
-                      {"units": unit, "long_name": "stepped sine: " + LONG_NAMES[name]})
-    coords = {"frequency": ("frequency", f, {"units": "Hz"}), "direction": ["up", "down"]}
-    data["status"] = (("direction", "frequency"),
-                      np.stack([status_codes(r.status) for r in stepped]), status_attributes())
-    data["message"] = (("direction", "frequency"), np.stack([r.messages for r in stepped]),
-                       {"long_name": "reason a point did not converge (empty: converged)"})
+    # the results' own Datasets, side by side: stepped along direction, the notched
+    # input and response on the same grid, each swept sine on its own cycle frequencies
+    ds = xr.concat([r.to_xarray() for r in stepped], dim="direction",
+                   combine_attrs="override").assign_coords(direction=["up", "down"])
     if nres is not None:
-        data["notched_input_g"] = ("frequency", nres.notched_input_g,
-                                   {"units": "g", "long_name": "notched input acceleration"})
-        data["notch_factor"] = ("frequency", nres.factor, {"units": "1"})
-        for name, unit in QUANTITIES.items():
-            data[f"notched_{name}"] = ("frequency", nres.notched.data[name],
-                                       {"units": unit, "long_name": "stepped sine, notched "
-                                        "input: " + LONG_NAMES[name]})
+        n = nres.to_xarray()
+        ds = ds.merge(n[["notched_input_g", "notch_factor"]
+                        + [v for v in n.data_vars if v.startswith("notched_")
+                           and v != "notched_input_g"]], combine_attrs="override")
     for r in swept:
         dim = f"swept_{r.direction}_frequency"
-        coords[dim] = (dim, r.frequency_hz, {"units": "Hz",
-                                             "long_name": "cycle frequency of the swept sine"})
-        for name, unit in QUANTITIES.items():
-            data[f"swept_{r.direction}_{name}"] = (dim, r.data[name], {
-                "units": unit, "long_name": f"swept sine {r.direction} "
-                f"{r.attrs['rate_oct_per_min']:g} oct/min, per cycle: " + LONG_NAMES[name]})
+        sw = r.to_xarray().rename({"frequency": dim})
+        sw[dim].attrs["long_name"] = "cycle frequency of the swept sine"
+        ds = ds.merge(sw.rename({v: f"swept_{r.direction}_{v}" for v in sw.data_vars}),
+                      combine_attrs="override")
     caps = stepped[0].capacities
-    attrs = {"spec_name": spec.name, "spec_description": spec.description,
-             "spec_bands": spec.describe(), **caps.to_json(),
-             **{f"param_{k}": v for k, v in stepped[0].attrs.items() if isinstance(v, str)}}
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    ds.attrs = {"spec_name": spec.name, "spec_description": spec.description,
+                "spec_bands": spec.describe(), **caps.to_json(),
+                **{f"param_{k}": v for k, v in stepped[0].attrs.items() if isinstance(v, str)}}
+    return ds
 
 
 COMMANDS = [sine_command]

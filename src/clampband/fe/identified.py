@@ -131,6 +131,17 @@ class IdentifiedContact:
                    "Rf0_m": self.Rf0, "meta_json": dumps(self.meta),
                    "kind": "clampband.IdentifiedContact"})
 
+    def plot(self, ax=None, path=None):
+        """``R_f`` and ``r_c`` against ``z_r``, the paper's constant ``R_f`` dotted.
+
+        Draws into ``ax`` (a new figure without it), saves to ``path`` when given
+        (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
+        """
+        from ..plotting.common import finish
+        from ..plotting.fe import plot_identified_contact
+
+        return finish(plot_identified_contact(self, ax=ax), path)
+
     def save(self, path: str | Path) -> Path:
         """Write as JSON (``.json``) or NetCDF (``.nc``), atomically."""
         path = Path(path)

@@ -274,19 +274,22 @@ class FEResult:
                    for k, v in self.summary().items() if not isinstance(v, dict | list)},
         )
 
-    def plot(self, path: str | None = None):
-        """The Fig. 7 and Fig. 8 analogues in one Figure; saved atomically to ``path``
-        (.png, .svg or .pdf) when given."""
-        from ..io import atomic_write
-        from ..plotting.fe import plot_fe_identification
+    def plot(self, ax=None, path=None):
+        """Without ``ax``: the Fig. 7 and Fig. 8 analogues in one Figure; with ``ax``: the
+        load-displacement curve ``T(Z_R)``, into that axes.
 
-        fig = plot_fe_identification(self)
-        if path:
-            suffix = path.rsplit(".", 1)[-1].lower()
-            if suffix not in ("png", "svg", "pdf"):
-                raise InputError(f"plot file '{path}': use .png, .svg or .pdf")
-            atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, format=suffix))
-        return fig
+        Saves to ``path`` when given (.png, .svg or .pdf) and returns the
+        :class:`matplotlib.figure.Figure`.
+        """
+        from ..plotting.common import finish
+        from ..plotting.fe import plot_fe_identification, plot_fe_load_displacement
+
+        if path is not None and str(path).rsplit(".", 1)[-1].lower() not in ("png", "svg",
+                                                                              "pdf"):
+            raise InputError(f"plot file '{path}': use .png, .svg or .pdf")
+        if ax is not None:
+            return finish(plot_fe_load_displacement(self, ax), path)
+        return finish(plot_fe_identification(self), path)
 
 
 def default_program(p: JointParameters, load_fraction: float = 0.8, **kw) -> LoadProgram:

@@ -127,3 +127,26 @@ def plot_attractor_set(res, ax=None):
     ax.legend(fontsize=7, loc="best")
     ax.grid(True, alpha=0.3)
     return ax
+
+
+def plot_worst_case(wc, ax=None):
+    """The largest stable response of a WorstCase per grid frequency (solid) against the
+    response from rest (dotted), markers labelled where responses coexist."""
+    from .common import new_axes
+
+    ax = new_axes(ax)
+    f = wc.frequency_hz
+    ax.semilogy(f, wc.largest_amplitude_m * 1e3, "-o", ms=3, lw=1.3,
+                label="largest stable response")
+    ax.semilogy(f, wc.from_rest_amplitude_m * 1e3, ":", lw=1.3, label="response from rest")
+    many = np.asarray(wc.n_attractors) > 1
+    if np.any(many):
+        ax.semilogy(f[many], wc.largest_amplitude_m[many] * 1e3, "s", mfc="none", ms=7,
+                    color="tab:red", label="coexisting responses")
+    ax.set_xlabel("excitation frequency f (Hz)")
+    ax.set_ylabel("payload amplitude (mm)")
+    ax.set_title(f"worst case over the band ({wc.samples} samples, k <= {wc.kmax})",
+                 fontsize=9)
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(True, which="both", alpha=0.3)
+    return ax

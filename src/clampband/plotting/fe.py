@@ -98,9 +98,33 @@ def plot_fe_identification(result):
     ax8[1].plot(x, result.f_f / 1e3, "g.-", label="$f_f$")
     ax8[1].set(xlabel="converged increment", ylabel="kN/m")
     ax8[1].legend(fontsize=8)
-    ax8[2].plot(2 * result.z_r * 1e3, result.T / 1e3, "b.-")
-    ax8[2].set(xlabel="$Z_R = 2 z_r$ (mm)", ylabel="T (kN)", title="load-displacement")
+    plot_fe_load_displacement(result, ax8[2])
     for ax in ax8:
         ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
+
+
+def plot_fe_load_displacement(result, ax):
+    """Applied load T (kN) against ``Z_R = 2 z_r`` (mm) of an FE run, into ``ax``."""
+    ax.plot(2 * result.z_r * 1e3, result.T / 1e3, "b.-")
+    ax.set(xlabel="$Z_R = 2 z_r$ (mm)", ylabel="T (kN)", title="load-displacement")
+    return ax
+
+
+def plot_identified_contact(law, ax=None):
+    """The tabulated law of an IdentifiedContact: ``R_f`` and ``r_c`` (mm) against ``z_r``
+    (mm), with the paper's constant ``R_f`` dotted."""
+    from .common import new_axes
+
+    ax = new_axes(ax)
+    z = law.z_r * 1e3
+    ax.plot(z, law.R_f * 1e3, "b.-", label="$R_f$ (acting radius of $f_v$)")
+    ax.plot(z, law.r_c * 1e3, "r.-", label="$r_c$ (acting point of $f_c$ from $R_1$)")
+    if np.isfinite(law.Rf0):
+        ax.axhline(law.Rf0 * 1e3, color="b", ls=":", lw=1, label="paper's constant $R_f$")
+    ax.set(xlabel="$z_r$ (mm)", ylabel="mm",
+           title=f"identified contact law, $k_p$ = {law.k_p:.3g} N/m")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return ax

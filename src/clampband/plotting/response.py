@@ -117,3 +117,19 @@ def plot_jump(sim, ax=None):
     ax.set_ylabel("payload displacement (mm)")
     ax.legend(fontsize=8, loc="lower right")
     return ax
+
+
+def plot_time_history(h, ax=None):
+    """Payload displacement and flange opening (mm) of a TimeHistory against time."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.0, 3.6))
+    ax.plot(h.t, h.x[:, 0] * 1e3, lw=0.8, label="payload z")
+    ax.plot(h.t, h.x[:, 1] * 1e3, lw=0.8, label="flange opening z_r")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("displacement (mm)")
+    ax.set_title(f"time history ({h.method} solver)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    return ax

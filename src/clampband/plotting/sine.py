@@ -110,3 +110,42 @@ def plot_sine(stepped, swept=(), notch=None, limits=None, title: str | None = No
     fig.suptitle(title or "sine vibration response")
     fig.tight_layout()
     return fig
+
+
+def plot_sine_payload(r, ax=None):
+    """Payload acceleration (g) of one SineResponse against frequency, into ``ax``.
+
+    Returns the Axes (a new figure's without ``ax``).
+    """
+    from .common import new_axes
+
+    ax = new_axes(ax)
+    ax.plot(r.frequency_hz, r.data["payload_g"], label=f"{r.kind} {r.direction}")
+    ax.set_xscale("log")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("payload acceleration (g)")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_notch(res, ax=None):
+    """The spec input and the notched input (g) of a NotchResult, notches shaded.
+
+    Returns the Axes (a new figure's without ``ax``).
+    """
+    from .common import new_axes
+
+    ax = new_axes(ax)
+    f = res.frequency_hz
+    ax.plot(f, res.spec.acceleration_g(f), "k-", lw=1.6, label="spec")
+    ax.plot(f, res.notched_input_g, "m-", lw=1.4, label="notched input")
+    for n in res.notches:
+        ax.axvspan(n.f_start_hz, n.f_end_hz, color="m", alpha=0.08)
+    ax.set_xscale("log")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("base acceleration (g, 0-pk)")
+    ax.set_title(f"notching: {len(res.notches)} notch(es), limits {res.limits.to_json()}",
+                 fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax

@@ -78,14 +78,17 @@ def plot_uq(ds, summary):
     return fig
 
 
-def plot_grid(ds):
-    """The main feature of a generic grid study against its first parameter."""
+def plot_grid(ds, ax=None):
+    """The main feature of a generic grid study against its first parameter.
+
+    Into ``ax`` when given (its figure is returned), else a new figure.
+    """
     analysis = ds.attrs.get("analysis", "sweep")
     main = {"sweep": "resonance_hz", "static": "gap_max_m", "steady": "amplitude_m",
             "branch": "resonance_hz"}[analysis]
     da = ds[main]
     x = da.dims[0]
-    fig, ax = _fig()
+    fig, ax = _fig() if ax is None else (ax.figure, np.array([[ax]]))
     flat = da.stack(_line=[d for d in da.dims if d != x]) if da.ndim > 1 else da
     if da.ndim > 1:
         for j in range(flat.sizes["_line"]):
@@ -96,3 +99,49 @@ def plot_grid(ds):
     ax[0, 0].set_ylabel(f"{main} ({da.attrs.get('units', '')})")
     ax[0, 0].grid(alpha=0.3)
     return fig
+
+
+def plot_study(ds, ax=None, uq_features=()):
+    """The figure of a study's Dataset: Fig. 15 (``wedge``), Fig. 16 (``preload``), the
+    histograms of ``uq_features`` (``uq``), else :func:`plot_grid`.
+
+    With ``ax``: the main feature against the first dimension, into that axes.
+    Returns the Figure.
+    """
+    if ax is not None:
+        return plot_grid(ds, ax=ax)
+    name = ds.attrs.get("study", "")
+    if name == "wedge" and "resonance_amplitude_m" in ds:
+        return plot_wedge(ds)
+    if name == "preload" and "frequency" in ds.dims:
+        return plot_preload(ds)
+    feats = [f for f in uq_features if f in ds]
+    if name == "uq" and feats:
+        return plot_uq(ds, {"features": feats, "sobol": None, "inputs": []})
+    return plot_grid(ds)
+
+
+def plot_calibration(res, ax=None):
+    """Residual of each target of a calibration in units of its tolerance (|r| <= 1: met).
+
+    Reads ``res.targets``, ``res.achieved``; returns the Axes.
+    """
+    from .common import new_axes
+
+    ax = new_axes(ax)
+    names = [t.name for t in res.targets]
+    r = np.array([(res.achieved[t.name] - t.value) / (t.tol * t.value) for t in res.targets],
+                 float)
+    x = np.arange(len(names))
+    colors = ["tab:green" if abs(v) <= 1 else "tab:red" for v in r]
+    ax.bar(x, np.where(np.isfinite(r), r, 0.0), color=colors)
+    for i in np.nonzero(~np.isfinite(r))[0]:
+        ax.text(x[i], 0.0, "not shown", rotation=90, ha="center", va="bottom", fontsize=7)
+    ax.axhspan(-1.0, 1.0, color="tab:green", alpha=0.1, label="within tolerance")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xticks(x, names, rotation=30, ha="right", fontsize=8)
+    ax.set_ylabel("(model - target) / (tol x target)")
+    ax.set_title(f"calibration of {', '.join(res.unknowns)} ({res.evaluations} evaluations)",
+                 fontsize=9)
+    ax.legend(fontsize=8)
+    return ax

@@ -223,6 +223,51 @@ class NotchResult:
                 "failed_points": self.n_failed(),
                 "iterations": self.iterations, "wall_time_s": self.wall_time_s}
 
+    def to_xarray(self):
+        """The notched input and the response to it along ``frequency``, with units.
+
+        ``notched_input_g``, ``notch_factor``, ``limit_ratio``, ``limited_by``,
+        ``flags`` and the notched stepped response as ``notched_<quantity>``; the
+        limits, the notches and the counts as attributes.
+        """
+        import xarray as xr
+
+        from ..io import dumps
+        from .stepped import quantity_variables
+
+        data = {
+            "notched_input_g": ("frequency", self.notched_input_g,
+                                {"units": "g", "long_name": "notched input acceleration"}),
+            "notch_factor": ("frequency", self.factor,
+                             {"units": "1", "long_name": "notched input / spec input"}),
+            "limit_ratio": ("frequency", self.ratio,
+                            {"units": "1", "long_name": "largest response / its limit at the "
+                                                        "notched input"}),
+            "limited_by": ("frequency", np.asarray(self.limited_by, dtype=str),
+                           {"long_name": "quantity at its limit (empty: not notched)"}),
+            "flags": ("frequency", np.asarray(self.flags, dtype=str),
+                      {"long_name": "jump, max_iter or not converged (empty: none)"}),
+            **quantity_variables(self.notched, "stepped sine, notched input",
+                                 prefix="notched_"),
+        }
+        attrs = {"spec_name": self.spec.name, "iterations": self.iterations,
+                 "failed_points": self.n_failed(), "wall_time_s": self.wall_time_s,
+                 **{f"limit_{k}": v for k, v in self.limits.active().items()},
+                 "notches": dumps([n.to_json() for n in self.notches])}
+        return xr.Dataset(data, coords={"frequency": ("frequency", self.frequency_hz,
+                                                      {"units": "Hz"})}, attrs=attrs)
+
+    def plot(self, ax=None, path=None):
+        """The spec input and the notched input against frequency, notches shaded.
+
+        Draws into ``ax`` (a new figure without it), saves to ``path`` when given
+        (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
+        """
+        from ..plotting.common import finish
+        from ..plotting.sine import plot_notch
+
+        return finish(plot_notch(self, ax=ax), path)
+
 
 def notched_spec(spec: SineSpec, freqs_hz, accel_m_s2) -> SineSpec:
     """A spec through ``(f_j, a_j)`` (Hz, m/s^2), log-log linear between the points."""

@@ -264,17 +264,45 @@ class SineResponse:
         :class:`matplotlib.figure.Figure`.
         """
         from ..plotting.common import finish
+        from ..plotting.sine import plot_sine, plot_sine_payload
 
         if ax is None:
-            from ..plotting.sine import plot_sine
-
             return finish(plot_sine([self]), path)
-        ax.plot(self.frequency_hz, self.data["payload_g"], label=f"{self.kind} {self.direction}")
-        ax.set_xscale("log")
-        ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel("payload acceleration (g)")
-        ax.legend(fontsize=8)
-        return finish(ax, path)
+        return finish(plot_sine_payload(self, ax=ax), path)
+
+    def label(self) -> str:
+        """What the response is, as the ``long_name`` of its variables begin."""
+        if self.kind == "swept":
+            return (f"swept sine {self.direction} "
+                    f"{self.attrs.get('rate_oct_per_min', float('nan')):g} oct/min, per cycle")
+        if self.kind == "worst_case":
+            return "largest stable response"
+        return "stepped sine"
+
+    def to_xarray(self):
+        """The response arrays along ``frequency`` (ascending), with units and long names.
+
+        Every array of :data:`QUANTITIES` (and ``period_multiple``, ``n_attractors`` of a
+        worst case), the status codes and messages when the response has them; the
+        joint capacities and the string/number ``attrs`` as attributes.
+        """
+        import xarray as xr
+
+        data = quantity_variables(self, self.label())
+        if self.status is not None:
+            from ..analysis.frf import status_attributes, status_codes
+
+            data["status"] = ("frequency", status_codes(self.status), status_attributes())
+        if self.messages is not None:
+            data["message"] = ("frequency", np.asarray(self.messages, dtype=str),
+                               {"long_name": "reason a point did not converge (empty: "
+                                             "converged)"})
+        attrs = {"kind": self.kind, "direction": self.direction,
+                 "wall_time_s": self.wall_time_s, **self.capacities.to_json(),
+                 **{k: v for k, v in self.attrs.items() if isinstance(v, int | float | str)
+                    and not isinstance(v, bool)}}
+        return xr.Dataset(data, coords={"frequency": ("frequency", self.frequency_hz,
+                                                      {"units": "Hz"})}, attrs=attrs)
 
     def to_json(self) -> dict:
         out = {"kind": self.kind, "direction": self.direction,
@@ -292,6 +320,27 @@ class SineResponse:
         out["wall_time_s"] = self.wall_time_s
         out.update({k: v for k, v in self.attrs.items() if isinstance(v, int | float | str)})
         return out
+
+
+#: units and meaning of the further arrays of a worst-case response
+EXTRA_QUANTITIES = {
+    "period_multiple": ("1", "its period multiple (0: none found)"),
+    "n_attractors": ("1", "stable responses found"),
+}
+
+
+def quantity_variables(r: SineResponse, label: str, dim: str = "frequency",
+                       prefix: str = "") -> dict:
+    """The response arrays of ``r`` as Dataset variables along ``dim``, named
+    ``prefix + name``, with units and the long name ``label: meaning``."""
+    out = {f"{prefix}{name}": (dim, r.data[name], {"units": unit,
+                                                   "long_name": f"{label}: {LONG_NAMES[name]}"})
+           for name, unit in QUANTITIES.items()}
+    for name, (unit, text) in EXTRA_QUANTITIES.items():
+        if name in r.data:
+            out[f"{prefix}{name}"] = (dim, r.data[name], {"units": unit,
+                                                          "long_name": f"{label}: {text}"})
+    return out
 
 
 def _finish(freqs, pts, direction):

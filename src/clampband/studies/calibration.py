@@ -238,6 +238,74 @@ class CalibrationResult:
             **self.extra,
         }
 
+    def to_xarray(self):
+        """Targets along ``target``, unknowns along ``unknown``, with units.
+
+        ``target_value``, ``achieved``, ``residual_rel``, ``tolerance_rel``, ``met``;
+        ``fitted``, ``start``, ``lower_bound``, ``upper_bound``; ``correlations``
+        (unknown x unknown) and ``singular_values``; the fitted parameter set as
+        ``param_*`` attributes.
+        """
+        import xarray as xr
+
+        def common(units, where):  # one units attribute per variable: the shared unit
+            return units[0] if len(set(units)) == 1 else f"per row, see {where}"
+
+        tu = [_target_units(t.feature) for t in self.targets]
+        uu = [FIELDS[k].unit for k in self.unknowns]
+        T = self.targets
+        U = self.unknowns
+
+        def tv(values, units, long_name):
+            return ("target", np.asarray(values, float), {"units": units,
+                                                          "long_name": long_name})
+
+        def uv(values, long_name):
+            return ("unknown", np.asarray(values, float), {"units": common(uu, "unknown_units"),
+                                                           "long_name": long_name})
+
+        data = {
+            "target_value": tv([t.value for t in T], common(tu, "target_units"),
+                               "value to match"),
+            "achieved": tv([self.achieved[t.name] for t in T], common(tu, "target_units"),
+                           "model value at the fit (NaN: the model does not show it)"),
+            "residual_rel": tv([_rel(self.achieved[t.name], t.value) for t in T], "1",
+                               "(achieved - target) / target"),
+            "tolerance_rel": tv([t.tol for t in T], "1", "relative tolerance"),
+            "met": ("target", np.array([bool(self.met[t.name]) for t in T])),
+            "target_units": ("target", np.array(tu, dtype=str)),
+            "target_feature": ("target", np.array([t.feature for t in T], dtype=str)),
+            "fitted": uv([self.fitted[k] for k in U], "fitted value"),
+            "start": uv([self.start[k] for k in U], "start of the fit"),
+            "lower_bound": uv([self.bounds[k][0] for k in U], "lower bound"),
+            "upper_bound": uv([self.bounds[k][1] for k in U], "upper bound"),
+            "unknown_units": ("unknown", np.array(uu, dtype=str)),
+            "correlations": (("unknown", "unknown_b"), np.asarray(self.correlations, float),
+                             {"units": "1", "long_name": "correlations of the fitted "
+                                                         "unknowns"}),
+            "singular_values": ("singular", np.asarray(self.singular_values, float),
+                                {"units": "1", "long_name": "singular values of the scaled "
+                                                            "Jacobian"}),
+        }
+        attrs = {"method": self.method, "evaluations": self.evaluations,
+                 "all_targets_met": int(self.all_met), "wall_time_s": self.wall_time_s,
+                 "conflicts": "; ".join(self.conflicts), "unreachable": "; ".join(
+                     self.unreachable), "notes": "; ".join(self.notes),
+                 **{f"param_{k}": v for k, v in self.params.to_dict().items()}}
+        return xr.Dataset(data, coords={"target": [t.name for t in T], "unknown": U,
+                                        "unknown_b": U}, attrs=attrs)
+
+    def plot(self, ax=None, path=None):
+        """Each target's residual in units of its tolerance (within +-1: met).
+
+        Draws into ``ax`` (a new figure without it), saves to ``path`` when given
+        (.png, .svg, .pdf) and returns the :class:`matplotlib.figure.Figure`.
+        """
+        from ..plotting.common import finish
+        from ..plotting.studies import plot_calibration
+
+        return finish(plot_calibration(self, ax=ax), path)
+
     def provenance(self) -> dict:
         """The provenance table written with the preset."""
         return {
@@ -283,6 +351,13 @@ class CalibrationResult:
 
         doc = {"provenance": self.provenance(), "parameters": self.params.to_dict()}
         return atomic_write(path, lambda tmp: tmp.write_text(tomli_w.dumps(doc)))
+
+
+def _target_units(feature: str) -> str:
+    """Units of a target's feature, from its name (jumps and ``*_hz``: Hz)."""
+    if feature == "jump" or feature.endswith("_hz"):
+        return "Hz"
+    return "m" if feature.endswith("_m") else "N" if feature.endswith("_N") else "1"
 
 
 def _rel(a, b):

@@ -325,6 +325,27 @@ class StudyResult:
         """True when every case is "ok" (none failed, none partial)."""
         return self.n_failed == 0 and self.n_partial == 0
 
+    def to_xarray(self):
+        """The study's Dataset (features with units, indexed by the study's parameters or
+        by ``sample``), with the run's counts as ``run_*`` attributes."""
+        ds = self.dataset.copy()
+        ds.attrs.update({f"run_{k}": v for k, v in self.summary().items()})
+        return ds
+
+    def plot(self, ax=None, path=None):
+        """The study's figure: Fig. 15 for a wedge study, Fig. 16 for a preload study,
+        feature histograms for a UQ study, else the main feature against the first
+        parameter (also what is drawn into ``ax`` when given).
+
+        Saves to ``path`` when given (.png, .svg, .pdf) and returns the
+        :class:`matplotlib.figure.Figure`.
+        """
+        from ..plotting.common import finish
+        from ..plotting.studies import plot_study
+        from .uq import UQ_FEATURES
+
+        return finish(plot_study(self.dataset, ax=ax, uq_features=UQ_FEATURES), path)
+
 
 def _backend_of(backend):
     from .backends import DaskBackend, SerialBackend, make_backend
