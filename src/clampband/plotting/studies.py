@@ -122,7 +122,7 @@ def plot_study(ds, ax=None, uq_features=()):
 
 
 def plot_calibration(res, ax=None):
-    """Residual of each target of a calibration in units of its tolerance (|r| <= 1: met).
+    """Residual of each target of a calibration in units of its tolerance (``|r| <= 1``: met).
 
     Reads ``res.targets``, ``res.achieved``; returns the Axes.
     """
