@@ -60,7 +60,11 @@ def _fmt_attractor(i, a, zr=True) -> str:
               help="Write the result as data (.json; with --freqs also .nc or .csv).")
 def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed, box_factor,
                        do_continue, basin_grid, basin_axes, plot_path, out_path):
-    """Every stable steady state at a frequency (basin shares), or over a frequency range."""
+    """Every stable steady state at a frequency (basin shares), or over a frequency range.
+
+    Measured here (benchmarks/attractors.py, 2 cores, warm kernels): one frequency with
+    256 samples 0.6 s; --freqs 20:600:2 with 64 samples and --continue 55 s.
+    """
     from .. import validation as V
     from ..analysis.frf import parse_frequencies
     from ..attractors.basins import parse_grid
