@@ -224,3 +224,50 @@ def test_isola_closes():
     assert b3[0].extra.get("closed"), b3[0].end_reason
     folds = sorted({round(p.value, 4) for p in b3[0].special if p.kind == "fold"})
     assert np.allclose(folds, D_FOLDS, atol=2e-4)
+
+
+def test_reference_a_folds_by_independent_methods():
+    """The recorded Duffing folds, confirmed (1) by stepped sweeps along each stable
+    response, which drop off between two steps bracketing a fold, and (2) to first
+    order by the one-harmonic balance ((k - m w^2 + 3/4 k3 A^2)^2 + (c w)^2) A^2 = F^2,
+    whose turning points in w lie within 1 % (0.1 % and 0.3 % measured)."""
+    model = duffing(**DUFFING_A)
+    p = DUFFING_A
+    big, small = (None, None)
+    for x in _sobol(model, A_FREQ, 16):
+        ss = model.steady_state(A_FREQ, x, 1)
+        a = model.describe(ss.x)["amplitude"]
+        if a > 1.0:
+            big = ss
+        else:
+            small = ss
+    step = 0.0005
+    for ss, d, fold in ((big, step, A_FOLDS[1]), (small, -step, A_FOLDS[0])):
+        a0 = model.describe(ss.x)["amplitude"]
+        f = ss.frequency_hz
+        while True:
+            nxt = model.steady_state(f + d, ss.x0, 1)
+            a1 = model.describe(nxt.x)["amplitude"]
+            if abs(a1 - a0) > 0.3 * max(a0, a1):
+                break
+            ss, f, a0 = nxt, f + d, a1
+        lo, hi = sorted((f, f + d))
+        assert lo - step <= fold <= hi + step  # the slow transient near a fold: one step
+    # one-harmonic balance: w^2 as a function of A on both sides of the backbone
+    m, c, k, k3, F = (p.get(n, 1.0) for n in ("m", "c", "k", "k3", "F"))
+    A = np.linspace(0.05, 4.0, 40000)
+    w_folds = []
+    for sign in (+1, -1):
+        w = np.sqrt(np.maximum(k / m, 1e-9)) * np.ones_like(A)
+        for _ in range(50):  # w^2 = (k + 3/4 k3 A^2 -+ sqrt((F/A)^2 - (c w)^2)) / m
+            disc = (F / A) ** 2 - (c * w) ** 2
+            w = np.sqrt(np.maximum((k + 0.75 * k3 * A ** 2 - sign * np.sqrt(
+                np.maximum(disc, 0.0))) / m, 1e-12))
+        ok = disc > 0
+        f = w[ok] / (2 * np.pi)
+        turn = np.nonzero(np.diff(np.sign(np.diff(f))))[0]
+        w_folds.extend(f[turn + 1])
+    hb = sorted(v for v in w_folds if v > 0.01)  # measured: 0.26002 and 0.35108 Hz
+    assert len(hb) >= 2
+    assert min(abs(v - A_FOLDS[1]) for v in hb) < 0.01 * A_FOLDS[1]
+    assert min(abs(v - A_FOLDS[0]) for v in hb) < 0.01 * A_FOLDS[0]

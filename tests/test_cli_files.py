@@ -93,24 +93,27 @@ def test_folder_given_as_output_file_and_file_as_folder(blocked):
 
 
 def test_read_only_folder_refused(tmp_path, capsys):
-    """Mode bits for a user; an immutable folder for root (mode bits do not stop root)."""
+    """Mode bits for a user; an immutable folder for root (mode bits do not stop root),
+    or, where chattr does not work, sysfs, where not even root creates files."""
     ro = tmp_path / "ro"
     ro.mkdir()
+    undo = None
     if os.geteuid() != 0:
         ro.chmod(0o555)
         undo = ["chmod", "755", str(ro)]
-    else:
-        done = subprocess.run(["chattr", "+i", str(ro)], capture_output=True)
-        if done.returncode != 0:
-            pytest.skip("running as root without a working chattr: no folder refuses root")
+    elif subprocess.run(["chattr", "+i", str(ro)], capture_output=True).returncode == 0:
         undo = ["chattr", "-i", str(ro)]
+    else:
+        ro = Path("/sys")
+    before = sorted(p.name for p in ro.iterdir())
     try:
         assert "cannot create files in" in output_problem(ro / "o.nc")
         rc, _, err = run_cli(LONG_FRF + ["--out", str(ro / "o.nc")], capsys)
         assert rc == 2 and len(err.strip().splitlines()) == 1, err
-        assert list(ro.iterdir()) == []
+        assert sorted(p.name for p in ro.iterdir()) == before
     finally:
-        subprocess.run(undo, check=True)
+        if undo:
+            subprocess.run(undo, check=True)
 
 
 def test_write_error_after_computing_is_one_line_exit_1(tmp_path, capsys, monkeypatch):

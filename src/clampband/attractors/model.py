@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from ..solvers.base import SolverError, SteadyState
+from ..solvers.base import SteadyState
 
 
 class OrbitModel(abc.ABC):
@@ -208,9 +208,3 @@ def poincare_points(ss: SteadyState) -> np.ndarray:
     spp = len(ss.t) // k
     return np.array([ss.x0] + [ss.x[j * spp] for j in range(1, k)], float)
 
-
-def require_ok(ss: SteadyState) -> SteadyState:
-    """``ss`` if it converged, else :class:`~clampband.errors.SolverError` with its reason."""
-    if not ss.ok:
-        raise SolverError(ss.message or ss.status.value, ss.status)
-    return ss

@@ -8,7 +8,6 @@ from .options import (
     announce_kernels,
     check_outputs,
     check_suffix,
-    check_writable,
     emit_json,
     info,
     parameter_options,
@@ -94,7 +93,6 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
     if basin_grid:
         parse_grid(basin_grid)
     check_outputs(out_path, plot_path)
-    check_writable(out_path, "--out")
     model = JointModel(params, box_factor=box_factor)
     announce_kernels(quiet, "exact")
     if freq is not None:
@@ -126,7 +124,7 @@ def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path
         matplotlib.use("Agg")
         save_figure(basins.plot(), plot_path)
     if out_path:
-        atomic_write(out_path, lambda tmp: open(tmp, "w").write(dumps(out) + "\n"))
+        atomic_write(out_path, lambda tmp: tmp.write_text(dumps(out) + "\n"))
     if as_json:
         emit_json(out)
         return
@@ -164,8 +162,7 @@ def _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, a
         if suffix == "json":
             from ..io import atomic_write, dumps
 
-            atomic_write(out_path, lambda tmp: open(tmp, "w").write(dumps(d.to_json(model))
-                                                                   + "\n"))
+            atomic_write(out_path, lambda tmp: tmp.write_text(dumps(d.to_json(model)) + "\n"))
         else:
             from ..io import save_dataset
 
