@@ -38,6 +38,7 @@ import numba
 import numpy as np
 
 from clampband import JointParameters
+from clampband.analysis.bifurcations import locate_bifurcations
 from clampband.contact import ATAN
 from clampband.dynamics import I_ZH, DynamicSystem, rhs_kernel
 from clampband.solvers import exact as E
@@ -198,7 +199,7 @@ def main():
     print(f"exact, frequency_sweep (up and down in 2 threads): {t_threads:.3f} s wall (best of "
           f"{len(tw)}; median {np.median(tw):.3f}); all: {', '.join(f'{w:.3f}' for w in tw)} s")
     t0 = time.perf_counter()
-    bif = E.locate_bifurcations(system, np.concatenate([FREQS, FREQS[::-1]]), res)
+    bif = locate_bifurcations(system, np.concatenate([FREQS, FREQS[::-1]]), res)
     print(f"        bifurcations located in {time.perf_counter() - t0:.3f} s: "
           f"folds {[round(f, 2) for f in bif['folds_hz']]}, "
           f"period doublings {[round(f, 2) for f in bif['period_doublings_hz']]}")

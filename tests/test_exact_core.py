@@ -35,7 +35,7 @@ def baseline():
 
 
 def test_registered(baseline):
-    assert get_solver("exact") is E.steady_state
+    assert get_solver("exact") is E.ExactSolver
 
 
 def test_state_fields_agree_with_rhs_kernel(baseline):

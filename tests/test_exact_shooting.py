@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from clampband import JointParameters
+from clampband.analysis.bifurcations import locate_bifurcations
 from clampband.dynamics import DynamicSystem
 from clampband.solvers import _exact_kernels as K
 from clampband.solvers import exact as E
@@ -75,7 +76,7 @@ def test_exact_agrees_with_smoothed_time_integrator(f_hz):
     time_solver = get_solver("time")
     amps = []
     for eps in (1e-4, 1e-5):
-        ts = time_solver(DynamicSystem.from_params(JointParameters(eps=eps)), f_hz)
+        ts = time_solver(DynamicSystem.from_params(JointParameters(eps=eps))).solve(f_hz)
         assert ts.ok, ts.message
         assert ts.period_multiple == exact.period_multiple
         amps.append(_amp(ts))
@@ -93,18 +94,15 @@ def test_sweep_carries_state_and_locates_period_doubling(baseline):
         x0 = ss.x0
     ks = [ss.period_multiple for ss in sweep if ss.ok]
     assert ks[0] == 1 and 2 in ks
-    res = E.locate_bifurcations(baseline, freqs, sweep, tol_hz=0.01)
+    res = locate_bifurcations(baseline, freqs, sweep, tol_hz=0.01)
     assert res["period_doublings_hz"]
     pd = res["period_doublings_hz"][0]
     assert 211.0 < pd < 216.0
     ev = [e for e in res["events"] if e["kind"] == "period_doubling"][0]
     # refined to the tolerance: the k=1 orbit is stable just below and unstable above
-    model = E.ExactModel.of(baseline)
-    s = E._settings(None)
-    from clampband.analysis.bifurcations import _continue_branch
-
+    solver = E.ExactSolver(baseline)
     lo = sweep[list(freqs).index(ev["bracket_hz"][0])]
-    ok, x, mu, _ = _continue_branch(model, pd - 0.01, lo.x0, 1, s, _amp(lo))
+    ok, x, mu, _ = solver.shoot(pd - 0.01, lo.x0, 1)
     assert ok and np.abs(mu).max() < 1.0
-    ok, x, mu, _ = _continue_branch(model, pd + 0.01, x, 1, s, _amp(lo))
+    ok, x, mu, _ = solver.shoot(pd + 0.01, x, 1)
     assert (not ok) or np.abs(mu).max() > 1.0

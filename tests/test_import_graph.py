@@ -25,9 +25,6 @@ TOP_LAYERS = {"report", "cli", "__main__"}
 # Arrows that close a cycle today, each to be removed by the issue 14 item named; the
 # cycle check ignores exactly these directed arrows (importer -> imported), nothing else.
 KNOWN_BACK_ARROWS = {
-    # solvers/exact.py re-exports analysis/bifurcations, which drives exact's private
-    # helpers: one module split over two packages (issue 14, item 2).
-    ("solvers", "analysis"): "solvers/exact.py re-exports analysis.bifurcations",
     # contact.contact_stiffness imports coefficients.contact_stiffness_k_p and
     # coefficients.derive imports contact's wedge forces (issue 14, item 1: joint elements).
     ("contact", "coefficients"): "contact.py <-> coefficients.py",

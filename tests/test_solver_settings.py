@@ -30,7 +30,8 @@ SYSTEM = DynamicSystem.from_params(JointParameters())
 ])
 def test_bad_settings_are_refused(method, settings, match):
     with pytest.raises(InputError, match=match) as exc:
-        get_solver(method)(SYSTEM, 120.0, None, settings)
+        get_solver(method)(SYSTEM, **settings) if isinstance(settings, dict) else \
+            get_solver(method).check_options(settings)
     assert "\n" not in str(exc.value)
 
 
@@ -85,14 +86,14 @@ def test_numpy_scalars_are_numbers():
 def test_bad_frequency_is_input_error(frequency):
     for method in ("time", "exact"):
         with pytest.raises(InputError, match="frequency_hz"):
-            get_solver(method)(SYSTEM, frequency, None, None)
+            get_solver(method)(SYSTEM).solve(frequency)
 
 
 def test_bad_x0_is_input_error():
     for method in ("time", "exact"):
         for x0 in ([0.0, 0.0], "rest", [0.0, "a", 0.0, 0.0]):
             with pytest.raises(InputError, match="x0"):
-                get_solver(method)(SYSTEM, 120.0, x0, None)
+                get_solver(method)(SYSTEM).solve(120.0, x0)
     with pytest.raises(InputError, match="x0"):
         exact.steady_state(SYSTEM, 120.0, [0.0, np.nan, 0.0, 0.0])
     # the time solver integrates a non-finite state and reports it diverged
@@ -101,7 +102,7 @@ def test_bad_x0_is_input_error():
 
 
 def test_unknown_method():
-    with pytest.raises(InputError, match="method = .bogus. is not known; allowed: exact, time"):
+    with pytest.raises(InputError, match="method = .bogus. is not known; allowed: exact, hbm, t"):
         get_solver("bogus")
 
 
@@ -173,3 +174,70 @@ def test_compile_message_once_per_cold_cache(tmp_path, monkeypatch, capsys):
     assert not kernels.kernels_cached("hbm")
     assert kernels.announce_compilation("hbm", quiet=True)
     assert capsys.readouterr().err == ""
+
+
+# --- the solver contract (issue 14, item 2) --------------------------------------------
+@pytest.mark.parametrize("method", ["exact", "time", "hbm"])
+def test_every_solver_follows_the_contract(method):
+    from clampband.solvers.base import REGISTRY, SteadyState, SteadyStateSolver
+
+    cls = get_solver(method)
+    assert issubclass(cls, SteadyStateSolver) and REGISTRY[method] is cls
+    assert set(cls.DEFAULTS) == set(cls.OPTIONS)
+    # an unknown option is refused with the list of valid ones
+    with pytest.raises(InputError, match=r"'bogus' is not known .*valid: ") as exc:
+        cls(SYSTEM, bogus=1)
+    for key in cls.OPTIONS:
+        assert key in str(exc.value)
+    ss = cls(SYSTEM).solve(120.0)
+    assert isinstance(ss, SteadyState) and ss.ok and ss.period_multiple == 1
+    assert ss.x.shape[1] == 4 and np.allclose(ss.x[0], ss.x0)
+    assert (ss.stable is not None) == cls.computes_stability
+
+
+def test_solvers_agree_through_the_contract():
+    # harmonic balance (arc-tangent law, H = 10) against the exact solver at 100 Hz
+    amps = {m: 0.5 * np.ptp(get_solver(m)(SYSTEM).solve(100.0).x[:, 0])
+            for m in ("exact", "hbm")}
+    assert abs(amps["hbm"] / amps["exact"] - 1.0) < 2e-3
+
+
+def test_hbm_solver_steps_from_its_last_solution():
+    solver = get_solver("hbm")(SYSTEM)
+    a = solver.solve(110.0)
+    b = solver.solve(112.0, a.x0)
+    cold = get_solver("hbm")(SYSTEM).solve(112.0)
+    assert b.ok and b.extra["iterations"] < cold.extra["iterations"]
+    assert np.allclose(b.x, cold.x, atol=1e-9)
+
+
+def test_hbm_options_are_checked():
+    with pytest.raises(InputError, match="n_time = 8: must be 0"):
+        get_solver("hbm")(SYSTEM, harmonics=10, n_time=8)
+    with pytest.raises(InputError, match="period_multiple = 9 is outside"):
+        get_solver("hbm")(SYSTEM, period_multiple=9)
+
+
+def test_no_analysis_branches_on_a_solver_name():
+    import pathlib
+    import re
+
+    src = pathlib.Path(__file__).resolve().parents[1] / "src" / "clampband" / "analysis"
+    pat = re.compile(r"method\s*[!=]=\s*[\"'](exact|time)[\"']")
+    hits = [f"{p.name}: {ln.strip()}" for p in src.glob("*.py")
+            for ln in p.read_text().splitlines() if pat.search(ln)]
+    assert not hits, hits
+
+
+def test_simulate_through_the_contract():
+    from clampband.solvers.base import solver_names
+
+    assert solver_names("simulates") == ["exact", "time"]
+    with pytest.raises(InputError, match="method = 'hbm' gives no time histories; allowed: "
+                                         "exact, time"):
+        get_solver("hbm")(SYSTEM).simulate([(100.0, 0.01)])
+    for method in ("exact", "time"):
+        t, x, f, codes = get_solver(method)(SYSTEM).simulate([(100.0, 0.02), (120.0, 0.01)])
+        assert x.shape == (len(t), 4) and np.all(np.isfinite(x))
+        assert set(np.unique(f)) == {100.0, 120.0}
+        assert (codes is not None) == get_solver(method).resolves_contact_states

@@ -43,7 +43,7 @@ def test_joint_load_is_the_shell_force_of_eq22():
     method = resolve_method("auto")
     for f in (10.0, 90.0):
         feats = evaluate(p, "steady", method, {"freqs": [f]})
-        ss = get_solver(method)(DynamicSystem.from_params(p), f, None, None)
+        ss = get_solver(method)(DynamicSystem.from_params(p)).solve(f)
         v = ss.x[:, 2]
         dt = ss.t[1] - ss.t[0]
         acc = (np.roll(v, -1) - np.roll(v, 1)) / (2 * dt)

@@ -145,8 +145,8 @@ def test_a_scalar_frequency_is_one_frequency():
        mu=st.sampled_from([0.0, 0.125]))
 def test_converged_points_have_numbers_failed_ones_none(f, xi, mu):
     p = JointParameters(xi=xi, mu=mu)
-    ss = get_solver("exact")(DynamicSystem.from_params(p), f, None,
-                             {"max_retries": 0, "retry_periods": 1})
+    ss = get_solver("exact")(DynamicSystem.from_params(p), max_retries=0,
+                             retry_periods=1).solve(f)
     sm = summarise(ss)
     if ss.ok:
         assert sm.converged and ss.period_multiple >= 1
@@ -206,7 +206,7 @@ class _StepSolver:
     def __init__(self, amplitude):
         self.amplitude = amplitude
 
-    def __call__(self, system, f, x0, settings):
+    def solve(self, f, x0=None):
         a = self.amplitude(f)
         t = np.linspace(0.0, 1.0 / f, 16, endpoint=False)
         x = np.zeros((16, 4))
@@ -217,8 +217,8 @@ class _StepSolver:
 
 def test_confirm_jump_keeps_a_discontinuity_and_drops_a_steep_flank():
     step = _StepSolver(lambda f: 1.0 if f < 3.337 else 2.0)
-    fj = confirm_jump(None, step, None, 1.0, np.zeros(4), 1.0, 6.0, 2.0, 2.0)
+    fj = confirm_jump(step, 1.0, np.zeros(4), 1.0, 6.0, 2.0, 2.0)
     assert fj == pytest.approx(3.337, abs=JUMP_RESOLUTION_HZ)
     steep = _StepSolver(lambda f: 1.5 + 0.5 * np.tanh((f - 3.337) / 0.3))
-    assert confirm_jump(None, steep, None, 1.0, np.zeros(4), steep.amplitude(1.0), 6.0,
+    assert confirm_jump(steep, 1.0, np.zeros(4), steep.amplitude(1.0), 6.0,
                         steep.amplitude(6.0), 2.0) is None

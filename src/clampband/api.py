@@ -33,7 +33,7 @@ from . import validation as V
 from .errors import InputError
 from .parameters import JointParameters
 
-SOLVER_METHODS = ("exact", "time")
+SOLVER_METHODS = ("exact", "time", "hbm")
 
 
 def _params(params) -> JointParameters:
@@ -56,8 +56,10 @@ def steady_state(params, frequency_hz: float, method: str = "exact", x0=None,
     ----------
     params : JointParameters or preset name
     frequency_hz : excitation frequency (Hz), > 0
-    method : ``exact`` (piecewise-exact, set-valued friction, Floquet stability) or
-        ``time`` (compiled time integration of the smoothed law)
+    method : ``exact`` (piecewise-exact, set-valued friction, Floquet stability),
+        ``time`` (compiled time integration of the smoothed law) or ``hbm``
+        (harmonic balance with Hill stability; a periodic solution near the
+        guess, not settled, possibly unstable)
     x0 : state ``(z, z_r, dz/dt, dz_r/dt)`` at phase 0 (default: rest)
     settings : solver settings (see ``docs/exact_solver.md``; unknown keys are refused)
     contact : an identified contact law (``clampband fe identify``)
@@ -205,22 +207,11 @@ def simulate(params, frequency_hz, duration_s: float | None = None, x0=None,
         if not schedule:
             raise InputError("frequency_hz: the schedule is empty")
     x0 = None if x0 is None else V.state("x0", x0)
-    system = DynamicSystem.from_params(p)
-    if method == "time":
-        from .solvers.time_integration import simulate as run
+    from .solvers.base import get_solver
 
-        t, x, f = run(system, schedule, x0, spp, settings)
-        return TimeHistory(t=t, x=x, frequency_hz=f, method=method, params=p)
-    from .solvers import exact
-
-    starts = np.cumsum([0.0] + [d for _, d in schedule[:-1]])
-    steps = [(float(s), float(fr)) for s, (fr, _) in zip(starts, schedule)]
-    t_end = float(sum(d for _, d in schedule))
-    t, x, codes = exact.simulate(system, steps, x0, t_end, spp, settings)
-    fr = np.empty(len(t))
-    for s0, fq in steps:
-        fr[t >= s0 - 1e-15] = fq
-    return TimeHistory(t=t, x=x, frequency_hz=fr, method=method, contact_state=codes, params=p)
+    solver = get_solver(method)(DynamicSystem.from_params(p), **(settings or {}))
+    t, x, f, codes = solver.simulate(schedule, x0, spp)
+    return TimeHistory(t=t, x=x, frequency_hz=f, method=method, contact_state=codes, params=p)
 
 
 def find_attractors(params, frequency_hz: float, samples: int = 256, kmax: int = 6,

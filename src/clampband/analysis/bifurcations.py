@@ -1,6 +1,6 @@
 """Folds and period doublings of a frequency sweep, located by shooting on the branch.
 
-A stepped-sine sweep (:func:`clampband.solvers.exact.steady_state` point by
+A stepped-sine sweep (the exact solver, point by
 point) follows a stable branch until it ends, then jumps. Between two
 neighbouring points of a sweep this module recognises
 
@@ -42,32 +42,7 @@ def _runs(freqs):
     return runs
 
 
-def _continue_branch(model, f, x, k, s, amp_ref):
-    """Shoot the period-k orbit at f from guess x; (ok, x*, mult, amp)."""
-    from ..solvers import exact as E
-
-    fd = model.freq(f)
-    T = 1.0 / f
-    try:
-        st = E._new_stats()
-        xe, M = E._map(model, x, k, fd, T, s, st)
-        scale = E._scales(np.vstack([x, xe]), model, fd[0])
-        xk, M, conv, _its, _res = E._newton(model, np.array(x, float), k, fd, T, s, scale, st)
-        sample = E._sample(model, xk, k, fd, T, s, E._new_stats(), True)
-        res = float(np.max(np.abs(sample[3] - xk) / scale))
-        if conv is None or conv:
-            conv = res < 1e3 * float(s["newton_tol"])
-    except E.KernelError:
-        return False, x, None, None
-    if not conv:
-        return False, x, None, None
-    mult = np.linalg.eigvals(sample[4])
-    z = sample[1][:, 0]
-    amp = 0.5 * (z.max() - z.min())
-    return True, xk, mult, amp
-
-
-def _march(model, fa, fb, x, k, s, amp_ref, tol_hz, jump_rel, max_step):
+def _march(solver, fa, fb, x, k, amp_ref, tol_hz, jump_rel, max_step):
     """Follow the stable period-``k`` orbit from ``fa`` (state ``x``) towards ``fb``.
 
     Steps of at most ``max_step`` Hz; a step whose orbit fails to converge, is
@@ -80,7 +55,7 @@ def _march(model, fa, fb, x, k, s, amp_ref, tol_hz, jump_rel, max_step):
     while abs(fb - f) > 1e-12:
         h = min(h, abs(fb - f))
         fm = f + sign * h
-        ok, xm, mult, amp = _continue_branch(model, fm, x, k, s, amp_ref)
+        ok, xm, mult, amp = solver.shoot(fm, x, k)
         if ok and float(np.max(np.abs(mult))) < 1.0 \
                 and abs(amp - amp_ref) <= jump_rel * max(amp, amp_ref):
             f, x, amp_ref = fm, xm, amp
@@ -111,7 +86,9 @@ def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
 
     Parameters
     ----------
-    system : DynamicSystem
+    system : DynamicSystem or SteadyStateSolver
+        The system (shot with the exact solver and ``settings``), or a solver
+        instance that shoots orbits (``shoots_orbits``).
     freqs_hz : sequence of float
         Sweep frequencies in sweep order (an up sweep, a down sweep, or both
         concatenated; monotonic runs are treated separately).
@@ -133,10 +110,13 @@ def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
         ``folds_hz`` and ``period_doublings_hz`` (sorted lists of floats),
         and ``events`` (one dict per detection: kind, bracket, k, direction).
     """
-    from ..solvers import exact as E
+    from ..solvers.base import SteadyStateSolver, get_solver
 
-    s = E._settings(settings)
-    model = E.ExactModel.of(system)
+    solver = system if isinstance(system, SteadyStateSolver) else \
+        get_solver("exact")(system, **(settings or {}))
+    if not solver.shoots_orbits:
+        raise InputError(f"solver = '{solver.name}' cannot shoot orbits; allowed: a solver "
+                         "with shooting (exact)")
     freqs = np.asarray(freqs_hz, float)
     if len(freqs) != len(steady_states):
         raise InputError(f"freqs_hz has {len(freqs)} values and steady_states "
@@ -151,7 +131,7 @@ def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
             if ka == kb and abs(amp_b - amp_a) <= jump_rel * max(amp_a, amp_b):
                 continue
             fa, fb = freqs[ia], freqs[ib]
-            f_end, _x, _amp_end, reached = _march(model, fa, fb, a.x0.copy(), ka, s, amp_a,
+            f_end, _x, _amp_end, reached = _march(solver, fa, fb, a.x0.copy(), ka, amp_a,
                                                   tol_hz, jump_rel, max_step_hz)
             if reached:
                 continue  # the branch of a goes on to fb: no bifurcation in between

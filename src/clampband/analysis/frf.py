@@ -1,10 +1,10 @@
 """Stepped-sine frequency-response sweeps with jumps (Fig. 13).
 
-Each sweep steps the excitation frequency up (or down) and starts every
-steady state from the previous one's state at phase 0, as a stepped-sine
-test does: that is how the jumps of a nonlinear response appear, and why up
-and down sweeps differ inside hysteresis regions. Up and down sweeps run in
-two processes when both are asked for.
+Each sweep steps the excitation frequency up (or down) with
+:func:`~clampband.analysis.stepping.stepped_sine`: every steady state starts
+from the previous one's state at phase 0, as a stepped-sine test does. Up and
+down sweeps run side by side when both are asked for (threads for a solver
+that releases the GIL, else two processes).
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from ..parameters import JointParameters
 from ..progress import Progress
 from ..solvers.base import Status, get_solver
 from .harmonics import ResponseSummary, summarise
+from .stepping import carried_state, stepped_sine
 
 MAX_POINTS = 100_000
 
@@ -151,38 +152,24 @@ class SweepResult:
 def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
                keep_states=False, contact=None, start_state=None):
     system = DynamicSystem.from_params(P_params, contact)
-    solver = get_solver(method)
+    solver = get_solver(method)(system, **(settings or {}))
     # the first point starts from start_state (e.g. an attractor's phase-0 state), else rest
     x0 = None if start_state is None else np.array(start_state, dtype=float)
     pts = []
     states = [] if keep_states else None
     carried = np.full((len(freqs), 4), np.nan)
     t0 = time.perf_counter()
-    for n, f in enumerate(freqs):
-        ss = solver(system, float(f), x0, settings)
+    for n, ss in enumerate(stepped_sine(solver, freqs, x0)):
         pts.append(summarise(ss, harmonics=False))
         if keep_states:
             states.append(ss)
-        x0 = carried_state(ss)
-        if x0 is not None:
-            carried[n] = x0
+        x = carried_state(ss)
+        if x is not None:
+            carried[n] = x
         if counter is not None:
             with counter.get_lock():
                 counter.value += 1
     return pts, time.perf_counter() - t0, states, carried
-
-
-def carried_state(ss):
-    """The state a stepped sine carries to the next frequency, or None (restart from rest).
-
-    A converged point hands on its orbit's state at phase 0; a failed one the
-    last finite state of its trajectory, so the sweep goes on where the
-    response was (as a shaker would); a diverged one restarts from rest.
-    """
-    x = np.asarray(ss.x0, dtype=float)
-    if x.shape == (4,) and np.all(np.isfinite(x)) and ss.status is not Status.DIVERGED:
-        return x
-    return None
 
 
 def _worker(args):
@@ -394,7 +381,7 @@ def detect_jumps(freqs, amplitudes, period_multiples=None, rel: float = 0.25,
 JUMP_RESOLUTION_HZ = 0.01
 
 
-def confirm_jump(system, solver, settings, f_a: float, x_a, amp_a: float, f_b: float,
+def confirm_jump(solver, f_a: float, x_a, amp_a: float, f_b: float,
                  amp_b: float, top: float, rel: float = 0.25, abs_frac: float = 0.005,
                  resolution_hz: float = JUMP_RESOLUTION_HZ, n: int = 8) -> float | None:
     """Re-step a candidate jump from ``f_a`` (state ``x_a``) to ``f_b`` until it is resolved.
@@ -417,9 +404,7 @@ def confirm_jump(system, solver, settings, f_a: float, x_a, amp_a: float, f_b: f
         grid = lo_f + (hi_f - lo_f) * np.arange(1, n + 1) / n
         prev = (lo_f, lo_x, lo_a)
         best = None
-        x = lo_x
-        for g in grid:
-            ss = solver(system, float(g), x, settings)
+        for g, ss in zip(grid, stepped_sine(solver, grid, lo_x)):
             sm = summarise(ss, harmonics=False)
             x = carried_state(ss)
             if not sm.converged:
@@ -437,7 +422,7 @@ def confirm_jump(system, solver, settings, f_a: float, x_a, amp_a: float, f_b: f
     return 0.5 * (lo_f + hi_f)
 
 
-def sweep_jumps(sweep: SweepResult, system, solver, settings) -> list[float]:
+def sweep_jumps(sweep: SweepResult, solver) -> list[float]:
     """Confirmed jumps of one sweep (see :func:`confirm_jump`), ascending."""
     conv = [i for i, pt in enumerate(sweep.points) if pt.converged]
     if len(conv) < 2:
@@ -451,7 +436,7 @@ def sweep_jumps(sweep: SweepResult, system, solver, settings) -> list[float]:
         x_a = sweep.states_x0[i] if sweep.states_x0 is not None else None
         if x_a is not None and not np.all(np.isfinite(x_a)):
             x_a = None
-        fj = confirm_jump(system, solver, settings, sweep.frequency_hz[i], x_a, a[m],
+        fj = confirm_jump(solver, sweep.frequency_hz[i], x_a, a[m],
                           sweep.frequency_hz[j], a[m + 1], top)
         if fj is not None:
             out.append(fj)
@@ -531,14 +516,15 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         params = params.params
     V.joint_parameters("params", params)
     V.choice("direction", direction, ("up", "down", "both"))
-    get_solver(method)  # fail early on an unknown method
+    solver_cls = get_solver(method)  # fail early on an unknown method
     freqs = np.sort(V.frequencies("freqs", freqs, MAX_POINTS))
     settings = V.options(f"{method} solver", settings, None)
+    solver_cls.check_options(settings)  # fail early on a bad option
     if start_state is not None:
         start_state = V.state("start_state", start_state)
-    keep = (method == "exact") if keep_states is None else keep_states
-    confirm = (method == "exact") if confirm_jumps is None else V.flag("confirm_jumps",
-                                                                         confirm_jumps)
+    exact_states = solver_cls.resolves_contact_states
+    keep = exact_states if keep_states is None else keep_states
+    confirm = exact_states if confirm_jumps is None else V.flag("confirm_jumps", confirm_jumps)
     jobs = []
     if direction in ("up", "both"):
         jobs.append(("up", freqs))
@@ -547,7 +533,7 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     t0 = time.perf_counter()
     results = {}
     use_pool = parallel and len(jobs) > 1 and (os.cpu_count() or 1) > 1
-    if use_pool and getattr(get_solver(method), "releases_gil", False):
+    if use_pool and solver_cls.releases_gil:
         # a solver whose inner loop releases the GIL runs both sweeps in threads:
         # no process start-up, no pickling
         import threading
@@ -576,10 +562,9 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
                 stop.set()
                 raise
     elif use_pool:
-        if method == "time":  # compile once here; the forked workers inherit it
-            from ..solvers.time_integration import warm_up
-
-            warm_up(DynamicSystem.from_params(params, contact), float(freqs[0]))
+        # compile once here: the forked workers inherit it
+        solver_cls(DynamicSystem.from_params(params, contact), **settings).warm_up(
+            float(freqs[0]))
         ctx = mp.get_context("fork") if sys.platform.startswith("linux") else mp.get_context()
         counter = ctx.Value("i", 0)
         import signal
@@ -615,7 +600,7 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     wall = time.perf_counter() - t0
     up, down = results.get("up"), results.get("down")
     system = DynamicSystem.from_params(params, contact)
-    solver = get_solver(method)
+    solver = solver_cls(system, **settings)
     jumps: list[float] = []
     changes: list[float] = []
     for sw in (up, down):
@@ -623,7 +608,7 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
             continue
         f, a, k = converged_ascending(sw)
         if confirm:
-            jumps.extend(sweep_jumps(sw, system, solver, settings))
+            jumps.extend(sweep_jumps(sw, solver))
         else:
             jumps.extend(detect_jumps(f, a, k))
         changes.extend(period_changes(f, k))
@@ -633,8 +618,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     if up is not None and down is not None:
         hyst = hysteresis_regions(freqs, up.array("amplitude"), down.array("amplitude")[::-1])
     bifurcations = {}
-    if keep and method == "exact":
-        bifurcations = _bifurcations(params, (up, down), settings, contact)
+    if keep and solver_cls.shoots_orbits:
+        bifurcations = _bifurcations(solver, (up, down))
     return FrequencyResponse(
         params=params, method=method, settings=settings, frequency_hz=freqs, up=up, down=down,
         bifurcations=bifurcations,
@@ -644,16 +629,15 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     )
 
 
-def _bifurcations(params, sweeps, settings, contact=None) -> dict:
-    """Folds and period doublings located from the exact solver's Floquet data."""
-    from ..analysis.bifurcations import locate_bifurcations
+def _bifurcations(solver, sweeps) -> dict:
+    """Folds and period doublings located by shooting from the sweeps' Floquet data."""
+    from .bifurcations import locate_bifurcations
 
-    system = DynamicSystem.from_params(params, contact)
     folds, pds = set(), set()
     for sw in sweeps:
         if sw is None or not sw.steady_states:
             continue
-        res = locate_bifurcations(system, sw.frequency_hz, sw.steady_states, settings=settings)
+        res = locate_bifurcations(solver, sw.frequency_hz, sw.steady_states)
         folds.update(round(f, 4) for f in res.get("folds_hz", []))
         pds.update(round(f, 4) for f in res.get("period_doublings_hz", []))
     return {"folds_hz": sorted(folds), "period_doublings_hz": sorted(pds)}

@@ -10,8 +10,8 @@ from .. import validation as V
 from ..dynamics import DynamicSystem
 from ..parameters import JointParameters
 from ..solvers.base import Status, SteadyState, get_solver
-from .frf import carried_state
 from .harmonics import ResponseSummary, summarise
+from .stepping import carried_state, stepped_sine
 
 
 @dataclass
@@ -80,7 +80,7 @@ def steady_response(params: JointParameters, frequency_hz: float, method: str = 
         x0 = _initial_state(x0)
     settings = V.options(f"{method} solver", settings, None)
     system = DynamicSystem.from_params(params, contact)
-    ss = get_solver(method)(system, f, x0, settings or None)
+    ss = get_solver(method)(system, **(settings or {})).solve(f, x0)
     if not ss.ok and ss.status is not Status.NOT_PERIODIC:
         ss.raise_for_status()
     return SteadyResponse(params, method, dict(settings), ss, summarise(ss))
@@ -199,10 +199,9 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
     settings = V.options("time solver", settings, None) or None
     system = DynamicSystem.from_params(params)
     if settle and x0 is None:
-        solver = get_solver("time")
         x = None
-        for f in np.linspace(0.9 * f1, f1, 11):
-            ss = solver(system, float(f), x, settings)
+        for ss in stepped_sine(get_solver("time")(system, **(settings or {})),
+                               np.linspace(0.9 * f1, f1, 11)):
             x = carried_state(ss)
         x0 = x
     schedule = [(f1, hold_s), (f2, hold_s), (f1, hold_s)]

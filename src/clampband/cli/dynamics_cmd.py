@@ -43,8 +43,9 @@ def _settings(rtol, tol, method="time", budget=None):
     only (the exact solver is bounded by its step budget ``max_steps``).
     """
     s = {}
+    options = get_solver(method).OPTIONS
     if rtol is not None:
-        if method != "time":
+        if "rtol" not in options:
             raise click.BadParameter(f"--rtol applies to --method time only (the {method} "
                                      "solver has no integrator tolerance)", param_hint="--rtol")
         if not (0 < rtol < 1e-2):
@@ -53,9 +54,9 @@ def _settings(rtol, tol, method="time", budget=None):
     if tol is not None:
         if not (0 < tol < 1e-1):
             raise click.BadParameter(f"--tol {tol}: allowed (0, 0.1)", param_hint="--tol")
-        s["tol" if method == "time" else "newton_tol"] = tol
+        s["newton_tol" if "newton_tol" in options else "tol"] = tol
     if budget is not None:
-        if method != "time":
+        if "max_wall_s" not in options:
             raise click.BadParameter(f"--budget applies to --method time only (the {method} "
                                      "solver is bounded by its step budget, setting max_steps)",
                                      param_hint="--budget")
@@ -338,8 +339,9 @@ def _frf_from_attractor(params, grid, i0, start, method, settings, serial, conta
     k = a.period_multiple
     settings = dict(settings)
     # the solver must look for the branch's own k (the search's kmax for the exact one)
-    settings["kmax"] = _start_kmax(k) if method == "exact" else max(4, k)
-    if method == "exact":
+    shooting = get_solver(method).shoots_orbits
+    settings["kmax"] = _start_kmax(k) if shooting else max(4, k)
+    if shooting:
         settings.setdefault("settle_periods", START_SETTLE_PERIODS)
     contact = _load_contact(contact_path)
     halves = {}

@@ -990,7 +990,7 @@ def convergence(ctx: ReportContext) -> Section:
     rtols = (1e-4, 3e-5, 1e-6) if ctx.quick else (1e-4, 3e-5, 1e-5, 1e-6, 1e-7)
     ref = {}
     for f in freqs:
-        amps = {r: 0.5 * np.ptp(solver(system, f, None, {"rtol": r, "atol": r}).x[:, 0])
+        amps = {r: 0.5 * np.ptp(solver(system, rtol=r, atol=r).solve(f).x[:, 0])
                 for r in rtols}
         ref[f] = amps[rtols[-1]]
         for r, a in amps.items():
@@ -1000,7 +1000,7 @@ def convergence(ctx: ReportContext) -> Section:
         amps = {}
         for eps in (1e-3, 1e-4, 1e-5):
             s = DynamicSystem.from_params(ctx.params.replace(eps=eps))
-            amps[eps] = 0.5 * np.ptp(solver(s, f, None, None).x[:, 0])
+            amps[eps] = 0.5 * np.ptp(solver(s).solve(f).x[:, 0])
         for eps, a in amps.items():
             rows.append(("friction smoothing eps (m/s)", f"{f:g}", f"{eps:g}",
                          f"{a * 1e3:.7g}", f"{abs(a / amps[1e-5] - 1):.2e}"))
@@ -1011,7 +1011,7 @@ def convergence(ctx: ReportContext) -> Section:
     if exact is not None:
         for f in freqs:
             try:
-                a = 0.5 * np.ptp(exact(system, f, None, None).x[:, 0])
+                a = 0.5 * np.ptp(exact(system).solve(f).x[:, 0])
                 rows.append(("exact solver vs time (eps -> 0 limit)", f"{f:g}", "exact",
                              f"{a * 1e3:.7g}", f"{abs(a / ref[f] - 1):.2e}"))
             except Exception as exc:  # noqa: BLE001  (reported in the table)
@@ -1055,7 +1055,7 @@ def _hbm_convergence(system, solver, freqs, Hs) -> list[tuple]:
 
     rows = []
     for f in freqs:
-        ss = solver(system, f, None, None)
+        ss = solver(system).solve(f)
         k = max(ss.period_multiple, 1)
         amps = {}
         with single_thread_blas():

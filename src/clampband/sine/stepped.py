@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validation as V
-from ..analysis.frf import carried_state
+from ..analysis.stepping import carried_state
 from ..coefficients import derive
 from ..dynamics import I_A, I_C, I_FW, I_KS, I_M, I_R0, I_ZH, DynamicSystem
 from ..errors import InputError
@@ -163,7 +163,7 @@ def point_response(system: DynamicSystem, frequency_hz: float, displacement_m: f
     response quantity, and the state to carry on from (``x0``, NaN if none).
     """
     sysz = with_amplitude(system, displacement_m)
-    ss = get_solver(method)(sysz, float(frequency_hz), x0, settings or None)
+    ss = get_solver(method)(sysz, **(settings or {})).solve(float(frequency_hz), x0)
     return response_of(sysz, frequency_hz, displacement_m, ss)
 
 

@@ -1,11 +1,12 @@
 """The contract every steady-state solver follows.
 
-A solver turns ``(DynamicSystem, frequency, initial state)`` into a
-:class:`SteadyState`: one period ``k T`` of the periodic response, sampled
-uniformly, with the period multiple ``k`` found by the return map (or by
-shooting), the transient used, and a status. Solvers register themselves
-in :data:`REGISTRY` by name (``"time"``, ``"exact"``, ...); analyses look them
-up there, so every analysis works with every solver.
+A solver (a :class:`SteadyStateSolver`, made for one system with its
+options) turns ``(frequency, initial state)`` into a :class:`SteadyState`:
+one period ``k T`` of the periodic response, sampled uniformly, with the
+period multiple ``k`` (found by the return map or shooting, or given), the
+transient used, and a status. Solvers register themselves
+in :data:`REGISTRY` by name (``"time"``, ``"exact"``, ``"hbm"``); analyses look
+them up there and ask their capabilities (class attributes), never their names.
 
 Failures are values of :class:`Status`, and :meth:`SteadyState.raise_for_status`
 turns them into :class:`SolverError` with a message naming the frequency.
@@ -15,8 +16,8 @@ from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -138,29 +139,100 @@ def check_settings(what: str, given: dict | None, spec: dict, defaults: dict) ->
     return s
 
 
-BUILTIN_SOLVERS = ("time_integration", "exact")
-_BUILTIN_NAMES = {"time": "time_integration", "exact": "exact"}
+class SteadyStateSolver:
+    """Base class of the steady-state solvers, after :class:`scipy.integrate.OdeSolver`.
 
-# name -> callable(system, frequency_hz, x0, settings) -> SteadyState
-REGISTRY: dict[str, Callable] = {}
+    A solver is made for one system with its options as keyword arguments,
+    checked once (an unknown option is an :class:`InputError` listing the valid
+    ones, a bad value one naming its range), and then answers
+    :meth:`solve` at any number of frequencies::
+
+        solver = get_solver("exact")(system, kmax=6)
+        ss = solver.solve(120.0)            # from rest
+        ss = solver.solve(121.0, ss.x0)     # a stepped sine: from the last state
+
+    What a solver can do is said by class attributes, so that analyses ask the
+    solver, never its name.
+
+    Attributes
+    ----------
+    name : registry name (``"exact"``, ``"time"``, ``"hbm"``)
+    label : the owner of the options in messages (``"exact solver"``)
+    OPTIONS : option name -> kind and open range (see :func:`check_settings`)
+    DEFAULTS : option name -> default value
+    computes_stability : :meth:`solve` fills ``stable`` and ``floquet_max_abs``
+    finds_period_multiple : the response period ``k T`` is found (else it is an option)
+    releases_gil : :meth:`solve` runs without the GIL: sweeps may use threads
+    resolves_contact_states : the contact state of every sample is known exactly
+        (``extra["state_codes"]``); jumps can be confirmed and bifurcations located
+        from the Floquet data
+    shoots_orbits : has ``shoot(frequency_hz, x, k)``, Newton shooting of a period-k
+        orbit from a guess without settling (continuation, bifurcation location)
+    simulates : :meth:`simulate` gives time histories
+    """
+
+    name: ClassVar[str] = ""
+    label: ClassVar[str] = ""
+    OPTIONS: ClassVar[dict] = {}
+    DEFAULTS: ClassVar[dict] = {}
+    computes_stability: ClassVar[bool] = False
+    finds_period_multiple: ClassVar[bool] = False
+    releases_gil: ClassVar[bool] = False
+    resolves_contact_states: ClassVar[bool] = False
+    shoots_orbits: ClassVar[bool] = False
+    simulates: ClassVar[bool] = False
+
+    def __init__(self, system, **options):
+        self.system = system
+        self.options = check_settings(self.label or f"{self.name} solver", options,
+                                      self.OPTIONS, self.DEFAULTS)
+
+    @classmethod
+    def check_options(cls, options: dict | None) -> dict:
+        """``DEFAULTS`` updated by ``options``, each key known and each value in range."""
+        return check_settings(cls.label or f"{cls.name} solver", options, cls.OPTIONS,
+                              cls.DEFAULTS)
+
+    def solve(self, frequency_hz: float, x0=None) -> SteadyState:
+        """The steady state at ``frequency_hz`` (Hz), starting from ``x0`` (default rest)."""
+        raise NotImplementedError
+
+    def simulate(self, schedule, x0=None, samples_per_period: int = 64):
+        """A time history under ``schedule``, a list of ``(frequency_hz, duration_s)``.
+
+        The excitation's phase is continuous across a frequency step. Returns
+        ``(t, x, f, codes)``: sample times (s), states, the excitation frequency
+        at each sample (Hz), and the contact state of each sample where the solver
+        resolves them (else None).
+        """
+        raise InputError(f"method = '{self.name}' gives no time histories; allowed: "
+                         f"{', '.join(solver_names('simulates'))}")
+
+    def warm_up(self, frequency_hz: float) -> None:
+        """Compile what :meth:`solve` needs (before forking workers); default nothing."""
 
 
-def register(name: str):
-    """Decorator: add a steady-state solver to :data:`REGISTRY`."""
+BUILTIN_SOLVERS = ("time_integration", "exact", "hbm_solver")
+_BUILTIN_NAMES = {"time": "time_integration", "exact": "exact", "hbm": "hbm_solver"}
 
-    def deco(fn):
-        REGISTRY[name] = fn
-        return fn
-
-    return deco
+#: name -> solver class (a subclass of :class:`SteadyStateSolver`)
+REGISTRY: dict[str, type[SteadyStateSolver]] = {}
 
 
-def get_solver(name: str) -> Callable:
-    """The steady-state solver called ``name`` (importing only the module that defines it)."""
+def register(cls: type[SteadyStateSolver]) -> type[SteadyStateSolver]:
+    """Class decorator: add a solver to :data:`REGISTRY` under ``cls.name``."""
+    if not (isinstance(cls, type) and issubclass(cls, SteadyStateSolver) and cls.name):
+        raise TypeError("register: expected a named SteadyStateSolver subclass")
+    REGISTRY[cls.name] = cls
+    return cls
+
+
+def get_solver(name: str) -> type[SteadyStateSolver]:
+    """The solver class called ``name`` (importing only the module that defines it)."""
     import importlib
 
     if not isinstance(name, str):
-        raise InputError(f"method = {name!r} is not a solver name; allowed: exact, time")
+        raise InputError(f"method = {name!r} is not a solver name; allowed: exact, hbm, time")
     if name in REGISTRY:
         modules = ()
     else:
@@ -176,3 +248,18 @@ def get_solver(name: str) -> Callable:
     except KeyError:
         raise InputError(f"method = {name!r} is not known; allowed: "
                          f"{', '.join(sorted(REGISTRY))}") from None
+
+
+def solver_names(capability: str | None = None) -> list[str]:
+    """Names of the registered solvers (built-in ones included), with ``capability`` if given."""
+    import importlib
+
+    for module in BUILTIN_SOLVERS:
+        importlib.import_module(f"{__package__}.{module}")
+    return sorted(n for n, c in REGISTRY.items() if capability is None or getattr(c, capability))
+
+
+def solve_steady_state(method: str, system, frequency_hz: float, x0=None,
+                       settings: dict | None = None) -> SteadyState:
+    """One steady state with the solver ``method`` and its ``settings`` (a shortcut)."""
+    return get_solver(method)(system, **(settings or {})).solve(frequency_hz, x0)

@@ -109,7 +109,15 @@ import numpy as np
 from .. import validation as V
 from ..dynamics import DynamicSystem
 from . import _exact_kernels as K
-from .base import InputError, SolverError, Status, SteadyState, check_settings, register
+from .base import (
+    InputError,
+    SolverError,
+    Status,
+    SteadyState,
+    SteadyStateSolver,
+    check_settings,
+    register,
+)
 
 #: total bounded steps of one call (a baseline sweep point takes at most ~1e5: measured
 #: over 20-600 Hz; the per-period bound max_steps_per_period stays the grazing guard)
@@ -131,7 +139,7 @@ SETTINGS = dict(kmax=("int", 1, 64), newton_tol=("float", 0.0, 1.0),
                 max_steps=("int", 1, 10**15), flip_search=("bool",))
 
 __all__ = ["DEFAULTS", "ExactModel", "periodic_map", "simulate", "steady_state",
-           "locate_bifurcations", "STATE_NAMES"]
+           "ExactSolver", "STATE_NAMES"]
 
 STATE_NAMES = K.STATE_NAMES
 
@@ -155,9 +163,6 @@ def check_exact_settings(settings: dict | None) -> dict:
 
 
 _settings = check_exact_settings  # the name used by clampband.analysis
-
-
-_SETTINGS_DEFAULT = _settings(None)
 
 
 class ExactModel:
@@ -549,7 +554,6 @@ def _shoot_stable(model, y, k, f, s, scale, avoid, periods, stats):
                        extra=extra)
 
 
-_POINT_ARGS: dict = {}
 
 
 def _check_x0(x0, model) -> np.ndarray:
@@ -565,23 +569,23 @@ def _check_x0(x0, model) -> np.ndarray:
     return x
 
 
-def _point_args(settings, s):
-    """The typed settings arguments of :func:`_exact_kernels.steady_point` (cached for None)."""
-    if settings is None and "default" in _POINT_ARGS:
-        return _POINT_ARGS["default"]
-    a = (int(s["kmax"]), float(s["newton_tol"]), int(s["max_newton"]),
-         int(s["max_switches_per_period"]), int(s["samples_per_period"]),
-         int(s["settle_periods"]), float(s["detect_tol"]), int(s["retry_periods"]),
-         int(s["max_retries"]), float(s["t_tol"]), float(s["h_floor"]),
-         int(s["max_steps_per_period"]), int(s["max_steps"]))
-    if settings is None:
-        _POINT_ARGS["default"] = a
-    return a
+def _point_args(s):
+    """The typed settings arguments of :func:`_exact_kernels.steady_point`."""
+    return (int(s["kmax"]), float(s["newton_tol"]), int(s["max_newton"]),
+            int(s["max_switches_per_period"]), int(s["samples_per_period"]),
+            int(s["settle_periods"]), float(s["detect_tol"]), int(s["retry_periods"]),
+            int(s["max_retries"]), float(s["t_tol"]), float(s["h_floor"]),
+            int(s["max_steps_per_period"]), int(s["max_steps"]))
 
 
-@register("exact")
 def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | None = None,
                  settings: dict | None = None) -> SteadyState:
+    """``ExactSolver(system, **settings).solve(frequency_hz, x0)``: see :class:`ExactSolver`."""
+    return ExactSolver(system, **(settings or {})).solve(frequency_hz, x0)
+
+
+@register
+class ExactSolver(SteadyStateSolver):
     """Stable periodic response of Eq. (22) at one frequency, exact piecewise-linear solution.
 
     Stepped-sine semantics: the exact trajectory from ``x0`` (phase 0) is
@@ -591,89 +595,130 @@ def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | No
     states, the switching rules and the ``settings`` keys. The whole
     pipeline runs compiled in one call (:func:`_exact_kernels.steady_point`).
 
-    Parameters
-    ----------
-    system : DynamicSystem
-    frequency_hz : float
-    x0 : array (4,), optional
-        State at phase 0; default :meth:`DynamicSystem.static_state`.
-    settings : dict, optional
-
-    Returns
-    -------
-    SteadyState
-        ``t`` has ``samples_per_period * k`` uniform samples over ``k/f``;
-        ``stable``/``floquet_max_abs`` are filled; ``extra`` holds
-        ``multipliers`` (complex list), ``switches_per_period``,
-        ``stick_phases`` (per response period), ``grazing`` (bool),
-        ``grazing_events``, ``newton_iterations``, ``newton_residual``,
-        ``min_transversality``, ``stick_zr_min`` (smallest ``z_r`` of a stick
-        phase, m), ``state_codes`` (contact state of each sample), ``k_residuals``.
-        On failure ``status``/``message`` give the reason, ``period_multiple`` is 0,
-        ``stable``/``floquet_max_abs`` None, ``x0`` the trajectory's last state at
-        phase 0 (empty if not finite), and ``t``/``x`` hold
-        the last excitation period of the trajectory (flagged, never NaN).
+    Options: :data:`DEFAULTS` (kinds and ranges in :data:`SETTINGS`). :meth:`solve`
+    takes ``x0``, the state at phase 0 (default :meth:`DynamicSystem.static_state`),
+    and returns a :class:`SteadyState`: ``t`` has ``samples_per_period * k`` uniform samples over ``k/f``;
+    ``stable``/``floquet_max_abs`` are filled; ``extra`` holds
+    ``multipliers`` (complex list), ``switches_per_period``,
+    ``stick_phases`` (per response period), ``grazing`` (bool),
+    ``grazing_events``, ``newton_iterations``, ``newton_residual``,
+    ``min_transversality``, ``stick_zr_min`` (smallest ``z_r`` of a stick
+    phase, m), ``state_codes`` (contact state of each sample), ``k_residuals``.
+    On failure ``status``/``message`` give the reason, ``period_multiple`` is 0,
+    ``stable``/``floquet_max_abs`` None, ``x0`` the trajectory's last state at
+    phase 0 (empty if not finite), and ``t``/``x`` hold
+    the last excitation period of the trajectory (flagged, never NaN).
     """
-    s = _SETTINGS_DEFAULT if settings is None else check_exact_settings(settings)
-    f = V.frequency("frequency_hz", frequency_hz)
-    model = ExactModel.of(system)
-    T = 1.0 / f
-    omega = 2.0 * math.pi * f
-    x = _check_x0(x0, model)
-    (outcome, k, xk, mult, kres, nk, tried, ntried, periods, newton_its, res, closure, _scale,
-     stats, st0, err, ts, xs, codes) = K.steady_point(model.D, omega, T, x,
-                                                      *_point_args(settings, s))
-    k = int(k)
-    periods = int(periods)
-    if outcome == K.PT_PERIODIC:
-        mabs = float(np.abs(mult).max())
-        extra = dict(
-            _orbit_extra(mult, st0, xs, codes, k),
-            newton_iterations=int(newton_its),
-            newton_residual=float(res),
-            closure=float(closure),
-            k_residuals={i + 1: float(kres[i]) for i in range(nk)},
-            steps=int(stats[K.S_STEPS] + st0[K.S_STEPS]),
-        )
-        return SteadyState(frequency_hz=f, period_multiple=k, t=ts, x=xs, x0=xk,
-                           status=Status.PERIODIC, transient_time=periods * T,
-                           periods_used=periods + k, stable=True, floquet_max_abs=mabs,
-                           extra=extra)
-    if outcome == K.PT_KERNEL_ERROR:
-        exc = _kernel_error(err, s, f)
-        status, message = exc.status, str(exc)
-    else:
-        status = Status.NOT_PERIODIC if outcome == K.PT_NOT_PERIODIC else Status.NO_CONVERGENCE
-        kmax = int(s["kmax"])
-        msgs = []
-        for kind, kk, val, its in tried[:ntried]:
-            if kind == K.TRY_NEWTON:
-                msgs.append(f"k={int(kk)}: Newton residual {val:.2g} after {int(its)} "
-                            "iterations")
-            else:
-                msgs.append(f"k={int(kk)}: unstable orbit, max |multiplier| = {val:.4g}")
-        message = ("no stable periodic orbit with k <= "
-                   f"{kmax} after {periods} periods: " + "; ".join(msgs[-kmax:]))
-    if outcome != K.PT_KERNEL_ERROR and s["flip_search"]:
-        found = _flip_orbit(model, np.asarray(xk, float), f, s, periods)
-        if found is not None:
-            return found
-    # flagged failure (SteadyState contract): period 0, no stability; t/x one period of
-    # the trajectory from its last state, a diagnostic time history, not a steady state
-    xk = np.asarray(xk, float)
-    return SteadyState(frequency_hz=f, period_multiple=0, t=ts, x=xs,
-                       x0=xk.copy() if np.all(np.isfinite(xk)) else np.empty(0),
-                       status=status, message=message, transient_time=periods * T,
-                       periods_used=periods, stable=None, floquet_max_abs=None,
-                       extra=dict(state_codes=codes, steps=int(stats[K.S_STEPS]),
-                                  diagnostic_samples=True))
 
+    name = "exact"
+    label = "exact solver"
+    OPTIONS = SETTINGS
+    DEFAULTS = DEFAULTS
+    computes_stability = True
+    finds_period_multiple = True
+    releases_gil = True  # the per-point pipeline runs in one nogil compiled call
+    resolves_contact_states = True
+    shoots_orbits = True
+    simulates = True
 
-# the per-point pipeline runs in one nogil compiled call: sweeps may use threads
-steady_state.releases_gil = True
+    def __init__(self, system: DynamicSystem, **options):
+        super().__init__(system, **options)
+        self._args = _point_args(self.options)
+        self._model = ExactModel.of(system)
 
-def locate_bifurcations(system, freqs_hz, steady_states, tol_hz=0.01, settings=None):
-    """Folds and period doublings of a sweep; see :mod:`clampband.analysis.bifurcations`."""
-    from ..analysis.bifurcations import locate_bifurcations as _lb
+    def simulate(self, schedule, x0=None, samples_per_period: int = 64):
+        """Exact time history under ``(frequency_hz, duration_s)`` steps (see the base)."""
+        starts = np.cumsum([0.0] + [float(d) for _, d in schedule[:-1]])
+        steps = [(float(s0), float(fr)) for s0, (fr, _) in zip(starts, schedule)]
+        t_end = float(sum(float(d) for _, d in schedule))
+        t, x, codes = simulate(self.system, steps, x0, t_end, samples_per_period, self.options)
+        f = np.empty(len(t))
+        for s0, fq in steps:
+            f[t >= s0 - 1e-15] = fq
+        return t, x, f, codes
 
-    return _lb(system, freqs_hz, steady_states, tol_hz=tol_hz, settings=settings)
+    def shoot(self, frequency_hz: float, x, k: int):
+        """The period-``k`` orbit at ``frequency_hz`` by Newton shooting from the guess ``x``.
+
+        No settling: the orbit found is the one through the guess's neighbourhood,
+        stable or not (what continuing a branch needs). Returns
+        ``(converged, x0, multipliers, amplitude)``: the orbit's state at phase 0,
+        its Floquet multipliers and the payload amplitude (m); on failure
+        ``(False, x, None, None)``.
+        """
+        s = self.options
+        model = self._model
+        fd = model.freq(frequency_hz)
+        T = 1.0 / frequency_hz
+        try:
+            st = _new_stats()
+            xe, _M = _map(model, x, k, fd, T, s, st)
+            scale = _scales(np.vstack([x, xe]), model, fd[0])
+            xk, _M, conv, _its, _res = _newton(model, np.array(x, float), k, fd, T, s, scale,
+                                               st)
+            sample = _sample(model, xk, k, fd, T, s, _new_stats(), True)
+            res = float(np.max(np.abs(sample[3] - xk) / scale))
+            if conv is None or conv:
+                conv = res < 1e3 * float(s["newton_tol"])
+        except KernelError:
+            return False, x, None, None
+        if not conv:
+            return False, x, None, None
+        z = sample[1][:, 0]
+        return True, xk, np.linalg.eigvals(sample[4]), 0.5 * float(z.max() - z.min())
+
+    def solve(self, frequency_hz: float, x0: np.ndarray | None = None) -> SteadyState:
+        """The stable steady state at ``frequency_hz`` from ``x0`` (phase 0; default rest)."""
+        s = self.options
+        model = self._model
+        f = V.frequency("frequency_hz", frequency_hz)
+        T = 1.0 / f
+        omega = 2.0 * math.pi * f
+        x = _check_x0(x0, model)
+        (outcome, k, xk, mult, kres, nk, tried, ntried, periods, newton_its, res, closure, _scale,
+         stats, st0, err, ts, xs, codes) = K.steady_point(model.D, omega, T, x, *self._args)
+        k = int(k)
+        periods = int(periods)
+        if outcome == K.PT_PERIODIC:
+            mabs = float(np.abs(mult).max())
+            extra = dict(
+                _orbit_extra(mult, st0, xs, codes, k),
+                newton_iterations=int(newton_its),
+                newton_residual=float(res),
+                closure=float(closure),
+                k_residuals={i + 1: float(kres[i]) for i in range(nk)},
+                steps=int(stats[K.S_STEPS] + st0[K.S_STEPS]),
+            )
+            return SteadyState(frequency_hz=f, period_multiple=k, t=ts, x=xs, x0=xk,
+                               status=Status.PERIODIC, transient_time=periods * T,
+                               periods_used=periods + k, stable=True, floquet_max_abs=mabs,
+                               extra=extra)
+        if outcome == K.PT_KERNEL_ERROR:
+            exc = _kernel_error(err, s, f)
+            status, message = exc.status, str(exc)
+        else:
+            status = (Status.NOT_PERIODIC if outcome == K.PT_NOT_PERIODIC
+                      else Status.NO_CONVERGENCE)
+            kmax = int(s["kmax"])
+            msgs = []
+            for kind, kk, val, its in tried[:ntried]:
+                if kind == K.TRY_NEWTON:
+                    msgs.append(f"k={int(kk)}: Newton residual {val:.2g} after {int(its)} "
+                                "iterations")
+                else:
+                    msgs.append(f"k={int(kk)}: unstable orbit, max |multiplier| = {val:.4g}")
+            message = ("no stable periodic orbit with k <= "
+                       f"{kmax} after {periods} periods: " + "; ".join(msgs[-kmax:]))
+        if outcome != K.PT_KERNEL_ERROR and s["flip_search"]:
+            found = _flip_orbit(model, np.asarray(xk, float), f, s, periods)
+            if found is not None:
+                return found
+        # flagged failure (SteadyState contract): period 0, no stability; t/x one period of
+        # the trajectory from its last state, a diagnostic time history, not a steady state
+        xk = np.asarray(xk, float)
+        return SteadyState(frequency_hz=f, period_multiple=0, t=ts, x=xs,
+                           x0=xk.copy() if np.all(np.isfinite(xk)) else np.empty(0),
+                           status=status, message=message, transient_time=periods * T,
+                           periods_used=periods, stable=None, floquet_max_abs=None,
+                           extra=dict(state_codes=codes, steps=int(stats[K.S_STEPS]),
+                                      diagnostic_samples=True))

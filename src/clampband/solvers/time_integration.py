@@ -31,7 +31,14 @@ import numpy as np
 from .. import validation as V
 from ..contact import ATAN, SIGN
 from ..dynamics import I_KS, I_M, I_MR, I_R0, DynamicSystem, jacobian_kernel, rhs_kernel
-from .base import SolverError, Status, SteadyState, check_settings, register
+from .base import (
+    SolverError,
+    Status,
+    SteadyState,
+    SteadyStateSolver,
+    check_settings,
+    register,
+)
 
 # status codes of the compiled integrator
 OK, DIVERGED, MAX_STEPS, MAX_SWITCHES, STEP_UNDERFLOW = 0, 1, 2, 3, 4
@@ -475,37 +482,57 @@ def _return_map_period(history: np.ndarray, scale: np.ndarray, kmax: int, tol: f
     return 0
 
 
-@register("time")
 def steady_state(system: DynamicSystem, frequency_hz: float, x0=None,
                  settings: dict | None = None) -> SteadyState:
-    """Steady state of Eq. (22) at ``frequency_hz`` by time integration and the return map.
+    """``TimeIntegrationSolver(system, **settings).solve(frequency_hz, x0)``."""
+    return TimeIntegrationSolver(system, **(settings or {})).solve(frequency_hz, x0)
 
-    Parameters
-    ----------
-    system : the model
-    frequency_hz : excitation frequency f (Hz)
-    x0 : state at phase 0 to start from (default: the rest state)
-    settings : overrides of :data:`DEFAULTS` (checked, see :data:`SETTINGS`): ``rtol``
-        and ``atol`` (relative to ``Z_H``; velocities to ``Z_H f``) of the integrator;
-        ``tol`` of the return map (relative to ``Z_H``, and ``Z_H w`` for
-        velocities); ``kmax``; ``min_periods``, ``max_periods``; ``chunk`` (periods
-        between return-map checks); ``samples_per_period``;
-        ``max_switches_per_period``; ``mode`` (friction law: 0 arc tangent, 1 sign);
-        the budget of the call: ``max_steps`` (integrator steps in all) and
-        ``max_wall_s`` (wall-clock seconds, checked between chunks; a first-run
-        compilation of the kernels is not counted).
 
-    Returns
-    -------
-    SteadyState
-        Periodic: one response period. Not periodic within ``max_periods``:
-        status NOT_PERIODIC, ``period_multiple`` 0, and ``t``/``x`` the last
-        ``kmax`` periods of the trajectory as a diagnostic time history (not a
-        steady state). Budget exhausted (status BUDGET_EXHAUSTED) or another
-        failure: ``period_multiple`` 0, empty ``t``/``x``, ``x0`` the last finite
-        state (or empty), the reason in ``message``.
+@register
+class TimeIntegrationSolver(SteadyStateSolver):
+    """Steady state of Eq. (22) by time integration of the smoothed law and the return map.
+
+    Options (:data:`DEFAULTS`, kinds and ranges in :data:`SETTINGS`): ``rtol``
+    and ``atol`` (relative to ``Z_H``; velocities to ``Z_H f``) of the integrator;
+    ``tol`` of the return map (relative to ``Z_H``, and ``Z_H w`` for
+    velocities); ``kmax``; ``min_periods``, ``max_periods``; ``chunk`` (periods
+    between return-map checks); ``samples_per_period``;
+    ``max_switches_per_period``; ``mode`` (friction law: 0 arc tangent, 1 sign);
+    the budget of one :meth:`solve`: ``max_steps`` (integrator steps in all) and
+    ``max_wall_s`` (wall-clock seconds, checked between chunks; a first-run
+    compilation of the kernels is not counted).
+
+    :meth:`solve` returns a :class:`SteadyState`. Periodic: one response period.
+    Not periodic within ``max_periods``: status NOT_PERIODIC, ``period_multiple``
+    0, and ``t``/``x`` the last ``kmax`` periods of the trajectory as a diagnostic
+    time history (not a steady state). Budget exhausted (status BUDGET_EXHAUSTED)
+    or another failure: ``period_multiple`` 0, empty ``t``/``x``, ``x0`` the last
+    finite state (or empty), the reason in ``message``.
     """
-    s = DEFAULTS if settings is None else check_time_settings(settings)
+
+    name = "time"
+    label = "time solver"
+    OPTIONS = SETTINGS
+    DEFAULTS = DEFAULTS
+    finds_period_multiple = True
+    simulates = True
+
+    def solve(self, frequency_hz: float, x0=None) -> SteadyState:
+        """The steady state at ``frequency_hz`` (Hz) from ``x0`` (phase 0; default rest)."""
+        return _steady_state(self.system, frequency_hz, x0, self.options)
+
+    def simulate(self, schedule, x0=None, samples_per_period: int = 64):
+        """Time history under ``(frequency_hz, duration_s)`` steps (see the base)."""
+        t, x, f = simulate(self.system, schedule, x0, samples_per_period, self.options)
+        return t, x, f, None
+
+    def warm_up(self, frequency_hz: float) -> None:
+        """Compile the integrator (before forking workers: they inherit it)."""
+        warm_up(self.system, frequency_hz)
+
+
+def _steady_state(system: DynamicSystem, frequency_hz: float, x0, s: dict) -> SteadyState:
+    """:meth:`TimeIntegrationSolver.solve` with the checked options ``s``."""
     frequency_hz = V.frequency("frequency_hz", frequency_hz)
     x0 = _check_x0(x0, system)
     t_start = time.perf_counter()

@@ -42,8 +42,9 @@ import warnings
 
 import numpy as np
 
-from ..analysis.frf import SweepResult, carried_state, sweep_jumps
+from ..analysis.frf import SweepResult, sweep_jumps
 from ..analysis.harmonics import summarise
+from ..analysis.stepping import carried_state, stepped_sine
 from ..coefficients import derive, linear_resonance_hz
 from ..dynamics import DynamicSystem
 from ..errors import InputError
@@ -318,22 +319,20 @@ def _good(x0) -> bool:
 
 
 class _Context:
-    """What the refinement steps share: the system, the solver, and a failure count."""
+    """What the refinement steps share: the solver, the step, and a point/failure count.
 
-    def __init__(self, system, solver, solver_settings, refine_step):
-        self.system, self.solver, self.sset, self.h = (system, solver, solver_settings,
-                                                       refine_step)
+    Its :meth:`solve` is the solver's, counted, so that it can stand for the
+    solver in :func:`~clampband.analysis.stepping.stepped_sine` and the jump
+    confirmation.
+    """
+
+    def __init__(self, solver, refine_step):
+        self.solver, self.h = solver, refine_step
         self.points = 0
         self.failed = 0
 
-    def count(self, pt):
-        self.points += 1
-        self.failed += 0 if pt.converged else 1
-        return pt
-
-    def counted(self, system, f, x0, settings):
-        """The solver, counting its points (for the refinement done elsewhere)."""
-        ss = self.solver(system, f, x0, settings)
+    def solve(self, frequency_hz, x0=None):
+        ss = self.solver.solve(frequency_hz, x0)
         self.points += 1
         self.failed += 0 if ss.ok else 1
         return ss
@@ -341,23 +340,17 @@ class _Context:
 
 def _step(ctx: _Context, freqs, x0):
     """Stepped sine over ``freqs`` from state ``x0``: summaries (failed ones are NaN)."""
-    pts = []
-    for f in freqs:
-        ss = ctx.solver(ctx.system, float(f), x0 if _good(x0) else None, ctx.sset)
-        pts.append(ctx.count(summarise(ss)))
-        x0 = carried_state(ss)
-    return pts
+    x0 = x0 if _good(x0) else None
+    return [summarise(ss) for ss in stepped_sine(ctx, freqs, x0)]
 
 
 def _coarse_sweep(ctx: _Context, direction, freqs) -> SweepResult:
     """A stepped-sine sweep as :func:`~clampband.analysis.frf.frequency_sweep` does it
     (each steady state starts from the previous one), keeping every state."""
-    x0 = None
     pts, states = [], []
     carried = np.full((len(freqs), 4), np.nan)
-    for n, f in enumerate(freqs):
-        ss = ctx.solver(ctx.system, float(f), x0, ctx.sset)
-        pts.append(ctx.count(summarise(ss)))
+    for n, ss in enumerate(stepped_sine(ctx, freqs)):
+        pts.append(summarise(ss))
         states.append(ss)
         x0 = carried_state(ss)
         if x0 is not None:
@@ -441,7 +434,7 @@ def _refine_jumps(ctx: _Context, sweep, max_jumps):
     converged sweep points around it, whatever failed points lie between; a steep
     but continuous change (a supercritical period doubling) is not a jump.
     """
-    out = sweep_jumps(sweep, ctx.system, ctx.counted, ctx.sset)[:max_jumps]
+    out = sweep_jumps(sweep, ctx)[:max_jumps]
     return out + [float("nan")] * (max_jumps - len(out))
 
 
@@ -453,7 +446,7 @@ def sweep_features(p: JointParameters, method: str, s: dict) -> dict:
     freqs = sweep_grid(s)
     sset = dict(s["solver"])
     system = DynamicSystem.from_params(p)
-    ctx = _Context(system, get_solver(method), sset, s["refine_step"])
+    ctx = _Context(get_solver(method)(system, **(sset or {})), s["refine_step"])
     up = _coarse_sweep(ctx, "up", freqs)
     down = _coarse_sweep(ctx, "down", freqs[::-1]) if s["direction"] == "both" else None
     # features from the converged points of the up sweep (ascending) only
@@ -544,12 +537,12 @@ def steady_features(p: JointParameters, method: str, s: dict) -> dict:
     s = normalise_settings("steady", s)
     c = derive(p)
     system = DynamicSystem.from_params(p)
-    solver = get_solver(method)
+    solver = get_solver(method)(system, **dict(s["solver"]))
     cols = {k: [] for k in ("amplitude_m", "mean_m", "period_multiple", "gap_max_m",
                             "tension_max_N", "slip_margin_N")}
     failed = 0
     for f in s["freqs"]:
-        ss = solver(system, float(f), None, dict(s["solver"]))
+        ss = solver.solve(float(f))
         sm = summarise(ss)
         ok = sm.converged
         failed += 0 if ok else 1

@@ -136,7 +136,7 @@ def resolve_method(method: str = "auto") -> str:
             timed = get_solver("time")
             choice, reason = "exact", "exact agrees with time at 60, 122, 240 Hz"
             for f in (60.0, 122.0, 240.0):
-                a, b = exact(system, f, None, None), timed(system, f, None, None)
+                a, b = exact(system).solve(f), timed(system).solve(f)
                 amp = [0.5 * float(np.ptp(x.x[:, 0])) if len(x.x) else np.nan for x in (a, b)]
                 if not (a.ok and b.ok and a.period_multiple == b.period_multiple
                         and abs(amp[0] - amp[1]) <= 0.01 * abs(amp[1])):

@@ -1,0 +1,52 @@
+"""The stepped sine: one loop that every sweep, study, sine test and jump search uses.
+
+A stepped-sine test holds each frequency until the response is steady, then
+steps to the next one, so every steady state starts from the previous one's
+state at phase 0. That is how the jumps of a nonlinear response appear, and
+why up and down sweeps differ inside hysteresis regions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+
+import numpy as np
+
+from ..solvers.base import Status, SteadyState, SteadyStateSolver
+
+
+def carried_state(ss: SteadyState) -> np.ndarray | None:
+    """The state a stepped sine carries to the next frequency, or None (restart from rest).
+
+    A converged point hands on its orbit's state at phase 0; a failed one the
+    last finite state of its trajectory, so the sweep goes on where the
+    response was (as a shaker would); a diverged one restarts from rest.
+    """
+    x = np.asarray(ss.x0, dtype=float)
+    if x.ndim == 1 and x.size >= 2 and np.all(np.isfinite(x)) \
+            and ss.status is not Status.DIVERGED:
+        return x
+    return None
+
+
+def stepped_sine(solver: SteadyStateSolver, freqs: Iterable[float], x0=None,
+                 ) -> Iterator[SteadyState]:
+    """Steady states over ``freqs`` in the order given, each from the last one's state.
+
+    Parameters
+    ----------
+    solver : a solver instance (``get_solver(name)(system, **options)``)
+    freqs : frequencies (Hz), stepped in this order (up, down or any schedule)
+    x0 : state at phase 0 at the first frequency (default rest)
+
+    Yields
+    ------
+    SteadyState
+        One per frequency; a failed point is flagged by its status, and the
+        stepping goes on from its last finite state (see :func:`carried_state`).
+    """
+    x = x0
+    for f in freqs:
+        ss = solver.solve(float(f), x)
+        yield ss
+        x = carried_state(ss)
