@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -194,6 +195,11 @@ class HarmonicBalance:
         Edd = np.zeros((self.N, self.nh))  # d^2/d(theta)^2
         Edd[:, 1:] = -np.repeat(j, 2)[None, :] ** 2 * E[:, 1:]
         self.E, self.Ed, self.Edd = E, Ed, Edd
+        # for the Jacobian: the AFT analysis as a matrix (nh x N; what analyse() does by FFT)
+        # and the three synthesis matrices stacked, so dG/dQ is one matrix product
+        self._Fa = np.vstack([np.full((1, self.N), 1.0 / self.N), (2.0 / self.N) * E[:, 1:].T])
+        self._Ecat = np.vstack([E, Ed, Edd])
+        self._Fw = np.empty((self.nh, 3 * self.N))
         # derivative operator on coefficients (per unit w_b): (a, b) -> j (b, -a)
         D = np.zeros((self.nh, self.nh))
         for jj in j:
@@ -231,6 +237,7 @@ class HarmonicBalance:
         new.F[self.nh] += P[I_FW]
         new._g, new._dz = np.empty(self.N), np.empty(self.N)
         new._dv, new._da = np.empty(self.N), np.empty(self.N)
+        new._Fw = np.empty_like(self._Fw)
         return new
 
     # --- Fourier helpers ----------------------------------------------------
@@ -320,9 +327,11 @@ class HarmonicBalance:
         if not jacobian:
             return R
         J = L.copy()
-        Jg = self.analyse(self._dz[:, None] * self.E + (w * self._dv)[:, None] * self.Ed
-                          + (w * w * self._da)[:, None] * self.Edd)
-        J[nh:, nh:] += Jg
+        N, Fa, Fw = self.N, self._Fa, self._Fw
+        np.multiply(Fa, self._dz, out=Fw[:, :N])
+        np.multiply(Fa, w * self._dv, out=Fw[:, N:2 * N])
+        np.multiply(Fa, (w * w) * self._da, out=Fw[:, 2 * N:])
+        J[nh:, nh:] += Fw @ self._Ecat
         J *= self.row_weight[:, None]
         # d/dw at fixed coefficients: z_r' ~ w, z_r'' ~ w^2; the cell width dt ~ 1/w
         # (the sub-cell quadrature's own w-dependence is of its truncation order: left out)
@@ -436,19 +445,40 @@ class HarmonicBalance:
         # the sub-cell terms in z_r'' add lambda (2 w Ca D) and lambda^2 Ca
         D1[nh:, nh:] += Cv + 2.0 * w * Ca @ self.D
         D2[nh:, nh:] += Ca
-        # first-order companion form: [u, lam u]
+        # first-order companion form in standard form: [u, lam u], with D2 (the mass,
+        # invertible) moved to the left: one LU of n x n, then LAPACK's dgeev on 2n x 2n
+        # (about 1.5x (H = 10) to 2.5x (H = 20) cheaper than QZ on the pencil)
         A = np.zeros((2 * n, 2 * n))
-        B = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
-        A[n:, :n] = -J0
-        A[n:, n:] = -D1
-        B[:n, :n] = np.eye(n)
-        B[n:, n:] = D2
-        # scale rows: the flange mass is 1e-5 of the payload's
-        lam, V = sla.eig(A, B)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", sla.LinAlgWarning)
+            lu = sla.lu_factor(D2, check_finite=False)
+            A[n:, :n] = -sla.lu_solve(lu, J0, check_finite=False)
+            A[n:, n:] = -sla.lu_solve(lu, D1, check_finite=False)
+        if np.all(np.isfinite(A)):
+            # dgeev directly: right vectors only, no complex copies or normalisation (the
+            # score below is scale-free); a complex pair's vector is (re, im) in j, j+1
+            wr, wi, _, vr, info = sla.lapack.dgeev(A, compute_vl=0, compute_vr=1,
+                                                   overwrite_a=1)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"Hill eigenproblem: dgeev info = {info}")
+            lam = wr + 1j * wi
+            U = vr[:n] ** 2
+            pair = np.nonzero(wi > 0)[0]
+            if pair.size:
+                both = U[:, pair] + U[:, pair + 1]
+                U[:, pair] = both
+                U[:, pair + 1] = both
+        else:  # a singular effective mass: QZ on the pencil, infinite eigenvalues dropped
+            A[n:, :n] = -J0
+            A[n:, n:] = -D1
+            B = np.zeros((2 * n, 2 * n))
+            B[:n, :n] = np.eye(n)
+            B[n:, n:] = D2
+            lam, V = sla.eig(A, B)
+            U = np.abs(V[:n]) ** 2
         good = np.isfinite(lam)
-        lam, V = lam[good], V[:, good]
-        U = np.abs(V[:n]) ** 2
+        lam, U = lam[good], U[:, good]
         hidx = np.zeros(nh)
         hidx[1::2] = np.arange(1, self.H + 1)
         hidx[2::2] = np.arange(1, self.H + 1)
