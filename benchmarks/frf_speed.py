@@ -40,8 +40,9 @@ import numpy as np
 from clampband import JointParameters
 from clampband.analysis.bifurcations import locate_bifurcations
 from clampband.contact import ATAN
-from clampband.dynamics import I_ZH, DynamicSystem, rhs_kernel
+from clampband.dynamics import DynamicSystem
 from clampband.solvers import exact as E
+from clampband.solvers import time_integration as TI
 
 FREQS = np.arange(20.0, 601.0, 1.0)
 
@@ -63,10 +64,16 @@ def exact_sweep(system, freqs):
     return out
 
 
+@numba.njit
+def _rhs(x, t, S, E, out):
+    cl = np.empty(1, np.bool_)
+    cl[0] = x[1] <= 0.0
+    TI.state_derivative(t, x, S, cl, ATAN, E, np.empty(1), out)
+
+
 @numba.njit(cache=True)
-def _rk4_periods(x, f, P, n_periods, steps_per_period, zmax):
+def _rk4_periods(x, f, S, E, n_periods, steps_per_period, zmax):
     """Fixed-step RK4 of Eq. (22), smoothed law; returns the payload min/max of the last period."""
-    w = 2.0 * math.pi * f
     h = 1.0 / f / steps_per_period
     k1 = np.empty(4)
     k2 = np.empty(4)
@@ -78,16 +85,16 @@ def _rk4_periods(x, f, P, n_periods, steps_per_period, zmax):
         zlo, zhi = 1e300, -1e300
         for i in range(steps_per_period):
             t = (p * steps_per_period + i) * h
-            rhs_kernel(x, P[16] * math.sin(w * t), 0.0, P, x[1] <= 0.0, ATAN, k1)
+            _rhs(x, t, S, E, k1)
             for j in range(4):
                 y[j] = x[j] + 0.5 * h * k1[j]
-            rhs_kernel(y, P[16] * math.sin(w * (t + 0.5 * h)), 0.0, P, y[1] <= 0.0, ATAN, k2)
+            _rhs(y, t + 0.5 * h, S, E, k2)
             for j in range(4):
                 y[j] = x[j] + 0.5 * h * k2[j]
-            rhs_kernel(y, P[16] * math.sin(w * (t + 0.5 * h)), 0.0, P, y[1] <= 0.0, ATAN, k3)
+            _rhs(y, t + 0.5 * h, S, E, k3)
             for j in range(4):
                 y[j] = x[j] + h * k3[j]
-            rhs_kernel(y, P[16] * math.sin(w * (t + h)), 0.0, P, y[1] <= 0.0, ATAN, k4)
+            _rhs(y, t + h, S, E, k4)
             for j in range(4):
                 x[j] += h / 6.0 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
             zlo = min(zlo, x[0])
@@ -100,11 +107,12 @@ def _rk4_periods(x, f, P, n_periods, steps_per_period, zmax):
 def rk4_point(system_eps, f, x_start, k, amp_ref, max_periods=300, dt=2e-8):
     spp = int(math.ceil(1.0 / f / dt))
     x = x_start.copy()
-    P = system_eps.P
+    S = TI.Plant(system_eps).S
+    E = TI.harmonic_excitation(system_eps.params.Z_H, f)
     mm = np.empty((1, 2))
     hist = []
     for p in range(max_periods):
-        _rk4_periods(x, f, P, 1, spp, mm)
+        _rk4_periods(x, f, S, E, 1, spp, mm)
         hist.append((x.copy(), mm[0].copy()))
         if p >= 2 * k:
             lo = min(h[1][0] for h in hist[-k:])
@@ -120,12 +128,13 @@ def rk4_point(system_eps, f, x_start, k, amp_ref, max_periods=300, dt=2e-8):
 def lsoda_point(system_eps, f, x_start, k, amp_ref, max_periods=200):
     from scipy.integrate import solve_ivp
 
-    P = system_eps.P
+    S = TI.Plant(system_eps).S
+    E = TI.harmonic_excitation(system_eps.params.Z_H, f)
     w = 2 * math.pi * f
     out = np.empty(4)
 
     def rhs(t, x):
-        rhs_kernel(x, P[I_ZH] * math.sin(w * t), 0.0, P, x[1] <= 0.0, ATAN, out)
+        _rhs(x, t, S, E, out)
         return out.copy()
 
     x = x_start.copy()

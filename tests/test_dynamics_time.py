@@ -11,7 +11,12 @@ from clampband.analysis.response import steady_response
 from clampband.dynamics import DynamicSystem, linear_reference_amplitude
 from clampband.errors import InputError
 from clampband.solvers.base import SolverError, Status
-from clampband.solvers.time_integration import harmonic_excitation, integrate, steady_state
+from clampband.solvers.time_integration import (
+    Plant,
+    harmonic_excitation,
+    integrate,
+    steady_state,
+)
 
 
 def amplitude(ss):
@@ -81,8 +86,8 @@ def test_energy_invariant_over_many_contact_cycles():
     period, n = 0.01, 30
     poincare = np.empty((n, 4))
     st, t, y, closed, h, steps, switches, npc = integrate(
-        system.P, 0, E, 0.0, y0, False, n * period, period, 1e-7, 1e-14, 1e-6, 0.0, 0.0,
-        np.empty((0, 4)), poincare, 50_000_000, 100_000)
+        Plant(system).S, 0, E, 0.0, y0, np.zeros(1, np.bool_), n * period, period, 1e-7,
+        1e-14, 1e-6, 0.0, 0.0, np.empty((0, 4)), poincare, 50_000_000, 100_000)
     assert st == 0 and npc == n and switches > 100
     # the method is not symplectic: the drift is of the order of rtol per unit time
     drift = max(abs(symmetric_energy(system, pc, fv) - e0) for pc in poincare[:npc]) / e0

@@ -22,7 +22,6 @@ from clampband.dynamics import (
     I_MU,
     I_ZH,
     DynamicSystem,
-    rhs_kernel,
 )
 from clampband.solvers import _exact_kernels as K
 from clampband.solvers import exact as E
@@ -38,19 +37,24 @@ def test_registered(baseline):
     assert get_solver("exact") is E.ExactSolver
 
 
-def test_state_fields_agree_with_rhs_kernel(baseline):
-    """The per-state linear fields are Eq. (22) as coded in rhs_kernel (sign law)."""
+def test_state_fields_agree_with_the_assembly(baseline):
+    """The per-state linear fields are Eq. (22) as the assembled equation of motion has it
+    (:func:`clampband.solvers.time_integration.state_derivative`, sign law)."""
+    from clampband.solvers import time_integration as T
+
     sd = K.build_system_data(baseline)
     P = baseline.P
+    S = T.Plant(baseline).S
     rng = np.random.default_rng(1)
-    out, f = np.empty(4), np.empty(4)
+    out, f, force = np.empty(4), np.empty(4), np.empty(1)
     for st, closed, sgn in ((K.ST_C, True, 1), (K.ST_U, False, 1), (K.ST_D, False, -1)):
         for _ in range(5):
             x = rng.normal(size=4) * [1e-3, 1e-6, 1.0, 1e-3]
             x[3] = sgn * abs(x[3])
             x[1] = -abs(x[1]) if closed else abs(x[1])
             t, om = rng.uniform(0, 0.01), 2 * math.pi * rng.uniform(20, 600)
-            rhs_kernel(x, P[I_ZH] * math.sin(om * t), 0.0, P, closed, SIGN, out)
+            T.state_derivative(t, x, S, np.array([closed]), SIGN,
+                               T.harmonic_excitation(P[I_ZH], om / (2 * math.pi)), force, out)
             K._field(st, x, t, om, P[I_ZH], sd["A"], sd["b"], sd["B"], f)
             np.testing.assert_allclose(f, out, rtol=1e-12, atol=1e-12 * np.abs(out).max())
 

@@ -25,13 +25,6 @@ TOP_LAYERS = {"report", "cli", "__main__"}
 # Arrows that close a cycle today, each to be removed by the issue 14 item named; the
 # cycle check ignores exactly these directed arrows (importer -> imported), nothing else.
 KNOWN_BACK_ARROWS = {
-    # contact.contact_stiffness imports coefficients.contact_stiffness_k_p and
-    # coefficients.derive imports contact's wedge forces (issue 14, item 1: joint elements).
-    ("contact", "coefficients"): "contact.py <-> coefficients.py",
-    # The compiled contact kernels live in solvers/_contact_kernels.py but the model
-    # modules call them (issue 14, item 1: the joint element owns its law).
-    ("contact", "solvers"): "contact.py imports solvers._contact_kernels",
-    ("dynamics", "solvers"): "dynamics.py imports solvers._contact_kernels",
     # validation.joint_parameters imports JointParameters for its isinstance check
     # (issue 14, items 1 and 4: parameters apart from the excitation).
     ("validation", "parameters"): "validation.joint_parameters imports parameters",

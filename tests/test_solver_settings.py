@@ -130,7 +130,7 @@ def test_hbm_numpy_integers_and_solve_settings():
 
 def test_contact_array_laws_match_the_kernels():
     from clampband import contact
-    from clampband.solvers import _contact_kernels as CK
+    from clampband.model import _law_kernels as CK
 
     p = JointParameters()
     hp, ca, sa = contact._wedge_constants(p)

@@ -119,6 +119,22 @@ def damping_c(p: JointParameters) -> float:
     return p.xi * math.sqrt(2.0 * shell_stiffness_k_s(p) * payload_mass_per_length(p))
 
 
+def wedge_ratio(s, half_ps: float, ca: float, sa: float, mu: float):
+    """Eq. (18) open: ``f_v = (p_s/2) (cos a + s mu sin a) / (sin a - s mu cos a)`` (N/m).
+
+    ``s``: friction direction(s) in ``[-1, 1]`` (a number or an array; 0 gives the
+    closed value ``(p_s/2) cot(alpha)``); ``half_ps = p_s / 2``.
+    """
+    return half_ps * (ca + s * mu * sa) / (sa - s * mu * ca)
+
+
+def wedge_force_f_v(p: JointParameters, direction: float) -> float:
+    """Eq. (18) for ``p`` and a friction direction in ``[-1, 1]`` (0: closed) (N/m)."""
+    a = p.alpha_rad
+    return float(wedge_ratio(float(direction), belt_pressure_p_s(p) / 2.0, math.cos(a),
+                             math.sin(a), p.mu))
+
+
 def damping_c_r(p: JointParameters, closed: bool) -> float:
     """Flange damping ``c_r = 2 xi sqrt((k_r + k_p + k_s r0) m_r)`` (N s/m), Eq. (21).
 
@@ -202,8 +218,6 @@ def derive(p: JointParameters) -> Coefficients:
     >>> round(derive(JointParameters()).self_lock_angle_deg, 3)
     7.125
     """
-    from .contact import wedge_force_closed, wedge_force_slip
-
     return Coefficients(
         A=section.area(p),
         I_r=section.second_moment_Ir(p),
@@ -223,9 +237,9 @@ def derive(p: JointParameters) -> Coefficients:
         c=damping_c(p),
         c_r_open=damping_c_r(p, closed=False),
         c_r_closed=damping_c_r(p, closed=True),
-        f_v_closed=wedge_force_closed(p),
-        f_v_opening=wedge_force_slip(p, +1.0),
-        f_v_closing=wedge_force_slip(p, -1.0),
+        f_v_closed=wedge_force_f_v(p, 0.0),
+        f_v_opening=wedge_force_f_v(p, +1.0),
+        f_v_closing=wedge_force_f_v(p, -1.0),
         self_lock_angle_deg=math.degrees(self_lock_angle(p.mu)),
         slip_capacity_N=slip_capacity_T_max(p),
         linear_resonance_hz=linear_resonance_hz(p, 0.5),

@@ -1,7 +1,7 @@
 """Contact and friction laws of the joint, Eqs. (15)-(18).
 
 The compiled scalar kernels (``*_kernel``, in
-:mod:`clampband.solvers._contact_kernels`, re-exported here on first access so
+:mod:`clampband.model._law_kernels`, re-exported here on first access so
 that importing this module does not import numba) are what the solvers call;
 the array functions below follow the same formulas for arrays and parameter
 sets (checked against the kernels by ``tests/test_solver_settings.py``).
@@ -33,11 +33,11 @@ _KERNELS = ("friction_direction_kernel", "wedge_force_slip_kernel", "wedge_force
 
 
 def __getattr__(name):
-    # the compiled kernels live in solvers._contact_kernels: imported on first use only
+    # the compiled kernels live in model._law_kernels: imported on first use only
     if name in _KERNELS:
-        from .solvers import _contact_kernels
+        from .model import _law_kernels
 
-        return getattr(_contact_kernels, name)
+        return getattr(_law_kernels, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -50,7 +50,9 @@ def _friction_direction(v, eps: float, mode: int):
 
 def _wedge_force_slip(s, half_ps: float, ca: float, sa: float, mu: float):
     """Open branch of Eq. (18) for friction direction(s) ``s`` (N/m)."""
-    return half_ps * (ca + s * mu * sa) / (sa - s * mu * ca)
+    from .coefficients import wedge_ratio
+
+    return wedge_ratio(s, half_ps, ca, sa, mu)
 
 
 # --- parameter-level wrappers ------------------------------------------------
@@ -62,8 +64,9 @@ def _wedge_constants(p: JointParameters):
 
 def wedge_force_closed(p: JointParameters) -> float:
     """``f_v = (p_s / 2) cot(alpha)`` for ``z_r <= 0`` (N/m), Eq. (18)."""
-    half_ps, ca, sa = _wedge_constants(p)
-    return half_ps * ca / sa
+    from .coefficients import wedge_force_f_v
+
+    return wedge_force_f_v(p, 0.0)
 
 
 def wedge_force_slip(p: JointParameters, direction: float) -> float:
@@ -72,8 +75,9 @@ def wedge_force_slip(p: JointParameters, direction: float) -> float:
     ``+1``: the flange slides open (friction resists opening, largest force);
     ``-1``: it slides closed.
     """
-    half_ps, ca, sa = _wedge_constants(p)
-    return float(_wedge_force_slip(float(direction), half_ps, ca, sa, p.mu))
+    from .coefficients import wedge_force_f_v
+
+    return wedge_force_f_v(p, direction)
 
 
 def contact_stiffness(z_r, p: JointParameters):

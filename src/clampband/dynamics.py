@@ -16,23 +16,24 @@ length; multiplying the first by ``r0/2`` makes mass, damping and stiffness
 matrices symmetric (used for the energy invariant and modal analysis).
 
 :class:`DynamicSystem` packs the coefficients into a float array ``P`` read
-by the compiled kernels; the index names ``I_*`` are the contract between
-this module and every solver.
+by the exact and harmonic-balance kernels (the index names ``I_*`` are the
+contract with them); its :attr:`~DynamicSystem.assembly` is the same Eq. (22)
+as a :class:`~clampband.model.system.MechanicalSystem`, whose equation of
+motion is compiled once for every assembly
+(:func:`clampband.solvers.time_integration.state_derivative`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
 from .coefficients import derive
-from .contact import ATAN, REGULARISATIONS
+from .contact import REGULARISATIONS
 from .errors import InputError
 from .parameters import JointParameters
-from .solvers._contact_kernels import wedge_force_kernel
 
 # --- layout of the packed coefficient array P ---------------------------------
 I_M, I_C, I_KS, I_MR, I_R0, I_KR, I_KP, I_CRO, I_CRC, I_A, I_FW, I_HPS, I_CA, I_SA, \
@@ -47,60 +48,57 @@ class DynamicSystem:
     params: JointParameters
     P: np.ndarray  # packed coefficients, see the I_* indices
     rest: np.ndarray  # rest state with z_H = 0 (frictionless, as after preloading)
+    contact: object = field(default=None, repr=False, compare=False)  # identified law
 
     @classmethod
     def from_params(cls, p: JointParameters, contact=None) -> DynamicSystem:
-        """Pack Eq. (22) for ``p``.
+        """Pack Eq. (22) for ``p`` (coefficients: :func:`clampband.model.paper.eq22_coefficients`).
 
-        ``contact``: optional identified contact law (an object with
-        ``effective() -> {"R_f", "r_c", "k_p"}``, e.g.
-        :class:`clampband.fe.identified.IdentifiedContact`, or such a dict) used
-        in place of the paper's ``R_f = R_f0``, ``r_c = 0`` and Eq. (14)'s ``k_p``.
-        Deviation, stated: the identified ``R_f`` and ``r_c`` enter as constants
-        (their means over the open range, where they are nearly constant, Sec. 3.2)
-        so both solvers keep piecewise-constant coefficients; ``r_c`` shortens
-        both levers of Eq. (13), ``R1 - R_f - r_c`` and ``r0 - r_c`` (the latter also
-        in the ``k_s r0`` stiffness, which keeps the matrices symmetric).
+        ``contact``: optional identified contact law (see ``eq22_coefficients``).
         """
-        c = derive(p)
-        a = p.alpha_rad
-        lever_fv = p.R1 - p.Rf0  # R1 - R_f with R_f = R_f0, r_c = 0 (Sec. 3.2)
-        r0, kp, cr_closed = c.r0, c.k_p, c.c_r_closed
-        if contact is not None:
-            eff = contact.effective() if hasattr(contact, "effective") else dict(contact)
-            lever_fv = p.R1 - eff["R_f"] - eff["r_c"]
-            r0 = c.r0 - eff["r_c"]
-            kp = eff["k_p"]
-            cr_closed = 2.0 * p.xi * math.sqrt((c.k_r + kp + c.k_s * r0) * c.m_r)
-            if not (lever_fv > 0 and r0 > 0 and kp > 0):
-                raise InputError(f"identified contact gives non-physical levers or k_p "
-                                 f"(R1 - R_f - r_c = {lever_fv:g} m, r0 - r_c = {r0:g} m, "
-                                 f"k_p = {kp:g} N/m; each must be > 0)")
+        from .model.paper import eq22_coefficients
+
+        e = eq22_coefficients(p, contact)
         P = np.empty(N_P)
-        P[I_M] = c.m
-        P[I_C] = c.c
-        P[I_KS] = c.k_s
-        P[I_MR] = c.m_r
-        P[I_R0] = r0
-        P[I_KR] = c.k_r
-        P[I_KP] = kp
-        P[I_CRO] = c.c_r_open
-        P[I_CRC] = cr_closed
-        P[I_A] = lever_fv
-        P[I_FW] = (c.t_r - c.t_f / 2.0) * c.p_s / 2.0
-        P[I_HPS] = c.p_s / 2.0
-        P[I_CA] = math.cos(a)
-        P[I_SA] = math.sin(a)
-        P[I_MU] = p.mu
-        P[I_EPS] = p.eps
+        P[I_M] = e.m
+        P[I_C] = e.c
+        P[I_KS] = e.k_s
+        P[I_MR] = e.m_r
+        P[I_R0] = e.r0
+        P[I_KR] = e.k_r
+        P[I_KP] = e.k_p
+        P[I_CRO] = e.c_r_open
+        P[I_CRC] = e.c_r_closed
+        P[I_A] = e.lever
+        P[I_FW] = e.preload_moment
+        P[I_HPS] = e.half_ps
+        P[I_CA] = math.cos(e.alpha_rad)
+        P[I_SA] = math.sin(e.alpha_rad)
+        P[I_MU] = e.mu
+        P[I_EPS] = e.eps
         P[I_ZH] = p.Z_H
         P.setflags(write=False)
         from .static import zero_load_state
 
-        zr = zero_load_state(p, c) / 2.0
+        zr = zero_load_state(p, derive(p)) / 2.0
         rest = np.array([2.0 * zr, zr, 0.0, 0.0])
         rest.setflags(write=False)
-        return cls(params=p, P=P, rest=rest)
+        return cls(params=p, P=P, rest=rest, contact=contact)
+
+    def with_amplitude(self, displacement_m: float) -> DynamicSystem:
+        """The system with base displacement amplitude ``Z_H`` (cheap: no re-derivation)."""
+        P = self.P.copy()
+        P[I_ZH] = displacement_m
+        P.setflags(write=False)
+        return DynamicSystem(params=self.params.replace(Z_H=displacement_m), P=P,
+                             rest=self.rest, contact=self.contact)
+
+    @property
+    def assembly(self):
+        """Eq. (22) as a :class:`~clampband.model.system.MechanicalSystem` (same coefficients)."""
+        from .model.paper import paper_system
+
+        return paper_system(self.params, self.contact)
 
     # --- linear pieces (one per contact state) --------------------------------
     def matrices(self, closed: bool, symmetric: bool = False):
@@ -137,64 +135,6 @@ class DynamicSystem:
     def static_state(self) -> np.ndarray:
         """Rest state with ``z_H = 0`` (frictionless, as after preloading), a copy."""
         return self.rest.copy()
-
-
-@numba.njit(cache=True)
-def rhs_kernel(x, zh, zh_dot, P, closed, mode, out):
-    """Eq. (22) as a first-order system, in contact state ``closed`` (compiled).
-
-    ``zh`` is the base displacement now; ``zh_dot`` is unused by Eq. (22)
-    (no base damping) and kept for the contract. Writes ``dx/dt`` into ``out``.
-    """
-    z, zr, v, vr = x[0], x[1], x[2], x[3]
-    ks = P[I_KS]
-    if closed:
-        kp = P[I_KP]
-        cr = P[I_CRC]
-        fv = P[I_HPS] * P[I_CA] / P[I_SA]
-    else:
-        kp = 0.0
-        cr = P[I_CRO]
-        fv = wedge_force_kernel(1.0, vr, P[I_HPS], P[I_CA], P[I_SA], P[I_MU], P[I_EPS], mode)
-    out[0] = v
-    out[1] = vr
-    out[2] = (0.5 * ks * (zh - z) + ks * zr - P[I_C] * v) / P[I_M]
-    out[3] = (-cr * vr + 0.5 * ks * P[I_R0] * (z - zh)
-              - (P[I_KR] + kp + ks * P[I_R0]) * zr - P[I_A] * fv + P[I_FW]) / P[I_MR]
-
-
-@numba.njit(cache=True)
-def jacobian_kernel(x, P, closed, mode, J):
-    """``d(dx/dt)/dx`` of :func:`rhs_kernel` (compiled, analytic)."""
-    ks = P[I_KS]
-    for i in range(4):
-        for k in range(4):
-            J[i, k] = 0.0
-    J[0, 2] = 1.0
-    J[1, 3] = 1.0
-    J[2, 0] = -0.5 * ks / P[I_M]
-    J[2, 1] = ks / P[I_M]
-    J[2, 2] = -P[I_C] / P[I_M]
-    if closed:
-        kp = P[I_KP]
-        cr = P[I_CRC]
-        dfv = 0.0
-    else:
-        kp = 0.0
-        cr = P[I_CRO]
-        dfv = 0.0
-        if mode == ATAN:
-            vr = x[3]
-            eps = P[I_EPS]
-            s = (2.0 / math.pi) * math.atan(vr / eps)
-            ds = (2.0 / math.pi) / eps / (1.0 + (vr / eps) ** 2)
-            ca, sa, mu = P[I_CA], P[I_SA], P[I_MU]
-            den = sa - s * mu * ca
-            # d/ds [(ca + s mu sa)/(sa - s mu ca)] = mu (sa^2 + ca^2) / den^2 = mu / den^2
-            dfv = P[I_HPS] * mu / (den * den) * ds
-    J[3, 0] = 0.5 * ks * P[I_R0] / P[I_MR]
-    J[3, 1] = -(P[I_KR] + kp + ks * P[I_R0]) / P[I_MR]
-    J[3, 3] = (-cr - P[I_A] * dfv) / P[I_MR]
 
 
 def linear_reference_amplitude(p: JointParameters, freq_hz, shell_factor: float = 0.5):

@@ -1,7 +1,8 @@
 """Compiled scalar kernels of the contact and friction laws, Eqs. (15)-(18).
 
-The single home of each law for the solvers; :mod:`clampband.contact` re-exports
-them (imported lazily there, so that ``import clampband.contact`` does not import
+The single home of each law for the compiled solvers (the clamp band element's
+law, :mod:`clampband.model.joint`, in scalar compiled form); :mod:`clampband.contact`
+re-exports them (imported lazily there, so that ``import clampband.contact`` does not import
 numba) and its array functions follow the same formulas.
 """
 

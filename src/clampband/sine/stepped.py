@@ -32,7 +32,7 @@ import numpy as np
 from .. import validation as V
 from ..analysis.stepping import carried_state
 from ..coefficients import derive
-from ..dynamics import I_A, I_C, I_FW, I_KS, I_M, I_R0, I_ZH, DynamicSystem
+from ..dynamics import I_A, I_C, I_FW, I_KS, I_M, I_R0, DynamicSystem
 from ..errors import InputError
 from ..parameters import JointParameters
 from ..progress import Progress
@@ -120,11 +120,7 @@ def interface_force(system: DynamicSystem, x, zh) -> np.ndarray:
 
 def with_amplitude(system: DynamicSystem, displacement_m: float) -> DynamicSystem:
     """The system with base displacement amplitude ``Z_H`` (cheap: no re-derivation)."""
-    P = system.P.copy()
-    P[I_ZH] = displacement_m
-    P.setflags(write=False)
-    return DynamicSystem(params=system.params.replace(Z_H=displacement_m), P=P,
-                         rest=system.rest)
+    return system.with_amplitude(displacement_m)
 
 
 @dataclass

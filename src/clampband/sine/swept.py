@@ -37,6 +37,7 @@ from ..solvers.time_integration import (
     DEFAULTS,
     EXC_SPEC_SWEEP,
     OK,
+    Plant,
     integrate,
 )
 from .spec import G0_M_S2, SineSpec
@@ -180,7 +181,8 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
     base = params if isinstance(params, DynamicSystem) else DynamicSystem.from_params(params)
     zmax = spec.max_displacement_m(lo, hi)
     p = base.params.replace(Z_H=zmax)
-    system = DynamicSystem(params=p, P=_with_zh(base.P, zmax), rest=base.rest)
+    system = DynamicSystem(params=p, P=_with_zh(base.P, zmax), rest=base.rest,
+                           contact=base.contact)
     r = sweep_rate_per_s(rate_oct_per_min)
     f0, f1 = (lo, hi) if direction == "up" else (hi, lo)
     r = r if direction == "up" else -r
@@ -196,7 +198,8 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
         y = base.static_state()
     else:
         y = np.array(x0, float)
-    closed = bool(y[1] <= 0.0)
+    plant = Plant(system)
+    closed = plant.closed(y)
     spc = int(s["samples_per_cycle"])
     chunk = int(s["cycles_per_chunk"])
     h = 1.0 / (200.0 * f0)
@@ -217,7 +220,7 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
         period = 1.0 / fa
         z_local = float(min(spec.displacement_m(fa), spec.displacement_m(fb)))
         st, t, y, closed, h, nst, nsw, _ = integrate(
-            system.P, mode, E, ta, y, closed, tb, period, s["rtol"], s["atol"] * z_local,
+            plant.S, mode, E, ta, y, closed, tb, period, s["rtol"], s["atol"] * z_local,
             h, ta, dt, smp, np.empty((int((tb - ta) * fmax) + 4, 4)),
             int(s["max_steps_per_cycle"] * n), int(s["max_switches_per_cycle"] * n))
         steps += nst

@@ -169,6 +169,16 @@ class SteadyStateSolver:
     shoots_orbits : has ``shoot(frequency_hz, x, k)``, Newton shooting of a period-k
         orbit from a guess without settling (continuation, bifurcation location)
     simulates : :meth:`simulate` gives time histories
+    takes_assemblies : takes any :class:`~clampband.model.system.MechanicalSystem`
+        (n DOFs, m joint elements) with an ``excitation``; otherwise Eq. (22) only
+        (a :class:`~clampband.dynamics.DynamicSystem`)
+
+    Parameters
+    ----------
+    system : DynamicSystem (Eq. (22)) or MechanicalSystem
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m); default the
+        DynamicSystem's ``Z_H`` (required with a MechanicalSystem)
+    **options : the solver's options (``OPTIONS``)
     """
 
     name: ClassVar[str] = ""
@@ -181,9 +191,10 @@ class SteadyStateSolver:
     resolves_contact_states: ClassVar[bool] = False
     shoots_orbits: ClassVar[bool] = False
     simulates: ClassVar[bool] = False
+    takes_assemblies: ClassVar[bool] = False
 
-    def __init__(self, system, **options):
-        self.system = system
+    def __init__(self, system, excitation=None, **options):
+        self.system, self.excitation = resolve_problem(type(self), system, excitation)
         self.options = check_settings(self.label or f"{self.name} solver", options,
                                       self.OPTIONS, self.DEFAULTS)
 
@@ -210,6 +221,37 @@ class SteadyStateSolver:
 
     def warm_up(self, frequency_hz: float) -> None:
         """Compile what :meth:`solve` needs (before forking workers); default nothing."""
+
+
+def resolve_problem(cls, system, excitation):
+    """``(system, excitation)`` for a solver class: checked, with the defaults filled in.
+
+    A DynamicSystem given another amplitude becomes that system with ``Z_H`` replaced
+    (cheap: no re-derivation). A MechanicalSystem needs a solver that takes assemblies
+    and an excitation.
+    """
+    from ..dynamics import DynamicSystem
+    from ..model.excitation import harmonic
+    from ..model.system import MechanicalSystem
+
+    if isinstance(system, DynamicSystem):
+        if excitation is None:
+            return system, harmonic(float(system.params.Z_H))
+        exc = harmonic(excitation)
+        if exc.amplitude_m != system.params.Z_H:
+            system = system.with_amplitude(exc.amplitude_m)
+        return system, exc
+    if isinstance(system, MechanicalSystem):
+        if not cls.takes_assemblies:
+            raise InputError(f"method = '{cls.name}' takes Eq. (22) (a DynamicSystem) only; "
+                             f"for a MechanicalSystem allowed: "
+                             f"{', '.join(solver_names('takes_assemblies'))}")
+        if excitation is None:
+            raise InputError("excitation: a MechanicalSystem needs one (a HarmonicBase or an "
+                             "amplitude Z_H in m)")
+        return system, harmonic(excitation)
+    raise InputError(f"system = {type(system).__name__}: expected a DynamicSystem or a "
+                     "MechanicalSystem")
 
 
 BUILTIN_SOLVERS = ("time_integration", "exact", "hbm_solver")

@@ -597,8 +597,8 @@ class ExactSolver(SteadyStateSolver):
 
     Options: :data:`DEFAULTS` (kinds and ranges in :data:`SETTINGS`). :meth:`solve`
     takes ``x0``, the state at phase 0 (default :meth:`DynamicSystem.static_state`),
-    and returns a :class:`SteadyState`: ``t`` has ``samples_per_period * k`` uniform samples over ``k/f``;
-    ``stable``/``floquet_max_abs`` are filled; ``extra`` holds
+    and returns a :class:`SteadyState`: ``t`` has ``samples_per_period * k`` uniform
+    samples over ``k/f``; ``stable``/``floquet_max_abs`` are filled; ``extra`` holds
     ``multipliers`` (complex list), ``switches_per_period``,
     ``stick_phases`` (per response period), ``grazing`` (bool),
     ``grazing_events``, ``newton_iterations``, ``newton_residual``,

@@ -33,9 +33,9 @@ _PKG = _HERE.parent
 
 #: source files whose kernels each solver compiles
 KERNEL_SOURCES = {
-    "time": ("dynamics.py", "solvers/_contact_kernels.py", "solvers/time_integration.py"),
-    "exact": ("dynamics.py", "solvers/_contact_kernels.py", "solvers/_exact_kernels.py"),
-    "hbm": ("dynamics.py", "solvers/_contact_kernels.py", "solvers/_hbm_kernels.py"),
+    "time": ("dynamics.py", "model/_law_kernels.py", "solvers/time_integration.py"),
+    "exact": ("dynamics.py", "model/_law_kernels.py", "solvers/_exact_kernels.py"),
+    "hbm": ("dynamics.py", "model/_law_kernels.py", "solvers/_hbm_kernels.py"),
 }
 
 _pending: set[str] = set()

@@ -1,4 +1,8 @@
-"""Compiled adaptive time integration of Eq. (22), with located contact switches.
+"""Compiled adaptive time integration of an assembled system, with located contact switches.
+
+Any :class:`~clampband.model.system.MechanicalSystem` (n DOFs, m clamp band
+elements; Eq. (22) is the assembly of :func:`clampband.model.paper.paper_system`)
+is integrated with the arc-tangent (or sign) friction law of its elements.
 
 Method: the L-stable second-order Rosenbrock method of Shampine and Reichelt
 (1997, the ``ode23s`` scheme) with its embedded third-order error estimate
@@ -7,13 +11,14 @@ Rosenbrock: the flange equation is stiff (its closed mode is tens of kHz,
 and the arc-tangent smoothing adds a damping of order
 ``(R1 - R_f) (f_v+ - f_v-) / (pi eps)`` on the tiny ``m_r``, ERRATA), so an
 explicit method would need steps of ~1e-8 s; a linearly implicit method
-needs one 4x4 LU per step and takes steps set by accuracy alone.
+needs one LU of the 2n x 2n iteration matrix per step and takes steps set by
+accuracy alone (factored through its n x n Schur complement).
 
-Contact switching (Eq. (15), ``z_r = 0``) is located, not stepped over: a
-step whose end lies across ``z_r = 0`` is shortened to the crossing by the
-Illinois method on the step length, and the contact state (``k_p``,
-``c_r``, ``f_v``) changes only there, so the right-hand side is smooth
-inside every step.
+Contact switching (Eq. (15): an element's DOF, the flange opening ``z_r``,
+through 0) is located, not stepped over: a step across it is shortened to
+the first crossing of any element by the Illinois method on the step length,
+and that element's contact state (``k_p``, ``c_r``, ``f_v``) changes only
+there, so the right-hand side is smooth inside every step.
 
 Steady state: the state sampled once per excitation period (return map)
 must repeat after ``k`` periods, ``k = 1..kmax``, with the distance to the
@@ -30,7 +35,9 @@ import numpy as np
 
 from .. import validation as V
 from ..contact import ATAN, SIGN
-from ..dynamics import I_KS, I_M, I_MR, I_R0, DynamicSystem, jacobian_kernel, rhs_kernel
+from ..dynamics import DynamicSystem
+from ..model._law_kernels import wedge_force_kernel
+from ..model.joint import J_CA, J_DC, J_EPS, J_FW, J_HPS, J_KP, J_LEVER, J_MU, J_SA, N_JP
 from .base import (
     SolverError,
     Status,
@@ -111,9 +118,132 @@ def excitation(t, E):
     return A * math.sin(ph), A * w * math.cos(ph)
 
 
+# --- the system as the compiled core sees it -------------------------------------------
+
+# A MechanicalSystem for the kernels: one flat float array ``S``, premultiplied by the
+# inverse mass matrix. One array, not a tuple of arrays: every compiled call that takes a
+# tuple of k arrays increfs and decrefs each (measured: 140 ns of a 160 ns Jacobian), the
+# way P is one array for Eq. (22). Layout (see :func:`_offsets`):
+#   [n, m, AK = M^-1 K (n x n), AC = M^-1 C (n x n), Ab = M^-1 b (n), Af = M^-1 f0 (n),
+#    Aj (n x m: the columns of M^-1 at the elements' DOFs), jd (m: those DOFs),
+#    jp (m x N_JP: the elements' parameters, layout of clampband.model.joint)]
+
+def kernel_system(system) -> np.ndarray:
+    """The flat kernel array ``S`` of a MechanicalSystem or a DynamicSystem (its assembly)."""
+    ms = system.assembly if isinstance(system, DynamicSystem) else system
+    d = ms.kernel_data()
+    Minv = np.linalg.inv(d["M"])
+    n, m = Minv.shape[0], len(d["jd"])
+    S = np.concatenate([[n, m], (Minv @ d["K"]).ravel(), (Minv @ d["C"]).ravel(),
+                        Minv @ d["b"], Minv @ d["f0"], Minv[:, d["jd"]].ravel(),
+                        d["jd"].astype(float), d["jp"].ravel()])
+    assert S.shape[0] == 2 + 2 * n * n + 2 * n + n * m + m + m * N_JP
+    S.setflags(write=False)
+    return S
+
+
+@numba.njit(cache=True, inline="always")
+def _offsets(S):
+    """``(n, m, oK, oC, ob, of, oj, od, op)``: sizes and offsets of the parts of ``S``."""
+    n = int(S[0])
+    m = int(S[1])
+    oK = 2
+    oC = oK + n * n
+    ob = oC + n * n
+    of = ob + n
+    oj = of + n
+    od = oj + n * m
+    op = od + m
+    return n, m, oK, oC, ob, of, oj, od, op
+
+
+@numba.njit(cache=True, inline="always")
+def _element_force(u, v, closed, S, p, mode):
+    """Force of a clamp band element on its DOF, Eqs. (15)-(21) (:mod:`clampband.model.joint`).
+
+    ``-k_p u - dc u'`` in contact, the wedge ``-a f_v`` (Eq. (18); the regularised
+    friction direction when open) and the belt's moment ``F_w``.
+    """
+    if closed:
+        fv = S[p + J_HPS] * S[p + J_CA] / S[p + J_SA]
+        return -S[p + J_KP] * u - S[p + J_DC] * v - S[p + J_LEVER] * fv + S[p + J_FW]
+    fv = wedge_force_kernel(1.0, v, S[p + J_HPS], S[p + J_CA], S[p + J_SA], S[p + J_MU],
+                            S[p + J_EPS], mode)
+    return -S[p + J_LEVER] * fv + S[p + J_FW]
+
+
+@numba.njit(cache=True, inline="always")
+def _element_slopes(v, closed, S, p, mode):
+    """``(df/du, df/du')`` of :func:`_element_force` (analytic; 0 for the sign law)."""
+    if closed:
+        return -S[p + J_KP], -S[p + J_DC]
+    if mode != ATAN:
+        return 0.0, 0.0
+    eps = S[p + J_EPS]
+    s = (2.0 / math.pi) * math.atan(v / eps)
+    ds = (2.0 / math.pi) / eps / (1.0 + (v / eps) ** 2)
+    ca, sa, mu = S[p + J_CA], S[p + J_SA], S[p + J_MU]
+    den = sa - s * mu * ca
+    # d/ds [(ca + s mu sa)/(sa - s mu ca)] = mu (sa^2 + ca^2) / den^2 = mu / den^2
+    return 0.0, -S[p + J_LEVER] * S[p + J_HPS] * mu / (den * den) * ds
+
+
+@numba.njit(cache=True, inline="always")
+def state_derivative(t, y, S, closed, mode, E, force, out):
+    """``dy/dt`` of ``M q'' + C q' + K q = b z_H + f0 + joint forces``, ``y = (q, q')``.
+
+    ``S``: the kernel array (:func:`kernel_system`); ``force`` (m,) receives the joint
+    elements' forces.
+    """
+    n, m, oK, oC, ob, of, oj, od, op = _offsets(S)
+    zh, _zhd = excitation(t, E)
+    for e in range(m):
+        d = int(S[od + e])
+        force[e] = _element_force(y[d], y[n + d], closed[e], S, op + e * N_JP, mode)
+    for i in range(n):
+        out[i] = y[n + i]
+        acc = S[ob + i] * zh + S[of + i]
+        for j in range(n):
+            acc -= S[oK + i * n + j] * y[j] + S[oC + i * n + j] * y[n + j]
+        for e in range(m):
+            acc += S[oj + i * m + e] * force[e]
+        out[n + i] = acc
+
+
 @numba.njit(cache=True)
-def _lu4(W, piv):
-    n = 4
+def _base_jacobian(S, J):
+    """The constant part of :func:`state_jacobian`: ``[[0, I], [-M^-1 K, -M^-1 C]]``."""
+    n, m, oK, oC, ob, of, oj, od, op = _offsets(S)
+    for i in range(n):
+        for j in range(n):
+            J[i, j] = 0.0
+            J[i, n + j] = 0.0
+            J[n + i, j] = -S[oK + i * n + j]
+            J[n + i, n + j] = -S[oC + i * n + j]
+        J[i, n + i] = 1.0
+
+
+@numba.njit(cache=True, inline="always")
+def state_jacobian(y, S, closed, mode, J, J0):
+    """``d(dy/dt)/dy`` of :func:`state_derivative` (analytic).
+
+    ``J0`` (:func:`_base_jacobian`) plus the joint elements' slopes, which change only
+    their DOFs' columns.
+    """
+    n, m, oK, oC, ob, of, oj, od, op = _offsets(S)
+    for e in range(m):
+        d = int(S[od + e])
+        dfu, dfv = _element_slopes(y[n + d], closed[e], S, op + e * N_JP, mode)
+        for i in range(n):
+            a = S[oj + i * m + e]
+            J[n + i, d] = J0[n + i, d] + a * dfu
+            J[n + i, n + d] = J0[n + i, n + d] + a * dfv
+
+
+@numba.njit(cache=True, inline="always")
+def _lu(W, piv):
+    """In-place LU with partial pivoting of the square ``W``."""
+    n = W.shape[0]
     for k in range(n):
         p = k
         m = abs(W[k, k])
@@ -134,9 +264,10 @@ def _lu4(W, piv):
                 W[i, j] -= W[i, k] * W[k, j]
 
 
-@numba.njit(cache=True)
-def _solve4(W, piv, b):
-    n = 4
+@numba.njit(cache=True, inline="always")
+def _lu_solve(W, piv, b):
+    """Solve with the factors of :func:`_lu`, ``b`` overwritten."""
+    n = W.shape[0]
     for k in range(n):
         p = piv[k]
         if p != k:
@@ -152,85 +283,126 @@ def _solve4(W, piv, b):
         b[i] /= W[i, i]
 
 
-@numba.njit(cache=True)
-def _f(t, y, P, closed, mode, E, out):
-    zh, zhd = excitation(t, E)
-    rhs_kernel(y, zh, zhd, P, closed, mode, out)
+@numba.njit(cache=True, inline="always")
+def _factor_w(J, hd, S, piv, n):
+    """Factor ``W = I - hd J`` through its n x n Schur complement (``J = [[0, I], [J21, J22]]``).
+
+    ``W x = r`` reduces to ``S x2 = r2 + hd J21 r1``, ``x1 = r1 + hd x2`` with
+    ``S = I - hd J22 - hd^2 J21``: one n x n LU instead of a 2n x 2n one.
+    """
+    for i in range(n):
+        for j in range(n):
+            S[i, j] = -hd * J[n + i, n + j] - hd * hd * J[n + i, j]
+        S[i, i] += 1.0
+    _lu(S, piv)
 
 
-@numba.njit(cache=True)
-def _rosenbrock_step(t, y, h, F0, J, P, closed, mode, E, k1, k2, k3, ynew, F1, F2, W, piv,
-                     Tv, tmp):
+@numba.njit(cache=True, inline="always")
+def _solve_w(J, hd, S, piv, r, x2, n):
+    """Solve ``W x = r`` with the factors of :func:`_factor_w`, ``r`` overwritten by ``x``."""
+    for i in range(n):
+        acc = r[n + i]
+        for j in range(n):
+            acc += hd * J[n + i, j] * r[j]
+        x2[i] = acc
+    _lu_solve(S, piv, x2)
+    for i in range(n):
+        r[i] += hd * x2[i]
+        r[n + i] = x2[i]
+
+
+@numba.njit(cache=True, inline="always")
+def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W, piv,
+                     Tv, tmp, force, x2):
     """One ode23s step from ``(t, y)``; fills k1, k2, ynew, F2; returns the error vector in k3."""
-    # dF/dt through the base motion only: d/dz_H of Eq. (22)'s right-hand side
+    N = y.shape[0]
+    n = N // 2
+    # dF/dt through the base motion only: Minv b dz_H/dt on the accelerations
     zh, zhd = excitation(t, E)
-    Tv[0] = 0.0
-    Tv[1] = 0.0
-    Tv[2] = 0.5 * P[I_KS] / P[I_M] * zhd
-    Tv[3] = -0.5 * P[I_KS] * P[I_R0] / P[I_MR] * zhd
+    ob = 2 + 2 * n * n
+    for i in range(n):
+        Tv[i] = 0.0
+        Tv[n + i] = S[ob + i] * zhd
     hd = h * _D
-    for i in range(4):
-        for j in range(4):
-            W[i, j] = -hd * J[i, j]
-        W[i, i] += 1.0
-    _lu4(W, piv)
-    for i in range(4):
+    _factor_w(J, hd, W, piv, n)
+    for i in range(N):
         k1[i] = F0[i] + hd * Tv[i]
-    _solve4(W, piv, k1)
-    for i in range(4):
+    _solve_w(J, hd, W, piv, k1, x2, n)
+    for i in range(N):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _f(t + 0.5 * h, tmp, P, closed, mode, E, F1)
-    for i in range(4):
+    state_derivative(t + 0.5 * h, tmp, S, closed, mode, E, force, F1)
+    for i in range(N):
         k2[i] = F1[i] - k1[i]
-    _solve4(W, piv, k2)
-    for i in range(4):
+    _solve_w(J, hd, W, piv, k2, x2, n)
+    for i in range(N):
         k2[i] += k1[i]
         ynew[i] = y[i] + h * k2[i]
-    _f(t + h, ynew, P, closed, mode, E, F2)
-    for i in range(4):
+    state_derivative(t + h, ynew, S, closed, mode, E, force, F2)
+    for i in range(N):
         k3[i] = F2[i] - _E32 * (k2[i] - F1[i]) - 2.0 * (k1[i] - F0[i]) + hd * Tv[i]
-    _solve4(W, piv, k3)
-    for i in range(4):
+    _solve_w(J, hd, W, piv, k3, x2, n)
+    for i in range(N):
         k3[i] = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _dense(y, h, k1, k2, theta, out):
     """ode23s dense output at ``t + theta h``."""
     a = theta * (1.0 - theta) / (1.0 - 2.0 * _D)
     b = theta * (theta - 2.0 * _D) / (1.0 - 2.0 * _D)
-    for i in range(4):
+    for i in range(y.shape[0]):
         out[i] = y[i] + h * (a * k1[i] + b * k2[i])
 
 
-@numba.njit(cache=True)
-def integrate(P, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample_t0,
-              sample_dt, samples, poincare, max_steps, max_switches):
-    """Integrate Eq. (22) from ``t0`` to ``t_end`` (compiled core).
+@numba.njit(cache=True, inline="always")
+def _crosses(closed_e, u_new):
+    """The element's contact state changes inside the step (closed: u <= 0; open: u > 0)."""
+    return (closed_e and u_new > 0.0) or ((not closed_e) and u_new < 0.0)
 
+
+@numba.njit(cache=True)
+def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample_t0,
+              sample_dt, samples, poincare, max_steps, max_switches):
+    """Integrate the system ``S`` (:func:`kernel_system`) from ``t0`` to ``t_end``.
+
+    ``y = (q, q')`` (2n); ``closed0`` (m,) the contact state of each joint element.
     Step ends land on every ``t0 + j period`` (the states there go to
-    ``poincare``) and on every contact switch. ``samples`` (n, 4) receives the
-    state at ``sample_t0 + i sample_dt`` by dense output (``sample_dt <= 0``: none).
+    ``poincare``) and on every contact switch (the first crossing of an
+    element's DOF through 0 inside a step, located by the Illinois method on
+    the step length). ``samples`` (n_s, 2n) receives the state at
+    ``sample_t0 + i sample_dt`` by dense output (``sample_dt <= 0``: none).
 
     Returns ``(status, t, y, closed, h, steps, switches, n_poincare)``.
     """
+    N = y0.shape[0]
+    n = N // 2
+    m = int(S[1])
+    od = 2 + 2 * n * n + 2 * n + n * m  # the elements' DOFs in S
     y = y0.copy()
     t = t0
-    closed = closed0
+    closed = closed0.copy()
     h = h0
-    F0 = np.empty(4)
-    F1 = np.empty(4)
-    F2 = np.empty(4)
-    k1 = np.empty(4)
-    k2 = np.empty(4)
-    k3 = np.empty(4)
-    ynew = np.empty(4)
-    tmp = np.empty(4)
-    Tv = np.empty(4)
-    W = np.empty((4, 4))
-    J = np.empty((4, 4))
-    piv = np.empty(4, np.int64)
-    sc = np.empty(4)
+    F0 = np.empty(N)
+    F1 = np.empty(N)
+    F2 = np.empty(N)
+    k1 = np.empty(N)
+    k2 = np.empty(N)
+    k3 = np.empty(N)
+    ynew = np.empty(N)
+    tmp = np.empty(N)
+    Tv = np.empty(N)
+    W = np.empty((n, n))  # the factors of the Schur complement of I - hd J
+    x2 = np.empty(n)
+    J = np.empty((N, N))
+    J0 = np.empty((N, N))
+    _base_jacobian(S, J0)
+    _copy = J0.copy()
+    for i in range(N):
+        for j in range(N):
+            J[i, j] = _copy[i, j]
+    force = np.empty(m)
+    piv = np.empty(n, np.int64)
+    sc = np.empty(N)
     ns = samples.shape[0]
     isamp = 0
     if sample_dt > 0.0:
@@ -243,10 +415,13 @@ def integrate(P, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
     steps = 0
     switches = 0
     # divergence: displacements beyond 1e3 times the excitation (or the initial state)
-    big = 1e3 * max(E[1], abs(y0[0]), abs(y0[1]), 1e-9)
+    big = max(E[1], 1e-9)
+    for i in range(n):
+        big = max(big, abs(y0[i]))
+    big *= 1e3
     hmin = 1e-14 * period
-    _f(t, y, P, closed, mode, E, F0)
-    jacobian_kernel(y, P, closed, mode, J)
+    state_derivative(t, y, S, closed, mode, E, force, F0)
+    state_jacobian(y, S, closed, mode, J, J0)
     while t < t_end - 1e-13 * period:
         if steps >= max_steps:
             return MAX_STEPS, t, y, closed, h, steps, switches, npc
@@ -257,14 +432,14 @@ def integrate(P, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
         if t + h >= t_b - 1e-12 * period:
             h = t_b - t
             hit = True
-        _rosenbrock_step(t, y, h, F0, J, P, closed, mode, E, k1, k2, k3, ynew, F1, F2, W,
-                         piv, Tv, tmp)
+        _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W,
+                         piv, Tv, tmp, force, x2)
         steps += 1
-        for i in range(4):
-            sc[i] = atol * (1.0 if i < 2 else 1.0 / period) + rtol * max(abs(y[i]),
+        for i in range(N):
+            sc[i] = atol * (1.0 if i < n else 1.0 / period) + rtol * max(abs(y[i]),
                                                                          abs(ynew[i]))
         err = 0.0
-        for i in range(4):
+        for i in range(N):
             e = abs(k3[i]) / sc[i]
             if e > err:
                 err = e
@@ -275,21 +450,29 @@ def integrate(P, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
             if h < hmin:
                 return STEP_UNDERFLOW, t, y, closed, h, steps, switches, npc
             continue
-        # contact switch inside the step? (closed: z_r <= 0; open: z_r > 0)
-        cross = (closed and ynew[1] > 0.0) or ((not closed) and ynew[1] < 0.0)
+        # a contact switch inside the step: shorten it to the first crossing
         hs = h
-        if cross:
-            # Illinois on the step length for z_r(t + hs) = 0
-            ha, ga = 0.0, y[1]
-            hb, gb = h, ynew[1]
+        sw = -1
+        for _round in range(4 * m + 4):  # bounded: each round shortens the step
+            ec = -1
+            for e in range(m):
+                if e != sw and _crosses(closed[e], ynew[int(S[od + e])]):
+                    ec = e
+                    break
+            if ec < 0:
+                break
+            d = int(S[od + ec])
+            # Illinois on the step length for u_ec(t + hs) = 0
+            ha, ga = 0.0, y[d]
+            hb, gb = hs, ynew[d]
             side = 0
             for _it in range(60):
                 hs = hb - gb * (hb - ha) / (gb - ga)
                 if hs <= ha or hs >= hb:
                     hs = 0.5 * (ha + hb)
-                _rosenbrock_step(t, y, hs, F0, J, P, closed, mode, E, k1, k2, k3, ynew, F1,
-                                 F2, W, piv, Tv, tmp)
-                g = ynew[1]
+                _rosenbrock_step(t, y, hs, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1,
+                                 F2, W, piv, Tv, tmp, force, x2)
+                g = ynew[d]
                 if abs(g) <= 1e-15 * max(E[1], 1e-12) or (hb - ha) < 1e-13 * period:
                     break
                 if (g > 0.0) == (gb > 0.0):
@@ -302,39 +485,42 @@ def integrate(P, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
                     if side == 1:
                         gb *= 0.5
                     side = 1
+            sw = ec
             hit = False
+        cross = sw >= 0
         # samples inside (t, t + hs]
         while isamp < ns and sample_t0 + isamp * sample_dt <= t + hs + 1e-12 * period:
             theta = (sample_t0 + isamp * sample_dt - t) / hs
             if theta < 0.0:
                 theta = 0.0
             _dense(y, hs, k1, k2, theta, tmp)
-            for i in range(4):
+            for i in range(N):
                 samples[isamp, i] = tmp[i]
             isamp += 1
         t = t + hs
-        for i in range(4):
+        for i in range(N):
             y[i] = ynew[i]
-        if not (abs(y[0]) < big and abs(y[1]) < big):
-            return DIVERGED, t, y, closed, h, steps, switches, npc
+        for i in range(n):
+            if not abs(y[i]) < big:
+                return DIVERGED, t, y, closed, h, steps, switches, npc
         if cross:
-            y[1] = 0.0
-            closed = not closed
+            y[int(S[od + sw])] = 0.0
+            closed[sw] = not closed[sw]
             switches += 1
             if switches > max_switches:
                 return MAX_SWITCHES, t, y, closed, h, steps, switches, npc
-            _f(t, y, P, closed, mode, E, F0)
+            state_derivative(t, y, S, closed, mode, E, force, F0)
         else:
-            for i in range(4):
+            for i in range(N):
                 F0[i] = F2[i]
         if hit:
             t = t_b
             if npc < poincare.shape[0] and t_b <= t0 + jb * period + 1e-9 * period:
-                for i in range(4):
+                for i in range(N):
                     poincare[npc, i] = y[i]
                 npc += 1
             jb += 1
-        jacobian_kernel(y, P, closed, mode, J)
+        state_jacobian(y, S, closed, mode, J, J0)
         if not cross:
             h = hs * min(5.0, max(0.2, 0.8 * max(err, 1e-12) ** (-1.0 / 3.0)))
         if h < hmin:
@@ -349,28 +535,84 @@ def harmonic_excitation(Z_H: float, frequency_hz: float, phase: float = 0.0) -> 
     return np.array([EXC_HARMONIC, Z_H, 2.0 * math.pi * frequency_hz, phase, 0.0, 0.0])
 
 
+class Plant:
+    """What the integrator needs of a system: its kernel data, rest state and amplitude.
+
+    ``system``: a DynamicSystem (Eq. (22); ``Z_H`` default its parameter) or a
+    MechanicalSystem (``Z_H`` required), ``Z_H`` the base displacement amplitude (m).
+    The kernel data of a DynamicSystem are cached on its coefficients.
+    """
+
+    _cache: dict = {}
+
+    def __init__(self, system, Z_H: float | None = None):
+        if isinstance(system, DynamicSystem):
+            key = system.P.tobytes() + repr(system.contact).encode()
+            hit = self._cache.get(key)
+            if hit is None:
+                if len(self._cache) > 64:
+                    self._cache.clear()
+                hit = self._cache[key] = (kernel_system(system), system.static_state())
+            self.S, rest = hit
+            self.Z_H = float(system.params.Z_H if Z_H is None else Z_H)
+        else:
+            if Z_H is None:
+                raise V.InputError("excitation: a MechanicalSystem needs the amplitude Z_H (m)")
+            self.S, rest = kernel_system(system), system.rest_state()
+            self.Z_H = float(Z_H)
+        self.rest = np.array(rest, float)
+        self.n, m = int(self.S[0]), int(self.S[1])
+        od = 2 + 2 * self.n * self.n + 2 * self.n + self.n * m
+        self.joint_dofs = self.S[od:od + m].astype(np.int64)
+        self.dof_names = (("z", "z_r") if isinstance(system, DynamicSystem)
+                          else system.dof_names)
+
+    def closed(self, y) -> np.ndarray:
+        """Contact state of each joint element at state ``y`` (its DOF <= 0)."""
+        return np.array([y[d] <= 0.0 for d in self.joint_dofs], dtype=np.bool_)
+
+    def scale(self, omega: float) -> np.ndarray:
+        """Scale of each state component: ``Z_H`` for displacements, ``Z_H w`` velocities."""
+        return np.concatenate([np.full(self.n, self.Z_H), np.full(self.n, self.Z_H * omega)])
+
+    def check_x0(self, x0) -> np.ndarray:
+        """``x0`` as 2n numbers (None: rest); not finite is allowed (reported as DIVERGED)."""
+        if x0 is None:
+            return self.rest.copy()
+        try:
+            x = None if isinstance(x0, str | bytes) else np.asarray(x0, dtype=float)
+        except (TypeError, ValueError):
+            x = None
+        if x is None or x.shape != (2 * self.n,):
+            names = ", ".join(list(self.dof_names) + [f"d{d}/dt" for d in self.dof_names])
+            raise V.InputError(f"x0 = {x0!r}: expected {2 * self.n} numbers ({names}) "
+                               "or None (rest)")
+        return x
+
+
 def warm_up(system: DynamicSystem, frequency_hz: float) -> None:
     """Compile the integrator (one period from rest), e.g. before forking worker processes.
 
     Forked workers inherit the compiled code; without this each of them compiles it
     again on a cold cache, at the same time.
     """
-    Integrator(system, frequency_hz, system.static_state(), dict(DEFAULTS)).run(1)
+    plant = Plant(system)
+    Integrator(plant, frequency_hz, plant.rest, dict(DEFAULTS)).run(1)
 
 
 class Integrator:
-    """Stateful wrapper: integrate Eq. (22) period by period at one frequency."""
+    """Stateful wrapper: integrate a :class:`Plant` period by period at one frequency."""
 
-    def __init__(self, system: DynamicSystem, frequency_hz: float, x0, settings: dict,
+    def __init__(self, plant: Plant, frequency_hz: float, x0, settings: dict,
                  mode: int = 0):
-        self.system = system
+        self.plant = plant
         self.f = float(frequency_hz)
         self.period = 1.0 / self.f
-        self.E = harmonic_excitation(system.params.Z_H, self.f)
+        self.E = harmonic_excitation(plant.Z_H, self.f)
         self.s = settings
         self.mode = mode
         self.y = np.array(x0, dtype=float)
-        self.closed = bool(self.y[1] <= 0.0)
+        self.closed = plant.closed(self.y)
         self.t = 0.0
         self.h = self.period / 200.0
         self.steps = 0
@@ -379,21 +621,22 @@ class Integrator:
 
     def run(self, n_periods: int, samples: np.ndarray | None = None,
             max_steps: int | None = None):
-        """Integrate ``n_periods``; return the status and the period-end states, shape (n, 4).
+        """Integrate ``n_periods``; return the status and the period-end states, shape (n, 2n).
 
         ``max_steps`` caps the steps of this call below the per-period bound
         (a budget); the status is then ``MAX_STEPS`` when it runs out.
         """
-        poincare = np.empty((n_periods, 4))
-        smp = samples if samples is not None else np.empty((0, 4))
+        N = 2 * self.plant.n
+        poincare = np.empty((n_periods, N))
+        smp = samples if samples is not None else np.empty((0, N))
         dt = self.period / self.s["samples_per_period"] if samples is not None else 0.0
         cap = 200_000 * n_periods
         if max_steps is not None:
             cap = max(min(cap, int(max_steps)), 0)
         st, t, y, closed, h, steps, sw, npc = integrate(
-            self.system.P, self.mode, self.E, self.t, self.y, self.closed,
+            self.plant.S, self.mode, self.E, self.t, self.y, self.closed,
             self.t + n_periods * self.period, self.period, self.s["rtol"],
-            self.s["atol"] * self.system.params.Z_H, self.h, self.t, dt, smp, poincare,
+            self.s["atol"] * self.plant.Z_H, self.h, self.t, dt, smp, poincare,
             cap, self.s["max_switches_per_period"] * n_periods)
         self.t, self.y, self.closed, self.h = t, y, closed, h
         self.steps += steps
@@ -411,19 +654,6 @@ def check_time_settings(settings: dict | None) -> dict:
     if settings is None:
         return dict(DEFAULTS)
     return check_settings("time solver", settings, SETTINGS, DEFAULTS)
-
-
-def _check_x0(x0, system) -> np.ndarray:
-    if x0 is None:
-        return system.static_state()
-    try:
-        x = None if isinstance(x0, str | bytes) else np.asarray(x0, dtype=float)
-    except (TypeError, ValueError):
-        x = None
-    if x is None or x.shape != (4,):
-        raise V.InputError(f"x0 = {x0!r}: expected 4 numbers (z, z_r, dz/dt, dz_r/dt) "
-                           "or None (rest)")
-    return x  # not finite: integrated, and reported as DIVERGED (a carried failed state)
 
 
 _TRY = "try --method exact, a larger eps, or raise"
@@ -516,30 +746,35 @@ class TimeIntegrationSolver(SteadyStateSolver):
     DEFAULTS = DEFAULTS
     finds_period_multiple = True
     simulates = True
+    takes_assemblies = True
+
+    def __init__(self, system, excitation=None, **options):
+        super().__init__(system, excitation, **options)
+        self.plant = Plant(self.system, self.excitation.amplitude_m)
 
     def solve(self, frequency_hz: float, x0=None) -> SteadyState:
         """The steady state at ``frequency_hz`` (Hz) from ``x0`` (phase 0; default rest)."""
-        return _steady_state(self.system, frequency_hz, x0, self.options)
+        return _steady_state(self.plant, frequency_hz, x0, self.options)
 
     def simulate(self, schedule, x0=None, samples_per_period: int = 64):
         """Time history under ``(frequency_hz, duration_s)`` steps (see the base)."""
-        t, x, f = simulate(self.system, schedule, x0, samples_per_period, self.options)
+        t, x, f = simulate(self.system, schedule, x0, samples_per_period, self.options,
+                           Z_H=self.excitation.amplitude_m)
         return t, x, f, None
 
     def warm_up(self, frequency_hz: float) -> None:
         """Compile the integrator (before forking workers: they inherit it)."""
-        warm_up(self.system, frequency_hz)
+        Integrator(self.plant, frequency_hz, self.plant.rest, dict(DEFAULTS)).run(1)
 
 
-def _steady_state(system: DynamicSystem, frequency_hz: float, x0, s: dict) -> SteadyState:
+def _steady_state(plant: Plant, frequency_hz: float, x0, s: dict) -> SteadyState:
     """:meth:`TimeIntegrationSolver.solve` with the checked options ``s``."""
     frequency_hz = V.frequency("frequency_hz", frequency_hz)
-    x0 = _check_x0(x0, system)
+    x0 = plant.check_x0(x0)
+    N = 2 * plant.n
     t_start = time.perf_counter()
-    integ = Integrator(system, frequency_hz, x0, s, s["mode"])
-    ZH = system.params.Z_H
-    w = 2.0 * math.pi * frequency_hz
-    scale = np.array([ZH, ZH, ZH * w, ZH * w])
+    integ = Integrator(plant, frequency_hz, x0, s, s["mode"])
+    scale = plant.scale(2.0 * math.pi * frequency_hz)
     history = [x0.copy()]
     k = 0
     status = OK
@@ -573,12 +808,12 @@ def _steady_state(system: DynamicSystem, frequency_hz: float, x0, s: dict) -> St
         if budget:
             elapsed = time.perf_counter() - t_start
             base["extra"]["wall_s"] = elapsed
-            return SteadyState(period_multiple=0, t=np.empty(0), x=np.empty((0, 4)),
+            return SteadyState(period_multiple=0, t=np.empty(0), x=np.empty((0, N)),
                                x0=_last_state(start), status=Status.BUDGET_EXHAUSTED,
                                message=budget_message(frequency_hz, budget, s, integ.steps,
                                                       integ.periods, elapsed),
                                periods_used=integ.periods, **base)
-        return SteadyState(period_multiple=0, t=np.empty(0), x=np.empty((0, 4)),
+        return SteadyState(period_multiple=0, t=np.empty(0), x=np.empty((0, N)),
                            x0=_last_state(start), status=_STATUS[st_],
                            message=_MESSAGES[st_], periods_used=integ.periods, **base)
 
@@ -590,7 +825,7 @@ def _steady_state(system: DynamicSystem, frequency_hz: float, x0, s: dict) -> St
         k = s["kmax"]
     start = integ.y.copy()
     n = s["samples_per_period"] * k
-    samples = np.empty((n, 4))
+    samples = np.empty((n, N))
     st, _ = integ.run(k, samples, max_steps=max_steps - integ.steps)
     if st != OK:
         if st == MAX_STEPS and integ.steps >= max_steps:
@@ -614,8 +849,8 @@ def _steady_state(system: DynamicSystem, frequency_hz: float, x0, s: dict) -> St
 SIMULATE_CHUNK_PERIODS = 256
 
 
-def simulate(system: DynamicSystem, schedule, x0=None, samples_per_period: int = 64,
-             settings: dict | None = None, mode: int | None = None):
+def simulate(system, schedule, x0=None, samples_per_period: int = 64,
+             settings: dict | None = None, mode: int | None = None, Z_H: float | None = None):
     """Time history under a piecewise-constant frequency schedule (phase continuous).
 
     ``schedule`` is a list of ``(frequency_hz, duration_s)``. Returns
@@ -623,6 +858,7 @@ def simulate(system: DynamicSystem, schedule, x0=None, samples_per_period: int =
     ``settings`` as for :func:`steady_state` (``rtol``, ``atol``,
     ``max_switches_per_period``, ``mode`` and the budget ``max_steps``,
     ``max_wall_s`` of the whole call are used); ``mode`` overrides ``settings["mode"]``.
+    ``system``: a DynamicSystem or a MechanicalSystem with the amplitude ``Z_H`` (m).
 
     Raises
     ------
@@ -634,7 +870,9 @@ def simulate(system: DynamicSystem, schedule, x0=None, samples_per_period: int =
     if mode is not None:
         s["mode"] = V.integer("mode", mode, 0, 1)
     spp = V.integer("samples_per_period", samples_per_period, 1, 10**6)
-    y = _check_x0(x0, system)
+    plant = Plant(system, Z_H)
+    N = 2 * plant.n
+    y = plant.check_x0(x0)
     if isinstance(schedule, str | bytes) or not hasattr(schedule, "__iter__"):
         raise V.InputError(f"schedule = {schedule!r}: expected (frequency_hz, duration_s) pairs")
     schedule = list(schedule)
@@ -647,17 +885,17 @@ def simulate(system: DynamicSystem, schedule, x0=None, samples_per_period: int =
             raise V.InputError(f"schedule entry {entry!r}: expected (f > 0 Hz, duration > 0 s)")
     t_start = time.perf_counter()
     compiled = bool(integrate.signatures)  # else the first call compiles: not counted
-    closed = bool(y[1] <= 0.0)
+    closed = plant.closed(y)
     t0, phase, h = 0.0, 0.0, None
     steps = periods = 0
     ts, xs, fs = [], [], []
     for f, dur in schedule:
         f, dur = float(f), float(dur)
         period = 1.0 / f
-        E = harmonic_excitation(system.params.Z_H, f, phase - 2 * math.pi * f * t0)
+        E = harmonic_excitation(plant.Z_H, f, phase - 2 * math.pi * f * t0)
         dt = period / spp
         n = int(round(dur / dt))
-        smp = np.empty((n, 4))
+        smp = np.empty((n, N))
         t_seg_end = t0 + dur
         # whole chunks of periods, then the rest: the wall budget is checked between them
         ta = t0
@@ -673,9 +911,9 @@ def simulate(system: DynamicSystem, schedule, x0=None, samples_per_period: int =
             npc = int((tb - ta) * f) + 2
             cap = min(200_000 * npc, s["max_steps"] - steps)
             st, t, y, closed, h, nst, _sw, done = integrate(
-                system.P, s["mode"], E, ta, y, closed, tb, period, s["rtol"],
-                s["atol"] * system.params.Z_H, h or period / 200, t0, dt, smp,
-                np.empty((npc, 4)), max(cap, 0), s["max_switches_per_period"] * npc)
+                plant.S, s["mode"], E, ta, y, closed, tb, period, s["rtol"],
+                s["atol"] * plant.Z_H, h or period / 200, t0, dt, smp,
+                np.empty((npc, N)), max(cap, 0), s["max_switches_per_period"] * npc)
             steps += nst
             periods += done
             if not compiled:

@@ -1,0 +1,124 @@
+"""Eq. (22) of the paper as an assembly: a 2-DOF structure and one clamp band element.
+
+Eq. (22), per unit circumference, DOFs ``q = (z, z_r)``::
+
+    m z''   + c z'     + (k_s/2) z - k_s z_r                      = (k_s/2) z_H
+    m_r z_r'' + c_r z_r' - (k_s r0/2) z + (k_r + k_p + k_s r0) z_r
+                       = -(k_s r0/2) z_H - (R1 - R_f) f_v + (t_r - t_f/2) p_s/2
+
+The payload row (a force per unit length) is multiplied by ``r0/2`` so that
+``M``, ``C`` and ``K`` are symmetric (the flange row is a moment per unit
+length); the solution is the same. The structure holds the payload, the
+shells and the flange with its open-state damping ``c_r`` open; the element
+(:class:`~clampband.model.joint.ClampBandJoint` on ``z_r``) holds ``k_p``
+(Eq. (15)), the rest of ``c_r`` closed (Eq. (21), ERRATA reading), the wedge
+force of Eq. (18) and the belt's moment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..coefficients import derive
+from ..errors import InputError
+from ..parameters import JointParameters
+from .joint import ClampBandJoint
+from .structure import LinearStructure
+from .system import MechanicalSystem
+
+
+@dataclass(frozen=True)
+class Eq22Coefficients:
+    """The coefficients of Eq. (22) (SI, per unit circumference), one parameter set."""
+
+    m: float  # payload mass per length (kg/m), Sec. 2.3
+    c: float  # payload damping (N s/m^2), Eq. (21)
+    k_s: float  # shell stiffness per length (N/m^2), Sec. 2.3
+    m_r: float  # flange mass (kg), Eq. (8)
+    r0: float  # lever r0 (m), Eq. (8) (less r_c with an identified contact)
+    k_r: float  # flange stiffness (N/m), Eq. (8)
+    k_p: float  # contact stiffness (N/m), Eq. (14) or identified
+    c_r_open: float  # flange damping, open (N s/m), Eq. (21)
+    c_r_closed: float  # flange damping, closed (N s/m), Eq. (21)
+    lever: float  # R1 - R_f (- r_c) (m), Eqs. (13), (19)
+    preload_moment: float  # (t_r - t_f/2) p_s/2 (N), Eq. (19)
+    half_ps: float  # p_s / 2 (N/m), Eq. (5)
+    alpha_rad: float
+    mu: float
+    eps: float
+
+
+def eq22_coefficients(p: JointParameters, contact=None) -> Eq22Coefficients:
+    """The coefficients of Eq. (22) for ``p``, with ``R_f = R_f0`` and ``r_c = 0`` (Sec. 3.2).
+
+    ``contact``: optional identified contact law (an object with
+    ``effective() -> {"R_f", "r_c", "k_p"}``, e.g.
+    :class:`clampband.fe.identified.IdentifiedContact`, or such a dict) used
+    in place of the paper's ``R_f = R_f0``, ``r_c = 0`` and Eq. (14)'s ``k_p``.
+    Deviation, stated: the identified ``R_f`` and ``r_c`` enter as constants
+    (their means over the open range, where they are nearly constant, Sec. 3.2)
+    so the solvers keep piecewise-constant coefficients; ``r_c`` shortens
+    both levers of Eq. (13), ``R1 - R_f - r_c`` and ``r0 - r_c`` (the latter also
+    in the ``k_s r0`` stiffness, which keeps the matrices symmetric).
+    """
+    c = derive(p)
+    lever = p.R1 - p.Rf0  # R1 - R_f with R_f = R_f0, r_c = 0 (Sec. 3.2)
+    r0, kp, cr_closed = c.r0, c.k_p, c.c_r_closed
+    if contact is not None:
+        eff = contact.effective() if hasattr(contact, "effective") else dict(contact)
+        lever = p.R1 - eff["R_f"] - eff["r_c"]
+        r0 = c.r0 - eff["r_c"]
+        kp = eff["k_p"]
+        cr_closed = 2.0 * p.xi * math.sqrt((c.k_r + kp + c.k_s * r0) * c.m_r)
+        if not (lever > 0 and r0 > 0 and kp > 0):
+            raise InputError(f"identified contact gives non-physical levers or k_p "
+                             f"(R1 - R_f - r_c = {lever:g} m, r0 - r_c = {r0:g} m, "
+                             f"k_p = {kp:g} N/m; each must be > 0)")
+    return Eq22Coefficients(m=c.m, c=c.c, k_s=c.k_s, m_r=c.m_r, r0=r0, k_r=c.k_r, k_p=kp,
+                            c_r_open=c.c_r_open, c_r_closed=cr_closed, lever=lever,
+                            preload_moment=(c.t_r - c.t_f / 2.0) * c.p_s / 2.0,
+                            half_ps=c.p_s / 2.0, alpha_rad=p.alpha_rad, mu=p.mu, eps=p.eps)
+
+
+def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> MechanicalSystem:
+    """Eq. (22) for ``p`` as a :class:`MechanicalSystem`: DOFs ``z``, ``z_r`` and one element.
+
+    With ``sectors = N > 1`` the joint is divided into N equal circumferential
+    sectors, each with its own flange DOF ``z_r<i>`` and element carrying ``1/N``
+    of the flange's mass, stiffness, damping, contact and wedge (the payload
+    equation per unit length is unchanged, its shell force the mean of the
+    sectors'). The sectors are independent around the circumference (discrete
+    V-segments): under axial load alone they move alike and the system is
+    Eq. (22) exactly. The excitation ``z_H = Z_H sin(2 pi f t)`` is not part of
+    it (``p.Z_H`` is the solver's). ``contact``: see :func:`eq22_coefficients`.
+    """
+    if isinstance(sectors, bool) or not isinstance(sectors, int) or not 1 <= sectors <= 4096:
+        raise InputError(f"sectors = {sectors!r}; allowed: an integer in 1..4096")
+    e = eq22_coefficients(p, contact)
+    N = sectors
+    w = e.r0 / 2.0  # the payload row's weight: symmetric matrices
+    n = 1 + N
+    M = [[0.0] * n for _ in range(n)]
+    C = [[0.0] * n for _ in range(n)]
+    K = [[0.0] * n for _ in range(n)]
+    base = [w * e.k_s / 2.0] + [-e.k_s * e.r0 / 2.0 / N] * N
+    M[0][0], C[0][0], K[0][0] = w * e.m, w * e.c, w * e.k_s / 2.0
+    for i in range(1, n):
+        M[i][i] = e.m_r / N
+        C[i][i] = e.c_r_open / N
+        K[i][i] = (e.k_r + e.k_s * e.r0) / N
+        K[0][i] = -w * e.k_s / N
+        K[i][0] = -e.k_s * e.r0 / 2.0 / N
+    names = ("z", "z_r") if N == 1 else ("z",) + tuple(f"z_r{i}" for i in range(1, n))
+    structure = LinearStructure(M=M, C=C, K=K, base=base, dof_names=names,
+                                name="Eq. (22) structure")
+    joints = tuple(
+        ClampBandJoint(dof=names[i], k_p=e.k_p / N, damping_closed=(e.c_r_closed
+                       - e.c_r_open) / N, lever=e.lever, half_ps=e.half_ps / N,
+                       alpha_rad=e.alpha_rad, mu=e.mu, eps=e.eps,
+                       preload_moment=e.preload_moment / N,
+                       name="clamp band" if N == 1 else f"clamp band sector {i}")
+        for i in range(1, n))
+    return MechanicalSystem(structure, joints, name="Eq. (22)" if N == 1
+                            else f"Eq. (22), {N} sectors")

@@ -1,0 +1,121 @@
+"""A linear structure: ``M q'' + C q' + K q = b z_H + f0`` with named DOFs.
+
+``q`` are the structure's generalised coordinates (its DOFs), ``z_H(t)`` the
+base displacement (the excitation, given to the solver) and ``b`` the force
+per unit base displacement that it puts on each DOF (for a structure on a
+spring to the base, the spring's stiffness on that DOF). ``f0`` is a constant
+load (gravity, a preload). The matrices are symmetric, ``M`` positive
+definite, ``C`` and ``K`` positive semi-definite (checked).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+
+
+def _square(name: str, a, n: int | None) -> np.ndarray:
+    try:
+        m = np.array(a, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected a square matrix of numbers") from None
+    if m.ndim != 2 or m.shape[0] != m.shape[1] or (n is not None and m.shape[0] != n):
+        want = f"({n}, {n})" if n is not None else "square"
+        raise InputError(f"{name}: shape {m.shape}; allowed: {want}")
+    if not np.all(np.isfinite(m)):
+        raise InputError(f"{name}: has entries that are not finite")
+    return m
+
+
+def _symmetric(name: str, m: np.ndarray, definite: bool) -> None:
+    scale = max(float(np.abs(m).max()), 1e-300)
+    asym = float(np.abs(m - m.T).max()) / scale
+    if asym > 1e-9:
+        raise InputError(f"{name}: not symmetric (max |{name} - {name}^T| / max |{name}| = "
+                         f"{asym:.2g}; allowed <= 1e-9)")
+    lam = np.linalg.eigvalsh(0.5 * (m + m.T))
+    low = float(lam.min()) / scale
+    if definite and low <= 0.0:
+        raise InputError(f"{name}: not positive definite (smallest eigenvalue "
+                         f"{lam.min():.3g}); allowed: > 0")
+    if not definite and low < -1e-9:
+        raise InputError(f"{name}: not positive semi-definite (smallest eigenvalue "
+                         f"{lam.min():.3g}); allowed: >= 0")
+
+
+@dataclass(frozen=True, eq=False)  # arrays inside: identity, not ==
+class LinearStructure:
+    """Mass, damping and stiffness of a linear structure, its base input and its DOFs.
+
+    Parameters
+    ----------
+    M, C, K : (n, n) arrays
+        Symmetric; ``M`` positive definite, ``C`` and ``K`` positive semi-definite.
+        Units are those of the DOFs (kg, N s/m, N/m for a displacement DOF, or per
+        unit circumference for the paper's model).
+    base : (n,) array
+        Generalised force per unit base displacement ``z_H`` on each DOF.
+    dof_names : n names, unique
+    constant_force : (n,) array, optional
+        Constant generalised load (default zero).
+    name : a label for messages
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    base: np.ndarray
+    dof_names: tuple[str, ...]
+    constant_force: np.ndarray | None = None
+    name: str = "structure"
+    _index: dict = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        M = _square(f"{self.name} M", self.M, None)
+        n = M.shape[0]
+        C = _square(f"{self.name} C", self.C, n)
+        K = _square(f"{self.name} K", self.K, n)
+        for label, m, definite in (("M", M, True), ("C", C, False), ("K", K, False)):
+            _symmetric(f"{self.name} {label}", m, definite)
+        b = np.array(self.base, dtype=float).reshape(-1)
+        f0 = (np.zeros(n) if self.constant_force is None
+              else np.array(self.constant_force, dtype=float).reshape(-1))
+        for label, v in (("base", b), ("constant_force", f0)):
+            if v.shape != (n,) or not np.all(np.isfinite(v)):
+                raise InputError(f"{self.name} {label}: expected {n} finite numbers, got "
+                                 f"shape {v.shape}")
+        names = tuple(str(s) for s in self.dof_names)
+        if len(names) != n or len(set(names)) != n:
+            raise InputError(f"{self.name} dof_names: expected {n} unique names, got "
+                             f"{len(names)} ({len(set(names))} unique)")
+        for a in (M, C, K, b, f0):
+            a.setflags(write=False)
+        object.__setattr__(self, "M", M)
+        object.__setattr__(self, "C", C)
+        object.__setattr__(self, "K", K)
+        object.__setattr__(self, "base", b)
+        object.__setattr__(self, "constant_force", f0)
+        object.__setattr__(self, "dof_names", names)
+        object.__setattr__(self, "_index", {s: i for i, s in enumerate(names)})
+
+    @property
+    def n_dofs(self) -> int:
+        return self.M.shape[0]
+
+    def dof(self, name: str) -> int:
+        """Index of the DOF called ``name`` (an InputError naming the valid ones)."""
+        try:
+            return self._index[name]
+        except KeyError:
+            raise InputError(f"{self.name}: no DOF '{name}'; allowed: "
+                             f"{', '.join(self.dof_names)}") from None
+
+    def natural_frequencies_hz(self, K: np.ndarray | None = None) -> np.ndarray:
+        """Undamped natural frequencies (Hz), ascending, of ``K`` (default the structure's)."""
+        from scipy.linalg import eigh
+
+        lam = eigh(self.K if K is None else K, self.M, eigvals_only=True)
+        return np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
