@@ -39,13 +39,15 @@ from clampband.sine.spec import SineSpec  # noqa: E402
 from clampband.sine.stepped import SineResponse, stepped_sine  # noqa: E402
 from clampband.static import StaticResult  # noqa: E402
 from clampband.studies.calibration import CalibrationResult, Target  # noqa: E402
+from clampband.studies.damping import DampingComparison, damping_comparison  # noqa: E402
 from clampband.studies.runner import Study, StudyResult, run_study  # noqa: E402
 from clampband.studies.uq import Distribution, uq_study  # noqa: E402
 
 #: every result class a user gets back from the library
 RESULT_CLASSES = [StaticResult, SteadyResponse, JumpSimulation, TimeHistory, FrequencyResponse,
                   BranchSet, AttractorSet, AttractorDiagram, BasinMap, WorstCase, SineResponse,
-                  NotchResult, CalibrationResult, StudyResult, FEResult, IdentifiedContact]
+                  NotchResult, CalibrationResult, StudyResult, FEResult, IdentifiedContact,
+                  DampingComparison]
 
 P = JointParameters()
 
@@ -124,6 +126,7 @@ def _builders():
             backend="serial", cache=False),
         "FEResult": _fe_result,
         "IdentifiedContact": lambda: _fe_result().identified(),
+        "DampingComparison": lambda: damping_comparison(P, [110.0, 120.0, 130.0]),
     }
 
 

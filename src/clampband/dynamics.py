@@ -37,8 +37,8 @@ from .parameters import JointParameters
 
 # --- layout of the packed coefficient array P ---------------------------------
 I_M, I_C, I_KS, I_MR, I_R0, I_KR, I_KP, I_CRO, I_CRC, I_A, I_FW, I_HPS, I_CA, I_SA, \
-    I_MU, I_EPS, I_ZH = range(17)
-N_P = 17
+    I_MU, I_EPS, I_ZH, I_CB = range(18)
+N_P = 18  # I_CB: the payload's damping on the base velocity (damping model "relative")
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,7 @@ class DynamicSystem:
         P[I_MU] = e.mu
         P[I_EPS] = e.eps
         P[I_ZH] = p.Z_H
+        P[I_CB] = e.c_base
         P.setflags(write=False)
         from .static import zero_load_state
 
@@ -120,6 +121,11 @@ class DynamicSystem:
         """Right-hand side per unit ``z_H``: ``(k_s/2, -k_s r0/2)``."""
         P = self.P
         return np.array([P[I_KS] / 2.0, -P[I_KS] * P[I_R0] / 2.0])
+
+    def base_velocity_forcing(self) -> np.ndarray:
+        """Right-hand side per unit ``z_H'``: ``(c_base, 0)``, ``c_base = c`` for the relative
+        damping model (else 0)."""
+        return np.array([self.P[I_CB], 0.0])
 
     def constant_forcing(self, f_v: float) -> np.ndarray:
         """Constant right-hand side for a wedge force ``f_v``: ``(0, -(R1-R_f) f_v + F_w)``."""

@@ -132,6 +132,14 @@ class JointParameters:
                     INF, "assumed: Sec. 3.3 smooths sgn() without a value; 1e-4 m/s changes "
                     "the payload amplitude by at most 0.016 % against 1e-5 m/s (120 and 300 "
                     "Hz; reproduction report, convergence section)")
+    damping_model: float = _f(0.0, "-", "damping model (a code, see DAMPING_MODELS): 0 paper "
+                              "(Eq. (21): payload on its absolute velocity, c_r switching with "
+                              "the contact state), 1 constant (c_r fixed at its closed value), "
+                              "2 relative (payload on its velocity relative to the base, c_r "
+                              "constant)", 0.0, 3.0,
+                              "0: Eq. (21) as we read it (ERRATA); 1, 2: engineering "
+                              "alternatives (docs/equations.md, damping models)",
+                              low_inclusive=True)
 
     # ------------------------------------------------------------------------
     def __post_init__(self) -> None:
@@ -172,6 +180,19 @@ class JointParameters:
     def alpha_rad(self) -> float:
         """Wedge angle in radians."""
         return math.radians(self.alpha)
+
+
+#: the damping models by code (the parameter ``damping_model``)
+DAMPING_MODELS = ("paper", "constant", "relative")
+
+
+def damping_code(name: str) -> float:
+    """The ``damping_model`` code of a damping model's name (an InputError otherwise)."""
+    try:
+        return float(DAMPING_MODELS.index(name))
+    except ValueError:
+        raise ParameterError(f"damping = {name!r} is not known; allowed: "
+                             f"{', '.join(DAMPING_MODELS)}") from None
 
 
 FIELDS: dict[str, FieldInfo] = {
@@ -449,6 +470,10 @@ def validate(p: JointParameters, changed=(), base: dict[str, float] | None = Non
     """
     for name in FIELDS:
         _number(name, getattr(p, name))
+    if p.damping_model not in (0.0, 1.0, 2.0):
+        codes = ", ".join(f"{i} ({n})" for i, n in enumerate(DAMPING_MODELS))
+        raise ParameterError(f"parameter damping_model = {_fmt(p.damping_model)} is not a "
+                             f"model code; allowed: {codes}")
     if p.E < 1e9:
         raise ParameterError(
             f"parameter E = {p.E:g} Pa is below 1e9 Pa: an elastic modulus in MPa given "

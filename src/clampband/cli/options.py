@@ -9,7 +9,7 @@ import click
 
 from .. import presets
 from ..io import dumps
-from ..parameters import JointParameters, load_toml, parse_assignment
+from ..parameters import DAMPING_MODELS, JointParameters, damping_code, load_toml, parse_assignment
 
 SET_HELP = ("Override a parameter by its symbol, e.g. --set t0=0.02 --set S=25e3 "
             "--set alpha=15 (SI units; alpha in degrees). Repeatable. "
@@ -17,7 +17,8 @@ SET_HELP = ("Override a parameter by its symbol, e.g. --set t0=0.02 --set S=25e3
 
 
 def parameter_options(fn):
-    """Add ``--preset``, ``--config``, ``--set``, ``--json``, ``--quiet``; pass ``params``."""
+    """Add ``--preset``, ``--config``, ``--set``, ``--damping``, ``--json``, ``--quiet``; pass
+    ``params``."""
 
     @click.option("--preset", default="baseline", show_default=True,
                   help=f"Named parameter set ({', '.join(presets.names())}), or the path of "
@@ -26,11 +27,19 @@ def parameter_options(fn):
                   help="TOML file of parameters applied over the preset: numbers, flat or "
                   "all under [parameters] (a [provenance] table may sit beside it).")
     @click.option("--set", "sets", multiple=True, metavar="SYM=VALUE", help=SET_HELP)
+    @click.option("--damping", type=click.Choice(DAMPING_MODELS), default=None,
+                  help="Damping model (parameter damping_model; default the preset's, "
+                  "'paper'): 'paper' = Eq. (21), payload damped on its absolute velocity and "
+                  "the flange damping c_r switching with the contact state; 'constant' = c_r "
+                  "fixed at its closed value; 'relative' = the payload damped on its velocity "
+                  "relative to the base, c_r constant.")
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
     @click.option("--quiet", is_flag=True, help="No progress output.")
     @functools.wraps(fn)
-    def wrapper(*args, preset, config, sets, as_json, quiet, **kwargs):
+    def wrapper(*args, preset, config, sets, damping, as_json, quiet, **kwargs):
         params = resolve_parameters(preset, config, sets)
+        if damping is not None:
+            params = params.replace(damping_model=damping_code(damping))
         return fn(*args, params=params, as_json=as_json, quiet=quiet, **kwargs)
 
     return wrapper

@@ -41,6 +41,7 @@ class Eq22Coefficients:
     k_p: float  # contact stiffness (N/m), Eq. (14) or identified
     c_r_open: float  # flange damping, open (N s/m), Eq. (21)
     c_r_closed: float  # flange damping, closed (N s/m), Eq. (21)
+    c_base: float  # payload damping on the base velocity (N s/m^2): c for `relative`
     lever: float  # R1 - R_f (- r_c) (m), Eqs. (13), (19)
     preload_moment: float  # (t_r - t_f/2) p_s/2 (N), Eq. (19)
     half_ps: float  # p_s / 2 (N/m), Eq. (5)
@@ -75,8 +76,14 @@ def eq22_coefficients(p: JointParameters, contact=None) -> Eq22Coefficients:
             raise InputError(f"identified contact gives non-physical levers or k_p "
                              f"(R1 - R_f - r_c = {lever:g} m, r0 - r_c = {r0:g} m, "
                              f"k_p = {kp:g} N/m; each must be > 0)")
+    # the damping model (parameter damping_model): 0 paper, Eq. (21) with c_r of the contact
+    # state (ERRATA); 1 constant, c_r fixed at its closed value; 2 relative, and the payload
+    # damped on its velocity relative to the base, c (z' - z_H')
+    model = int(p.damping_model)
+    cr_open = c.c_r_open if model == 0 else cr_closed
     return Eq22Coefficients(m=c.m, c=c.c, k_s=c.k_s, m_r=c.m_r, r0=r0, k_r=c.k_r, k_p=kp,
-                            c_r_open=c.c_r_open, c_r_closed=cr_closed, lever=lever,
+                            c_r_open=cr_open, c_r_closed=cr_closed,
+                            c_base=c.c if model == 2 else 0.0, lever=lever,
                             preload_moment=(c.t_r - c.t_f / 2.0) * c.p_s / 2.0,
                             half_ps=c.p_s / 2.0, alpha_rad=p.alpha_rad, mu=p.mu, eps=p.eps)
 
@@ -103,6 +110,7 @@ def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> Mechanic
     C = [[0.0] * n for _ in range(n)]
     K = [[0.0] * n for _ in range(n)]
     base = [w * e.k_s / 2.0] + [-e.k_s * e.r0 / 2.0 / N] * N
+    base_velocity = [w * e.c_base] + [0.0] * N
     M[0][0], C[0][0], K[0][0] = w * e.m, w * e.c, w * e.k_s / 2.0
     for i in range(1, n):
         M[i][i] = e.m_r / N
@@ -112,7 +120,7 @@ def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> Mechanic
         K[i][0] = -e.k_s * e.r0 / 2.0 / N
     names = ("z", "z_r") if N == 1 else ("z",) + tuple(f"z_r{i}" for i in range(1, n))
     structure = LinearStructure(M=M, C=C, K=K, base=base, dof_names=names,
-                                name="Eq. (22) structure")
+                                base_velocity=base_velocity, name="Eq. (22) structure")
     joints = tuple(
         ClampBandJoint(dof=names[i], k_p=e.k_p / N, damping_closed=(e.c_r_closed
                        - e.c_r_open) / N, lever=e.lever, half_ps=e.half_ps / N,

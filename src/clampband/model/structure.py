@@ -1,4 +1,4 @@
-"""A linear structure: ``M q'' + C q' + K q = b z_H + f0`` with named DOFs.
+"""A linear structure: ``M q'' + C q' + K q = b z_H + b_v z_H' + f0``, named DOFs.
 
 ``q`` are the structure's generalised coordinates (its DOFs), ``z_H(t)`` the
 base displacement (the excitation, given to the solver) and ``b`` the force
@@ -61,6 +61,9 @@ class LinearStructure:
     dof_names : n names, unique
     constant_force : (n,) array, optional
         Constant generalised load (default zero).
+    base_velocity : (n,) array, optional
+        Generalised force per unit base velocity ``z_H'`` (a damper to the base; default
+        zero).
     name : a label for messages
     """
 
@@ -70,6 +73,7 @@ class LinearStructure:
     base: np.ndarray
     dof_names: tuple[str, ...]
     constant_force: np.ndarray | None = None
+    base_velocity: np.ndarray | None = None
     name: str = "structure"
     _index: dict = field(default=None, init=False, repr=False, compare=False)
 
@@ -83,7 +87,9 @@ class LinearStructure:
         b = np.array(self.base, dtype=float).reshape(-1)
         f0 = (np.zeros(n) if self.constant_force is None
               else np.array(self.constant_force, dtype=float).reshape(-1))
-        for label, v in (("base", b), ("constant_force", f0)):
+        bv = (np.zeros(n) if self.base_velocity is None
+              else np.array(self.base_velocity, dtype=float).reshape(-1))
+        for label, v in (("base", b), ("constant_force", f0), ("base_velocity", bv)):
             if v.shape != (n,) or not np.all(np.isfinite(v)):
                 raise InputError(f"{self.name} {label}: expected {n} finite numbers, got "
                                  f"shape {v.shape}")
@@ -91,13 +97,14 @@ class LinearStructure:
         if len(names) != n or len(set(names)) != n:
             raise InputError(f"{self.name} dof_names: expected {n} unique names, got "
                              f"{len(names)} ({len(set(names))} unique)")
-        for a in (M, C, K, b, f0):
+        for a in (M, C, K, b, f0, bv):
             a.setflags(write=False)
         object.__setattr__(self, "M", M)
         object.__setattr__(self, "C", C)
         object.__setattr__(self, "K", K)
         object.__setattr__(self, "base", b)
         object.__setattr__(self, "constant_force", f0)
+        object.__setattr__(self, "base_velocity", bv)
         object.__setattr__(self, "dof_names", names)
         object.__setattr__(self, "_index", {s: i for i, s in enumerate(names)})
 

@@ -145,3 +145,37 @@ def plot_calibration(res, ax=None):
                  fontsize=9)
     ax.legend(fontsize=8)
     return ax
+
+
+def plot_damping_comparison(cmp, ax=None):
+    """The primary resonance amplitude and the 5 Hz interface load under each damping model.
+
+    ``cmp``: a :class:`~clampband.analysis.damping.DampingComparison`. With ``ax`` the
+    interface loads are drawn there alone; without it a figure with both panels.
+    """
+    models = list(cmp.models)
+    x = np.arange(len(models))
+    if ax is not None:
+        axes = [None, ax]
+        fig = ax.figure
+    else:
+        fig, a = _fig(1, 2, (9.6, 3.6))
+        axes = [a[0, 0], a[0, 1]]
+    if axes[0] is not None:
+        axes[0].bar(x, np.asarray(cmp.primary_amplitude_m) * 1e3, color="tab:blue")
+        for i, f in enumerate(cmp.primary_resonance_hz):
+            axes[0].annotate(f"{f:.0f} Hz", (x[i], cmp.primary_amplitude_m[i] * 1e3),
+                             ha="center", va="bottom", fontsize=8)
+        axes[0].set_ylabel("primary resonance amplitude (mm)")
+        axes[0].set_xticks(x, models)
+        axes[0].set_title("(a) up sweep", loc="left", fontsize=9)
+    w = 0.38
+    axes[1].bar(x - w / 2, np.asarray(cmp.interface_force_5hz_N) * 1e-3, w,
+                label="interface load", color="tab:red")
+    axes[1].bar(x + w / 2, np.asarray(cmp.inertia_force_5hz_N) * 1e-3, w,
+                label="payload inertia force", color="tab:gray")
+    axes[1].set_ylabel("peak load at 5 Hz (kN)")
+    axes[1].set_xticks(x, models)
+    axes[1].legend(fontsize=8)
+    axes[1].set_title("(b) 5 Hz", loc="left", fontsize=9)
+    return fig

@@ -32,7 +32,7 @@ import numpy as np
 from .. import validation as V
 from ..analysis.stepping import carried_state
 from ..coefficients import derive
-from ..dynamics import I_A, I_C, I_FW, I_KS, I_M, I_R0, DynamicSystem
+from ..dynamics import I_A, I_C, I_CB, I_FW, I_KS, I_M, I_R0, DynamicSystem
 from ..errors import InputError
 from ..parameters import JointParameters
 from ..progress import Progress
@@ -104,11 +104,13 @@ def joint_capacities(system: DynamicSystem) -> JointCapacities:
                            rest_zr_m=float(system.rest[1]))
 
 
-def payload_acceleration(system: DynamicSystem, x, zh) -> np.ndarray:
-    """``z''`` of Eq. (22) (m/s^2) at states ``x`` (n, 4) and base displacements ``zh``."""
+def payload_acceleration(system: DynamicSystem, x, zh, zhd) -> np.ndarray:
+    """``z''`` of Eq. (22) (m/s^2) at states ``x`` (n, 4), base displacements ``zh`` and
+    velocities ``zhd`` (these enter with the relative damping model only)."""
     P = system.P
     x = np.asarray(x, float)
-    return (0.5 * P[I_KS] * (zh - x[:, 0]) + P[I_KS] * x[:, 1] - P[I_C] * x[:, 2]) / P[I_M]
+    return (0.5 * P[I_KS] * (zh - x[:, 0]) + P[I_KS] * x[:, 1] - P[I_C] * x[:, 2]
+            + P[I_CB] * np.asarray(zhd, float)) / P[I_M]
 
 
 def interface_force(system: DynamicSystem, x, zh) -> np.ndarray:
@@ -176,7 +178,7 @@ def response_of(sysz: DynamicSystem, frequency_hz: float, displacement_m: float,
                              0, np.full(4, np.nan) if carry is None else carry,
                              ss.message or "solver returned no finite period")
     zh = displacement_m * np.sin(w * ss.t)
-    acc = payload_acceleration(sysz, ss.x, zh)
+    acc = payload_acceleration(sysz, ss.x, zh, displacement_m * w * np.cos(w * ss.t))
     T = interface_force(sysz, ss.x, zh)
     k = max(int(ss.period_multiple), 1)
     n = len(acc)

@@ -95,7 +95,10 @@ class _Reducer:
 
     def add(self, system, spec, t, x, f0, r, k_first, n_cycles):
         zh, ph, _f = base_motion(spec, t, f0, r)
-        acc = payload_acceleration(system, x, zh)
+        # dz_H/dt enters with the relative damping model only; the samples are dense
+        # (samples_per_cycle), so a second-order difference is enough for the peak hold
+        zhd = np.gradient(zh, t) if len(t) > 2 else np.zeros_like(zh)
+        acc = payload_acceleration(system, x, zh, zhd)
         T = interface_force(system, x, zh)
         cyc = np.floor(ph / (2.0 * np.pi) + 1e-12).astype(np.int64)
         cyc = np.clip(cyc, k_first, k_first + n_cycles - 1)

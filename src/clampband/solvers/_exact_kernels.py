@@ -109,6 +109,7 @@ def build_system_data(system: DynamicSystem) -> dict:
     A = np.zeros((4, 4, 4))
     b = np.zeros((4, 4))
     B = np.zeros((4, 4))
+    BV = np.zeros((4, 4))  # forcing per unit base velocity (damping model "relative")
     for st, closed, fv in ((ST_C, True, fvc), (ST_U, False, fvu), (ST_D, False, fvd)):
         M, C, K = system.matrices(closed)
         Mi = np.linalg.inv(M)
@@ -117,10 +118,16 @@ def build_system_data(system: DynamicSystem) -> dict:
         A[st, 2:, 2:] = -Mi @ C
         b[st, 2:] = Mi @ system.constant_forcing(fv)
         B[st, 2:] = Mi @ system.base_forcing()
+        BV[st, 2:] = Mi @ system.base_velocity_forcing()
     # S: flange frozen (z_r' = 0, z_r'' = 0), payload row of the open state
     A[ST_S, 0, 2] = 1.0
     A[ST_S, 2, :] = A[ST_U, 2, :]
     B[ST_S, 2] = B[ST_U, 2]
+    BV[ST_S, 2] = BV[ST_U, 2]
+    if np.any(BV[:, [1, 3]] != 0.0):
+        # the switching functions and saltations below read the flange rows' field
+        # without a base-velocity term (see _field)
+        raise SolverError("the exact solver takes base damping on the payload row only")
     LAM = np.zeros((4, 4), complex)
     V = np.zeros((4, 4, 4), complex)
     VI = np.zeros((4, 4, 4), complex)
@@ -181,14 +188,14 @@ def build_system_data(system: DynamicSystem) -> dict:
     G0c = np.einsum("sej,sj->se", EVL, XC) + EVC
     # characteristic magnitudes (for tolerances and scaled norms)
     zh = P[I_ZH]
-    return dict(A=A, b=b, B=B, LAM=LAM, W=W, V=V, VI=VI, XC=XC, EVL=EVL, EVC=EVC, EVZ=EVZ,
+    return dict(A=A, b=b, B=B, BV=BV, LAM=LAM, W=W, V=V, VI=VI, XC=XC, EVL=EVL, EVC=EVC, EVZ=EVZ,
                 NEV=NEV, LV=LV, G0c=G0c, lf=lf, FR=np.array([lf0, lfz, fvu, fvd, fvc]),
                 ZH=zh, P=P)
 
 
 #: everything the compiled kernels need of a system, as one argument (a
 #: namedtuple: attribute access in nopython mode, one dispatch argument)
-SysData = namedtuple("SysData", ["ZH", "zr0", "A", "b", "B", "LAM", "LABS", "LABS2", "W", "V",
+SysData = namedtuple("SysData", ["ZH", "zr0", "A", "b", "B", "BV", "LAM", "LABS", "LABS2", "W", "V",
                                  "VI", "XC", "EVL", "EVC", "EVZ", "NEV", "LV", "G0c", "lf", "FR",
                                  "PM"])
 #: per-frequency data: harmonic particular solutions and switching-function harmonics
@@ -202,6 +209,7 @@ def pack_system(sd: dict, zr0: float) -> SysData:
     # segment is Re(sum_i PM_i e^{lambda_i tau}), one term per conjugate pair
     PM = np.einsum("si,sri,sic->sirc", sd["W"], sd["V"], sd["VI"])
     return SysData(float(sd["ZH"]), float(zr0), c(sd["A"]), c(sd["b"]), c(sd["B"]),
+                   c(sd["BV"]),
                    c(sd["LAM"]), c(np.abs(sd["LAM"])), c(np.abs(sd["LAM"]) ** 2), c(sd["W"]),
                    c(sd["V"]), c(sd["VI"]), c(sd["XC"]), c(sd["EVL"]), c(sd["EVC"]),
                    c(sd["EVZ"]), c(sd["NEV"]), c(sd["LV"]), c(sd["G0c"]), c(sd["lf"]),
@@ -291,7 +299,7 @@ def _copy_mat(dst, src):
 @numba.njit(cache=True)
 def freq_data(D, omega):
     """:class:`FreqData` at ``omega`` (rad/s)."""
-    XH, HG = _frequency_data(omega, D.ZH, D.LAM, D.V, D.VI, D.B, D.EVL, D.EVZ)
+    XH, HG = _frequency_data(omega, D.ZH, D.LAM, D.V, D.VI, D.B, D.BV, D.EVL, D.EVZ)
     HABS = _mat(_N4, _N2)
     for st in range(4):
         for e in range(2):
@@ -300,16 +308,17 @@ def freq_data(D, omega):
 
 
 @numba.njit(cache=True)
-def _frequency_data(omega, ZH, LAM, V, VI, B, EVL, EVZ):
+def _frequency_data(omega, ZH, LAM, V, VI, B, BV, EVL, EVZ):
     XH = _cmat(_N4, _N4)
     HG = _cmat(_N4, _N2)
     for st in range(4):
-        # X_h = V diag(1/(i w - lambda)) V^-1 B Z_H
+        # X_h = V diag(1/(i w - lambda)) V^-1 (B + i w B_v) Z_H: z_H = Im(Z_H e^{i w t}),
+        # z_H' = Im(i w Z_H e^{i w t})
         y = _cvec(_N4)
         for i in range(4):
             acc = 0.0j
             for j in range(4):
-                acc += VI[st, i, j] * B[st, j]
+                acc += VI[st, i, j] * (B[st, j] + 1j * omega * BV[st, j])
             y[i] = acc * ZH / (1j * omega - LAM[st, i])
         for r in range(4):
             acc = 0.0j
@@ -357,6 +366,12 @@ def classify(x, t, omega, ZH, lf, FR):
 
 @numba.njit(cache=True)
 def _field(st, x, t, omega, ZH, A, b, B, out):
+    """The vector field of state ``st`` at ``(x, t)`` without the base-velocity forcing.
+
+    Used for saltations, whose switching functions read the flange rows only, and
+    ``B_v`` is zero there (checked in :func:`build_system_data`); on the payload row
+    it is the same before and after every switch, so it cancels in ``f+ - f-``.
+    """
     zh = _zh(t, omega, ZH)
     for r in range(4):
         acc = b[st, r] + B[st, r] * zh

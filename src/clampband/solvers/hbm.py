@@ -209,12 +209,7 @@ class HarmonicBalance:
         M, C, K = system.matrices(closed=False)
         self.M, self.C, self.K = M, C, K
         self._LK, self._LC, self._LM = self._linear_parts()
-        self.F = np.zeros(self.n_unknowns)
-        bf = system.base_forcing()
-        if self.k <= self.H:
-            self.F[2 * self.k] = bf[0] * P[I_ZH]  # sin(k w_b t) = sin(2 pi f t)
-            self.F[self.nh + 2 * self.k] = bf[1] * P[I_ZH]
-        self.F[self.nh] += P[I_FW]
+        self.F, self.Fv = self._forcing(system)
         self._g = np.empty(self.N)
         self._dz = np.empty(self.N)
         self._dv = np.empty(self.N)
@@ -226,19 +221,32 @@ class HarmonicBalance:
 
         new = copy.copy(self)
         new.system = system
-        P = system.P
         new.M, new.C, new.K = system.matrices(closed=False)
         new._LK, new._LC, new._LM = new._linear_parts()
-        new.F = np.zeros(self.n_unknowns)
-        bf = system.base_forcing()
-        if self.k <= self.H:
-            new.F[2 * self.k] = bf[0] * P[I_ZH]
-            new.F[self.nh + 2 * self.k] = bf[1] * P[I_ZH]
-        new.F[self.nh] += P[I_FW]
+        new.F, new.Fv = new._forcing(system)
         new._g, new._dz = np.empty(self.N), np.empty(self.N)
         new._dv, new._da = np.empty(self.N), np.empty(self.N)
         new._Fw = np.empty_like(self._Fw)
         return new
+
+    def _forcing(self, system: DynamicSystem):
+        """``(F, Fv)``: the balanced forcing is ``F + w_b Fv``.
+
+        ``F``: the base displacement ``z_H = Z_H sin(k w_b t)`` (its sine harmonic ``k``)
+        and the belt's constant moment; ``Fv``: the base velocity ``z_H' = Z_H k w_b
+        cos(k w_b t)`` per unit ``w_b`` (the payload's damping to the base, damping model
+        ``relative``; zero otherwise).
+        """
+        P = system.P
+        F = np.zeros(self.n_unknowns)
+        Fv = np.zeros(self.n_unknowns)
+        bf, bv = system.base_forcing(), system.base_velocity_forcing()
+        if self.k <= self.H:
+            for row in range(2):
+                F[row * self.nh + 2 * self.k] = bf[row] * P[I_ZH]  # sin(k w_b t)
+                Fv[row * self.nh + 2 * self.k - 1] = bv[row] * P[I_ZH] * self.k  # cos
+        F[self.nh] += P[I_FW]
+        return F, Fv
 
     # --- Fourier helpers ----------------------------------------------------
     def omega(self, frequency_hz: float) -> float:
@@ -323,7 +331,7 @@ class HarmonicBalance:
         nh = self.nh
         G = np.zeros(self.n_unknowns)
         G[nh:] = self.analyse(self._g)
-        R = (L @ Q + G - self.F) * self.row_weight
+        R = (L @ Q + G - self.F - w * self.Fv) * self.row_weight
         if not jacobian:
             return R
         J = L.copy()
@@ -337,7 +345,7 @@ class HarmonicBalance:
         # (the sub-cell quadrature's own w-dependence is of its truncation order: left out)
         dGdw = np.zeros(self.n_unknowns)
         dGdw[nh:] = self.analyse(self._dv * vr / w + self._da * 2.0 * ar / w)
-        dRdf = ((self.linear_operator_dw(w) @ Q + dGdw) * self.row_weight
+        dRdf = ((self.linear_operator_dw(w) @ Q + dGdw - self.Fv) * self.row_weight
                 * (2.0 * math.pi / self.k))
         if not hill:
             return R, J, dRdf

@@ -72,7 +72,9 @@ class HarmonicBalanceSolver(SteadyStateSolver):
         hb, sysm = self.hb, self.system
         M, C, K = sysm.matrices(closed=True)
         w = 2.0 * math.pi * frequency_hz
-        X = np.linalg.solve(K - w * w * M + 1j * w * C, sysm.base_forcing() * sysm.P[I_ZH])
+        X = np.linalg.solve(K - w * w * M + 1j * w * C,
+                            (sysm.base_forcing() + 1j * w * sysm.base_velocity_forcing())
+                            * sysm.P[I_ZH])
         Q = np.zeros((2, hb.nh))
         Q[:, 0] = sysm.rest[:2]
         k = hb.k

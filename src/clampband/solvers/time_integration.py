@@ -118,13 +118,25 @@ def excitation(t, E):
     return A * math.sin(ph), A * w * math.cos(ph)
 
 
+@numba.njit(cache=True)
+def excitation_rate(t, E):
+    """``d2z_H/dt2``: exact for the harmonic excitation, else a central difference of
+    ``dz_H/dt`` (only the Rosenbrock step's time derivative of a base-damped system uses it).
+    """
+    if E[0] == EXC_HARMONIC:
+        return -E[2] * E[2] * E[1] * math.sin(E[2] * t + E[3])
+    d = 1e-7 / (2.0 * math.pi * E[4] * math.exp(E[5] * t))
+    return (excitation(t + d, E)[1] - excitation(t - d, E)[1]) / (2.0 * d)
+
+
 # --- the system as the compiled core sees it -------------------------------------------
 
 # A MechanicalSystem for the kernels: one flat float array ``S``, premultiplied by the
 # inverse mass matrix. One array, not a tuple of arrays: every compiled call that takes a
 # tuple of k arrays increfs and decrefs each (measured: 140 ns of a 160 ns Jacobian), the
 # way P is one array for Eq. (22). Layout (see :func:`_offsets`):
-#   [n, m, AK = M^-1 K (n x n), AC = M^-1 C (n x n), Ab = M^-1 b (n), Af = M^-1 f0 (n),
+#   [n, m, AK = M^-1 K (n x n), AC = M^-1 C (n x n), Ab = M^-1 b (n), Av = M^-1 b_v (n),
+#    Af = M^-1 f0 (n),
 #    Aj (n x m: the columns of M^-1 at the elements' DOFs), jd (m: those DOFs),
 #    jp (m x N_JP: the elements' parameters, layout of clampband.model.joint)]
 
@@ -135,26 +147,28 @@ def kernel_system(system) -> np.ndarray:
     Minv = np.linalg.inv(d["M"])
     n, m = Minv.shape[0], len(d["jd"])
     S = np.concatenate([[n, m], (Minv @ d["K"]).ravel(), (Minv @ d["C"]).ravel(),
-                        Minv @ d["b"], Minv @ d["f0"], Minv[:, d["jd"]].ravel(),
+                        Minv @ d["b"], Minv @ d["bv"], Minv @ d["f0"],
+                        Minv[:, d["jd"]].ravel(),
                         d["jd"].astype(float), d["jp"].ravel()])
-    assert S.shape[0] == 2 + 2 * n * n + 2 * n + n * m + m + m * N_JP
+    assert S.shape[0] == 2 + 2 * n * n + 3 * n + n * m + m + m * N_JP
     S.setflags(write=False)
     return S
 
 
 @numba.njit(cache=True, inline="always")
 def _offsets(S):
-    """``(n, m, oK, oC, ob, of, oj, od, op)``: sizes and offsets of the parts of ``S``."""
+    """``(n, m, oK, oC, ob, ov, of, oj, od, op)``: sizes and offsets of the parts of ``S``."""
     n = int(S[0])
     m = int(S[1])
     oK = 2
     oC = oK + n * n
     ob = oC + n * n
-    of = ob + n
+    ov = ob + n
+    of = ov + n
     oj = of + n
     od = oj + n * m
     op = od + m
-    return n, m, oK, oC, ob, of, oj, od, op
+    return n, m, oK, oC, ob, ov, of, oj, od, op
 
 
 @numba.njit(cache=True, inline="always")
@@ -195,14 +209,14 @@ def state_derivative(t, y, S, closed, mode, E, force, out):
     ``S``: the kernel array (:func:`kernel_system`); ``force`` (m,) receives the joint
     elements' forces.
     """
-    n, m, oK, oC, ob, of, oj, od, op = _offsets(S)
-    zh, _zhd = excitation(t, E)
+    n, m, oK, oC, ob, ov, of, oj, od, op = _offsets(S)
+    zh, zhd = excitation(t, E)
     for e in range(m):
         d = int(S[od + e])
         force[e] = _element_force(y[d], y[n + d], closed[e], S, op + e * N_JP, mode)
     for i in range(n):
         out[i] = y[n + i]
-        acc = S[ob + i] * zh + S[of + i]
+        acc = S[ob + i] * zh + S[ov + i] * zhd + S[of + i]
         for j in range(n):
             acc -= S[oK + i * n + j] * y[j] + S[oC + i * n + j] * y[n + j]
         for e in range(m):
@@ -213,7 +227,7 @@ def state_derivative(t, y, S, closed, mode, E, force, out):
 @numba.njit(cache=True)
 def _base_jacobian(S, J):
     """The constant part of :func:`state_jacobian`: ``[[0, I], [-M^-1 K, -M^-1 C]]``."""
-    n, m, oK, oC, ob, of, oj, od, op = _offsets(S)
+    n, m, oK, oC, ob, ov, of, oj, od, op = _offsets(S)
     for i in range(n):
         for j in range(n):
             J[i, j] = 0.0
@@ -230,7 +244,7 @@ def state_jacobian(y, S, closed, mode, J, J0):
     ``J0`` (:func:`_base_jacobian`) plus the joint elements' slopes, which change only
     their DOFs' columns.
     """
-    n, m, oK, oC, ob, of, oj, od, op = _offsets(S)
+    n, m, oK, oC, ob, ov, of, oj, od, op = _offsets(S)
     for e in range(m):
         d = int(S[od + e])
         dfu, dfv = _element_slopes(y[n + d], closed[e], S, op + e * N_JP, mode)
@@ -317,12 +331,14 @@ def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F
     """One ode23s step from ``(t, y)``; fills k1, k2, ynew, F2; returns the error vector in k3."""
     N = y.shape[0]
     n = N // 2
-    # dF/dt through the base motion only: Minv b dz_H/dt on the accelerations
+    # dF/dt through the base motion only: M^-1 (b dz_H/dt + b_v d2z_H/dt2) on the accelerations
     zh, zhd = excitation(t, E)
+    zhdd = excitation_rate(t, E)
     ob = 2 + 2 * n * n
+    ov = ob + n
     for i in range(n):
         Tv[i] = 0.0
-        Tv[n + i] = S[ob + i] * zhd
+        Tv[n + i] = S[ob + i] * zhd + S[ov + i] * zhdd
     hd = h * _D
     _factor_w(J, hd, W, piv, n)
     for i in range(N):
@@ -377,7 +393,7 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
     N = y0.shape[0]
     n = N // 2
     m = int(S[1])
-    od = 2 + 2 * n * n + 2 * n + n * m  # the elements' DOFs in S
+    od = _offsets(S)[8]  # the elements' DOFs in S
     y = y0.copy()
     t = t0
     closed = closed0.copy()
@@ -562,7 +578,7 @@ class Plant:
             self.Z_H = float(Z_H)
         self.rest = np.array(rest, float)
         self.n, m = int(self.S[0]), int(self.S[1])
-        od = 2 + 2 * self.n * self.n + 2 * self.n + self.n * m
+        od = int(_offsets(self.S)[8])
         self.joint_dofs = self.S[od:od + m].astype(np.int64)
         self.dof_names = (("z", "z_r") if isinstance(system, DynamicSystem)
                           else system.dof_names)
