@@ -77,12 +77,14 @@ def steady_state(params, frequency_hz: float, method: str = "exact", x0=None,
 
 def sweep(params, freqs, direction: str = "both", method: str = "exact",
           settings: dict | None = None, start_state=None, progress: bool = False,
-          contact=None):
+          contact=None, *, parallel: bool = True):
     """Stepped-sine sweep(s) over ``freqs`` (Hz): the frequency response (Fig. 13).
 
     Each steady state starts from the previous one (from rest, or ``start_state``, at
     the first frequency of each direction). Jumps are confirmed by re-stepping, folds
     and period doublings located from the Floquet data (method ``exact``).
+    ``parallel``: run the up and down sweeps side by side (threads or two processes);
+    False keeps them in this process.
 
     Returns
     -------
@@ -92,7 +94,8 @@ def sweep(params, freqs, direction: str = "both", method: str = "exact",
 
     V.choice("method", method, SOLVER_METHODS)
     return frequency_sweep(_params(params), freqs, direction, method, settings,
-                           progress=progress, contact=contact, start_state=start_state)
+                           progress=progress, contact=contact, start_state=start_state,
+                           parallel=V.flag("parallel", parallel))
 
 
 def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "shooting",
@@ -253,3 +256,562 @@ def _model(params, box_factor):
     if isinstance(params, OrbitModel):
         return params
     return JointModel(_params(params), box_factor=box_factor)
+
+
+# --- front-door helpers for the CLI and the report (issue 14, items 3 and 7) -------------
+# Thin: each checks its input and hands over to the module that computes, imported when
+# called, so that ``import clampband`` (and ``clampband --help``) stays light.
+
+#: the state of Eq. (22) at phase 0, in this order (m, m, m/s, m/s)
+STATE_NAMES = ("z", "z_r", "dz", "dz_r")
+
+
+def solver(method: str):
+    """The steady-state solver class registered as ``method``.
+
+    Parameters
+    ----------
+    method : str
+        A registered solver name (``exact``, ``time``, ``hbm``, or one registered
+        with :func:`clampband.solvers.base.register`).
+
+    Returns
+    -------
+    type
+        The :class:`~clampband.solvers.base.SteadyStateSolver` subclass: its
+        ``OPTIONS``, ``DEFAULTS`` and capabilities (``shoots_orbits``, ...).
+
+    Raises
+    ------
+    InputError
+        ``method`` is not a registered name (the message lists them).
+    """
+    from .solvers.base import get_solver
+
+    return get_solver(method)
+
+
+def parse_frequencies(text: str) -> np.ndarray:
+    """A frequency grid (Hz) from ``START:STOP:STEP`` (STOP included when on the grid) or
+    ``F1,F2,...``.
+
+    Parameters
+    ----------
+    text : str
+        The grid as written on a command line.
+
+    Returns
+    -------
+    numpy.ndarray
+        The frequencies (Hz), each finite and > 0.
+
+    Raises
+    ------
+    InputError
+        Anything else, quoting the text (at most 100 000 points).
+    """
+    from .analysis.frf import parse_frequencies as parse
+
+    return parse(text)
+
+
+def linear_reference(params, freqs, shell_factor: float = 0.5) -> np.ndarray:
+    """The payload amplitude of the rings-fixed linear system, Eq. (24), in closed form.
+
+    Parameters
+    ----------
+    params : JointParameters or preset name
+    freqs : frequencies (Hz), each finite and > 0
+    shell_factor : float
+        Shell stiffness as a fraction of ``k_s`` (0.5 as printed; 1.0 gives the
+        paper's 242 Hz, see ``docs/errata.md``), > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        Amplitude (m) at each frequency.
+    """
+    from .dynamics import linear_reference_amplitude
+
+    f = V.frequencies("freqs", freqs)
+    return linear_reference_amplitude(_params(params), f,
+                                      V.number("shell_factor", shell_factor, 0.0))
+
+
+def jump(params, f1: float, f2: float, hold_s: float = 0.2, x0=None, settle: bool = True,
+         settings: dict | None = None, samples_per_period: int = 32):
+    """A time simulation whose frequency steps ``f1 -> f2 -> f1``, ``hold_s`` each (Fig. 14).
+
+    Parameters
+    ----------
+    params : JointParameters or preset name
+    f1, f2 : float
+        First (and last) frequency and the frequency stepped to (Hz), > 0.
+    hold_s : float
+        Time at each frequency (s), > 0.
+    x0 : 4 numbers, optional
+        Initial state ``(z, z_r, dz/dt, dz_r/dt)``; default: with ``settle``, the
+        steady state a stepped sine up to ``f1`` reaches, else rest.
+    settle : bool
+        Start on the branch an upward sweep is on at ``f1`` (when ``x0`` is None).
+    settings : dict, optional
+        Time-solver settings (unknown keys are refused).
+    samples_per_period : int
+        Output samples per excitation period, >= 2.
+
+    Returns
+    -------
+    clampband.analysis.response.JumpSimulation
+        ``.to_json()`` (segment-end amplitudes, the hysteresis verdict),
+        ``.to_xarray()``, ``.plot()``.
+    """
+    from .analysis.response import jump_in_time
+
+    return jump_in_time(_params(params), f1, f2, hold_s, x0=x0, settle=V.flag("settle", settle),
+                        settings=settings, samples_per_period=samples_per_period)
+
+
+def check_harmonics(harmonics: int) -> int:
+    """``harmonics`` as the number of harmonics of a harmonic balance (1..the HBM maximum).
+
+    Raises
+    ------
+    InputError
+        Not an integer in range (booleans and floats refused).
+    """
+    from .solvers.hbm import check_hbm_arguments
+
+    check_hbm_arguments(harmonics)
+    return int(harmonics)
+
+
+def check_attractor_search(samples: int, kmax: int) -> tuple[int, int]:
+    """Check the size of an attractor search before running one.
+
+    Parameters
+    ----------
+    samples : int
+        Initial states per frequency, >= 1.
+    kmax : int
+        Largest period multiple looked for, 1..64.
+
+    Returns
+    -------
+    tuple of int
+        ``(samples, kmax)``.
+
+    Raises
+    ------
+    InputError
+        Either out of range.
+    """
+    from .attractors.search import check_search_arguments
+
+    return check_search_arguments(samples, kmax)[:2]
+
+
+def parse_basin_grid(grid) -> tuple[int, int]:
+    """A basin grid ``"NxM"`` (or a pair of ints) as ``(columns, rows)``, each 2..2000.
+
+    Raises
+    ------
+    InputError
+        Not of that form, or out of range.
+    """
+    from .attractors.basins import parse_grid
+
+    return parse_grid(grid)
+
+
+def joint_model(params, box_factor: float = 5.0):
+    """The joint as the attractor analyses see it: Eq. (22) with the exact solver.
+
+    Parameters
+    ----------
+    params : JointParameters or preset name
+    box_factor : float
+        Half-widths of the box of initial states in units of the response scale, > 0.
+
+    Returns
+    -------
+    clampband.attractors.model.JointModel
+        Pass it as ``params`` to :func:`find_attractors`, :func:`attractor_map` and
+        :func:`basin_map` (one model, its caches shared); ``steady_state(f, x0, kmax)``,
+        ``describe(samples)``.
+    """
+    from .attractors.model import JointModel
+
+    return JointModel(_params(params), box_factor=box_factor)
+
+
+def basin_map(params, frequency_hz: float, axes=("z", "z_r"), grid=None, samples: int = 64,
+              kmax: int = 6, seed: int | None = 0, box_factor: float = 5.0, **search_options):
+    """Basins of attraction of every attractor on a 2-D slice of initial states.
+
+    Parameters
+    ----------
+    params : JointParameters, preset name or an OrbitModel (see :func:`joint_model`)
+    frequency_hz : float
+        Excitation frequency (Hz), > 0.
+    axes : two of :data:`STATE_NAMES`
+        The state components along the columns and the rows; the others are the
+        box centre with zero velocities.
+    grid : ``"NxM"`` or ``(columns, rows)``, optional
+        Default 60 x 60.
+    samples, kmax, seed : as :func:`find_attractors`, for the preliminary search
+        whose attractors seed the map
+    box_factor : float
+        As :func:`find_attractors` (ignored for an OrbitModel).
+    **search_options
+        Further keywords of :func:`clampband.attractors.basins.basin_map`.
+
+    Returns
+    -------
+    clampband.attractors.basins.BasinMap
+        ``.shares()``, ``.to_json()``, ``.to_xarray()``, ``.plot()``.
+    """
+    from .attractors import basins
+
+    if grid is not None:
+        search_options["grid"] = parse_basin_grid(grid)
+    return basins.basin_map(_model(params, box_factor), frequency_hz, axes, kmax=kmax,
+                            samples=samples, seed=seed, **search_options)
+
+
+def local_peak(frf, f_lo: float, f_hi: float, direction: str = "up",
+               period_multiple: int | None = None) -> tuple[float, float]:
+    """The largest interior local maximum of a sweep's amplitude within ``[f_lo, f_hi]`` Hz.
+
+    Parameters
+    ----------
+    frf : clampband.analysis.frf.FrequencyResponse
+        A result of :func:`sweep`.
+    f_lo, f_hi : float
+        The band searched (Hz).
+    direction : ``up`` or ``down``
+    period_multiple : int, optional
+        Only points of this response period count.
+
+    Returns
+    -------
+    tuple of float
+        ``(frequency_hz, amplitude_m)``, NaN for both when the band has no local maximum.
+    """
+    from .analysis.features import local_peak as peak
+
+    V.choice("direction", direction, ("up", "down"))
+    return peak(frf, V.number("f_lo", f_lo), V.number("f_hi", f_hi), direction,
+                period_multiple)
+
+
+def subharmonic_ranges(frf, direction: str = "up") -> list[tuple[float, float]]:
+    """The frequency intervals (Hz) where a sweep's response has period multiple k > 1.
+
+    Parameters
+    ----------
+    frf : clampband.analysis.frf.FrequencyResponse
+        A result of :func:`sweep`.
+    direction : ``up`` or ``down``
+
+    Returns
+    -------
+    list of (float, float)
+    """
+    from .analysis.features import subharmonic_ranges as ranges
+
+    return ranges(frf, V.choice("direction", direction, ("up", "down")))
+
+
+def stable_ends(branches) -> list[dict]:
+    """Where a stepped sine along the stable part of each branch leaves it.
+
+    Parameters
+    ----------
+    branches : list of clampband.analysis.continuation.Branch
+        E.g. ``attractor_map(...).branches``.
+
+    Returns
+    -------
+    list of dict
+        ``{"frequency_hz", "kind", "period_multiple", "direction", "amplitude_m",
+        "branch"}`` per fold, period doubling or Neimark-Sacker point where the
+        stability changes, sorted by frequency (``direction`` ``up``: a sweep up on
+        the stable side jumps off there).
+    """
+    from .studies.calibration import stable_ends as ends
+
+    return ends(branches)
+
+
+def harmonic_balance(params, frequency_hz: float, samples, harmonics: int = 10,
+                     period_multiple: int = 1) -> float:
+    """The payload amplitude of the harmonic-balance solution started from ``samples``.
+
+    Newton on the AFT residual of Eq. (22) with ``harmonics`` harmonics of
+    ``f / period_multiple``, from the Fourier coefficients of ``samples`` (e.g.
+    ``steady_state(p, f, "time").steady.x``): a convergence study in ``harmonics``
+    of one orbit (single-threaded BLAS, as for every small dense system).
+
+    Parameters
+    ----------
+    params : JointParameters or preset name
+    frequency_hz : float
+        Excitation frequency (Hz), > 0.
+    samples : array (n, 4)
+        States sampled uniformly over one period ``k T``.
+    harmonics : int
+        Harmonics of the base frequency ``f / k``.
+    period_multiple : int
+        ``k``.
+
+    Returns
+    -------
+    float
+        Half peak-to-peak of ``z`` (m).
+
+    Raises
+    ------
+    SolverError
+        Newton did not converge (the message says where).
+    """
+    from .dynamics import DynamicSystem
+    from .errors import SolverError
+    from .solvers.hbm import HarmonicBalance, check_hbm_arguments, single_thread_blas
+
+    f = V.frequency("frequency_hz", frequency_hz)
+    check_hbm_arguments(harmonics, period_multiple)
+    x = np.asarray(samples, float)
+    if x.ndim != 2 or x.shape[0] < 4 or x.shape[1] < 2:
+        raise InputError(f"samples: shape {x.shape}; expected (n >= 4, 4) states over a period")
+    hb = HarmonicBalance(DynamicSystem.from_params(_params(params)), harmonics,
+                         period_multiple)
+    with single_thread_blas():
+        sol = hb.solve(hb.guess_from_samples(x), f)
+    if not sol.converged:
+        raise SolverError(f"harmonic balance at {f:g} Hz, H = {harmonics}, k = "
+                          f"{period_multiple}: no convergence ({sol.message or 'Newton'})")
+    return hb.amplitude(sol.coefficients)
+
+
+def wedge_study(params, alphas, method: str = "auto", settings: dict | None = None,
+                analysis: str = "sweep", backend="serial", cache=False, progress: bool = False):
+    """Fig. 15: the primary resonance (frequency, amplitude) against the wedge angle.
+
+    Parameters
+    ----------
+    params : JointParameters or preset name
+        The base set; ``alpha`` is varied.
+    alphas : wedge angles (deg)
+    method : ``auto`` (exact if it agrees with time on a spot check), ``time`` or ``exact``
+    settings : dict, optional
+        Of the analysis: ``f_min``, ``f_max``, ``step``, ``refine_step``, ``direction``
+        (``sweep``) or ``f_min``, ``f_max`` (``branch``).
+    analysis : ``sweep`` (stepped sweeps, refined at the peak) or ``branch`` (continuation)
+    backend, cache, progress
+        As :func:`clampband.studies.runner.run_study` (default: in this process, no cache).
+
+    Returns
+    -------
+    clampband.studies.runner.StudyResult
+        ``.dataset`` along ``alpha``; :func:`wedge_trends` of it.
+    """
+    from .studies.paper_studies import wedge_study as study
+    from .studies.runner import run_study
+
+    V.choice("analysis", analysis, ("sweep", "branch"))
+    return run_study(study(alphas, _params(params), settings, method, analysis),
+                     backend=backend, cache=cache, progress=progress)
+
+
+def preload_study(params, S_values, freqs=None, method: str = "auto",
+                  backend="serial", cache=False, progress: bool = False):
+    """Fig. 16: the steady-state payload amplitude against the preload ``S`` at ``freqs``.
+
+    Parameters
+    ----------
+    params : JointParameters or preset name
+        The base set; ``S`` is varied.
+    S_values : preloads (N)
+    freqs : excitation frequencies (Hz); default those of Fig. 12 (60, 120, 300, 500)
+    method, backend, cache, progress : as :func:`wedge_study`
+
+    Returns
+    -------
+    clampband.studies.runner.StudyResult
+        ``.dataset`` along ``S`` and ``frequency``; :func:`preload_trends` of it.
+    """
+    from .studies.paper_studies import PRELOAD_FREQS
+    from .studies.paper_studies import preload_study as study
+    from .studies.runner import run_study
+
+    f = V.frequencies("freqs", PRELOAD_FREQS if freqs is None else freqs).tolist()
+    return run_study(study(S_values, f, _params(params), method), backend=backend,
+                     cache=cache, progress=progress)
+
+
+def wedge_trends(dataset) -> dict:
+    """The Fig. 15 trends of a :func:`wedge_study` Dataset, checked: frequency falls,
+    amplitude rises, both at a decreasing rate (``*_change_*``, ``*_falls*``,
+    ``*_rises*``, ``*_rate_decreasing``)."""
+    from .studies.paper_studies import wedge_trends as trends
+
+    return trends(dataset)
+
+
+def preload_trends(dataset) -> dict:
+    """The Fig. 16 trend of a :func:`preload_study` Dataset: the relative spread of the
+    amplitude over ``S`` per frequency (``frequency_hz``, ``relative_spread``,
+    ``max_relative_spread``)."""
+    from .studies.paper_studies import preload_trends as trends
+
+    return trends(dataset)
+
+
+# --- sine tests (clampband.sine) ---------------------------------------------------------
+
+def sine_spec(source="paper"):
+    """A launch-vehicle sine spec: ``"paper"`` (the paper's 1 mm, 20-600 Hz) or a TOML path.
+
+    Parameters
+    ----------
+    source : str or path
+        ``"paper"``, or a TOML file of ``[[band]]`` tables (``f_lo_hz``, ``f_hi_hz``,
+        ``level``, ``unit`` = g | m/s^2 | mm | m).
+
+    Returns
+    -------
+    clampband.sine.spec.SineSpec
+    """
+    from .sine.spec import load_spec, paper_spec
+
+    if isinstance(source, str) and source == "paper":
+        return paper_spec()
+    return load_spec(source)
+
+
+def sine_limits(path):
+    """Response limits (``payload_g``, ``interface_force_kN``, ``zr_max_mm``) from TOML.
+
+    Returns
+    -------
+    clampband.sine.notching.Limits
+    """
+    from .sine.notching import load_limits
+
+    return load_limits(path)
+
+
+def sine_grid(spec, points_per_octave: int = 48) -> np.ndarray:
+    """The stepped-sine grid of a spec: log-spaced, with the band edges.
+
+    Parameters
+    ----------
+    spec : SineSpec (see :func:`sine_spec`)
+    points_per_octave : int
+        Grid density, 4..1000.
+
+    Returns
+    -------
+    numpy.ndarray
+        Frequencies (Hz), ascending.
+    """
+    from .sine.stepped import default_grid
+
+    return default_grid(spec, V.integer("points_per_octave", points_per_octave, 4, 1000))
+
+
+def sine_sweep_duration(spec, rate_oct_per_min: float) -> float:
+    """The simulated time of a logarithmic sweep over the spec's frequency range.
+
+    Parameters
+    ----------
+    spec : SineSpec (see :func:`sine_spec`)
+    rate_oct_per_min : float
+        Sweep rate (octaves per minute), > 0.
+
+    Returns
+    -------
+    float
+        Duration (s).
+    """
+    from .sine.swept import sweep_duration_s
+
+    rate = V.number("rate_oct_per_min", rate_oct_per_min, 0.0)
+    return sweep_duration_s(spec.f_min_hz, spec.f_max_hz, rate)
+
+
+def stepped_sine(params, spec, freqs=None, direction: str = "up", method: str = "exact",
+                 settings: dict | None = None, progress: bool = False):
+    """The stepped-sine response to a sine spec: payload g, interface force, joint
+    opening and the slip and gap margins at each frequency.
+
+    Parameters
+    ----------
+    params : JointParameters or preset name
+    spec : SineSpec (see :func:`sine_spec`)
+    freqs : frequencies (Hz); default :func:`sine_grid`
+    direction : ``up`` or ``down``
+    method, settings : the steady-state solver and its options
+    progress : a progress bar on stderr
+
+    Returns
+    -------
+    clampband.sine.stepped.SineResponse
+    """
+    from .sine.stepped import stepped_sine as run
+
+    return run(_params(params), spec, freqs, direction, method, settings, progress)
+
+
+def worst_case_sine(params, spec, freqs=None, samples: int = 32, kmax: int = 6,
+                    seed: int | None = 0, seed_responses=(), progress: bool = False):
+    """The largest stable response to a sine spec at each frequency (every coexisting
+    steady state searched, as :func:`find_attractors`), with its margins.
+
+    Parameters
+    ----------
+    params : JointParameters or preset name
+    spec : SineSpec
+    freqs : frequencies (Hz); default :func:`sine_grid`
+    samples, kmax, seed : of the attractor search at each frequency
+    seed_responses : stepped-sine responses whose states seed the searches
+    progress : a progress bar on stderr
+
+    Returns
+    -------
+    clampband.sine.stepped.SineResponse
+    """
+    from .sine.stepped import worst_case_sine as run
+
+    return run(_params(params), spec, freqs, samples, kmax, seed,
+               seed_responses=seed_responses, progress=progress)
+
+
+def notch(params, spec, limits, freqs=None, direction: str = "up", method: str = "exact",
+          progress: bool = False):
+    """The notched input: the spec lowered where the stepped-sine response exceeds
+    ``limits`` (see :func:`sine_limits`).
+
+    Returns
+    -------
+    clampband.sine.notching.NotchResult
+        ``.notches``, ``.notched_spec()``, ``.notched`` (the response to it).
+    """
+    from .sine.notching import notch as run
+
+    return run(_params(params), spec, limits, freqs, direction, method, progress=progress)
+
+
+def swept_sine(params, spec, rate_oct_per_min: float = 2.0, direction: str = "up",
+               progress: bool = False):
+    """A swept-sine time simulation of the spec at ``rate_oct_per_min`` (the transient a
+    real sweep sees), reduced to one point per cycle.
+
+    Returns
+    -------
+    clampband.sine.stepped.SineResponse
+        Kind ``swept``: one point per excitation cycle.
+    """
+    from .sine.swept import swept_sine as run
+
+    return run(_params(params), spec, rate_oct_per_min, direction, progress=progress)

@@ -64,11 +64,8 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
     Measured here (benchmarks/attractors.py, 2 cores, warm kernels): one frequency with
     256 samples 0.6 s; --freqs 20:600:2 with 64 samples and --continue 55 s.
     """
+    from .. import api
     from .. import validation as V
-    from ..analysis.frf import parse_frequencies
-    from ..attractors.basins import parse_grid
-    from ..attractors.model import JointModel
-    from ..attractors.search import check_search_arguments
 
     if (freq is None) == (freqs is None):
         raise click.UsageError("give exactly one of --freq F or --freqs A:B:STEP")
@@ -79,21 +76,21 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
         if out_path:
             check_suffix(out_path, ("json",), "--out")
     else:
-        grid = parse_frequencies(freqs)
+        grid = api.parse_frequencies(freqs)
         if basin_grid:
             raise click.BadParameter("--basin-grid applies to --freq (one frequency)")
     samples = samples if samples is not None else (256 if freq is not None else 64)
-    check_search_arguments(samples, kmax)
+    api.check_attractor_search(samples, kmax)
     V.number("--box-factor", box_factor, 0.0)
     axes = tuple(a.strip() for a in basin_axes.split(","))
-    if len(axes) != 2 or any(a not in JointModel.state_names for a in axes) or \
+    if len(axes) != 2 or any(a not in api.STATE_NAMES for a in axes) or \
             axes[0] == axes[1]:
         raise click.BadParameter(f"--basin-axes {basin_axes}: give two different of "
-                                 f"{', '.join(JointModel.state_names)}, e.g. z,z_r")
+                                 f"{', '.join(api.STATE_NAMES)}, e.g. z,z_r")
     if basin_grid:
-        parse_grid(basin_grid)
+        api.parse_basin_grid(basin_grid)
     check_outputs(out_path, plot_path)
-    model = JointModel(params, box_factor=box_factor)
+    model = api.joint_model(params, box_factor=box_factor)
     announce_kernels(quiet, "exact")
     if freq is not None:
         _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path,
@@ -105,18 +102,18 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
 
 def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path, out_path,
                    as_json, quiet):
-    from ..attractors.basins import basin_map
-    from ..attractors.search import find_attractors
+    from .. import api
     from ..io import atomic_write, dumps
 
     info(quiet, f"searching attractors at {freq:g} Hz: {samples} samples, k <= {kmax} ...")
-    res = find_attractors(model, freq, samples, kmax, seed)
+    res = api.find_attractors(model, freq, samples, kmax, seed)
     out = res.to_json(model)
     basins = None
     if basin_grid or plot_path:
         grid = basin_grid or "60x60"
         info(quiet, f"mapping basins on a {grid} grid of initial {axes[0]}, {axes[1]} ...")
-        basins = basin_map(model, freq, axes, grid, kmax=kmax, samples=samples, seed=seed)
+        basins = api.basin_map(model, freq, axes, grid, kmax=kmax, samples=samples,
+                               seed=seed)
         out["basins"] = basins.to_json(model)
     if plot_path:
         import matplotlib
@@ -142,21 +139,19 @@ def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path
 
 
 def _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, as_json, quiet):
-    from ..attractors.diagram import attractor_diagram
+    from .. import api
     from ..progress import Progress
 
     info(quiet, f"searching attractors at {len(grid)} frequencies "
                 f"{grid[0]:g}..{grid[-1]:g} Hz: {samples} samples each, k <= {kmax}"
                 + (", then continuing every branch" if do_continue else "") + " ...")
     with Progress(len(grid), "frequencies", enabled=show_progress(quiet), unit="f") as bar:
-        d = attractor_diagram(model, grid, samples, kmax, seed, continue_branches=do_continue,
+        d = api.attractor_map(model, grid, samples, kmax, seed, continue_branches=do_continue,
                               progress=bar)
     sweep = None
     if plot_path:
-        from ..analysis.frf import frequency_sweep
-
         info(quiet, "from-rest stepped sine (exact) for the plot ...")
-        sweep = frequency_sweep(model.params, grid, "both", "exact", parallel=False)
+        sweep = api.sweep(model.params, grid, "both", "exact", parallel=False)
     if out_path:
         suffix = out_path.rsplit(".", 1)[-1].lower()
         if suffix == "json":

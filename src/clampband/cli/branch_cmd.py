@@ -41,8 +41,7 @@ from .options import (
 def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_subharmonics,
                    sweep_step, plot_path, out_path):
     """Branches of periodic solutions over a frequency range, with folds and doublings."""
-    from ..analysis.branches import frequency_response_branches
-    from ..solvers.hbm import check_hbm_arguments
+    from .. import api
 
     for name, v in (("--from", f_from), ("--to", f_to)):
         if not (v > 0 and math.isfinite(v)):
@@ -53,7 +52,7 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
         if method != "hbm":
             raise click.BadParameter("--harmonics applies to --method hbm only")
         try:
-            check_hbm_arguments(harmonics)
+            api.check_harmonics(harmonics)
         except ValueError as exc:
             raise click.BadParameter(str(exc), param_hint="--harmonics") from None
     if sweep_step is not None and not (0 < sweep_step <= f_to - f_from):
@@ -61,18 +60,16 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
     check_outputs(out_path, plot_path)
     info(quiet, f"continuing {f_from:g}..{f_to:g} Hz by {method} ...")
     announce_kernels(quiet, "exact" if method == "shooting" else "hbm")
-    bs = frequency_response_branches(params, f_from, f_to, method, harmonics,
-                                     follow_subharmonics=not no_subharmonics)
+    bs = api.branches(params, f_from, f_to, method, harmonics,
+                      follow_subharmonics=not no_subharmonics)
     sweep = None
     if plot_path or sweep_step:
         import numpy as np
 
-        from ..analysis.frf import frequency_sweep
-
         step = sweep_step or 5.0
         grid = f_from + step * np.arange(int(math.floor((f_to - f_from) / step + 1e-9)) + 1)
         info(quiet, f"stepped-sine sweep, {len(grid)} points each way ...")
-        sweep = frequency_sweep(params, grid, "both", "time", parallel=False)
+        sweep = api.sweep(params, grid, "both", "time", parallel=False)
     if out_path:
         from ..io import save_dataset
 

@@ -7,7 +7,7 @@ import math
 import click
 import numpy as np
 
-from ..solvers.base import get_solver
+from .. import api
 from .options import (
     announce_kernels,
     check_outputs,
@@ -29,7 +29,7 @@ def _method_option(fn):
 
 def _check_method(method: str) -> None:
     try:
-        get_solver(method)
+        api.solver(method)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--method") from None
 
@@ -43,7 +43,7 @@ def _settings(rtol, tol, method="time", budget=None):
     only (the exact solver is bounded by its step budget ``max_steps``).
     """
     s = {}
-    options = get_solver(method).OPTIONS
+    options = api.solver(method).OPTIONS
     if rtol is not None:
         if "rtol" not in options:
             raise click.BadParameter(f"--rtol applies to --method time only (the {method} "
@@ -154,12 +154,10 @@ def _find_start(params, start_k, start_attractor, start_freq, samples, quiet):
     The search is that of ``clampband attractors --freq F --samples N`` (seed 0), so
     ``--start-attractor I`` is entry ``#I`` of its list.
     """
-    from ..attractors import JointModel, find_attractors
-
     kmax = _start_kmax(start_k)
     info(quiet, f"searching attractors at {start_freq:g} Hz: {samples} samples, "
                 f"k <= {kmax} ...")
-    res = find_attractors(JointModel(params), start_freq, samples, kmax, 0)
+    res = api.find_attractors(params, start_freq, samples, kmax, 0)
     found = ", ".join(f"#{i} k = {a.period_multiple} ({a.amplitude * 1e3:.4g} mm)"
                       for i, a in enumerate(res.attractors)) or "none"
     if start_attractor is not None:
@@ -211,7 +209,6 @@ def _matplotlib():
 def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, contact_path,
                      plot_path, out_path):
     """Steady-state time response at one frequency, its period and harmonic content."""
-    from ..analysis.response import steady_response
     from ..io import save_dataset
 
     if not (freq > 0 and math.isfinite(freq)):
@@ -221,7 +218,7 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
     settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling
     contact = _load_contact(contact_path)
     announce_kernels(quiet, method)
-    resp = steady_response(params, freq, method, settings, contact=contact)
+    resp = api.steady_state(params, freq, method, settings=settings, contact=contact)
     if out_path:
         save_dataset(resp.to_xarray(), out_path)
     if plot_path:
@@ -274,10 +271,9 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     shows where the response jumps off the branch (F must be a grid point; --direction
     is ignored).
     """
-    from ..analysis.frf import frequency_sweep, parse_frequencies
     from ..io import save_dataset
 
-    grid = parse_frequencies(freqs)
+    grid = api.parse_frequencies(freqs)
     _check_method(method)
     check_outputs(out_path, plot_path)
     settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling
@@ -297,8 +293,8 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
         return
     contact = _load_contact(contact_path)
     announce_kernels(quiet, method)
-    frf = frequency_sweep(params, grid, direction, method, settings,
-                          progress=show_progress(quiet), parallel=not serial, contact=contact)
+    frf = api.sweep(params, grid, direction, method, settings,
+                    progress=show_progress(quiet), contact=contact, parallel=not serial)
     failed = frf.failed_points()
     for d, pt in failed[:10]:
         info(quiet, f"note: {d} sweep at {pt.frequency_hz:g} Hz: {pt.status}"
@@ -333,22 +329,20 @@ def _frf_from_attractor(params, grid, i0, start, method, settings, serial, conta
     :class:`~clampband.analysis.frf.FrequencyResponse`), so no point that was not
     swept appears anywhere, as a failure or otherwise.
     """
-    from ..analysis.frf import frequency_sweep
-
     i, a, res = start
     k = a.period_multiple
     settings = dict(settings)
     # the solver must look for the branch's own k (the search's kmax for the exact one)
-    shooting = get_solver(method).shoots_orbits
+    shooting = api.solver(method).shoots_orbits
     settings["kmax"] = _start_kmax(k) if shooting else max(4, k)
     if shooting:
         settings.setdefault("settle_periods", START_SETTLE_PERIODS)
     contact = _load_contact(contact_path)
     halves = {}
     for d, g in (("up", grid[i0:]), ("down", grid[:i0 + 1])):
-        halves[d] = frequency_sweep(params, g, d, method, settings,
-                                    progress=show_progress(quiet), parallel=not serial,
-                                    contact=contact, start_state=a.points[0])
+        halves[d] = api.sweep(params, g, d, method, settings, start_state=a.points[0],
+                              progress=show_progress(quiet), contact=contact,
+                              parallel=not serial)
     failed = [(d, pt) for d, fr in halves.items() for d2, pt in fr.failed_points()]
     n_points = sum(fr.n_points for fr in halves.values())
     for d, pt in failed[:10]:
@@ -454,9 +448,7 @@ def _plot_halves(halves, grid, a, f0, log):
                                         f"{a.period_multiple} attractor")
         for j in fr.jumps_hz:
             ax.axvline(j, color="tab:red", ls=":", lw=0.9)
-    from ..dynamics import linear_reference_amplitude
-
-    ax.plot(grid, linear_reference_amplitude(fr_any.params, grid, 0.5) * 1e3, ":", color="k",
+    ax.plot(grid, api.linear_reference(fr_any.params, grid, 0.5) * 1e3, ":", color="k",
             lw=1.0, label="rings fixed together, Eq. (24) (k_s/2)")
     ax.plot([f0], [a.amplitude * 1e3], "o", color="tab:green", label="start")
     if log:
@@ -512,7 +504,6 @@ def jump_command(params, as_json, quiet, f1, f2, hold, rtol, tol, budget, plot_p
     attractor at f1 instead, e.g. on the upper (subharmonic) branch, to see whether the
     response drops at f2 and stays on the lower branch back at f1 (Fig. 14).
     """
-    from ..analysis.response import jump_in_time
     from ..io import save_dataset
 
     for name, v in (("--f1", f1), ("--f2", f2), ("--hold", hold)):
@@ -533,7 +524,7 @@ def jump_command(params, as_json, quiet, f1, f2, hold, rtol, tol, budget, plot_p
     info(quiet, f"simulating {f1:g} -> {f2:g} -> {f1:g} Hz, {hold:g} s each ...")
     announce_kernels(quiet, "time")
     x0 = None if start is None else start[1].points[0]
-    sim = jump_in_time(params, f1, f2, hold, x0=x0, settings=settings)
+    sim = api.jump(params, f1, f2, hold, x0=x0, settings=settings)
     if out_path:
         save_dataset(sim.to_xarray(), out_path)
     if plot_path:

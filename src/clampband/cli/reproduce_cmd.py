@@ -24,12 +24,12 @@ def reproduce_command(params, as_json, quiet, out_dir, quick, method):
     """
     import matplotlib
 
+    from .. import api
     from ..report.reproduce import reproduce
-    from ..solvers.base import get_solver
 
     matplotlib.use("Agg")
     try:
-        get_solver(method)
+        api.solver(method)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--method") from None
     import os

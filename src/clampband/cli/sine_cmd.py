@@ -20,22 +20,22 @@ from .options import (
 
 
 def _load_spec(text: str):
+    from .. import api
     from ..examples import resolve
-    from ..sine.spec import load_spec, paper_spec
 
     if text == "paper":
-        return paper_spec()
-    return load_spec(resolve(text, "spec", "--spec", extra=("paper",)))
+        return api.sine_spec("paper")
+    return api.sine_spec(resolve(text, "spec", "--spec", extra=("paper",)))
 
 
 def _load_limits(text: str | None):
     """Limits from a file or a shipped name (``default``); None without ``--limits``."""
     if not text:
         return None
+    from .. import api
     from ..examples import resolve
-    from ..sine.notching import load_limits
 
-    return load_limits(resolve(text, "limits", "--limits"))
+    return api.sine_limits(resolve(text, "limits", "--limits"))
 
 
 @click.command("sine")
@@ -72,9 +72,7 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
                  limits_path, points_per_octave, plot_path, out_path, worst_case,
                  worst_case_samples):
     """Payload and joint response to a sine spec (stepped and swept), margins, notching."""
-    from ..sine.notching import notch
-    from ..sine.stepped import default_grid, stepped_sine, worst_case_sine
-    from ..sine.swept import swept_sine
+    from .. import api
 
     if not (sweep_rate > 0 and math.isfinite(sweep_rate)):
         raise click.BadParameter(f"--sweep-rate {sweep_rate}: must be > 0 oct/min and finite")
@@ -95,20 +93,20 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
     spec = _load_spec(spec_path)
     limits = _load_limits(limits_path)
     progress = show_progress(quiet)
-    grid = default_grid(spec, points_per_octave)
+    grid = api.sine_grid(spec, points_per_octave)
     info(quiet, f"spec '{spec.name}': {spec.f_min_hz:g}-{spec.f_max_hz:g} Hz, "
                 f"{len(spec.bands)} band(s); stepped sine on {grid.size} frequencies ...")
     announce_kernels(quiet, "exact", *(() if stepped_only else ("time",)))
-    stepped = [stepped_sine(params, spec, grid, d) for d in ("up", "down")]
+    stepped = [api.stepped_sine(params, spec, grid, d) for d in ("up", "down")]
     wc = None
     if worst_case:
         info(quiet, f"worst case: attractor search at {grid.size} frequencies, "
                     f"{worst_case_samples} samples each ...")
-        wc = worst_case_sine(params, spec, grid, worst_case_samples, seed_responses=stepped,
-                             progress=progress)
+        wc = api.worst_case_sine(params, spec, grid, worst_case_samples,
+                                 seed_responses=stepped, progress=progress)
     nres = None
     if limits is not None:
-        nres = notch(params, spec, limits, grid, "up", progress=progress)
+        nres = api.notch(params, spec, limits, grid, "up", progress=progress)
         info(quiet, f"notching: {len(nres.notches)} notch(es), {nres.iterations} steady states")
     swept = []
     if not stepped_only:
@@ -118,13 +116,11 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
                         "the payload mode (put band edges at the crossover frequency)")
         drive = nres.notched_spec() if nres is not None else spec
         dirs = ("up", "down") if direction == "both" else (direction,)
-        from ..sine.swept import sweep_duration_s
-
-        dur = sweep_duration_s(spec.f_min_hz, spec.f_max_hz, sweep_rate)
+        dur = api.sine_sweep_duration(spec, sweep_rate)
         for d in dirs:
             info(quiet, f"swept sine {d} at {sweep_rate:g} oct/min: {dur:.1f} s simulated "
                         f"({'notched input' if nres is not None else 'spec input'}) ...")
-            swept.append(swept_sine(params, drive, sweep_rate, d, progress=progress))
+            swept.append(api.swept_sine(params, drive, sweep_rate, d, progress=progress))
     if out_path:
         from ..io import save_dataset
 

@@ -186,7 +186,7 @@ def _band(text):
 @_execution_options
 def preload_command(params, as_json, quiet, S_text, freqs, ex):
     """Payload amplitude against the preload at several frequencies (Fig. 16)."""
-    from ..analysis.frf import parse_frequencies
+    from ..api import parse_frequencies
     from ..studies.paper_studies import preload_json, preload_study, preload_trends
 
     S = _values("S", S_text)
@@ -278,7 +278,7 @@ def uq_command(params, as_json, quiet, samples, inputs_path, seed, band, no_sobo
 @_execution_options
 def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs, load_max, ex):
     """A generic grid study: any parameters, one analysis, features in one Dataset."""
-    from ..analysis.frf import parse_frequencies
+    from ..api import parse_frequencies
     from ..io import to_jsonable
     from ..studies.runner import Study, parse_grid_option
 

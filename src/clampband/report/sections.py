@@ -197,8 +197,6 @@ def time_responses(ctx: ReportContext) -> Section:
 
 
 def frequency_response(ctx: ReportContext) -> Section:
-    from ..analysis.features import local_peak, subharmonic_ranges
-
     step = 5.0 if ctx.quick else 1.0
     grid = np.arange(20.0, 600.0 + 1e-9, step)
     frf = api.sweep(ctx.params, grid, "both", ctx.method)
@@ -220,10 +218,10 @@ def frequency_response(ctx: ReportContext) -> Section:
              reason=f"R2, R3, t0 are not in Table 1 (preset {ctx.preset}); with them they set "
                     "the open-joint stiffness k_r")
     sup_band, sub_band = (40.0, 100.0), (150.0, 600.0)  # where each peak is searched
-    f66, _ = local_peak(frf, *sup_band)
+    f66, _ = api.local_peak(frf, *sup_band)
     ctx.find(f"Fig. 13: component near {sup.value:g} Hz (superharmonic of the primary)",
              sup.value, f66, "Hz", reason=_ratio_text(f66, f_res))
-    f254, _ = local_peak(frf, *sub_band, period_multiple=2)
+    f254, _ = api.local_peak(frf, *sub_band, period_multiple=2)
     ctx.find(f"Fig. 13: component near {sub.value:g} Hz (1/2 subharmonic)", sub.value, f254,
              "Hz", reason=_ratio_text(f254, f_res))
     jumps = frf.jumps_hz
@@ -240,7 +238,7 @@ def frequency_response(ctx: ReportContext) -> Section:
                  reason="matched in order, each paper jump to a distinct model jump; ours "
                         + ("is a change of the response period (birth or death of a "
                            "subharmonic)" if at_change else "keeps the response period"))
-    subs = subharmonic_ranges(frf)
+    subs = api.subharmonic_ranges(frf)
     body = (f"<p>Stepped-sine sweeps up and down, {step:g} Hz steps, state carried from one "
             f"frequency to the next; {len(grid)} frequencies each way in "
             f"{frf.wall_time_s:.1f} s (method: {ctx.method}); {converged_note(frf)}.</p>"
@@ -304,9 +302,7 @@ def fig13_verdict(f_linear, f_res, f_super, f_sub, jumps, sub_ranges, step) -> s
 
 def stability(ctx: ReportContext) -> Section:
     """Exact solver: stability of each point, folds and period doublings (beyond the paper)."""
-    from ..solvers.base import get_solver
-
-    get_solver("exact")
+    api.solver("exact")
     plt = _plt()
     grid = np.arange(20.0, 600.0 + 1e-9, 1.0)
     ex = api.sweep(ctx.params, grid, "both", "exact")
@@ -454,14 +450,12 @@ def _fold_note(ex, bs) -> str:
 
 
 def jump_in_time(ctx: ReportContext) -> Section:
-    from ..analysis.response import jump_in_time as simulate_jump
-
     frf = ctx.cache.get("frf")
     jumps = frf.jumps_hz if frf is not None else []
     target = max(jumps) if jumps else P.value("jump_high")
     f1, f2 = round(target - 0.5, 1), round(target + 0.5, 1)
     hold = 0.3 if ctx.quick else 0.6
-    sim = simulate_jump(ctx.params, f1, f2, hold)
+    sim = api.jump(ctx.params, f1, f2, hold)
     fig_path = ctx.save_fig(sim.plot(), "fig14_jump")
     j = sim.to_json()
     a = j["segment_end_amplitude_m"]
@@ -508,7 +502,7 @@ def _coexist_diagram(model, grid, cs):
     """The attractor diagram over ``grid``: in full runs the lead's whole diagram with every
     branch continued; quick: independent searches on the grid plus the branches of a
     diagram of the band around the paper's jumps."""
-    from ..attractors.diagram import AttractorDiagram
+    from dataclasses import replace
 
     if cs["band"] is None:
         return api.attractor_map(model, grid, cs["samples"], cs["kmax"], 0,
@@ -517,12 +511,14 @@ def _coexist_diagram(model, grid, cs):
     lo, hi = cs["band"]
     band = api.attractor_map(model, np.arange(lo, hi + 1e-9, cs["band_step"]),
                              cs["band_samples"], cs["kmax"], 0, continue_branches=True)
-    bs = band.branches
-    return AttractorDiagram(
-        frequencies_hz=np.asarray(grid, float), sets=sets, branches=bs,
+    # the band's diagram with the grid's searches in place of its own (no timings: the
+    # parts ran separately)
+    return replace(
+        band, frequencies_hz=np.asarray(grid, float), sets=sets, branches=band.branches,
         folds_hz=list(band.folds_hz), period_doublings_hz=list(band.period_doublings_hz),
         neimark_sacker_hz=list(band.neimark_sacker_hz), samples=cs["samples"],
-        kmax=cs["kmax"], seed=0, notes=[f"branches continued in {lo:g}-{hi:g} Hz only "
+        kmax=cs["kmax"], seed=0, wall_time_s=0.0, search_time_s=0.0,
+        continuation_time_s=0.0, notes=[f"branches continued in {lo:g}-{hi:g} Hz only "
                                         "(quick run)"] + list(band.notes))
 
 
@@ -553,11 +549,7 @@ def coexisting(ctx: ReportContext) -> Section:
     """Every stable steady state 20-600 Hz, basins, the worst case; the paper's jumps,
     Fig. 14 and Fig. 12b against every branch (issue 13)."""
     from .. import presets
-    from ..analysis.frf import frequency_sweep
-    from ..attractors import JointModel
-    from ..attractors.basins import basin_map
     from ..plotting.attractors import plot_largest_vs_rest
-    from ..studies.calibration import stable_ends
     from . import verdicts as PA
 
     plt = _plt()
@@ -568,12 +560,12 @@ def coexisting(ctx: ReportContext) -> Section:
     figs, data, body, diagrams = [], [], [], {}
     cache = ctx.cache.setdefault("coexisting", {})
     for name, params in runs:
-        model = JointModel(params)
+        model = api.joint_model(params)
         d = _coexist_diagram(model, grid, cs)
         diagrams[name] = d
         sweep = ctx.cache.get("frf_exact") if name == ctx.preset else None
         if sweep is None:
-            sweep = frequency_sweep(params, grid, "both", "exact", parallel=False)
+            sweep = api.sweep(params, grid, "both", "exact", parallel=False)
         tag = name.replace(" ", "_")
         fig = d.plot(sweep=sweep)
         figs.append((ctx.save_fig(fig, f"attractors_{tag}"),
@@ -588,7 +580,7 @@ def coexisting(ctx: ReportContext) -> Section:
             p = ctx.data / f"attractors_{tag}.json"
             atomic_write(p, lambda tmp, d=d, m=model: tmp.write_text(dumps(d.to_json(m))))
             data.append(f"data/attractors_{tag}.json")
-        ends = stable_ends(d.branches)
+        ends = api.stable_ends(d.branches)
         jv = PA.jump_verdicts(PAPER_JUMPS_HZ, ends)
         for v in jv:
             e = v["end"]
@@ -669,10 +661,10 @@ def coexisting(ctx: ReportContext) -> Section:
     # basins at the paper's lower jump and between its two jumps
     basin_at = ("paper-calibrated", (PAPER_JUMPS_HZ[0], 440.0))
     if basin_at[0] in dict(runs):
-        model = JointModel(dict(runs)[basin_at[0]])
+        model = api.joint_model(dict(runs)[basin_at[0]])
         for f in basin_at[1]:
-            bm = basin_map(model, f, grid=cs["basin_grid"], kmax=cs["kmax"],
-                           samples=cs["basin_samples"])
+            bm = api.basin_map(model, f, grid=cs["basin_grid"], kmax=cs["kmax"],
+                               samples=cs["basin_samples"])
             figs.append((ctx.save_fig(bm.plot(), f"basins_{int(f)}Hz"),
                          f"{basin_at[0]}: basins of attraction at {f:g} Hz (initial z "
                          f"against initial z_r, velocities zero)"))
@@ -702,15 +694,11 @@ def coexisting(ctx: ReportContext) -> Section:
 
 def wedge_study(ctx: ReportContext) -> Section:
     from ..plotting.studies import plot_wedge
-    from ..studies.paper_studies import wedge_study as study
-    from ..studies.paper_studies import wedge_trends
-    from ..studies.runner import run_study
 
     lo, hi = P.value("wedge_angle_min"), P.value("wedge_angle_max")
     alphas = np.arange(lo, hi + 1e-9, 2.5 if ctx.quick else 1.0)
-    ds = run_study(study(alphas, base=ctx.params, method="exact"), backend="serial",
-                   cache=False).dataset
-    tr = wedge_trends(ds)
+    ds = api.wedge_study(ctx.params, alphas, method="exact").dataset
+    tr = api.wedge_trends(ds)
     fr = ds["resonance_hz"].values
     am = ds["resonance_amplitude_m"].values
     fig_path = ctx.save_fig(plot_wedge(ds), "fig15_wedge")
@@ -744,15 +732,11 @@ def wedge_study(ctx: ReportContext) -> Section:
 
 def preload_study(ctx: ReportContext) -> Section:
     from ..plotting.studies import plot_preload
-    from ..studies.paper_studies import preload_study as study
-    from ..studies.paper_studies import preload_trends
-    from ..studies.runner import run_study
 
     lo, hi = P.value("preload_min"), P.value("preload_max")
     S = np.arange(lo, hi + 1, 10e3 if ctx.quick else 5e3)
-    ds = run_study(study(S, base=ctx.params, method="exact"), backend="serial",
-                   cache=False).dataset
-    tr = preload_trends(ds)
+    ds = api.preload_study(ctx.params, S, method="exact").dataset
+    tr = api.preload_trends(ds)
     fig_path = ctx.save_fig(plot_preload(ds), "fig16_preload")
     worst = tr["max_relative_spread"]
     at = tr["frequency_hz"][int(np.nanargmax(tr["relative_spread"]))]
@@ -855,7 +839,6 @@ def fe_identification(ctx: ReportContext) -> Section:
 
     if shutil.which("ccx") is None:  # an optional tool: the section is "not run", not failed
         raise SectionSkipped("fe", FE_TITLE, CCX_MISSING)
-    from ..analysis.frf import frequency_sweep
     from ..fe.geometry import FEGeometry
     from ..fe.identify import default_program, identify
     from ..plotting.fe import plot_fe_identification
@@ -886,8 +869,8 @@ def fe_identification(ctx: ReportContext) -> Section:
     # the frequency response with the paper's contact law and with the identified one
     grid = np.arange(20.0, 600.0 + 1e-9, 5.0 if ctx.quick else 2.0)
     method = "exact"
-    paper = frequency_sweep(ctx.params, grid, "up", method, parallel=False)
-    ident = frequency_sweep(ctx.params, grid, "up", method, parallel=False, contact=law)
+    paper = api.sweep(ctx.params, grid, "up", method, parallel=False)
+    ident = api.sweep(ctx.params, grid, "up", method, contact=law, parallel=False)
     fig2, ax = plt.subplots(figsize=(7.5, 4.2), layout="constrained")
     ax.semilogy(grid, paper.ascending("up", "amplitude") * 1e3, label="R_f = R_f0, r_c = 0, "
                 "k_p of Eq. (14) (paper)")
@@ -979,19 +962,18 @@ def _fe_rows(summary: dict) -> list[tuple[str, str]]:
 
 # --- convergence ---------------------------------------------------------------------
 
-def convergence(ctx: ReportContext) -> Section:
-    from ..dynamics import DynamicSystem
-    from ..solvers.base import get_solver
+def _amplitude(params, f: float, method: str, settings: dict | None = None) -> float:
+    """Half peak-to-peak of z over the steady period of ``method`` at ``f`` (m)."""
+    return 0.5 * np.ptp(api.steady_state(params, f, method, settings=settings).steady.x[:, 0])
 
-    solver = get_solver("time")
+
+def convergence(ctx: ReportContext) -> Section:
     rows = []
     freqs = (P.value("fig12b"), P.value("fig12c"))  # the paper's subharmonic responses
-    system = DynamicSystem.from_params(ctx.params)
     rtols = (1e-4, 3e-5, 1e-6) if ctx.quick else (1e-4, 3e-5, 1e-5, 1e-6, 1e-7)
     ref = {}
     for f in freqs:
-        amps = {r: 0.5 * np.ptp(solver(system, rtol=r, atol=r).solve(f).x[:, 0])
-                for r in rtols}
+        amps = {r: _amplitude(ctx.params, f, "time", {"rtol": r, "atol": r}) for r in rtols}
         ref[f] = amps[rtols[-1]]
         for r, a in amps.items():
             rows.append(("step size (rtol = atol)", f"{f:g}", f"{r:g}", f"{a * 1e3:.7g}",
@@ -999,19 +981,18 @@ def convergence(ctx: ReportContext) -> Section:
     for f in freqs:
         amps = {}
         for eps in (1e-3, 1e-4, 1e-5):
-            s = DynamicSystem.from_params(ctx.params.replace(eps=eps))
-            amps[eps] = 0.5 * np.ptp(solver(s).solve(f).x[:, 0])
+            amps[eps] = _amplitude(ctx.params.replace(eps=eps), f, "time")
         for eps, a in amps.items():
             rows.append(("friction smoothing eps (m/s)", f"{f:g}", f"{eps:g}",
                          f"{a * 1e3:.7g}", f"{abs(a / amps[1e-5] - 1):.2e}"))
     try:
-        exact = get_solver("exact")
+        exact = api.solver("exact")
     except ValueError:
         exact = None
     if exact is not None:
         for f in freqs:
             try:
-                a = 0.5 * np.ptp(exact(system).solve(f).x[:, 0])
+                a = _amplitude(ctx.params, f, "exact")
                 rows.append(("exact solver vs time (eps -> 0 limit)", f"{f:g}", "exact",
                              f"{a * 1e3:.7g}", f"{abs(a / ref[f] - 1):.2e}"))
             except Exception as exc:  # noqa: BLE001  (reported in the table)
@@ -1020,7 +1001,7 @@ def convergence(ctx: ReportContext) -> Section:
     frf = ctx.cache.get("frf")
     f_res = frf.primary_resonance("up")[0] if frf is not None else float("nan")
     f_hbm = (float(f_res) if np.isfinite(f_res) else freqs[0], freqs[1])
-    rows += _hbm_convergence(system, solver, f_hbm, (5, 10, 20) if ctx.quick
+    rows += _hbm_convergence(ctx.params, f_hbm, (5, 10, 20) if ctx.quick
                              else (5, 10, 20, 40))
     body = ("<p>Payload amplitude of the steady state against the numerical settings; the "
             "last column is the relative difference to the finest setting of the same "
@@ -1049,20 +1030,21 @@ def _convergence_verdict(rows, freqs=()) -> str:
     return "largest relative differences in amplitude: " + "; ".join(parts)
 
 
-def _hbm_convergence(system, solver, freqs, Hs) -> list[tuple]:
-    """Rows of the harmonic-balance convergence study (amplitude against H)."""
-    from ..solvers.hbm import HarmonicBalance, single_thread_blas
+def _hbm_convergence(params, freqs, Hs) -> list[tuple]:
+    """Rows of the harmonic-balance convergence study (amplitude against H), each started
+    from the time solver's steady state."""
+    from ..errors import SolverError
 
     rows = []
     for f in freqs:
-        ss = solver(system).solve(f)
+        ss = api.steady_state(params, f, "time").steady
         k = max(ss.period_multiple, 1)
         amps = {}
-        with single_thread_blas():
-            for H in Hs:
-                hb = HarmonicBalance(system, k * H, k)
-                sol = hb.solve(hb.guess_from_samples(ss.x), f)
-                amps[H] = hb.amplitude(sol.coefficients) if sol.converged else float("nan")
+        for H in Hs:
+            try:
+                amps[H] = api.harmonic_balance(params, f, ss.x, k * H, k)
+            except SolverError:  # shown as nan in the table, as a missing number
+                amps[H] = float("nan")
         ref = amps[Hs[-1]]
         for H, a in amps.items():
             rows.append((f"harmonic balance H (period {k})", f"{f:g}", f"H = {H}",
