@@ -90,10 +90,20 @@ ADDED = ("solver", "parse_frequencies", "linear_reference", "jump", "check_harmo
          "notch", "swept_sine")
 
 
-@pytest.mark.parametrize("name", ADDED)
+#: what the command line parses and checks: in clampband.api, not the package namespace
+PARSING = {"solver", "parse_frequencies", "check_harmonics", "check_attractor_search",
+           "parse_basin_grid", "joint_model", "sine_grid", "sine_sweep_duration",
+           "sine_limits", "sine_spec", "local_peak", "subharmonic_ranges", "stable_ends",
+           "wedge_trends", "preload_trends", "linear_reference"}
+
+
+@pytest.mark.parametrize("name", ADDED + ("damping_comparison",))
 def test_added_functions_are_exported_and_documented(name):
-    fn = getattr(clampband, name)
-    assert fn is getattr(api, name) and name in clampband.__all__
+    fn = getattr(api, name)
+    if name in PARSING:
+        assert name not in clampband.__all__
+    else:
+        assert getattr(clampband, name) is fn and name in clampband.__all__
     doc = inspect.getdoc(fn) or ""
     assert len(doc.splitlines()) >= 3, f"{name}: no docstring"
 

@@ -815,3 +815,25 @@ def swept_sine(params, spec, rate_oct_per_min: float = 2.0, direction: str = "up
     from .sine.swept import swept_sine as run
 
     return run(_params(params), spec, rate_oct_per_min, direction, progress=progress)
+
+
+def damping_comparison(params, freqs=None):
+    """The paper's numbers under each damping model (parameter ``damping_model``).
+
+    Parameters
+    ----------
+    params : JointParameters or preset name
+    freqs : the up sweep's grid (Hz; default 20-600 Hz every 2 Hz)
+
+    Returns
+    -------
+    clampband.studies.damping.DampingComparison
+        Primary resonance, subharmonic region and the 5 Hz interface load per model;
+        ``.rows()``, ``.to_xarray()``, ``.plot()``.
+    """
+    from .studies.damping import damping_comparison as compare
+
+    if freqs is not None:
+        freqs = V.frequencies("freqs", freqs, 100_000)
+    return compare(_params(params), freqs)
+

@@ -1007,10 +1007,47 @@ def convergence(ctx: ReportContext) -> Section:
             "last column is the relative difference to the finest setting of the same "
             "study (for eps: to 1e-5 m/s).</p>"
             + _table(rows, ["study", "f (Hz)", "setting", "amplitude (mm)", "rel. diff"]))
+    damp = api.damping_comparison(ctx.params, np.arange(20.0, 600.0 + 1e-9,
+                                                        4.0 if ctx.quick else 2.0))
+    body += _damping_table(damp)
     return Section("convergence", "Convergence of the numbers",
                    claim="(not in the paper) the numbers above are converged in step size "
-                         "and friction smoothing.", body=body,
-                   verdict=_convergence_verdict(rows, freqs))
+                         "and friction smoothing; how much they move with the damping "
+                         "model.", body=body,
+                   verdict=_convergence_verdict(rows, freqs) + "; " + _damping_verdict(damp))
+
+
+def _damping_table(damp) -> str:
+    """The damping models' primary resonance, subharmonic region and 5 Hz loads (HTML)."""
+    def region(r):
+        lo, hi = r["subharmonic_from_hz"], r["subharmonic_to_hz"]
+        return "none" if not np.isfinite(lo) else f"{lo:g}-{hi:g}"
+
+    rows = [(r["model"], f"{r['primary_resonance_hz']:g}",
+             f"{r['primary_amplitude_m'] * 1e3:.4g}", region(r),
+             f"{r['interface_force_5hz_N'] * 1e-3:.3g}", f"{r['inertia_force_5hz_N'] * 1e-3:.3g}")
+            for r in damp.rows()]
+    step = float(damp.frequency_hz[1] - damp.frequency_hz[0])
+    return ("<h3>Damping models</h3><p>The same numbers under each damping model "
+            "(<code>--damping</code>: <code>paper</code> is Eq. (21) as we read it; "
+            "<code>constant</code> fixes c_r at its closed value; <code>relative</code> "
+            "damps the payload on its velocity relative to the base). Up sweep, exact "
+            f"solver, every {step:g} Hz; the 5 Hz loads are peaks, the inertia force in "
+            "the interface load's convention (R0 / Rbar) M z''.</p>"
+            + _table(rows, ["model", "primary resonance (Hz)", "amplitude (mm)",
+                            "k > 1 region (Hz)", "interface load at 5 Hz (kN)",
+                            "payload inertia force at 5 Hz (kN)"]))
+
+
+def _damping_verdict(damp) -> str:
+    """How far the primary amplitude moves from the paper's damping, measured."""
+    rows = {r["model"]: r for r in damp.rows()}
+    ref = rows.get("paper")
+    if ref is None or not np.isfinite(ref["primary_amplitude_m"]):
+        return "damping models: no paper reference"
+    parts = [f"{m} {r['primary_amplitude_m'] / ref['primary_amplitude_m'] - 1:+.1%}"
+             for m, r in rows.items() if m != "paper"]
+    return "primary amplitude against the paper's damping: " + ", ".join(parts)
 
 
 def _convergence_verdict(rows, freqs=()) -> str:
