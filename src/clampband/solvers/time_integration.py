@@ -81,6 +81,16 @@ SETTINGS = dict(rtol=("float", 0.0, 0.1), atol=("float", 0.0, 0.1), tol=("float"
 _D = 1.0 / (2.0 + math.sqrt(2.0))
 _E32 = 6.0 + math.sqrt(2.0)
 
+# --- the integrator's numerical constants ------------------------------------------
+DIVERGENCE_FACTOR = 1e3  # a displacement beyond this times max(Z_H, |q0|): diverged
+STEP_MIN = 1e-14  # smallest step, in periods: below it the step size underflows
+TIME_TOL = 1e-12  # time comparisons (period ends, samples), in periods
+END_TOL = 1e-13  # the end of the run and the root bracket width, in periods
+SAFETY, SHRINK_MIN, GROW_MAX = 0.8, 0.2, 5.0  # step-size control (error^(-1/3) law)
+ROOT_ITERATIONS = 60  # Illinois iterations to locate a contact switch
+ROOT_TOL = 1e-15  # |u| at the located switch, relative to Z_H
+STEPS_PER_PERIOD_CAP = 200_000  # per-period step bound of one call (grazing guard)
+
 
 @numba.njit(cache=True)
 def excitation(t, E):
@@ -333,9 +343,15 @@ def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F
     n = N // 2
     # dF/dt through the base motion only: M^-1 (b dz_H/dt + b_v d2z_H/dt2) on the accelerations
     zh, zhd = excitation(t, E)
-    zhdd = excitation_rate(t, E)
     ob = 2 + 2 * n * n
     ov = ob + n
+    zhdd = 0.0
+    rate = False  # d2z_H/dt2 only for a structure with a base-velocity input
+    for i in range(n):
+        if S[ov + i] != 0.0:
+            rate = True
+    if rate:
+        zhdd = excitation_rate(t, E)
     for i in range(n):
         Tv[i] = 0.0
         Tv[n + i] = S[ob + i] * zhd + S[ov + i] * zhdd
@@ -422,7 +438,7 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
     ns = samples.shape[0]
     isamp = 0
     if sample_dt > 0.0:
-        while isamp < ns and sample_t0 + isamp * sample_dt < t0 - 1e-12 * period:
+        while isamp < ns and sample_t0 + isamp * sample_dt < t0 - TIME_TOL * period:
             isamp += 1
     else:
         isamp = ns
@@ -434,18 +450,18 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
     big = max(E[1], 1e-9)
     for i in range(n):
         big = max(big, abs(y0[i]))
-    big *= 1e3
-    hmin = 1e-14 * period
+    big *= DIVERGENCE_FACTOR
+    hmin = STEP_MIN * period
     state_derivative(t, y, S, closed, mode, E, force, F0)
     state_jacobian(y, S, closed, mode, J, J0)
-    while t < t_end - 1e-13 * period:
+    while t < t_end - END_TOL * period:
         if steps >= max_steps:
             return MAX_STEPS, t, y, closed, h, steps, switches, npc
         t_b = t0 + jb * period
         if t_b > t_end:
             t_b = t_end
         hit = False
-        if t + h >= t_b - 1e-12 * period:
+        if t + h >= t_b - TIME_TOL * period:
             h = t_b - t
             hit = True
         _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W,
@@ -462,7 +478,7 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
         if not (err == err):  # NaN
             err = 1e10
         if err > 1.0:
-            h = h * max(0.2, 0.8 * err ** (-1.0 / 3.0))
+            h = h * max(SHRINK_MIN, SAFETY * err ** (-1.0 / 3.0))
             if h < hmin:
                 return STEP_UNDERFLOW, t, y, closed, h, steps, switches, npc
             continue
@@ -482,14 +498,14 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
             ha, ga = 0.0, y[d]
             hb, gb = hs, ynew[d]
             side = 0
-            for _it in range(60):
+            for _it in range(ROOT_ITERATIONS):
                 hs = hb - gb * (hb - ha) / (gb - ga)
                 if hs <= ha or hs >= hb:
                     hs = 0.5 * (ha + hb)
                 _rosenbrock_step(t, y, hs, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1,
                                  F2, W, piv, Tv, tmp, force, x2)
                 g = ynew[d]
-                if abs(g) <= 1e-15 * max(E[1], 1e-12) or (hb - ha) < 1e-13 * period:
+                if abs(g) <= ROOT_TOL * max(E[1], 1e-12) or (hb - ha) < END_TOL * period:
                     break
                 if (g > 0.0) == (gb > 0.0):
                     hb, gb = hs, g
@@ -505,7 +521,7 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
             hit = False
         cross = sw >= 0
         # samples inside (t, t + hs]
-        while isamp < ns and sample_t0 + isamp * sample_dt <= t + hs + 1e-12 * period:
+        while isamp < ns and sample_t0 + isamp * sample_dt <= t + hs + TIME_TOL * period:
             theta = (sample_t0 + isamp * sample_dt - t) / hs
             if theta < 0.0:
                 theta = 0.0
@@ -538,7 +554,7 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
             jb += 1
         state_jacobian(y, S, closed, mode, J, J0)
         if not cross:
-            h = hs * min(5.0, max(0.2, 0.8 * max(err, 1e-12) ** (-1.0 / 3.0)))
+            h = hs * min(GROW_MAX, max(SHRINK_MIN, SAFETY * max(err, 1e-12) ** (-1.0 / 3.0)))
         if h < hmin:
             h = hmin
     return OK, t, y, closed, h, steps, switches, npc
@@ -646,7 +662,7 @@ class Integrator:
         poincare = np.empty((n_periods, N))
         smp = samples if samples is not None else np.empty((0, N))
         dt = self.period / self.s["samples_per_period"] if samples is not None else 0.0
-        cap = 200_000 * n_periods
+        cap = STEPS_PER_PERIOD_CAP * n_periods
         if max_steps is not None:
             cap = max(min(cap, int(max_steps)), 0)
         st, t, y, closed, h, steps, sw, npc = integrate(
@@ -925,7 +941,7 @@ def simulate(system, schedule, x0=None, samples_per_period: int = 64,
             if last:
                 tb = t_seg_end
             npc = int((tb - ta) * f) + 2
-            cap = min(200_000 * npc, s["max_steps"] - steps)
+            cap = min(STEPS_PER_PERIOD_CAP * npc, s["max_steps"] - steps)
             st, t, y, closed, h, nst, _sw, done = integrate(
                 plant.S, s["mode"], E, ta, y, closed, tb, period, s["rtol"],
                 s["atol"] * plant.Z_H, h or period / 200, t0, dt, smp,
