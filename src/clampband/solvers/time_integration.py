@@ -139,6 +139,11 @@ def excitation_rate(t, E):
     return (excitation(t + d, E)[1] - excitation(t - d, E)[1]) / (2.0 * d)
 
 
+# Inlining: the small helpers below are inlined (inline="always") into their callers, which
+# measured 1.45x faster than calls (every compiled call increfs its array arguments);
+# _rosenbrock_step is not (inlining its two call sites doubled the cold compile, 9 -> 19 s,
+# for another 1.07x).
+
 # --- the system as the compiled core sees it -------------------------------------------
 
 # A MechanicalSystem for the kernels: one flat float array ``S``, premultiplied by the
@@ -335,7 +340,7 @@ def _solve_w(J, hd, S, piv, r, x2, n):
         r[n + i] = x2[i]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W, piv,
                      Tv, tmp, force, x2):
     """One ode23s step from ``(t, y)``; fills k1, k2, ynew, F2; returns the error vector in k3."""
