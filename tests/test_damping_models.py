@@ -64,6 +64,22 @@ def test_the_models_differ_where_they_should():
     assert ms.structure.base_velocity[0] > 0.0 and ms.joints[0].damping_closed == 0.0
 
 
+def test_modal_model_damps_each_joint_closed_mode_with_xi():
+    from scipy.linalg import eigh
+
+    p = JointParameters(damping_model=MODELS["modal"])
+    system = DynamicSystem.from_params(p)
+    M, C, K = system.matrices(closed=True, symmetric=True)
+    lam, phi = eigh(K, M)
+    D = phi.T @ C @ phi
+    np.testing.assert_allclose(np.diag(D), 2.0 * p.xi * np.sqrt(lam), rtol=1e-9)
+    assert abs(D[0, 1]) <= 1e-9 * abs(D).max()
+    np.testing.assert_allclose(C, C.T, rtol=1e-12)  # symmetric, as a damping matrix is
+    # no switching: the open state has the same damping
+    assert np.array_equal(system.matrices(closed=False)[1], system.matrices(closed=True)[1])
+    assert np.array_equal(paper_system(p).structure.C, C)
+
+
 @pytest.mark.parametrize("model", DAMPING_MODELS)
 def test_the_solvers_agree_for_each_model_where_the_joint_opens(model):
     system = DynamicSystem.from_params(JointParameters(damping_model=MODELS[model]))

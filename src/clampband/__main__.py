@@ -2,6 +2,10 @@
 
 import sys
 
-from .cli import main
+try:
+    from .cli import main
+except KeyboardInterrupt:  # Ctrl-C while importing: the CLI's own handler is not set yet
+    sys.stderr.write("interrupted\n")
+    sys.exit(130)
 
 sys.exit(main())

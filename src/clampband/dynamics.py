@@ -37,8 +37,10 @@ from .parameters import JointParameters
 
 # --- layout of the packed coefficient array P ---------------------------------
 I_M, I_C, I_KS, I_MR, I_R0, I_KR, I_KP, I_CRO, I_CRC, I_A, I_FW, I_HPS, I_CA, I_SA, \
-    I_MU, I_EPS, I_ZH, I_CB = range(18)
-N_P = 18  # I_CB: the payload's damping on the base velocity (damping model "relative")
+    I_MU, I_EPS, I_ZH, I_CB, I_CPR, I_CRP = range(20)
+# I_CB: the payload's damping on the base velocity (damping model "relative");
+# I_CPR, I_CRP: the payload row's damping on z_r' and the flange row's on z' ("modal")
+N_P = 20
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,8 @@ class DynamicSystem:
         P[I_EPS] = e.eps
         P[I_ZH] = p.Z_H
         P[I_CB] = e.c_base
+        P[I_CPR] = e.c_pr
+        P[I_CRP] = e.c_rp
         P.setflags(write=False)
         from .static import zero_load_state
 
@@ -112,7 +116,7 @@ class DynamicSystem:
         kp = P[I_KP] if closed else 0.0
         cr = P[I_CRC] if closed else P[I_CRO]
         M = np.diag([w * P[I_M], P[I_MR]])
-        C = np.diag([w * P[I_C], cr])
+        C = np.array([[w * P[I_C], w * P[I_CPR]], [P[I_CRP], cr]])
         K = np.array([[w * P[I_KS] / 2.0, -w * P[I_KS]],
                       [-P[I_KS] * P[I_R0] / 2.0, P[I_KR] + kp + P[I_KS] * P[I_R0]]])
         return M, C, K

@@ -136,7 +136,8 @@ class JointParameters:
                               "(Eq. (21): payload on its absolute velocity, c_r switching with "
                               "the contact state), 1 constant (c_r fixed at its closed value), "
                               "2 relative (payload on its velocity relative to the base, c_r "
-                              "constant)", 0.0, 3.0,
+                              "constant), 3 modal (the ratio xi on both joint-closed modes)",
+                              0.0, 4.0,
                               "0: Eq. (21) as we read it (ERRATA); 1, 2: engineering "
                               "alternatives (docs/equations.md, damping models)",
                               low_inclusive=True)
@@ -183,7 +184,7 @@ class JointParameters:
 
 
 #: the damping models by code (the parameter ``damping_model``)
-DAMPING_MODELS = ("paper", "constant", "relative")
+DAMPING_MODELS = ("paper", "constant", "relative", "modal")
 
 
 def damping_code(name: str) -> float:
@@ -470,7 +471,7 @@ def validate(p: JointParameters, changed=(), base: dict[str, float] | None = Non
     """
     for name in FIELDS:
         _number(name, getattr(p, name))
-    if p.damping_model not in (0.0, 1.0, 2.0):
+    if p.damping_model not in (0.0, 1.0, 2.0, 3.0):
         codes = ", ".join(f"{i} ({n})" for i, n in enumerate(DAMPING_MODELS))
         raise ParameterError(f"parameter damping_model = {_fmt(p.damping_model)} is not a "
                              f"model code; allowed: {codes}")

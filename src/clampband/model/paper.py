@@ -42,6 +42,8 @@ class Eq22Coefficients:
     c_r_open: float  # flange damping, open (N s/m), Eq. (21)
     c_r_closed: float  # flange damping, closed (N s/m), Eq. (21)
     c_base: float  # payload damping on the base velocity (N s/m^2): c for `relative`
+    c_pr: float  # payload row's damping on z_r' (N s/m^2): the modal model's coupling
+    c_rp: float  # flange row's damping on z' (N s/m): the modal model's coupling
     lever: float  # R1 - R_f (- r_c) (m), Eqs. (13), (19)
     preload_moment: float  # (t_r - t_f/2) p_s/2 (N), Eq. (19)
     half_ps: float  # p_s / 2 (N/m), Eq. (5)
@@ -79,13 +81,37 @@ def eq22_coefficients(p: JointParameters, contact=None) -> Eq22Coefficients:
     # the damping model (parameter damping_model): 0 paper, Eq. (21) with c_r of the contact
     # state (ERRATA); 1 constant, c_r fixed at its closed value; 2 relative, and the payload
     # damped on its velocity relative to the base, c (z' - z_H')
+    # 3 modal: the damping ratio xi on both modes of the joint-closed system (a damping
+    # matrix C = M Phi diag(2 xi w_j) Phi^T M, mass-normalised Phi; no switching)
     model = int(p.damping_model)
-    cr_open = c.c_r_open if model == 0 else cr_closed
-    return Eq22Coefficients(m=c.m, c=c.c, k_s=c.k_s, m_r=c.m_r, r0=r0, k_r=c.k_r, k_p=kp,
+    c_p, cr_open, c_pr, c_rp = c.c, (c.c_r_open if model == 0 else cr_closed), 0.0, 0.0
+    if model == 3:
+        c_p, c_pr, c_rp, cr_open = _modal_damping(p.xi, c.m, c.m_r, c.k_s, r0, c.k_r + kp)
+        cr_closed = cr_open
+    return Eq22Coefficients(m=c.m, c=c_p, k_s=c.k_s, m_r=c.m_r, r0=r0, k_r=c.k_r, k_p=kp,
                             c_r_open=cr_open, c_r_closed=cr_closed,
-                            c_base=c.c if model == 2 else 0.0, lever=lever,
+                            c_base=c.c if model == 2 else 0.0, c_pr=c_pr, c_rp=c_rp,
+                            lever=lever,
                             preload_moment=(c.t_r - c.t_f / 2.0) * c.p_s / 2.0,
                             half_ps=c.p_s / 2.0, alpha_rad=p.alpha_rad, mu=p.mu, eps=p.eps)
+
+
+def _modal_damping(xi: float, m: float, m_r: float, k_s: float, r0: float, k_rp: float):
+    """``(c, c_pr, c_rp, c_r)``: the rows of the modal damping of the joint-closed Eq. (22).
+
+    In the symmetric form (payload row times ``w = r0/2``) ``C = M Phi diag(2 xi w_j)
+    Phi^T M`` with ``Phi`` the mass-normalised modes of ``(K, M)``; the unweighted rows
+    are ``C[0] / w`` and ``C[1]``. ``k_rp = k_r + k_p``.
+    """
+    import numpy as np
+    from scipy.linalg import eigh
+
+    w = r0 / 2.0
+    M = np.diag([w * m, m_r])
+    K = np.array([[w * k_s / 2.0, -w * k_s], [-k_s * r0 / 2.0, k_rp + k_s * r0]])
+    lam, phi = eigh(K, M)
+    C = M @ phi @ np.diag(2.0 * xi * np.sqrt(lam)) @ phi.T @ M
+    return float(C[0, 0] / w), float(C[0, 1] / w), float(C[1, 0]), float(C[1, 1])
 
 
 def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> MechanicalSystem:
@@ -115,6 +141,8 @@ def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> Mechanic
     for i in range(1, n):
         M[i][i] = e.m_r / N
         C[i][i] = e.c_r_open / N
+        C[0][i] = w * e.c_pr / N  # the modal model's coupling (else 0)
+        C[i][0] = e.c_rp / N
         K[i][i] = (e.k_r + e.k_s * e.r0) / N
         K[0][i] = -w * e.k_s / N
         K[i][0] = -e.k_s * e.r0 / 2.0 / N

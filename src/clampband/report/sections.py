@@ -1031,7 +1031,8 @@ def _damping_table(damp) -> str:
     return ("<h3>Damping models</h3><p>The same numbers under each damping model "
             "(<code>--damping</code>: <code>paper</code> is Eq. (21) as we read it; "
             "<code>constant</code> fixes c_r at its closed value; <code>relative</code> "
-            "damps the payload on its velocity relative to the base). Up sweep, exact "
+            "damps the payload on its velocity relative to the base; <code>modal</code> "
+            "puts the ratio xi on both joint-closed modes). Up sweep, exact "
             f"solver, every {step:g} Hz; the 5 Hz loads are peaks, the inertia force in "
             "the interface load's convention (R0 / Rbar) M z''.</p>"
             + _table(rows, ["model", "primary resonance (Hz)", "amplitude (mm)",

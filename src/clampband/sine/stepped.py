@@ -32,7 +32,7 @@ import numpy as np
 from .. import validation as V
 from ..analysis.stepping import carried_state
 from ..coefficients import derive
-from ..dynamics import I_A, I_C, I_CB, I_FW, I_KS, I_M, I_R0, DynamicSystem
+from ..dynamics import I_A, I_C, I_CB, I_CPR, I_FW, I_KS, I_M, I_R0, DynamicSystem
 from ..errors import InputError
 from ..parameters import JointParameters
 from ..progress import Progress
@@ -110,7 +110,7 @@ def payload_acceleration(system: DynamicSystem, x, zh, zhd) -> np.ndarray:
     P = system.P
     x = np.asarray(x, float)
     return (0.5 * P[I_KS] * (zh - x[:, 0]) + P[I_KS] * x[:, 1] - P[I_C] * x[:, 2]
-            + P[I_CB] * np.asarray(zhd, float)) / P[I_M]
+            - P[I_CPR] * x[:, 3] + P[I_CB] * np.asarray(zhd, float)) / P[I_M]
 
 
 def interface_force(system: DynamicSystem, x, zh) -> np.ndarray:

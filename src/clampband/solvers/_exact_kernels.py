@@ -45,6 +45,7 @@ import numpy as np
 from ..dynamics import (
     I_A,
     I_CA,
+    I_CRP,
     I_FW,
     I_HPS,
     I_KR,
@@ -160,7 +161,8 @@ def build_system_data(system: DynamicSystem) -> dict:
     # f_req = lf . x + lf0 + lfz z_H: wedge force that holds the flange (stick)
     a = P[I_A]
     ks, r0 = P[I_KS], P[I_R0]
-    lf = np.array([ks * r0 / 2.0 / a, -(P[I_KR] + ks * r0) / a, 0.0, 0.0])
+    # (the flange row's damping on z' enters with the modal damping model only)
+    lf = np.array([ks * r0 / 2.0 / a, -(P[I_KR] + ks * r0) / a, -P[I_CRP] / a, 0.0])
     lf0 = P[I_FW] / a
     lfz = -ks * r0 / 2.0 / a
     # switching functions, normalised so that the switch is g crossing 0 upward

@@ -1,6 +1,6 @@
 """How much the paper's numbers move between the damping models (issue 17).
 
-For each damping model (parameter ``damping_model``: paper, constant, relative)
+For each damping model (parameter ``damping_model``: paper, constant, relative, modal)
 the stepped-sine sweep up (exact solver) gives the primary resonance and the
 subharmonic region (the frequencies whose steady state has ``k > 1``), and the
 steady state at 5 Hz the interface load against the payload's inertia force
