@@ -89,6 +89,21 @@ _NSTATS = np.int64(N_STATS)
 # a crossing with |g'| below this fraction of its bound L1 is called grazing
 GRAZE_TRANS = 1e-6
 
+# --- the other numerical constants (relative unless a unit is given) ---------------
+ZERO_EIG_REL = 1e-9  # |lambda| below this times the largest: an exact zero (stick modes)
+PAIR_REL = 1e-12  # two eigenvalues within this of conjugate are made a conjugate pair
+UNSTABLE_REL = 1e-9  # Re(lambda) above this times max |lambda|: an unstable contact state
+MODE_ORDER_WEIGHT = 1e3  # mode ordering: by |lambda| first, then the sign of Im, of Re
+DECAYED_EXPONENT = -60.0  # a mode decayed below e^-60 is dropped without calling exp
+ROOT_ITERATIONS = 200  # safeguarded Newton-bisection iterations locating a switch
+APPROACH_REL = 1e-9  # an approach rate above this times L1 is transversal (Newton stop)
+SCALE_DISPLACEMENT = 1e-3  # payload scale floor, times Z_H (velocities: times w)
+SCALE_OPENING = 1e-6  # flange-opening scale floor, times Z_H (or |z_r| at rest)
+K_RESIDUAL_FLOOR = 1e-6  # period-k candidates within 10 x the best or below this
+NEWTON_LAST_STEP = 1e-1  # the last Newton step is unverified below sqrt(tol) times this
+MINIMAL_PERIOD_FACTOR = 1e3  # a period-k orbit repeats within this times newton_tol ...
+MINIMAL_PERIOD_FLOOR = 1e-6  # ... or this: its minimal period is a divisor of k
+
 
 # --- system data (Python, once per system) ------------------------------------
 
@@ -138,13 +153,14 @@ def build_system_data(system: DynamicSystem) -> dict:
         lam, vec = np.linalg.eig(A[st])
         if st == ST_S:
             # exact zeros for the frozen-flange modes (eig returns ~1e-17)
-            lam[np.abs(lam) < 1e-9 * np.abs(lam).max()] = 0.0
+            lam[np.abs(lam) < ZERO_EIG_REL * np.abs(lam).max()] = 0.0
         # order modes as conjugate pairs (i, i+1): a real state makes their
         # contributions conjugate, so the switching functions need only the first
-        order = np.argsort(-np.abs(lam) * 1e3 - np.sign(lam.imag) - 0.5 * np.sign(lam.real))
+        order = np.argsort(-np.abs(lam) * MODE_ORDER_WEIGHT - np.sign(lam.imag)
+                           - 0.5 * np.sign(lam.real))
         lam, vec = lam[order], vec[:, order]
         for i in (0, 2):
-            if lam[i].imag > 0.0 and abs(lam[i + 1] - np.conj(lam[i])) <= 1e-12 * abs(lam[i]):
+            if lam[i].imag > 0.0 and abs(lam[i + 1] - np.conj(lam[i])) <= PAIR_REL * abs(lam[i]):
                 lam[i + 1] = np.conj(lam[i])
                 vec[:, i + 1] = np.conj(vec[:, i])
                 W[st, i], W[st, i + 1] = 2.0, 0.0
@@ -153,7 +169,7 @@ def build_system_data(system: DynamicSystem) -> dict:
         VI[st] = np.linalg.inv(vec)
         if st != ST_S:
             XC[st] = -np.linalg.solve(A[st], b[st])
-    if np.any(LAM.real > 1e-9 * np.abs(LAM).max()):
+    if np.any(LAM.real > UNSTABLE_REL * np.abs(LAM).max()):
         # the system, not the caller's syntax, is at fault: a numerical limit of this solver
         raise SolverError(f"a contact state of Eq. (22) has an unstable mode (max Re(lambda) = "
                           f"{LAM.real.max():.3g} 1/s); the exact solver's crossing bounds "
@@ -429,7 +445,7 @@ def _modal_exp(st, tau, LAM, W, E, Em):
         lam = LAM[st, i]
         w = W[st, i]
         r = lam.real * tau
-        if w == 0.0 or r < -60.0:
+        if w == 0.0 or r < DECAYED_EXPONENT:
             E[i] = 0.0
             Em[i] = 0.0
         else:
@@ -512,7 +528,7 @@ def _locate(st, e, aco, acoabs, ta, tb, te, t_tol, omega, LAM, W, LABS, LABS2, G
     """
     lo, hi = ta, tb
     t = 0.5 * (lo + hi)
-    for _ in range(200):
+    for _ in range(ROOT_ITERATIONS):
         g, gp, _l1, _l2 = _g_eval(st, e, aco, acoabs, t - te, t, omega, LAM, W, LABS, LABS2, G0c,
                                   HG, HABS)
         if g < 0.0:
@@ -691,7 +707,7 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
                     d = 0.0
                 # accept a transversal crossing only: at a just-made switch a rate
                 # of rounding size (|g'| << L1) must not trigger a zero-time switch
-                if gp > 1e-9 * L1 and d <= gp * t_tol:
+                if gp > APPROACH_REL * L1 and d <= gp * t_tol:
                     tr = d / gp
                     trans = gp / L1 if L1 > 0.0 else 1.0
                     if trans < stats[S_MINTRANS]:
@@ -877,11 +893,11 @@ def scales(D, starts, omega):
     """Scales of the state components: largest magnitude over ``starts``, floored."""
     zr0 = D.zr0
     zh = D.ZH
-    zf = max(zr0, 1e-6 * zh)
+    zf = max(zr0, SCALE_OPENING * zh)
     out = _vec(_N4)
-    out[0] = 1e-3 * zh
+    out[0] = SCALE_DISPLACEMENT * zh
     out[1] = zf
-    out[2] = 1e-3 * zh * omega
+    out[2] = SCALE_DISPLACEMENT * zh * omega
     out[3] = zf * omega
     for r in range(4):
         m = 0.0
@@ -911,7 +927,7 @@ def _k_order(starts, kmax, scale, order, kres):
         kres[k - 1] = _scaled_max(starts[n], starts[n - k], scale)
         if kres[k - 1] < rmin:
             rmin = kres[k - 1]
-    lim = max(10.0 * rmin, 1e-6)
+    lim = max(10.0 * rmin, K_RESIDUAL_FLOOR)
     first = 0
     for k in range(1, nk + 1):
         if kres[k - 1] <= lim:
@@ -1054,7 +1070,7 @@ def newton(D, F, x, k, T, scale, stats, newton_tol, max_newton, max_sw_per_perio
         Fv[r] = xe[r] - xc[r]
     zero = _filled(_N4, 0.0)
     res = _scaled_max(Fv, zero, scale)
-    sq = math.sqrt(newton_tol) * 1e-1
+    sq = math.sqrt(newton_tol) * NEWTON_LAST_STEP
     for it in range(max_newton):
         if res < newton_tol:
             _copy_vec(xout, xc)
@@ -1274,7 +1290,8 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
                 D, F, xk, k, T, spp, st0, _FALSE, max_sw_per_period, t_tol, h_floor,
                 max_steps_per_period, err)
         if code == OK:
-            kmin = _minimal_period(xs, spp, k, scale, max(1e3 * newton_tol, 1e-6))
+            kmin = _minimal_period(xs, spp, k, scale, max(MINIMAL_PERIOD_FACTOR * newton_tol,
+                                                          MINIMAL_PERIOD_FLOOR))
             if kmin != k:
                 # a lower-period orbit found as a fixed point of P^k: report it at its own period
                 xe = _vec(_N4)
