@@ -27,10 +27,8 @@ COMPUTING = {"analysis", "solvers", "attractors", "sine", "studies", "dynamics"}
 #: exist (test below), so that one that is gone leaves the list
 EXCEPTIONS = {
     ("clampband.cli.options", "solvers"):
-        "the lead's file: announce_kernels asks solvers.kernels which kernels need compiling",
-    ("clampband.cli.study_cmd", "studies"):
-        "not yet converted: execution backends, the case cache, UQ, generic grid studies and "
-        "calibration have no front-door functions yet (the wedge and preload studies do)",
+        "announce_kernels asks solvers.kernels (which imports nothing heavy) which kernels "
+        "a command will compile, before the command imports them",
 }
 
 
@@ -162,3 +160,32 @@ def test_sweep_in_this_process_is_the_same_sweep():
                                   b.ascending("down", "amplitude"))
     with pytest.raises(InputError, match="parallel"):
         api.sweep("baseline", grid, parallel="no")
+
+
+# --- the studies' front door (the `study` and `calibrate` commands go through it) -------
+def test_studies_front_door_defines_and_runs():
+    st = api.define_study("grid", "baseline", "exact", grid={"S": [20e3, 30e3]},
+                          analysis="static", settings={"load_max": 9e3, "points_per_phase": 10})
+    assert len(st) == 2 and st.analysis == "static"
+    res, problems = api.run_defined_study(st, backend=api.study_backend(serial=True),
+                                          cache=False)
+    assert problems == "" and res.complete and res.n_cases == 2
+    w = api.define_study("wedge", "baseline", "exact", alphas=[14.0, 16.0],
+                         settings={"f_min": 100.0, "f_max": 140.0, "step": 10.0})
+    assert len(w) == 2 and w.name == "wedge"
+    assert api.calibration_unknowns() == ("R2", "R3", "t0", "l_s")
+    assert [t.name for t in api.calibration_targets(["jump=412"])] == ["jump_412"]
+    assert len(api.calibration_targets()) == 6  # the paper's numbers
+
+
+@pytest.mark.parametrize("call, needle", [
+    (lambda: api.define_study("bogus", "baseline"), "kind = 'bogus'"),
+    (lambda: api.study_json("grid", None), "kind = 'grid'"),
+    (lambda: api.parse_study_values("alpha", "20:10:1"), "alpha"),
+    (lambda: api.parse_study_grid("alpha"), "alpha"),
+    (lambda: api.study_backend(serial="yes"), "serial"),
+])
+def test_studies_front_door_refuses_bad_input(call, needle):
+    with pytest.raises(InputError, match=needle) as exc:
+        call()
+    assert "\n" not in str(exc.value)

@@ -24,6 +24,7 @@ from .api import (
     attractor_map,
     basin_map,
     branches,
+    calibrate,
     damping_comparison,
     find_attractors,
     harmonic_balance,
@@ -43,7 +44,7 @@ from .parameters import FIELDS, JointParameters, ParameterError
 from .static import load_cycle
 
 __all__ = ["FIELDS", "Coefficients", "JointParameters", "ParameterError", "attractor_map",
-           "basin_map", "branches", "damping_comparison", "derive", "find_attractors",
+           "basin_map", "branches", "calibrate", "damping_comparison", "derive", "find_attractors",
            "harmonic_balance", "jump", "load_cycle", "notch", "preload_study", "presets",
            "simulate", "steady_state", "stepped_sine", "sweep", "swept_sine", "wedge_study",
            "worst_case_sine"]

@@ -1,4 +1,4 @@
-"""The front door: one function per question, exported as ``clampband.<name>``.
+"""The front door: one function per question (the analyses also as ``clampband.<name>``).
 
 Each takes the joint as a :class:`~clampband.parameters.JointParameters` or the
 name (or TOML path) of a preset, checks its input (an
@@ -6,14 +6,24 @@ name (or TOML path) of a preset, checks its input (an
 allowed range) and returns a result object with ``to_xarray()`` (labelled
 data with units) and ``plot(ax=None, path=None)``.
 
-===================  ================================================================
-``steady_state``     the steady state at one frequency (Fig. 12)
-``sweep``            the stepped-sine frequency response, up and down (Fig. 13)
-``branches``         continued branches, stable and unstable (Fig. 13)
-``simulate``         a time history at a frequency or under a frequency schedule
-``find_attractors``  every stable steady state at one frequency, basin shares
-``attractor_map``    attractors over a frequency range and every branch through them
-===================  ================================================================
+======================  ================================================================
+``steady_state``        the steady state at one frequency (Fig. 12)
+``sweep``               the stepped-sine frequency response, up and down (Fig. 13)
+``branches``            continued branches, stable and unstable (Fig. 13)
+``simulate``            a time history at a frequency or under a frequency schedule
+``find_attractors``     every stable steady state at one frequency, basin shares
+``attractor_map``       attractors over a frequency range and every branch through them
+``jump``                the jump in time between two frequencies (Fig. 14)
+``stepped_sine``        the sine test under a launch-vehicle spec (also ``swept_sine``,
+                        ``worst_case_sine``, ``notch``)
+``wedge_study``         Figs. 15 and 16 (also ``preload_study``); any study:
+                        ``define_study`` then ``run_defined_study`` (backends, cache)
+``calibrate``           fit the parameters the paper does not give to its numbers
+``damping_comparison``  the paper's numbers under each damping model
+======================  ================================================================
+
+Below them, what the command line parses and checks (``parse_frequencies``,
+``check_harmonics``, ...), each a thin function that names a bad argument in one line.
 
 Examples
 --------
@@ -837,3 +847,161 @@ def damping_comparison(params, freqs=None):
         freqs = V.frequencies("freqs", freqs, 100_000)
     return compare(_params(params), freqs)
 
+
+
+# --- studies with a backend and a cache, UQ and calibration (clampband.studies) -----------
+# The command line's `study` and `calibrate` go through these; a study is first defined
+# (so that its size and method can be announced), then run.
+
+def define_study(kind: str, params, method: str = "auto", **spec):
+    """A study, defined but not run: the cases, the analysis and its settings.
+
+    Parameters
+    ----------
+    kind : ``wedge`` (Fig. 15: ``alphas``, ``settings``, ``analysis``), ``preload``
+        (Fig. 16: ``S_values``, ``freqs``), ``grid`` (``grid`` = {symbol: values},
+        ``analysis``, ``settings``, ``name``) or ``uq`` (``dists``, ``samples``, ``seed``,
+        ``settings``, ``sobol``)
+    params : JointParameters or preset name (the base set)
+    method : ``auto``, ``time`` or ``exact``
+
+    Returns
+    -------
+    clampband.studies.runner.Study
+        Run it with :func:`run_defined_study`.
+    """
+    V.choice("kind", kind, ("wedge", "preload", "grid", "uq"))
+    p = _params(params)
+    if kind == "wedge":
+        from .studies.paper_studies import wedge_study as study
+
+        return study(spec["alphas"], p, spec.get("settings"), method,
+                     spec.get("analysis", "sweep"))
+    if kind == "preload":
+        from .studies.paper_studies import preload_study as study
+
+        return study(spec["S_values"], spec["freqs"], p, method)
+    if kind == "grid":
+        from .studies.runner import Study
+
+        return Study.grid_study(spec["grid"], spec.get("analysis", "sweep"),
+                                spec.get("settings"), p, method, name=spec.get("name", "grid"))
+    from .studies.uq import uq_study
+
+    return uq_study(spec["dists"], spec["samples"], spec["seed"], p, spec.get("settings"),
+                    method, spec.get("sobol"))
+
+
+def run_defined_study(study, backend=None, cache=None, progress: bool = False):
+    """Run a :func:`define_study` study: ``(StudyResult, cache_problems)``.
+
+    ``backend``: a :func:`study_backend` (default: in this process); ``cache``: a folder,
+    None (the default folder) or False (none). ``cache_problems`` describes the cache
+    entries that were unreadable and recomputed ("" if none).
+    """
+    from .studies.cache import collect_problems, describe_problems
+    from .studies.runner import run_study
+
+    with collect_problems() as bad:
+        res = run_study(study, backend=backend, cache=cache, progress=progress)
+    return res, (describe_problems(bad) if bad else "")
+
+
+def study_backend(serial: bool = False, scheduler: str | None = None,
+                  workers: int | None = None):
+    """Where a study runs: in this process (``serial``), on a Dask scheduler at an address
+    (or ``$DASK_SCHEDULER_ADDRESS``), else on a local cluster of ``workers`` processes.
+
+    Returns the backend (``.describe()``, ``.close()``; ``.start()`` for a scheduler).
+    """
+    from .studies.backends import make_backend
+
+    return make_backend(V.flag("serial", serial), scheduler, workers)
+
+
+def study_cache_dir():
+    """The default case-cache folder of the studies (``~/.cache/clampband/studies``)."""
+    from .studies.cache import default_dir
+
+    return default_dir()
+
+
+def study_method_reason() -> str:
+    """Why ``method = "auto"`` chose the solver it chose (a spot check, run once)."""
+    from .studies.runner import auto_method_reason
+
+    return auto_method_reason()
+
+
+def parse_study_values(symbol: str, text: str) -> np.ndarray:
+    """The values of parameter ``symbol`` from ``START:STOP:STEP`` or ``V1,V2,...``,
+    each checked against the parameter's range."""
+    from .studies.runner import parse_values
+
+    return parse_values(symbol, text)
+
+
+def parse_study_grid(text: str):
+    """``(symbol, values)`` from ``SYM=START:STOP:STEP`` (or ``SYM=V1,V2,...``)."""
+    from .studies.runner import parse_grid_option
+
+    return parse_grid_option(text)
+
+
+def study_json(kind: str, dataset) -> dict:
+    """The Fig. 15 (``wedge``) or Fig. 16 (``preload``) numbers of a study's Dataset."""
+    V.choice("kind", kind, ("wedge", "preload"))
+    from .studies.paper_studies import preload_json, wedge_json
+
+    return (wedge_json if kind == "wedge" else preload_json)(dataset)
+
+
+def uq_inputs(source, params):
+    """``(distributions, seed)`` of a UQ inputs TOML file (None: the built-in set)."""
+    from .studies.uq import parse_inputs
+
+    return parse_inputs(source, _params(params))
+
+
+def have_salib() -> bool:
+    """Whether SALib (the ``uq`` extra) is installed: Sobol indices need it."""
+    from .studies.uq import have_salib as have
+
+    return have()
+
+
+def uq_summary(dataset, dists, sobol: bool = True):
+    """``(dataset, summary)`` of a UQ study: feature distributions and Sobol indices."""
+    from .studies.uq import summarise
+
+    return summarise(dataset, dists, sobol=sobol)
+
+
+def calibration_targets(texts=()):
+    """Calibration targets from ``NAME=VALUE`` texts (none: the paper's numbers)."""
+    from .studies import calibration as cal
+
+    return [cal.parse_target(t) for t in texts] if texts else list(cal.PAPER_TARGETS)
+
+
+def calibration_unknowns() -> tuple[str, ...]:
+    """The parameters fitted by default: those the paper does not give (R2, R3, t0, l_s)."""
+    from .studies.calibration import DEFAULT_UNKNOWNS
+
+    return tuple(DEFAULT_UNKNOWNS)
+
+
+def calibrate(params, targets, unknowns, bounds=None, settings=None, method: str = "auto",
+              max_nfev: int = 25, starts: int = 2, explain: bool = True, log=None,
+              branch_folds: bool = False):
+    """Fit ``unknowns`` to ``targets`` by bounded least squares from ``params``.
+
+    Returns
+    -------
+    clampband.studies.calibration.CalibrationResult
+        ``.fitted``, ``.to_json()``, ``.save_preset(path)``, ``.plot()``.
+    """
+    from .studies.calibration import calibrate as fit
+
+    return fit(targets, list(unknowns), _params(params), bounds, settings, method, max_nfev,
+               starts, explain=explain, log=log, branch_folds=branch_folds)

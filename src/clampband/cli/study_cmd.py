@@ -51,7 +51,7 @@ def _execution_options(fn):
     @functools.wraps(fn)
     def wrapper(*args, serial, scheduler, workers, cache_dir, no_cache, method, out_path,
                 plot_path, **kwargs):
-        from ..studies.backends import make_backend
+        from .. import api
 
         if workers is not None and workers < 1:
             raise click.BadParameter(f"--workers {workers}: must be >= 1")
@@ -60,10 +60,8 @@ def _execution_options(fn):
             raise click.BadParameter(f"--plot {plot_path}: use a .png, .svg or .pdf file name")
         check_writable(plot_path, "--plot")
         if not no_cache:
-            from ..studies.cache import default_dir
-
-            check_writable(cache_dir or default_dir(), "--cache", folder=True)
-        backend = make_backend(serial, scheduler, workers)
+            check_writable(cache_dir or api.study_cache_dir(), "--cache", folder=True)
+        backend = api.study_backend(serial, scheduler, workers)
         if hasattr(backend, "address") and backend.address:
             backend.start()  # an unreachable scheduler fails now, in a few seconds
         ex = {"backend": backend, "cache": False if no_cache else (cache_dir or None),
@@ -84,20 +82,17 @@ def _execution_options(fn):
 
 
 def _run(study, ex, quiet):
+    from .. import api
     from ..io import save_dataset
-    from ..studies.runner import auto_method_reason, run_study
 
-    why = f" (auto: {auto_method_reason()})" if ex["method"] == "auto" else ""
+    why = f" (auto: {api.study_method_reason()})" if ex["method"] == "auto" else ""
     info(quiet, f"{study.name}: {len(study)} cases, analysis {study.analysis}, method "
                 f"{study.method}{why}, on {ex['backend'].describe()}")
-    from ..studies.cache import collect_problems, describe_problems
-
     announce_kernels(quiet, study.method)
-    with collect_problems() as bad_entries:
-        res = run_study(study, backend=ex["backend"], cache=ex["cache"],
-                        progress=show_progress(quiet))
-    if bad_entries:
-        info(quiet, f"note: cache entries ignored and recomputed: {describe_problems(bad_entries)}")
+    res, problems = api.run_defined_study(study, backend=ex["backend"], cache=ex["cache"],
+                                          progress=show_progress(quiet))
+    if problems:
+        info(quiet, f"note: cache entries ignored and recomputed: {problems}")
     s = res.summary()
     info(quiet, f"{s['cases']} cases: {s['cases_cached']} from the cache, "
                 f"{s['cases_computed']} computed, {s['cases_failed']} failed, "
@@ -114,9 +109,9 @@ def _run(study, ex, quiet):
 
 
 def _values(symbol, text):
-    from ..studies.runner import parse_values
+    from ..api import parse_study_values
 
-    return parse_values(symbol, text)
+    return parse_study_values(symbol, text)
 
 
 @click.group("study")
@@ -138,15 +133,17 @@ def study_group():
 @_execution_options
 def wedge_command(params, as_json, quiet, alpha_text, band, refine, analysis, ex):
     """Primary resonance frequency and amplitude against the wedge angle (Fig. 15)."""
-    from ..studies.paper_studies import wedge_json, wedge_study, wedge_trends
+    from .. import api
 
     alphas = _values("alpha", alpha_text)
     if analysis == "branch":
         bs = {k: v for k, v in _band(band).items() if k != "step"} \
             if band != "20:600:5" else {}
-        st = wedge_study(alphas, params, bs, ex["method"], "branch")
+        st = api.define_study("wedge", params, ex["method"], alphas=alphas, settings=bs,
+                              analysis="branch")
     else:
-        st = wedge_study(alphas, params, {**_band(band), "refine_step": refine}, ex["method"])
+        st = api.define_study("wedge", params, ex["method"], alphas=alphas,
+                              settings={**_band(band), "refine_step": refine})
     res = _run(st, ex, quiet)
     ds = res.dataset
     if ex["plot_path"]:
@@ -155,13 +152,13 @@ def wedge_command(params, as_json, quiet, alpha_text, band, refine, analysis, ex
         _matplotlib()
         save_figure(plot_wedge(ds), ex["plot_path"])
     if as_json:
-        emit_json(wedge_json(ds))
+        emit_json(api.study_json("wedge", ds))
         return
-    j = wedge_json(ds)
+    j = api.study_json("wedge", ds)
     click.echo("alpha (deg)  resonance (Hz)  amplitude (mm)")
     for a, f, A in zip(j["alpha_deg"], j["resonance_hz"], j["resonance_amplitude_m"]):
         click.echo(f"{a:10.3g}  {f:14.2f}  {A * 1e3:14.4f}")
-    t = wedge_trends(ds)
+    t = api.wedge_trends(ds)
     click.echo(f"trend: frequency {t['frequency_change_hz']:+.2f} Hz "
                f"({t['frequency_change_rel']:+.2%}), amplitude {t['amplitude_change_rel']:+.2%};"
                f" Fig. 15: frequency falls ({t['frequency_falls']}), amplitude rises "
@@ -186,18 +183,18 @@ def _band(text):
 @_execution_options
 def preload_command(params, as_json, quiet, S_text, freqs, ex):
     """Payload amplitude against the preload at several frequencies (Fig. 16)."""
-    from ..api import parse_frequencies
-    from ..studies.paper_studies import preload_json, preload_study, preload_trends
+    from .. import api
 
     S = _values("S", S_text)
-    st = preload_study(S, parse_frequencies(freqs).tolist(), params, ex["method"])
+    st = api.define_study("preload", params, ex["method"], S_values=S,
+                          freqs=api.parse_frequencies(freqs).tolist())
     ds = _run(st, ex, quiet).dataset
     if ex["plot_path"]:
         from ..plotting.studies import plot_preload
 
         _matplotlib()
         save_figure(plot_preload(ds), ex["plot_path"])
-    j = preload_json(ds)
+    j = api.study_json("preload", ds)
     if as_json:
         emit_json(j)
         return
@@ -205,7 +202,7 @@ def preload_command(params, as_json, quiet, S_text, freqs, ex):
     for i, s in enumerate(j["S_N"]):
         click.echo(f"{s / 1e3:6.3g}  " + "  ".join(f"{row[i] * 1e3:8.4f} mm"
                                                     for row in j["amplitude_m"]))
-    t = preload_trends(ds)
+    t = api.preload_trends(ds)
     click.echo("relative spread of the amplitude over S: " + ", ".join(
         f"{f:g} Hz {r:.2%}" for f, r in zip(t["frequency_hz"], t["relative_spread"])))
 
@@ -224,23 +221,24 @@ def preload_command(params, as_json, quiet, S_text, freqs, ex):
 @_execution_options
 def uq_command(params, as_json, quiet, samples, inputs_path, seed, band, no_sobol, ex):
     """Feature distributions and Sobol sensitivity indices for uncertain inputs."""
+    from .. import api
     from ..io import save_dataset
-    from ..studies import uq
 
     if samples <= 0:
         raise click.BadParameter(f"--samples {samples}: must be > 0")
     if seed is not None and seed < 0:
         raise click.BadParameter(f"--seed {seed}: must be >= 0")
-    dists, file_seed = uq.parse_inputs(inputs_path, params)
-    sobol = (not no_sobol) and uq.have_salib()
+    dists, file_seed = api.uq_inputs(inputs_path, params)
+    sobol = (not no_sobol) and api.have_salib()
     if not no_sobol and not sobol:
         info(quiet, "note: SALib is not installed (pip install 'clampband[uq]'): plain Monte "
                     "Carlo, no Sobol indices")
-    st = uq.uq_study(dists, samples, file_seed if seed is None else seed, params,
-                     _band(band), ex["method"], sobol)
+    st = api.define_study("uq", params, ex["method"], dists=dists, samples=samples,
+                          seed=file_seed if seed is None else seed, settings=_band(band),
+                          sobol=sobol)
     out_path, ex = ex["out_path"], {**ex, "out_path": None}
     ds = _run(st, ex, quiet).dataset
-    ds, summary = uq.summarise(ds, dists, sobol=sobol)
+    ds, summary = api.uq_summary(ds, dists, sobol=sobol)
     if out_path:
         save_dataset(ds, out_path)
     if ex["plot_path"]:
@@ -278,22 +276,22 @@ def uq_command(params, as_json, quiet, samples, inputs_path, seed, band, no_sobo
 @_execution_options
 def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs, load_max, ex):
     """A generic grid study: any parameters, one analysis, features in one Dataset."""
-    from ..api import parse_frequencies
+    from .. import api
     from ..io import to_jsonable
-    from ..studies.runner import Study, parse_grid_option
 
     grid = {}
     for g in grids:
-        sym, vals = parse_grid_option(g)
+        sym, vals = api.parse_study_grid(g)
         if sym in grid:
             raise click.BadParameter(f"--grid {sym} given twice")
         grid[sym] = vals
     settings = {"sweep": lambda: {**_band(band), "direction": direction},
-                "steady": lambda: {"freqs": parse_frequencies(freqs).tolist()},
+                "steady": lambda: {"freqs": api.parse_frequencies(freqs).tolist()},
                 "static": lambda: {"load_max": load_max},
                 "branch": lambda: {k: v for k, v in _band(band).items() if k != "step"}
                 }[analysis]()
-    st = Study.grid_study(grid, analysis, settings, params, ex["method"], name="run")
+    st = api.define_study("grid", params, ex["method"], grid=grid, analysis=analysis,
+                          settings=settings, name="run")
     res = _run(st, ex, quiet)
     if ex["plot_path"]:
         from ..plotting.studies import plot_grid
@@ -353,7 +351,7 @@ def calibrate_command(params, as_json, quiet, unknowns, targets, bounds, tol, ba
     """
     from dataclasses import replace
 
-    from ..studies import calibration as cal
+    from .. import api
     from .options import check_suffix, check_writable
 
     if out_path and no_save:
@@ -364,7 +362,7 @@ def calibrate_command(params, as_json, quiet, unknowns, targets, bounds, tol, ba
         raise click.BadParameter(f"--tol {tol}: allowed (0, 1)")
     if max_nfev < 1 or starts < 1:
         raise click.BadParameter("--max-nfev and --starts must be >= 1")
-    tg = [cal.parse_target(t) for t in targets] if targets else list(cal.PAPER_TARGETS)
+    tg = api.calibration_targets(targets)
     tg = [replace(t, tol=tol) for t in tg]
     bnd = {}
     for b in bounds:
@@ -376,8 +374,8 @@ def calibrate_command(params, as_json, quiet, unknowns, targets, bounds, tol, ba
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise click.BadParameter(f"--bounds '{b}': empty or non-finite range")
         bnd[sym.strip()] = (lo, hi)
-    unk = list(unknowns) or list(cal.DEFAULT_UNKNOWNS)
-    res = cal.calibrate(tg, unk, params, bnd, _band(band), method, max_nfev, starts,
+    unk = list(unknowns) or list(api.calibration_unknowns())
+    res = api.calibrate(params, tg, unk, bnd, _band(band), method, max_nfev, starts,
                         explain=not no_explain, log=lambda s: info(quiet, s),
                         branch_folds=branch_folds)
     path = res.save_preset(out_path) if out_path else None
