@@ -18,6 +18,7 @@ from clampband.dynamics import DynamicSystem
 from clampband.errors import InputError
 from clampband.model import paper_system
 from clampband.parameters import DAMPING_MODELS, damping_code
+from clampband.sine.spec import G0_M_S2
 from clampband.sine.stepped import point_response
 from clampband.solvers.base import get_solver
 
@@ -105,7 +106,7 @@ def test_relative_damping_takes_the_damping_force_out_of_the_interface_load():
         p = JointParameters(damping_model=MODELS[model])
         r = point_response(DynamicSystem.from_params(p), 5.0, p.Z_H)
         assert r.status == "periodic" and r.zr_max_m < 0.0
-        inertia = p.M * r.payload_g * 9.80665 * p.R0 / (0.5 * (p.R1 + p.R2))
+        inertia = p.M * r.payload_g * G0_M_S2 * p.R0 / (0.5 * (p.R1 + p.R2))
         ratios[model] = r.interface_force_N / inertia
     assert ratios["relative"] == pytest.approx(1.0, abs=0.01)
     assert ratios["paper"] > 2.0  # the paper's model: mostly damping force (docs/sine.md)

@@ -109,21 +109,6 @@ class ClampBandJoint:
         raise InputError(f"state = {state!r}: the affine force is defined for the closed and "
                          "slipping states (0, 1, 2); stick (3) is a constraint")
 
-    def force(self, u, v, smoothing: str = "atan"):
-        """The force on the DOF for arrays ``u``, ``u'`` (N), ``atan`` smoothing or ``sign``."""
-        u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
-        ca, sa = math.cos(self.alpha_rad), math.sin(self.alpha_rad)
-        if smoothing == "atan":
-            s = (2.0 / math.pi) * np.arctan(v / self.eps)
-        elif smoothing == "sign":
-            s = np.sign(v)
-        else:
-            raise InputError(f"smoothing = {smoothing!r}; allowed: atan, sign")
-        closed = u <= 0.0
-        fv = wedge_ratio(np.where(closed, 0.0, s), self.half_ps, ca, sa, self.mu)
-        return (np.where(closed, -self.k_p * u - self.damping_closed * v, 0.0)
-                - self.lever * fv + self.preload_moment)
-
     def kernel_row(self) -> np.ndarray:
         """The element's parameters as one row of the compiled kernels (``J_*`` layout)."""
         r = np.empty(N_JP)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from .joint import CLOSED, STICK, ClampBandJoint
+from .joint import CLOSED, ClampBandJoint
 from .structure import LinearStructure
 
 
@@ -119,5 +119,3 @@ class MechanicalSystem:
                     jd=np.array(self.joint_dofs, np.int64),
                     jp=c(np.array([j.kernel_row() for j in self.joints])))
 
-
-__all__ = ["MechanicalSystem", "STICK"]

@@ -299,9 +299,3 @@ def solver_names(capability: str | None = None) -> list[str]:
     for module in BUILTIN_SOLVERS:
         importlib.import_module(f"{__package__}.{module}")
     return sorted(n for n, c in REGISTRY.items() if capability is None or getattr(c, capability))
-
-
-def solve_steady_state(method: str, system, frequency_hz: float, x0=None,
-                       settings: dict | None = None) -> SteadyState:
-    """One steady state with the solver ``method`` and its ``settings`` (a shortcut)."""
-    return get_solver(method)(system, **(settings or {})).solve(frequency_hz, x0)

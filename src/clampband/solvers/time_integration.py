@@ -627,16 +627,6 @@ class Plant:
         return x
 
 
-def warm_up(system: DynamicSystem, frequency_hz: float) -> None:
-    """Compile the integrator (one period from rest), e.g. before forking worker processes.
-
-    Forked workers inherit the compiled code; without this each of them compiles it
-    again on a cold cache, at the same time.
-    """
-    plant = Plant(system)
-    Integrator(plant, frequency_hz, plant.rest, dict(DEFAULTS)).run(1)
-
-
 class Integrator:
     """Stateful wrapper: integrate a :class:`Plant` period by period at one frequency."""
 

@@ -80,6 +80,7 @@ def damping_comparison(params: JointParameters, freqs=None, models=DAMPING_MODEL
     from ..analysis.frf import frequency_sweep
     from ..dynamics import DynamicSystem
     from ..parameters import damping_code
+    from ..sine.spec import G0_M_S2
     from ..sine.stepped import point_response
 
     V.joint_parameters("params", params)
@@ -100,6 +101,6 @@ def damping_comparison(params: JointParameters, freqs=None, models=DAMPING_MODEL
         r = point_response(DynamicSystem.from_params(p), 5.0, p.Z_H)
         if r.status == "periodic":
             out["T5"][i] = r.interface_force_N
-            out["I5"][i] = p.M * r.payload_g * 9.80665 * p.R0 / (0.5 * (p.R1 + p.R2))
+            out["I5"][i] = p.M * r.payload_g * G0_M_S2 * p.R0 / (0.5 * (p.R1 + p.R2))
     return DampingComparison(models, out["res_f"], out["res_a"], out["sub_lo"], out["sub_hi"],
                              out["T5"], out["I5"], freqs)
