@@ -59,7 +59,7 @@ def test_report_written_with_every_section(report):
     text = (report / "index.html").read_text()
     assert "id='summary-table'" in text
     for key in ("table1", "selflock", "static", "fig12", "fig13", "stability", "branches",
-                "fig14", "fig15", "fig16", "calibration", "fe", "convergence"):
+                "fig14", "fig15", "fig16", "calibration", "fe", "convergence", "bending"):
         assert f"id='{key}'" in text, key
     assert "This section failed" not in text
     assert (report / "parameters.toml").exists()

@@ -21,6 +21,7 @@ import xarray as xr  # noqa: E402
 
 import clampband  # noqa: E402
 from clampband import JointParameters, load_cycle  # noqa: E402
+from clampband.analysis.bending import BendingResponse, RockingLevels  # noqa: E402
 from clampband.analysis.branches import BranchSet  # noqa: E402
 from clampband.analysis.frf import FrequencyResponse  # noqa: E402
 from clampband.analysis.response import JumpSimulation, SteadyResponse, jump_in_time  # noqa: E402
@@ -30,6 +31,7 @@ from clampband.attractors.diagram import AttractorDiagram  # noqa: E402
 from clampband.attractors.model import JointModel  # noqa: E402
 from clampband.attractors.search import AttractorSet  # noqa: E402
 from clampband.attractors.worst_case import WorstCase, worst_case_response  # noqa: E402
+from clampband.capacity import CapacityEnvelope, LineLoadDistribution  # noqa: E402
 from clampband.fe.deck import LoadProgram  # noqa: E402
 from clampband.fe.geometry import FEGeometry  # noqa: E402
 from clampband.fe.identified import IdentifiedContact  # noqa: E402
@@ -47,7 +49,8 @@ from clampband.studies.uq import Distribution, uq_study  # noqa: E402
 RESULT_CLASSES = [StaticResult, SteadyResponse, JumpSimulation, TimeHistory, FrequencyResponse,
                   BranchSet, AttractorSet, AttractorDiagram, BasinMap, WorstCase, SineResponse,
                   NotchResult, CalibrationResult, StudyResult, FEResult, IdentifiedContact,
-                  DampingComparison]
+                  DampingComparison, CapacityEnvelope, LineLoadDistribution, BendingResponse,
+                  RockingLevels]
 
 P = JointParameters()
 
@@ -127,6 +130,11 @@ def _builders():
         "FEResult": _fe_result,
         "IdentifiedContact": lambda: _fe_result().identified(),
         "DampingComparison": lambda: damping_comparison(P, [110.0, 120.0, 130.0]),
+        "CapacityEnvelope": lambda: clampband.capacity_envelope(P, 8, [-1e5, 0.0, 1e5]),
+        "LineLoadDistribution": lambda: clampband.line_load_distribution(P, 0.0, 5e4, 8),
+        "BendingResponse": lambda: clampband.bending_sweep(P, [40.0, 44.0], 3, "both",
+                                                           accel_g=0.2),
+        "RockingLevels": lambda: clampband.rocking_vs_level(P, [0.1, 0.3], [44.0, 48.0], 3),
     }
 
 

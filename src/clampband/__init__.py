@@ -8,7 +8,9 @@ The front door (:mod:`clampband.api`): :func:`steady_state`, :func:`sweep`,
 :func:`find_attractors`, :func:`attractor_map`, :func:`basin_map`, the sine test
 (:func:`stepped_sine`, :func:`swept_sine`, :func:`worst_case_sine`, :func:`notch`),
 the paper's studies (:func:`wedge_study`, :func:`preload_study`) and
-:func:`damping_comparison`. What the command line parses and checks
+:func:`damping_comparison`; beyond the paper, the joint under bending
+(:func:`capacity_envelope`, :func:`line_load_distribution`, :func:`bending_sweep`,
+:func:`bending_sine`, :func:`rocking_vs_level`). What the command line parses and checks
 (``parse_frequencies``, ``check_harmonics``, ...) stays in :mod:`clampband.api`.
 
 Examples
@@ -23,14 +25,19 @@ from . import presets
 from .api import (
     attractor_map,
     basin_map,
+    bending_sine,
+    bending_sweep,
     branches,
     calibrate,
+    capacity_envelope,
     damping_comparison,
     find_attractors,
     harmonic_balance,
     jump,
+    line_load_distribution,
     notch,
     preload_study,
+    rocking_vs_level,
     simulate,
     steady_state,
     stepped_sine,
@@ -44,8 +51,9 @@ from .parameters import FIELDS, JointParameters, ParameterError
 from .static import load_cycle
 
 __all__ = ["FIELDS", "Coefficients", "JointParameters", "ParameterError", "attractor_map",
-           "basin_map", "branches", "calibrate", "damping_comparison", "derive", "find_attractors",
-           "harmonic_balance", "jump", "load_cycle", "notch", "preload_study", "presets",
-           "simulate", "steady_state", "stepped_sine", "sweep", "swept_sine", "wedge_study",
-           "worst_case_sine"]
+           "basin_map", "bending_sine", "bending_sweep", "branches", "calibrate",
+           "capacity_envelope", "damping_comparison", "derive", "find_attractors",
+           "harmonic_balance", "jump", "line_load_distribution", "load_cycle", "notch",
+           "preload_study", "presets", "rocking_vs_level", "simulate", "steady_state",
+           "stepped_sine", "sweep", "swept_sine", "wedge_study", "worst_case_sine"]
 __version__ = "0.1.0"

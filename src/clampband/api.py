@@ -1005,3 +1005,101 @@ def calibrate(params, targets, unknowns, bounds=None, settings=None, method: str
 
     return fit(targets, list(unknowns), _params(params), bounds, settings, method, max_nfev,
                starts, explain=explain, log=log, branch_folds=branch_folds)
+
+
+def capacity_envelope(params, sectors: int = 32, axial_N=None, direction_deg: float = 0.0):
+    """The joint's F-M capacity envelope under bending (beyond the paper).
+
+    For each axial load (N, tension positive; default 50 levels from ``-T_max/2`` to
+    ``T_max``) the bending moment (N m) at which the most loaded of ``sectors``
+    circumferential sectors reaches gap onset, slip onset and the wedge's slip-out,
+    with the line-load formula's values beside. See :mod:`clampband.capacity`.
+
+    Returns
+    -------
+    clampband.capacity.CapacityEnvelope
+    """
+    from .capacity import capacity_envelope as envelope
+
+    return envelope(_params(params), sectors, axial_N, direction_deg)
+
+
+def line_load_distribution(params, axial_N: float, moment_Nm: float, sectors: int = 32,
+                           direction_deg: float = 0.0):
+    """Line load, opening and state of every sector under ``axial_N`` then ``moment_Nm``.
+
+    Returns
+    -------
+    clampband.capacity.LineLoadDistribution
+    """
+    from .capacity import SectorRing
+
+    return SectorRing(_params(params), sectors, direction_deg).distribution(axial_N,
+                                                                            moment_Nm)
+
+
+def parse_loads(text: str, option: str = "--axial", unit: str = "N") -> np.ndarray:
+    """Loads from ``START:STOP:STEP`` or ``V1,V2,...`` (negative allowed), checked."""
+    from .capacity import parse_loads as parse
+
+    return parse(text, option, unit)
+
+
+def bending_sweep(params, freqs, sectors: int = 16, input_axes: str = "lateral",
+                  amplitude_m: float | None = None, accel_g: float | None = None,
+                  direction: str = "up", method: str = "time", options=None, progress=None,
+                  direction_deg: float = 0.0):
+    """Stepped sine of the joint under bending (sector model, rocking payload).
+
+    ``input_axes``: ``lateral``, ``axial`` or ``both``; the base amplitude ``amplitude_m``
+    (m, default ``Z_H``) or a constant acceleration ``accel_g`` (g). ``progress``: a
+    progress bar on stderr.
+
+    Returns
+    -------
+    clampband.analysis.bending.BendingResponse
+    """
+    from .analysis.bending import bending_sweep as run
+
+    return run(_params(params), freqs, sectors, input_axes, amplitude_m, accel_g, direction,
+               method, direction_deg, options, bool(progress))
+
+
+def bending_sine(params, spec, freqs=None, sectors: int = 16, axis: str = "lateral",
+                 direction: str = "up", method: str = "time", options=None,
+                 progress: bool = False):
+    """Stepped sine of the sector model under a sine spec on ``axis`` (beyond the paper).
+
+    The spec's level at each frequency (:class:`clampband.sine.spec.SineSpec`) is the base
+    motion's amplitude on the axis (``lateral``, ``axial`` or ``both``); ``freqs``
+    default the spec's stepped grid (48 points per octave).
+
+    Returns
+    -------
+    clampband.analysis.bending.BendingResponse
+    """
+    from .analysis.bending import bending_sweep as run
+
+    grid = sine_grid(spec) if freqs is None else np.asarray(freqs, float)
+    return run(_params(params), grid, sectors, axis, spec.displacement_m(grid), None,
+               direction, method, 0.0, options, bool(progress))
+
+
+def rocking_vs_level(params, levels_g, freqs, sectors: int = 8, method: str = "time",
+                     options=None, progress: bool = False):
+    """The rocking resonance against the lateral level (up sweeps at constant g).
+
+    Returns
+    -------
+    clampband.analysis.bending.RockingLevels
+    """
+    from .analysis.bending import rocking_vs_level as run
+
+    return run(_params(params), levels_g, freqs, sectors, method, options, bool(progress))
+
+
+def linear_rocking_frequency_hz(params) -> float:
+    """The joint-closed rocking frequency of the payload (Hz), closed form (bending model)."""
+    from .model.bending import linear_rocking_frequency_hz as f
+
+    return f(_params(params))

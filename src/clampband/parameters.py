@@ -141,6 +141,16 @@ class JointParameters:
                               "0: Eq. (21) as we read it (ERRATA); 1, 2: engineering "
                               "alternatives (docs/equations.md, damping models)",
                               low_inclusive=True)
+    # --- the payload as a rigid body (the bending model, beyond the paper) ---------------
+    I_cg: float = _f(1500.0, "kg m^2", "payload's moment of inertia about a lateral axis "
+                     "through its centre of gravity (bending model)", 0.0, INF,
+                     "assumed: radius of gyration 0.81 m for the 2300 kg payload, a "
+                     "spacecraft about 2.5 m tall on a 1194 mm interface",
+                     low_inclusive=True)
+    h_cg: float = _f(1.25, "m", "height of the payload's centre of gravity above the "
+                     "separation plane (bending model)", 0.0, INF,
+                     "assumed: 1.25 m, within the usual launch-vehicle limits for a 2.3 t "
+                     "spacecraft on a 1194 mm interface")
 
     # ------------------------------------------------------------------------
     def __post_init__(self) -> None:

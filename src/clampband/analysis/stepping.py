@@ -35,7 +35,9 @@ def stepped_sine(solver: SteadyStateSolver, freqs: Iterable[float], x0=None,
 
     Parameters
     ----------
-    solver : a solver instance (``get_solver(name)(system, **options)``)
+    solver : a solver instance (``get_solver(name)(system, **options)``), or a callable
+        ``solver(frequency_hz) -> solver instance`` when the excitation changes with the
+        frequency (a constant base acceleration)
     freqs : frequencies (Hz), stepped in this order (up, down or any schedule)
     x0 : state at phase 0 at the first frequency (default rest)
 
@@ -45,8 +47,9 @@ def stepped_sine(solver: SteadyStateSolver, freqs: Iterable[float], x0=None,
         One per frequency; a failed point is flagged by its status, and the
         stepping goes on from its last finite state (see :func:`carried_state`).
     """
+    at = (lambda f: solver) if hasattr(solver, "solve") else solver
     x = x0
     for f in freqs:
-        ss = solver.solve(float(f), x)
+        ss = at(float(f)).solve(float(f), x)
         yield ss
         x = carried_state(ss)

@@ -28,6 +28,7 @@ from ..parameters import ParameterError
 COMMAND_MODULES = (
     "params_cmd",
     "static_cmd",
+    "capacity_cmd",
     "dynamics_cmd",
     "branch_cmd",
     "attractors_cmd",

@@ -260,9 +260,19 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
               help="Write the Fig. 13 analogue.")
 @click.option("--linear-scale", is_flag=True, help="Linear amplitude axis in the plot.")
 @_start_options
+@click.option("--input", "input_axes", type=click.Choice(["axial", "lateral", "both"]),
+              default="axial", show_default=True,
+              help="Beyond the paper: the base input's axis; lateral and both use the "
+              "sector model with the payload rocking (parameters I_cg, h_cg).")
+@click.option("--sectors", type=int, default=1, show_default=True,
+              help="Circumferential sectors of the joint: 1 is the paper's axisymmetric "
+              "model; >= 3 the sector model (needed for --input lateral|both).")
+@click.option("--accel", "accel_g", type=float, default=None,
+              help="With the sector model: a constant base acceleration amplitude (g) "
+              "instead of the displacement Z_H.")
 def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, budget,
                 contact_path, serial, out_path, plot_path, linear_scale, start_k,
-                start_attractor, start_freq, start_samples):
+                start_attractor, start_freq, start_samples, input_axes, sectors, accel_g):
     """Stepped-sine frequency response, up and/or down, with jumps and the linear reference.
 
     With --start-k K (or --start-attractor I) and --start-freq F both sweeps start on
@@ -277,6 +287,13 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     _check_method(method)
     check_outputs(out_path, plot_path)
     settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling
+    if input_axes != "axial" or sectors != 1 or accel_g is not None:
+        if start_k is not None or start_attractor is not None or contact_path:
+            raise click.BadParameter("--start-k, --start-attractor and --contact apply to the "
+                                     "axisymmetric model only (--sectors 1 --input axial)")
+        _frf_bending(params, grid, direction, method, settings, input_axes, sectors, accel_g,
+                     out_path, plot_path, as_json, quiet)
+        return
     if _check_start(start_k, start_attractor, start_freq, start_samples):
         on = np.nonzero(np.abs(grid - start_freq) <= 1e-9 * start_freq)[0]
         if not on.size:
@@ -311,6 +328,45 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     else:
         _print_frf(frf, grid, direction, method, failed)
     exit_if_failed(len(failed), frf.n_points, "steady states")
+
+
+def _frf_bending(params, grid, direction, method, settings, input_axes, sectors, accel_g,
+                 out_path, plot_path, as_json, quiet):
+    """``frf`` of the sector model: rocking, line loads and margins per frequency."""
+    from ..io import save_dataset
+
+    announce_kernels(quiet, method)
+    bar = show_progress(quiet)
+    resp = api.bending_sweep(params, grid, sectors, input_axes, accel_g=accel_g,
+                             direction=direction, method=method, options=settings,
+                             progress=bar)
+    failed = resp.failed_points()
+    for d, f, st in failed[:10]:
+        info(quiet, f"note: {d} sweep at {f:g} Hz: {st}")
+    if out_path:
+        save_dataset(resp.to_xarray(), out_path)
+    if plot_path:
+        _matplotlib()
+        save_figure(resp.plot(), plot_path)
+    if as_json:
+        emit_json(resp.to_json())
+    else:
+        lv = resp.levels
+        info(quiet, f"{resp.sectors} sectors, {input_axes} input; sector levels (N/m): gap "
+             f"onset {lv['gap_onset']:.5g}, slip onset {lv['slip_onset']:.5g}")
+        for sw in resp.sweeps:
+            click.echo(f"{sw.direction} sweep")
+            click.echo(f"{'f [Hz]':>9} {'rocking [deg]':>14} {'z [m]':>11} "
+                       f"{'p_max [N/m]':>12} {'gap margin':>11}  status")
+            pmax = sw.line_load_max.max(axis=1)
+            for i, f in enumerate(sw.freqs):
+                click.echo(f"{f:9.4g} {sw.rocking_deg[i]:14.5g} {sw.z_amplitude_m[i]:11.4g} "
+                           f"{pmax[i]:12.5g} {lv['gap_onset'] - pmax[i]:11.4g}  "
+                           f"{sw.status[i]}")
+        if resp.maps:
+            f0, r0 = resp.rocking_peak(resp.sweeps[0].direction)
+            info(quiet, f"rocking peak: {r0:.4g} deg at {f0:g} Hz")
+    exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
 
 
 #: settling periods of the exact solver before each shooting in a sweep started on an

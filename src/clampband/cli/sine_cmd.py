@@ -68,11 +68,22 @@ def _load_limits(text: str | None):
                    "search per frequency. Notching stays on the stepped sine.")
 @click.option("--worst-case-samples", type=int, default=32, show_default=True,
               help="With --worst-case: initial states of the search at each frequency.")
+@click.option("--axis", type=click.Choice(["axial", "lateral", "both"]), default="axial",
+              show_default=True,
+              help="Beyond the paper: the axis of the base input; lateral and both run the "
+                   "sector model with the payload rocking (stepped sine; --sectors).")
+@click.option("--sectors", type=int, default=16, show_default=True,
+              help="With --axis lateral|both: circumferential sectors (3..4096).")
 def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, direction,
                  limits_path, points_per_octave, plot_path, out_path, worst_case,
-                 worst_case_samples):
+                 worst_case_samples, axis, sectors):
     """Payload and joint response to a sine spec (stepped and swept), margins, notching."""
     from .. import api
+
+    if axis != "axial":
+        _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,
+                      points_per_octave, plot_path, out_path, axis, sectors)
+        return
 
     if not (sweep_rate > 0 and math.isfinite(sweep_rate)):
         raise click.BadParameter(f"--sweep-rate {sweep_rate}: must be > 0 oct/min and finite")
@@ -168,6 +179,53 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
     n_total = (sum(r.frequency_hz.size for r in stepped) + (nres.factor.size if nres else 0)
                + (wc.frequency_hz.size if wc is not None else 0))
     exit_if_failed(n_failed, n_total, "stepped-sine points")
+
+
+def _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,
+                  points_per_octave, plot_path, out_path, axis, sectors):
+    """``sine --axis lateral|both``: the stepped sine of the sector model under the spec."""
+    from .. import api
+
+    if limits_path or worst_case:
+        raise click.BadParameter("--limits and --worst-case apply to --axis axial only")
+    if not 4 <= points_per_octave <= 1000:
+        raise click.BadParameter(f"--points-per-octave {points_per_octave}: allowed 4..1000")
+    if out_path and not out_path.lower().endswith(".nc"):
+        raise click.BadParameter(f"--out {out_path}: use a .nc file name")
+    check_outputs(plot_path=plot_path)
+    from .options import check_writable
+
+    check_writable(out_path, "--out")
+    spec = _load_spec(spec_path)
+    grid = api.sine_grid(spec, points_per_octave)
+    info(quiet, f"spec '{spec.name}' on the {axis} axis, {sectors} sectors: stepped sine "
+                f"on {grid.size} frequencies (the sector model has no swept simulation yet)")
+    announce_kernels(quiet, "time")
+    resp = api.bending_sine(params, spec, grid, sectors, axis, direction,
+                            progress=show_progress(quiet))
+    if out_path:
+        from ..io import save_dataset
+
+        save_dataset(resp.to_xarray(), out_path)
+    if plot_path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        save_figure(resp.plot(), plot_path)
+    failed = resp.failed_points()
+    if as_json:
+        out = resp.to_json()
+        out["spec"] = spec.to_json()
+        emit_json(out)
+    else:
+        for sw in resp.sweeps:
+            f0, r0 = resp.rocking_peak(sw.direction) if sw.converged.any() else (math.nan,
+                                                                                 math.nan)
+            pmax = np.nanmax(sw.line_load_max) if sw.converged.any() else math.nan
+            click.echo(f"{sw.direction}: rocking peak {r0:.4g} deg at {f0:g} Hz; largest "
+                       f"line load {pmax:.5g} N/m (gap onset {resp.levels['gap_onset']:.5g}, "
+                       f"slip onset {resp.levels['slip_onset']:.5g} N/m)")
+    exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
 
 
 def _margins_from(wc) -> str:

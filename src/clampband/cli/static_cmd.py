@@ -19,15 +19,30 @@ from .options import emit_json, info, parameter_options, save_figure
 @click.option("--points", type=int, default=100, show_default=True,
               help="Load points per phase.")
 @click.option("--cycles", type=int, default=1, show_default=True, help="Load cycles.")
+@click.option("--moment", "moment", type=float, default=None, metavar="M_NM",
+              help="Beyond the paper: a bending moment (N m) after the axial load --axial; "
+              "prints the line load, opening and state of every sector instead of the "
+              "load cycle.")
+@click.option("--axial", "axial", type=float, default=0.0, show_default=True,
+              help="With --moment: the axial load (N, tension > 0), applied first.")
+@click.option("--sectors", type=int, default=32, show_default=True,
+              help="With --moment: circumferential sectors of the joint (3..4096).")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
-              help="Write the Fig. 11 analogue (PNG/SVG/PDF).")
+              help="Write the Fig. 11 analogue, or with --moment the line load against the "
+              "angle (PNG/SVG/PDF).")
 def static_command(params, as_json, quiet, load_max, compression_max, points, cycles,
-                   plot_path):
-    """Relative axial displacement Z_R versus axial load T through load cycles, Eq. (23)."""
+                   moment, axial, sectors, plot_path):
+    """Relative axial displacement Z_R versus axial load T through load cycles, Eq. (23).
+
+    With --moment: the joint in sectors under the axial load, then the moment.
+    """
     from ..coefficients import slip_capacity_T_max
     from .options import check_outputs
 
     check_outputs(plot_path=plot_path)
+    if moment is not None:
+        _bending(params, as_json, quiet, axial, moment, sectors, plot_path)
+        return
     if load_max is None:
         load_max = 0.95 * slip_capacity_T_max(params)
     with warnings.catch_warnings():
@@ -51,6 +66,30 @@ def static_command(params, as_json, quiet, load_max, compression_max, points, cy
     for i in range(0, len(result.T), step):
         click.echo(f"{result.T[i]:12.5g} {result.Z_R[i]:14.5g} {result.Z_R_extensometer[i]:17.5g}"
                    f"  {result.phase[i]} / {result.state[i]}")
+
+
+def _bending(params, as_json, quiet, axial, moment, sectors, plot_path):
+    """``static --moment``: the line load around the circumference."""
+    from .. import api
+
+    dist = api.line_load_distribution(params, axial, moment, sectors)
+    if plot_path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        save_figure(dist.plot(), plot_path)
+    if as_json:
+        emit_json(dist.to_json())
+        return
+    d = dist.to_json()
+    info(quiet, f"F = {axial:g} N, M = {moment:g} N m, {dist.sectors} sectors; margins of "
+         f"the most loaded sector (N/m): gap {d['margin_gap_N_per_m']:.5g}, slip "
+         f"{d['margin_slip_N_per_m']:.5g}, slip-out {d['margin_ultimate_N_per_m']:.5g}")
+    click.echo(f"{'theta [deg]':>12} {'p [N/m]':>12} {'linear [N/m]':>13} {'Z_R [m]':>12}"
+               "  state")
+    for th, p, lin, z, st in zip(d["theta_deg"], d["line_load_N_per_m"],
+                                 d["line_load_linear_N_per_m"], d["Z_R_m"], d["state"]):
+        click.echo(f"{th:12.4g} {p:12.5g} {lin:13.5g} {z:12.4g}  {st}")
 
 
 COMMANDS = [static_command]

@@ -1,4 +1,4 @@
-"""A linear structure: ``M q'' + C q' + K q = b z_H + b_v z_H' + f0``, named DOFs.
+"""A linear structure: ``M q'' + C q' + K q = b z_H + b_v z_H' + b_a z_H'' + f0``, named DOFs.
 
 ``q`` are the structure's generalised coordinates (its DOFs), ``z_H(t)`` the
 base displacement (the excitation, given to the solver) and ``b`` the force
@@ -64,6 +64,8 @@ class LinearStructure:
     base_velocity : (n,) array, optional
         Generalised force per unit base velocity ``z_H'`` (a damper to the base; default
         zero).
+    base_acceleration : (n,) array, optional
+        Generalised force per unit base acceleration ``z_H''`` (default zero).
     name : a label for messages
     """
 
@@ -75,6 +77,7 @@ class LinearStructure:
     constant_force: np.ndarray | None = None
     base_velocity: np.ndarray | None = None
     name: str = "structure"
+    base_acceleration: np.ndarray | None = None
     _index: dict = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -89,7 +92,10 @@ class LinearStructure:
               else np.array(self.constant_force, dtype=float).reshape(-1))
         bv = (np.zeros(n) if self.base_velocity is None
               else np.array(self.base_velocity, dtype=float).reshape(-1))
-        for label, v in (("base", b), ("constant_force", f0), ("base_velocity", bv)):
+        ba = (np.zeros(n) if self.base_acceleration is None
+              else np.array(self.base_acceleration, dtype=float).reshape(-1))
+        for label, v in (("base", b), ("constant_force", f0), ("base_velocity", bv),
+                         ("base_acceleration", ba)):
             if v.shape != (n,) or not np.all(np.isfinite(v)):
                 raise InputError(f"{self.name} {label}: expected {n} finite numbers, got "
                                  f"shape {v.shape}")
@@ -97,7 +103,7 @@ class LinearStructure:
         if len(names) != n or len(set(names)) != n:
             raise InputError(f"{self.name} dof_names: expected {n} unique names, got "
                              f"{len(names)} ({len(set(names))} unique)")
-        for a in (M, C, K, b, f0, bv):
+        for a in (M, C, K, b, f0, bv, ba):
             a.setflags(write=False)
         object.__setattr__(self, "M", M)
         object.__setattr__(self, "C", C)
@@ -105,6 +111,7 @@ class LinearStructure:
         object.__setattr__(self, "base", b)
         object.__setattr__(self, "constant_force", f0)
         object.__setattr__(self, "base_velocity", bv)
+        object.__setattr__(self, "base_acceleration", ba)
         object.__setattr__(self, "dof_names", names)
         object.__setattr__(self, "_index", {s: i for i, s in enumerate(names)})
 

@@ -3,7 +3,7 @@
 With the DOFs ``q`` (n of them) of the structure and m clamp band elements,
 element ``e`` acting on DOF ``d_e``:
 
-    M q'' + C q' + K q = b z_H + b_v z_H' + f0 + sum_e e_{d_e} f_e(q_{d_e}, q'_{d_e})
+    M q'' + C q' + K q = b z_H + b_v z_H' + b_a z_H'' + f0 + sum_e e_{d_e} f_e(q_{d_e}, q'_{d_e})
 
 Inside a combined joint state (one state per element, none sticking) every
 ``f_e`` is affine, so the system is linear: :meth:`MechanicalSystem.linear_state`
@@ -110,11 +110,12 @@ class MechanicalSystem:
                          "contact alternates); check the structure's stiffness")
 
     def kernel_data(self) -> dict:
-        """Arrays for the compiled kernels: ``M, C, K, b, bv, f0`` and the elements'
+        """Arrays for the compiled kernels: ``M, C, K, b, bv, ba, f0`` and the elements'
         DOFs ``jd`` and parameter rows ``jp`` (see :mod:`clampband.model.joint`)."""
         s = self.structure
         c = np.ascontiguousarray
         return dict(M=c(s.M), C=c(s.C), K=c(s.K), b=c(s.base), bv=c(s.base_velocity),
+                    ba=c(s.base_acceleration),
                     f0=c(s.constant_force),
                     jd=np.array(self.joint_dofs, np.int64),
                     jp=c(np.array([j.kernel_row() for j in self.joints])))

@@ -5,7 +5,7 @@ computes what the paper computed, records the numbers it can compare in
 ``ctx.findings`` and returns a :class:`~clampband.report.context.Section`.
 Nothing is tuned to match: where ours differs, the reason is stated.
 
-The paper's numbers come from :mod:`.paper` (one table, each with its figure,
+The paper's numbers come from :mod:`clampband.report.paper` (one table, each with its figure,
 equation or section); every sentence about the model's result is built from
 the numbers of this run. Tables are rendered through the Jinja2 templates of
 :mod:`.templating`; the page itself by :func:`.reproduce._render`.
@@ -1090,6 +1090,81 @@ def _hbm_convergence(params, freqs, Hs) -> list[tuple]:
     return rows
 
 
+# --- beyond the paper: the joint under bending ---------------------------------------
+
+def bending(ctx: ReportContext) -> Section:
+    """The F-M capacity envelope, the rocking resonance against level, the theta-t map."""
+    plt = _plt()
+    p = ctx.params
+    env = api.capacity_envelope(p, 32)
+    lv = env.levels
+    figs = [(ctx.save_fig(env.plot(), "bending_envelope"),
+             "capacity envelope: the moment at which the most loaded of 32 sectors reaches "
+             "gap onset, slip onset and slip-out, against the axial load; dashed: the "
+             "line-load formula")]
+    data = [ctx.save_data(env.to_xarray(), "bending_envelope")]
+    at0 = api.capacity_envelope(p, 32, [0.0])
+    m = {k: at0.moment[k][0] for k in at0.moment}
+    ml = {k: at0.moment_linear[k][0] for k in at0.moment_linear}
+    rows = [(name, f"{getattr(lv, k):.5g}", f"{m[k] / 1e3:.4g}", f"{ml[k] / 1e3:.4g}",
+             f"{m[k] / ml[k] - 1:+.1%}") for k, name in
+            (("gap_onset", "gap onset"), ("slip_onset", "slip onset"),
+             ("ultimate", "wedge slips out"))]
+    sectors = 8
+    levels = (0.2, 1.0) if ctx.quick else (0.1, 0.4, 1.0)
+    f_lin = api.linear_rocking_frequency_hz(p)
+    freqs = np.arange(0.5 * f_lin, 1.2 * f_lin + 1e-9, (0.05 if ctx.quick else 0.04) * f_lin)
+    rk = api.rocking_vs_level(p, levels, freqs, sectors)
+    ax = plt.subplots(figsize=(6.4, 4.4), layout="constrained")[1]
+    for a, r in zip(rk.levels_g, rk.responses):
+        sw = r.sweeps[0]
+        ax.plot(sw.freqs, np.where(sw.converged, sw.rocking_deg, np.nan) / a, "-",
+                label=f"{a:g} g")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("rocking amplitude per g (deg/g)")
+    ax.set_title(f"lateral stepped sine up, {sectors} sectors", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    figs.append((ctx.save_fig(ax.figure, "bending_rocking_frf"),
+                 "rocking amplitude per g of lateral base acceleration, stepped sine up"))
+    figs.append((ctx.save_fig(rk.plot(), "bending_rocking_level"),
+                 "rocking resonance against the lateral level (the bar: the grid step)"))
+    data.append(ctx.save_data(rk.to_xarray(), "bending_rocking_level"))
+    top = rk.responses[-1]
+    if top.maps:
+        figs.append((ctx.save_fig(top.plot_map(), "bending_theta_t"),
+                     f"line load over the angle and one period at the rocking peak, "
+                     f"{rk.levels_g[-1]:g} g"))
+    data.append(ctx.save_data(top.to_xarray(), "bending_sine_top_level"))
+    n_failed = sum(len(r.failed_points()) for r in rk.responses)
+    lrows = [(f"{a:g}", f"{f:.4g}" if np.isfinite(f) else "-",
+              f"{d:.3g}" if np.isfinite(d) else "-")
+             for a, f, d in zip(rk.levels_g, rk.peak_hz, rk.peak_deg)]
+    body = ("<p>The joint in circumferential sectors under a rigid payload that rocks "
+            f"(I_cg = {p.I_cg:g} kg m^2, h_cg = {p.h_cg:g} m; docs/bending.md). Static: the "
+            "axial load first, then the moment; levels per unit length from Eq. (23).</p>"
+            + _table(rows, ["level", "line load (N/m)", "M at F = 0 (kN m)",
+                            "line-load formula (kN m)", "difference"])
+            + f"<p>Dynamics: {sectors} sectors, time solver, constant lateral base "
+              f"acceleration; the joint-closed rocking frequency is {rk.linear_hz:.4g} Hz."
+              + (f" {n_failed} points did not converge and are missing." if n_failed else "")
+            + "</p>" + _table(lrows, ["level (g)", "rocking peak (Hz)", "amplitude (deg)"]))
+    fin = rk.peak_hz[np.isfinite(rk.peak_hz)]
+    shift = (f"the rocking resonance moves from {fin[0]:.4g} to {fin[-1]:.4g} Hz between "
+             f"{rk.levels_g[0]:g} and {rk.levels_g[-1]:g} g" if fin.size >= 2 else
+             "the rocking resonance could not be followed")
+    return Section("bending", "Beyond the paper: the joint under bending",
+                   claim="(not in the paper) the capacity envelope in the axial-force / "
+                         "bending-moment plane, and the lateral sine response with the joint "
+                         "gapping on one side.",
+                   body=body, figures=figs, data=data,
+                   verdict=f"without axial load the first sector's slip-out takes "
+                           f"{m['ultimate'] / 1e3:.4g} kN m, the line-load formula's "
+                           f"{ml['ultimate'] / 1e3:.4g} kN m "
+                           f"({m['ultimate'] / ml['ultimate'] - 1:+.1%}); "
+                           f"{shift} (joint closed: {rk.linear_hz:.4g} Hz)")
+
+
 SECTIONS = [table1, self_lock, static_test, time_responses, frequency_response, stability,
             branches, coexisting, jump_in_time, wedge_study, preload_study, calibration,
-            fe_identification, convergence]
+            fe_identification, convergence, bending]

@@ -153,7 +153,9 @@ def excitation_rate(t, E):
 #   [n, m, AK = M^-1 K (n x n), AC = M^-1 C (n x n), Ab = M^-1 b (n), Av = M^-1 b_v (n),
 #    Af = M^-1 f0 (n),
 #    Aj (n x m: the columns of M^-1 at the elements' DOFs), jd (m: those DOFs),
-#    jp (m x N_JP: the elements' parameters, layout of clampband.model.joint)]
+#    jp (m x N_JP: the elements' parameters, layout of clampband.model.joint),
+#    has_a (1 if the base acceleration enters, else 0), Aa = M^-1 b_a (n)]
+# has_a spares the paper's system (b_a = 0) the evaluation of d2z_H/dt2 in every call.
 
 def kernel_system(system) -> np.ndarray:
     """The flat kernel array ``S`` of a MechanicalSystem or a DynamicSystem (its assembly)."""
@@ -164,8 +166,9 @@ def kernel_system(system) -> np.ndarray:
     S = np.concatenate([[n, m], (Minv @ d["K"]).ravel(), (Minv @ d["C"]).ravel(),
                         Minv @ d["b"], Minv @ d["bv"], Minv @ d["f0"],
                         Minv[:, d["jd"]].ravel(),
-                        d["jd"].astype(float), d["jp"].ravel()])
-    assert S.shape[0] == 2 + 2 * n * n + 3 * n + n * m + m + m * N_JP
+                        d["jd"].astype(float), d["jp"].ravel(),
+                        [float(np.any(d["ba"] != 0.0))], Minv @ d["ba"]])
+    assert S.shape[0] == 3 + 2 * n * n + 4 * n + n * m + m + m * N_JP
     S.setflags(write=False)
     return S
 
@@ -184,6 +187,13 @@ def _offsets(S):
     od = oj + n * m
     op = od + m
     return n, m, oK, oC, ob, ov, of, oj, od, op
+
+
+@numba.njit(cache=True, inline="always")
+def _acceleration_offset(S, m, op):
+    """Offset of ``Aa = M^-1 b_a`` in ``S``, or -1 when the base acceleration does not enter."""
+    oa = op + m * N_JP
+    return oa + 1 if S[oa] != 0.0 else -1
 
 
 @numba.njit(cache=True, inline="always")
@@ -226,12 +236,16 @@ def state_derivative(t, y, S, closed, mode, E, force, out):
     """
     n, m, oK, oC, ob, ov, of, oj, od, op = _offsets(S)
     zh, zhd = excitation(t, E)
+    oa = _acceleration_offset(S, m, op)
+    zhdd = excitation_rate(t, E) if oa >= 0 else 0.0
     for e in range(m):
         d = int(S[od + e])
         force[e] = _element_force(y[d], y[n + d], closed[e], S, op + e * N_JP, mode)
     for i in range(n):
         out[i] = y[n + i]
         acc = S[ob + i] * zh + S[ov + i] * zhd + S[of + i]
+        if oa >= 0:
+            acc += S[oa + i] * zhdd
         for j in range(n):
             acc -= S[oK + i * n + j] * y[j] + S[oC + i * n + j] * y[n + j]
         for e in range(m):
@@ -360,6 +374,14 @@ def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F
     for i in range(n):
         Tv[i] = 0.0
         Tv[n + i] = S[ob + i] * zhd + S[ov + i] * zhdd
+    oa = _acceleration_offset(S, int(S[1]), ov + 2 * n + n * int(S[1]) + int(S[1]))
+    if oa >= 0:
+        # b_a d3z_H/dt3, taken as -w(t)^2 dz_H/dt: exact for the harmonic excitation, the
+        # local sine of a sweep (it only shapes the W-method's time term; the error control
+        # sees the rest)
+        w = E[2] if E[0] == EXC_HARMONIC else 2.0 * math.pi * E[4] * math.exp(E[5] * t)
+        for i in range(n):
+            Tv[n + i] -= S[oa + i] * w * w * zhd
     hd = h * _D
     _factor_w(J, hd, W, piv, n)
     for i in range(N):

@@ -1,0 +1,69 @@
+"""Speed of the joint-under-bending model (issue 15's performance goals).
+
+Run by hand: ``python benchmarks/bending.py [--sectors 16] [--points 200]``.
+
+Goals: ``N = 16`` sectors (18 DOFs, 16 joint elements), a 200-point lateral stepped
+sine in under 60 s with the fastest solver that takes the sector model; the capacity
+envelope at 50 axial levels in under 10 s. Printed with a reference measured in the
+same run, so that a busy machine shows as a ratio: the axisymmetric model (Eq. (22),
+2 DOFs, one element) over the same number of points with the same solver and input
+level scaled to the same joint state (the ratio is the cost of the sectors).
+Kernels are compiled (and cached) before the clocks start.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sectors", type=int, default=16)
+    ap.add_argument("--points", type=int, default=200)
+    ap.add_argument("--accel", type=float, default=0.5, help="lateral level (g)")
+    ap.add_argument("--method", default=None, help="solver (default: the fastest that "
+                    "takes the sector model)")
+    a = ap.parse_args(argv)
+
+    from clampband.analysis.bending import bending_sweep
+    from clampband.capacity import capacity_envelope
+    from clampband.parameters import JointParameters
+    from clampband.solvers.base import solver_names
+
+    p = JointParameters()
+    names = solver_names("takes_assemblies")
+    method = a.method or ("exact" if "exact" in names else "time")
+    freqs = np.linspace(20.0, 80.0, a.points)
+    print(f"load average {os.getloadavg()[0]:.2f}; solver {method}; solvers that take the "
+          f"sector model: {', '.join(names)}")
+    bending_sweep(p, freqs[:2], a.sectors, "lateral", acceleration_g=a.accel, method=method)
+
+    t0 = time.perf_counter()
+    env = capacity_envelope(p, 32)
+    t_env = time.perf_counter() - t0
+    print(f"capacity envelope, 32 sectors, {env.axial_N.size} axial levels: {t_env:.3f} s "
+          f"(goal < 10 s)")
+
+    t0 = time.perf_counter()
+    r = bending_sweep(p, freqs, a.sectors, "lateral", acceleration_g=a.accel, method=method)
+    t_lat = time.perf_counter() - t0
+    ok = int(r.sweeps[0].converged.sum())
+    t0 = time.perf_counter()
+    ref = bending_sweep(p, freqs * 2.5, 1, "axial", acceleration_g=2.0 * a.accel,
+                        method=method)
+    t_ref = time.perf_counter() - t0
+    print(f"lateral stepped sine, {a.sectors} sectors, {freqs.size} points at {a.accel:g} g: "
+          f"{t_lat:.1f} s ({1e3 * t_lat / freqs.size:.0f} ms per point, {ok} converged; "
+          f"goal < 60 s)")
+    print(f"reference: axial stepped sine of Eq. (22), {freqs.size} points: {t_ref:.1f} s "
+          f"({ref.sweeps[0].converged.sum()} converged); ratio {t_lat / t_ref:.1f}")
+    f_pk, r_pk = r.rocking_peak()
+    print(f"rocking peak {r_pk:.4g} deg at {f_pk:.4g} Hz")
+
+
+if __name__ == "__main__":
+    main()
