@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -233,8 +234,17 @@ def test_cli_capacity_json_and_plot(tmp_path, capsys):
                                   ["capacity", "--axial", "1:0:1"],
                                   ["capacity", "--set", "h_cg=-1"],
                                   ["static", "--moment", "1e4", "--sectors", "1"],
-                                  ["frf", "--freqs", "30:40:5", "--input", "lateral"]])
-def test_cli_bad_input_exit_2(args, tmp_path, capsys):
+                                  ["frf", "--freqs", "30:40:5", "--input", "lateral"],
+                                  ["frf", "--freqs", "30:40:5", "--input", "lateral",
+                                   "--sectors", "4", "--accel", "-1"],
+                                  ["sine", "--spec", "acceptance", "--axis", "lateral",
+                                   "--sectors", "2"]])
+def test_cli_bad_input_exit_2(args, tmp_path, capsys, monkeypatch):
+    # a cold numba cache announces its compiling first: bad input must be refused before
+    from clampband.solvers import kernels
+
+    monkeypatch.setattr(kernels, "announce_compilation",
+                        lambda *a, **k: print("compiling solver kernels", file=sys.stderr))
     code, out, err = _run(capsys, *args)
     assert code == 2
     assert out == "" and "Traceback" not in err

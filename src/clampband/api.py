@@ -1103,3 +1103,13 @@ def linear_rocking_frequency_hz(params) -> float:
     from .model.bending import linear_rocking_frequency_hz as f
 
     return f(_params(params))
+
+
+def check_bending(params, sectors: int, input_axes: str, accel_g: float | None = None) -> None:
+    """Check the sector model's inputs (an InputError naming the bad one); cheap, so the
+    command line checks before it compiles anything."""
+    from .analysis.bending import check_acceleration
+    from .model.bending import bending_system
+
+    bending_system(_params(params), sectors, input_axes)
+    check_acceleration(accel_g)

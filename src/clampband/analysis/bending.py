@@ -172,14 +172,23 @@ def _solver_class(method: str):
     return cls
 
 
+def check_acceleration(acceleration_g) -> float | None:
+    """``acceleration_g`` (g) as a float > 0, or None; an InputError otherwise."""
+    if acceleration_g is None:
+        return None
+    ok = isinstance(acceleration_g, int | float | np.floating) and \
+        not isinstance(acceleration_g, bool)
+    a = float(acceleration_g) if ok else math.nan
+    if not math.isfinite(a) or a <= 0.0:
+        raise InputError(f"acceleration = {acceleration_g!r} g; allowed: (0, inf)")
+    return a
+
+
 def _amplitudes(freqs, amplitude_m, acceleration_g) -> np.ndarray:
     if acceleration_g is not None:
         if amplitude_m is not None:
             raise InputError("give the base amplitude or the acceleration, not both")
-        a = float(acceleration_g)
-        if not math.isfinite(a) or a <= 0.0:
-            raise InputError(f"acceleration = {acceleration_g!r} g; allowed: (0, inf)")
-        return a * G0 / (2.0 * math.pi * freqs) ** 2
+        return check_acceleration(acceleration_g) * G0 / (2.0 * math.pi * freqs) ** 2
     a = np.broadcast_to(np.asarray(amplitude_m, float), freqs.shape).copy()
     if not np.all(np.isfinite(a)) or np.any(a <= 0.0):
         raise InputError(f"amplitude = {amplitude_m!r} m; allowed: (0, inf) at every "

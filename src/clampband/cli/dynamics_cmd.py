@@ -335,6 +335,7 @@ def _frf_bending(params, grid, direction, method, settings, input_axes, sectors,
     """``frf`` of the sector model: rocking, line loads and margins per frequency."""
     from ..io import save_dataset
 
+    api.check_bending(params, sectors, input_axes, accel_g)
     announce_kernels(quiet, method)
     bar = show_progress(quiet)
     resp = api.bending_sweep(params, grid, sectors, input_axes, accel_g=accel_g,

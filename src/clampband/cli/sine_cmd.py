@@ -196,6 +196,7 @@ def _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, wor
     from .options import check_writable
 
     check_writable(out_path, "--out")
+    api.check_bending(params, sectors, axis)
     spec = _load_spec(spec_path)
     grid = api.sine_grid(spec, points_per_octave)
     info(quiet, f"spec '{spec.name}' on the {axis} axis, {sectors} sectors: stepped sine "
