@@ -133,16 +133,11 @@ def ensure_venv() -> tuple[bool, str]:
 
 
 def constant_damping_system(params):
-    """Eq. (22) of ``params`` with ``c_r`` fixed at the closed-state value (open = closed)."""
-    import dataclasses
+    """Eq. (22) of ``params`` with ``c_r`` fixed at the closed-state value (open = closed):
+    the damping model ``constant`` (parameter ``damping_model = 1``)."""
+    from clampband.dynamics import DynamicSystem
 
-    from clampband.dynamics import I_CRC, I_CRO, DynamicSystem
-
-    s = DynamicSystem.from_params(params)
-    P = s.P.copy()
-    P[I_CRO] = P[I_CRC]
-    P.setflags(write=False)
-    return dataclasses.replace(s, P=P)
+    return DynamicSystem.from_params(params.replace(damping_model=1.0))
 
 
 def pyharm_job(system, H, f_from, f_to, nti, repeat=2) -> dict:

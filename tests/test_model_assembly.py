@@ -158,7 +158,7 @@ def _joint(**kw):
      "two elements act on the same DOF"),
     (lambda: paper_system(P0, sectors=0), r"sectors = 0; allowed: an integer in 1\.\.4096"),
     (lambda: get_solver("exact")(paper_system(P0), excitation=1e-3),
-     "takes Eq. \\(22\\) \\(a DynamicSystem\\) only; for a MechanicalSystem allowed: time"),
+     "takes Eq. \\(22\\) \\(a DynamicSystem\\) only; for a MechanicalSystem allowed: hbm, time"),
     (lambda: get_solver("time")(paper_system(P0)), "excitation: a MechanicalSystem needs"),
     (lambda: get_solver("time")(SYSTEM, excitation=-1.0), r"amplitude_m = -1.0; allowed"),
     (lambda: get_solver("time")(paper_system(P0, sectors=2), excitation=1e-3).solve(

@@ -10,8 +10,10 @@ The front door (:mod:`clampband.api`): :func:`steady_state`, :func:`sweep`,
 the paper's studies (:func:`wedge_study`, :func:`preload_study`) and
 :func:`damping_comparison`; beyond the paper, the joint under bending
 (:func:`capacity_envelope`, :func:`line_load_distribution`, :func:`bending_sweep`,
-:func:`bending_sine`, :func:`rocking_vs_level`). What the command line parses and checks
-(``parse_frequencies``, ``check_harmonics``, ...) stays in :mod:`clampband.api`.
+:func:`bending_sine`, :func:`rocking_vs_level`) and real structures on both sides
+(:func:`load_structure`, :func:`reduce_structure`, :func:`coupled_sweep`). What the
+command line parses and checks (``parse_frequencies``, ``check_harmonics``, ...) stays in
+:mod:`clampband.api`.
 
 Examples
 --------
@@ -30,13 +32,16 @@ from .api import (
     branches,
     calibrate,
     capacity_envelope,
+    coupled_sweep,
     damping_comparison,
     find_attractors,
     harmonic_balance,
     jump,
     line_load_distribution,
+    load_structure,
     notch,
     preload_study,
+    reduce_structure,
     rocking_vs_level,
     simulate,
     steady_state,
@@ -50,10 +55,11 @@ from .coefficients import Coefficients, derive
 from .parameters import FIELDS, JointParameters, ParameterError
 from .static import load_cycle
 
-__all__ = ["FIELDS", "Coefficients", "JointParameters", "ParameterError", "attractor_map",
+__all__ = ["Coefficients", "FIELDS", "JointParameters", "ParameterError", "attractor_map",
            "basin_map", "bending_sine", "bending_sweep", "branches", "calibrate",
-           "capacity_envelope", "damping_comparison", "derive", "find_attractors",
-           "harmonic_balance", "jump", "line_load_distribution", "load_cycle", "notch",
-           "preload_study", "presets", "rocking_vs_level", "simulate", "steady_state",
-           "stepped_sine", "sweep", "swept_sine", "wedge_study", "worst_case_sine"]
+           "capacity_envelope", "coupled_sweep", "damping_comparison", "derive",
+           "find_attractors", "harmonic_balance", "jump", "line_load_distribution", "load_cycle",
+           "load_structure", "notch", "preload_study", "presets", "reduce_structure",
+           "rocking_vs_level", "simulate", "steady_state", "stepped_sine", "sweep", "swept_sine",
+           "wedge_study", "worst_case_sine"]
 __version__ = "0.1.0"

@@ -1113,3 +1113,65 @@ def check_bending(params, sectors: int, input_axes: str, accel_g: float | None =
 
     bending_system(_params(params), sectors, input_axes)
     check_acceleration(accel_g)
+
+
+def load_structure(source):
+    """A payload or adapter structure from a ``.npz``/``.toml`` file or a built-in example.
+
+    Returns
+    -------
+    clampband.structures.model.StructureModel
+    """
+    from .structures.files import load_structure as load
+
+    return load(source)
+
+
+def reduce_structure(source, modes: int):
+    """Craig-Bampton reduction of a structure to its interface/base DOFs and ``modes`` modes.
+
+    Returns
+    -------
+    clampband.structures.craig_bampton.Reduction
+    """
+    from .structures.craig_bampton import craig_bampton
+
+    return craig_bampton(load_structure(source), modes)
+
+
+def save_structure(structure, path) -> None:
+    """Write a structure as ``.npz`` (the format :func:`load_structure` reads)."""
+    from .structures.files import save_npz
+
+    save_npz(structure, path)
+
+
+def coupled_sweep(params, freqs, payload=None, adapter=None, outputs=(), direction: str = "up",
+                  method: str = "time", options=None, amplitude_m: float | None = None,
+                  contact=None, progress: bool = False):
+    """Stepped sine of the joint between a payload and an adapter structure (beyond the paper).
+
+    ``payload``/``adapter``: structures, files or built-in example names (default the rigid
+    payload and base of the paper); ``outputs``: DOF names (``payload.<name>``) to report.
+
+    Returns
+    -------
+    clampband.analysis.coupled.CoupledResponse
+    """
+    from .analysis.coupled import coupled_sweep as run
+
+    return run(_params(params), freqs, payload, adapter, outputs, direction, method, options,
+               amplitude_m, contact, bool(progress))
+
+
+def check_coupled(params, payload=None, adapter=None, outputs=()) -> None:
+    """Build the coupled system once (cheap) so that bad structures or DOF names are refused
+    before anything compiles."""
+    from .structures.coupling import coupled_system
+
+    cm = coupled_system(_params(params), payload, adapter)
+    rows = cm.output_rows()
+    for o in outputs:
+        if o not in rows:
+            shown = ", ".join(list(rows)[:12]) + (", ..." if len(rows) > 12 else "")
+            raise InputError(f"--output {o!r}: no DOF of that name; allowed: {shown}")

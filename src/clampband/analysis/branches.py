@@ -90,20 +90,36 @@ class _ParamMixin:
 
 
 class HBMProblem(_ParamMixin, Problem):
-    """Harmonic balance of Eq. (22) as a continuation problem.
+    """Harmonic balance of Eq. (22), or of any MechanicalSystem, as a continuation problem.
 
-    Unknowns ``y = Q / Z_H`` (Fourier coefficients of ``z, z_r`` of the base
-    frequency ``f/k``); ``lambda`` = parameter / scale. ``dR/df`` is analytic;
-    for another parameter, ``dR/dp`` is a finite difference of the residual
-    (one residual evaluation per corrector iteration, no Jacobian).
+    Unknowns ``y = Q / Z_H`` (Fourier coefficients of every DOF, or of the joint DOFs
+    with ``condense``, in the base frequency ``f/k``); ``lambda`` = parameter / scale.
+    ``dR/df`` is analytic; for another parameter, ``dR/dp`` is a finite difference of
+    the residual (one residual evaluation per corrector iteration, no Jacobian).
+
+    ``system``: a :class:`~clampband.model.system.MechanicalSystem` to continue in the
+    frequency (with ``excitation``, its amplitude; ``params`` then unused, may be None);
+    default Eq. (22) of ``params``. The monitored ``amplitude`` is that of the first DOF
+    (the payload ``z`` of Eq. (22)), ``zr_min`` / ``zr_max`` the extremes of the joint
+    DOFs. ``condense`` and ``hill_modes``: see
+    :class:`~clampband.solvers.hbm.HarmonicBalance`.
     """
 
-    def __init__(self, params: JointParameters, harmonics: int, period_multiple: int = 1,
-                 parameter: str = "frequency_hz", frequency_hz: float | None = None,
-                 n_time: int | None = None, stability: bool = True):
+    def __init__(self, params: JointParameters | None, harmonics: int,
+                 period_multiple: int = 1, parameter: str = "frequency_hz",
+                 frequency_hz: float | None = None, n_time: int | None = None,
+                 stability: bool = True, *, system=None, excitation=None,
+                 condense: bool = False, hill_modes: int | None = None):
+        if system is not None and parameter != "frequency_hz":
+            raise InputError(f"parameter = '{parameter}': a given system is continued in "
+                             "the frequency only; allowed: frequency_hz")
         self._setup_param(params, parameter, frequency_hz)
-        self.base_system = DynamicSystem.from_params(params)
-        self.hb = HarmonicBalance(self.base_system, harmonics, period_multiple, n_time)
+        self.base_system = DynamicSystem.from_params(params) if system is None else system
+        self.hb = HarmonicBalance(self.base_system, harmonics, period_multiple, n_time,
+                                  excitation=excitation, condense=condense,
+                                  hill_modes=hill_modes)
+        self.excitation = excitation
+        self.condense = self.hb.condense
         self.period_multiple = self.hb.k
         self.n = self.hb.n_unknowns
         self.y_scale = self.hb.ZH
@@ -140,14 +156,15 @@ class HBMProblem(_ParamMixin, Problem):
         Q = y * self.y_scale
         hb = self.hb_at(lam)
         f = self.freq_at(lam)
-        w = hb.waveform(Q)
+        w = hb.waveform(hb.full(Q, f))
+        u = w[:, hb.joint_dofs]
         out = {"amplitude": 0.5 * float(w[:, 0].max() - w[:, 0].min()),
-               "mean": float(w[:, 0].mean()), "zr_min": float(w[:, 1].min()),
-               "zr_max": float(w[:, 1].max())}
+               "mean": float(w[:, 0].mean()), "zr_min": float(u.min()),
+               "zr_max": float(u.max())}
         if self.stability:
             out["multipliers"] = hb.hill_multipliers(Q, f)
         if self.period_multiple > 1:
-            out["subharmonic_norm"] = _odd_norm(Q.reshape(2, -1), self.period_multiple) / \
+            out["subharmonic_norm"] = _odd_norm(Q.reshape(-1, hb.nh), self.period_multiple) / \
                 self.y_scale
         return out
 
@@ -248,7 +265,7 @@ def hbm_start(problem: HBMProblem, ss) -> np.ndarray:
     if ss.period_multiple != k:  # e.g. a period-1 state as a guess for k = 2: repeat it
         reps = k // max(ss.period_multiple, 1)
         x = np.tile(x, (max(reps, 1), 1))
-    return problem.hb.guess_from_samples(x) / problem.y_scale
+    return problem.hb.unknowns(problem.hb.guess_from_samples(x)) / problem.y_scale
 
 
 # --- the frequency response: period-1 branch + subharmonic branches -----------------
@@ -308,7 +325,8 @@ class BranchSet:
                    else self.harmonics, "folds_hz": np.array(self.folds_hz, float),
                    "period_doublings_hz": np.array(self.period_doublings_hz, float),
                    "wall_time_s": self.wall_time_s,
-                   **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
+                   **({} if self.params is None else
+                      {f"param_{k}": v for k, v in self.params.to_dict().items()})})
         return ds
 
     def plot(self, ax=None, path=None, sweep=None, log=True):
@@ -332,17 +350,21 @@ def default_settings(method: str) -> ContinuationSettings:
 
 
 def make_problem(method, params, k, harmonics=None, parameter="frequency_hz",
-                 frequency_hz=None, settings=None):
+                 frequency_hz=None, settings=None, model=None):
+    """The continuation problem of ``method``; ``model``: None (Eq. (22) of ``params``) or
+    ``(system, excitation, condense, hill_modes)`` of a MechanicalSystem (HBM only)."""
     if method == "hbm":
+        system, excitation, condense, hill_modes = model or (None, None, False, None)
         return HBMProblem(params, k * (harmonics or DEFAULT_HARMONICS), k, parameter,
-                          frequency_hz)
+                          frequency_hz, system=system, excitation=excitation,
+                          condense=condense, hill_modes=hill_modes)
     if method == "shooting":
         return ShootingProblem(params, k, parameter, frequency_hz, settings)
     raise InputError(f"method = '{method}'; allowed: hbm, shooting")
 
 
 def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None,
-                              solver_settings=None, delta=0.05):
+                              solver_settings=None, delta=0.05, model=None):
     """Start of the period-2 branch at a period doubling ``sp`` of a period-k branch.
 
     Returns ``(problem, y, lam, tangent)`` on the period-``2k`` branch, or None.
@@ -354,7 +376,7 @@ def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None
     period-``2k`` residual under ``mode^T (y - y*) = delta``.
     """
     k2 = 2 * branch.period_multiple
-    prob = make_problem(method, params, k2, harmonics, settings=solver_settings)
+    prob = make_problem(method, params, k2, harmonics, settings=solver_settings, model=model)
     lam = sp.value / prob.p_scale
     if method == "shooting":
         old = make_problem(method, params, branch.period_multiple,
@@ -365,15 +387,16 @@ def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None
         i = int(np.argmin(np.abs(mu + 1.0)))
         v = np.real(V[:, i]) / prob.scale
     else:
-        old_hb = make_problem(method, params, branch.period_multiple, harmonics).hb
+        old_hb = make_problem(method, params, branch.period_multiple, harmonics,
+                              model=model).hb
         y_star = prob.hb.embed(sp.y, old_hb.H, old_hb.k)
         _, J, _ = prob.evaluate(y_star, lam)
         H = prob.hb.H
         nh = prob.hb.nh
         j = np.arange(1, H + 1)
         odd = j[(j * branch.period_multiple) % k2 != 0]
-        idx = np.concatenate([[d * nh + 2 * jj - 1, d * nh + 2 * jj] for d in range(2)
-                              for jj in odd]).astype(int)
+        idx = np.concatenate([[d * nh + 2 * jj - 1, d * nh + 2 * jj]
+                              for d in range(prob.n // nh) for jj in odd]).astype(int)
         _, _, Vt = np.linalg.svd(J[np.ix_(idx, idx)])
         v = np.zeros(prob.n)
         v[idx] = Vt[-1]
@@ -413,7 +436,9 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                                 settings: ContinuationSettings | None = None,
                                 solver_settings: dict | None = None,
                                 follow_subharmonics: bool = True,
-                                max_branches: int = 6) -> BranchSet:
+                                max_branches: int = 6, *, system=None, excitation=None,
+                                condense: bool = False,
+                                hill_modes: int | None = None) -> BranchSet:
     """Period-1 branch over ``[f_from, f_to]`` and the subharmonic branches from its doublings.
 
     Parameters
@@ -426,12 +451,23 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
     settings : step control (default :func:`default_settings`)
     solver_settings : settings of the exact map (shooting)
     follow_subharmonics : switch to and follow the period-2 branch at each doubling
+    system, excitation : a :class:`~clampband.model.system.MechanicalSystem` and its
+        excitation (amplitude ``Z_H``) in place of Eq. (22) of ``params`` (``params``
+        then None or unused; ``method`` hbm; the start point by the time solver)
+    condense, hill_modes : HBM with the linear DOFs condensed, Hill's method on a
+        Craig-Bampton reduction (see :class:`~clampband.solvers.hbm.HarmonicBalance`)
 
     Returns
     -------
     BranchSet
     """
-    V.joint_parameters("params", params)
+    if system is None:
+        V.joint_parameters("params", params)
+        model = None
+    else:
+        if method != "hbm":
+            raise InputError(f"method = '{method}' with a given system; allowed: hbm")
+        model = (system, excitation, V.flag("condense", condense), hill_modes)
     f_from, f_to = V.frequency("f_from", f_from), V.frequency("f_to", f_to)
     if not f_to > f_from:
         raise InputError(f"frequency range {f_from:g}..{f_to:g} Hz: need f_from < f_to")
@@ -445,8 +481,13 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
     cs = settings or default_settings(method)
     branches, notes = [], []
     with single_thread_blas():
-        ss = start_from_time(params, f_from)
-        prob = make_problem(method, params, 1, H, settings=solver_settings)
+        if model is None:
+            ss = start_from_time(params, f_from)
+        else:
+            from ..solvers.time_integration import TimeIntegrationSolver
+
+            ss = TimeIntegrationSolver(system, excitation).solve(f_from).raise_for_status()
+        prob = make_problem(method, params, 1, H, settings=solver_settings, model=model)
         y0 = hbm_start(prob, ss) if method == "hbm" else ss.x0 / prob.scale
         bounds = (f_from / prob.p_scale, f_to / prob.p_scale)
         main = continue_branch(prob, y0, f_from / prob.p_scale, bounds, cs, +1,
@@ -463,7 +504,8 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                     continue  # the other end of a branch already followed
                 if _near_existing_start(branches, sp, b):
                     continue
-                start = switch_at_period_doubling(method, params, b, sp, H, solver_settings)
+                start = switch_at_period_doubling(method, params, b, sp, H, solver_settings,
+                                                  model=model)
                 if start is None:
                     notes.append(f"branch switching at {sp.value:.4g} Hz failed")
                     continue

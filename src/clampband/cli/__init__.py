@@ -29,6 +29,7 @@ COMMAND_MODULES = (
     "params_cmd",
     "static_cmd",
     "capacity_cmd",
+    "structure_cmd",
     "dynamics_cmd",
     "branch_cmd",
     "attractors_cmd",

@@ -270,9 +270,20 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
 @click.option("--accel", "accel_g", type=float, default=None,
               help="With the sector model: a constant base acceleration amplitude (g) "
               "instead of the displacement Z_H.")
+@click.option("--payload", "payload", default=None, metavar="FILE|EXAMPLE",
+              help="Beyond the paper: the payload as a structure (.npz, .toml, or "
+              "spacecraft-beam, two-mass) in place of the rigid mass; see 'clampband "
+              "structure info'.")
+@click.option("--adapter", "adapter", default=None, metavar="FILE|EXAMPLE",
+              help="The launch-vehicle side as a structure (its base DOFs move with z_H), "
+              "e.g. adapter-beam.")
+@click.option("--output", "outputs", multiple=True, metavar="DOF",
+              help="With --payload/--adapter: a DOF to report (payload.<name>, "
+              "adapter.<name>); repeatable.")
 def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, budget,
                 contact_path, serial, out_path, plot_path, linear_scale, start_k,
-                start_attractor, start_freq, start_samples, input_axes, sectors, accel_g):
+                start_attractor, start_freq, start_samples, input_axes, sectors, accel_g,
+                payload, adapter, outputs):
     """Stepped-sine frequency response, up and/or down, with jumps and the linear reference.
 
     With --start-k K (or --start-attractor I) and --start-freq F both sweeps start on
@@ -287,6 +298,14 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     _check_method(method)
     check_outputs(out_path, plot_path)
     settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling
+    if payload or adapter or outputs:
+        if input_axes != "axial" or sectors != 1 or accel_g is not None or start_k is not None \
+                or start_attractor is not None:
+            raise click.BadParameter("--payload/--adapter: the axisymmetric joint under axial "
+                                     "input only (no --sectors, --input, --accel, --start-*)")
+        _frf_coupled(params, grid, direction, method, settings, payload, adapter, outputs,
+                     contact_path, out_path, plot_path, as_json, quiet)
+        return
     if input_axes != "axial" or sectors != 1 or accel_g is not None:
         if start_k is not None or start_attractor is not None or contact_path:
             raise click.BadParameter("--start-k, --start-attractor and --contact apply to the "
@@ -330,17 +349,10 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     exit_if_failed(len(failed), frf.n_points, "steady states")
 
 
-def _frf_bending(params, grid, direction, method, settings, input_axes, sectors, accel_g,
-                 out_path, plot_path, as_json, quiet):
-    """``frf`` of the sector model: rocking, line loads and margins per frequency."""
+def _write_result(resp, out_path, plot_path, quiet) -> list:
+    """Notes on the failed points, then the data and the figure; returns the failed points."""
     from ..io import save_dataset
 
-    api.check_bending(params, sectors, input_axes, accel_g)
-    announce_kernels(quiet, method)
-    bar = show_progress(quiet)
-    resp = api.bending_sweep(params, grid, sectors, input_axes, accel_g=accel_g,
-                             direction=direction, method=method, options=settings,
-                             progress=bar)
     failed = resp.failed_points()
     for d, f, st in failed[:10]:
         info(quiet, f"note: {d} sweep at {f:g} Hz: {st}")
@@ -349,6 +361,43 @@ def _frf_bending(params, grid, direction, method, settings, input_axes, sectors,
     if plot_path:
         _matplotlib()
         save_figure(resp.plot(), plot_path)
+    return failed
+
+
+def _frf_coupled(params, grid, direction, method, settings, payload, adapter, outputs,
+                 contact_path, out_path, plot_path, as_json, quiet):
+    """``frf --payload/--adapter``: the joint between structures, outputs at named DOFs."""
+    api.check_coupled(params, payload, adapter, outputs)
+    contact = _load_contact(contact_path)
+    announce_kernels(quiet, method)
+    resp = api.coupled_sweep(params, grid, payload, adapter, outputs, direction, method,
+                             settings, contact=contact, progress=show_progress(quiet))
+    failed = _write_result(resp, out_path, plot_path, quiet)
+    if as_json:
+        emit_json(resp.to_json())
+    else:
+        for sw in resp.sweeps:
+            click.echo(f"{sw.direction} sweep: acceleration transmissibility from the base")
+            click.echo(f"{'f [Hz]':>9} " + " ".join(f"{o:>16}" for o in resp.outputs)
+                       + f" {'Z_R max [m]':>12} {'force [N]':>11}  status")
+            tr = [resp.transmissibility(sw, o) for o in resp.outputs]
+            for i, f in enumerate(sw.freqs):
+                click.echo(f"{f:9.4g} " + " ".join(f"{t[i]:16.5g}" for t in tr)
+                           + f" {sw.opening_max_m[i]:12.4g} {sw.interface_force_N[i]:11.5g}  "
+                           f"{sw.status[i]}")
+    exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
+
+
+def _frf_bending(params, grid, direction, method, settings, input_axes, sectors, accel_g,
+                 out_path, plot_path, as_json, quiet):
+    """``frf`` of the sector model: rocking, line loads and margins per frequency."""
+    api.check_bending(params, sectors, input_axes, accel_g)
+    announce_kernels(quiet, method)
+    bar = show_progress(quiet)
+    resp = api.bending_sweep(params, grid, sectors, input_axes, accel_g=accel_g,
+                             direction=direction, method=method, options=settings,
+                             progress=bar)
+    failed = _write_result(resp, out_path, plot_path, quiet)
     if as_json:
         emit_json(resp.to_json())
     else:

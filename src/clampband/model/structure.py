@@ -17,7 +17,8 @@ import numpy as np
 from ..errors import InputError
 
 
-def _square(name: str, a, n: int | None) -> np.ndarray:
+def check_square(name: str, a, n: int | None) -> np.ndarray:
+    """``a`` as a finite square float matrix (of size ``n`` when given); one line otherwise."""
     try:
         m = np.array(a, dtype=float)
     except (TypeError, ValueError):
@@ -30,7 +31,8 @@ def _square(name: str, a, n: int | None) -> np.ndarray:
     return m
 
 
-def _symmetric(name: str, m: np.ndarray, definite: bool) -> None:
+def check_symmetric(name: str, m: np.ndarray, definite: bool) -> None:
+    """``m`` symmetric and positive definite (``definite``) or semi-definite; one line."""
     scale = max(float(np.abs(m).max()), 1e-300)
     asym = float(np.abs(m - m.T).max()) / scale
     if asym > 1e-9:
@@ -81,12 +83,12 @@ class LinearStructure:
     _index: dict = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        M = _square(f"{self.name} M", self.M, None)
+        M = check_square(f"{self.name} M", self.M, None)
         n = M.shape[0]
-        C = _square(f"{self.name} C", self.C, n)
-        K = _square(f"{self.name} K", self.K, n)
+        C = check_square(f"{self.name} C", self.C, n)
+        K = check_square(f"{self.name} K", self.K, n)
         for label, m, definite in (("M", M, True), ("C", C, False), ("K", K, False)):
-            _symmetric(f"{self.name} {label}", m, definite)
+            check_symmetric(f"{self.name} {label}", m, definite)
         b = np.array(self.base, dtype=float).reshape(-1)
         f0 = (np.zeros(n) if self.constant_force is None
               else np.array(self.constant_force, dtype=float).reshape(-1))

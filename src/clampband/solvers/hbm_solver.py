@@ -1,9 +1,10 @@
 """Harmonic balance as a steady-state solver of the common contract (``method = "hbm"``).
 
 :class:`HarmonicBalanceSolver` wraps :class:`~clampband.solvers.hbm.HarmonicBalance`
-(the AFT residual of Eq. (22), Newton, Hill stability) so that it answers
-:meth:`~clampband.solvers.base.SteadyStateSolver.solve` like the exact and
-time solvers: one :class:`~clampband.solvers.base.SteadyState` per frequency.
+(the AFT residual of an assembled system, Newton, Hill stability) so that it
+answers :meth:`~clampband.solvers.base.SteadyStateSolver.solve` like the exact and
+time solvers: one :class:`~clampband.solvers.base.SteadyState` per frequency. It
+takes Eq. (22) (a DynamicSystem) or any MechanicalSystem with an excitation.
 
 What differs, and is said by the class attributes: harmonic balance solves for
 a periodic solution of a given period ``k T`` (the option ``period_multiple``)
@@ -21,34 +22,36 @@ from half the frequency, as a stepped sine from below would.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .. import validation as V
-from ..dynamics import I_ZH, DynamicSystem
 from .base import Status, SteadyState, SteadyStateSolver, register
 from .hbm import DEFAULT_HARMONICS, MAX_HARMONICS, MAX_SUBHARMONIC, HarmonicBalance
 
 DEFAULTS = dict(harmonics=DEFAULT_HARMONICS, period_multiple=1, n_time=0, tol=1e-9,
-                max_iter=40, samples_per_period=256, stability=True)
+                max_iter=40, samples_per_period=256, stability=True, condense=False,
+                hill_modes=0)
 
 #: kinds and ranges of the options (``n_time`` 0: automatic, see HarmonicBalance)
 SETTINGS = dict(harmonics=("int", 1, MAX_HARMONICS), period_multiple=("int", 1, MAX_SUBHARMONIC),
                 n_time=("int", 0, 2**20), tol=("float", 0.0, 1.0), max_iter=("int", 1, 10**4),
-                samples_per_period=("int", 2, 10**6), stability=("bool",))
+                samples_per_period=("int", 2, 10**6), stability=("bool",),
+                condense=("bool",), hill_modes=("int", 0, 10**6))
 
 
 @register
 class HarmonicBalanceSolver(SteadyStateSolver):
-    """Steady state of Eq. (22) by harmonic balance (AFT) with Hill stability.
+    """Steady state of an assembled system by harmonic balance (AFT) with Hill stability.
 
     Options: ``harmonics`` (H, of the base frequency ``f/k``), ``period_multiple``
     (k), ``n_time`` (AFT samples per base period, 0: automatic), ``tol`` and
     ``max_iter`` of Newton, ``samples_per_period`` of the returned samples (per
     excitation period), ``stability`` (Hill multipliers; False leaves ``stable``
-    None). ``extra`` holds ``coefficients`` (rows z, z_r), ``residual``,
-    ``iterations`` and ``multipliers``.
+    None), ``condense`` (Newton on the joint DOFs' harmonics only, the linear DOFs
+    eliminated; stability on the rebuilt full system), ``hill_modes`` (0: Hill on every
+    DOF; r > 0: on a Craig-Bampton reduction with r fixed-interface modes, for large
+    structures). ``x`` holds the n DOFs' displacements then velocities; ``extra`` holds
+    ``coefficients`` (one row per DOF), ``residual``, ``iterations`` and ``multipliers``.
     """
 
     name = "hbm"
@@ -56,34 +59,37 @@ class HarmonicBalanceSolver(SteadyStateSolver):
     OPTIONS = SETTINGS
     DEFAULTS = DEFAULTS
     computes_stability = True
+    takes_assemblies = True
 
-    def __init__(self, system: DynamicSystem, **options):
-        super().__init__(system, **options)
+    def __init__(self, system, excitation=None, **options):
+        super().__init__(system, excitation, **options)
         o = self.options
         if 4 * o["harmonics"] > o["n_time"] > 0:
             raise V.InputError(f"harmonic balance solver setting n_time = {o['n_time']}: "
                                f"must be 0 (automatic) or >= 4 H = {4 * o['harmonics']}")
-        self.hb = HarmonicBalance(system, o["harmonics"], o["period_multiple"],
-                                  o["n_time"] or None)
+        self.hb = HarmonicBalance(self.system, o["harmonics"], o["period_multiple"],
+                                  o["n_time"] or None, excitation=self.excitation,
+                                  condense=o["condense"], hill_modes=o["hill_modes"] or None)
         self._last: tuple[np.ndarray, np.ndarray] | None = None  # (x0, coefficients)
 
     def _linear_guess(self, frequency_hz: float, x0) -> np.ndarray:
         """Joint-closed linear response about the rest state (through ``x0`` at phase 0)."""
-        hb, sysm = self.hb, self.system
-        M, C, K = sysm.matrices(closed=True)
-        w = 2.0 * math.pi * frequency_hz
-        X = np.linalg.solve(K - w * w * M + 1j * w * C,
-                            (sysm.base_forcing() + 1j * w * sysm.base_velocity_forcing())
-                            * sysm.P[I_ZH])
-        Q = np.zeros((2, hb.nh))
-        Q[:, 0] = sysm.rest[:2]
-        k = hb.k
-        if k <= hb.H:  # z = Im(X e^{i w t}) = Re(X) sin(k w_b t) + Im(X) cos(k w_b t)
-            Q[:, 2 * k - 1] = X.imag
-            Q[:, 2 * k] = X.real
-        if x0 is not None:
-            Q[:, 0] += np.asarray(x0[:2]) - (Q[:, 0] + Q[:, 2 * k - 1] * (k <= hb.H))
-        return Q.ravel()
+        return self.hb.linear_guess(frequency_hz, x0)
+
+    def _check_x0(self, x0):
+        """``x0`` as ``2 n`` finite numbers (the DOFs' displacements, then velocities)."""
+        n = self.hb.n_dofs
+        if n == 2:
+            return V.state("x0", x0)
+        try:
+            x = None if isinstance(x0, str | bytes) else np.asarray(x0, dtype=float)
+        except (TypeError, ValueError):
+            x = None
+        if x is None or x.shape != (2 * n,) or not np.all(np.isfinite(x)):
+            raise V.InputError(f"x0 = {x0!r}: expected {2 * n} finite numbers (the "
+                               f"displacements of {', '.join(self.hb.dof_names)}, then their "
+                               "velocities) or None (rest)")
+        return x
 
     def _marched(self, f: float, max_solves: int = 200):
         """The solution at ``f`` reached by stepping up from ``f / 2``, or the last failure.
@@ -114,7 +120,7 @@ class HarmonicBalanceSolver(SteadyStateSolver):
     def solve(self, frequency_hz: float, x0=None) -> SteadyState:
         """The periodic solution of period ``k / f`` near the guess (see the module)."""
         f = V.frequency("frequency_hz", frequency_hz)
-        x0 = None if x0 is None else V.state("x0", x0)
+        x0 = None if x0 is None else self._check_x0(x0)
         o, hb = self.options, self.hb
         if x0 is not None and self._last is not None and np.array_equal(x0, self._last[0]):
             Q0 = self._last[1]
@@ -129,15 +135,16 @@ class HarmonicBalanceSolver(SteadyStateSolver):
         if not sol.converged or not np.all(np.isfinite(sol.coefficients)):
             self._last = None
             return SteadyState(frequency_hz=f, period_multiple=0, t=np.empty(0),
-                               x=np.empty((0, 4)), x0=np.empty(0),
+                               x=np.empty((0, 2 * hb.n_dofs)), x0=np.empty(0),
                                status=Status.NO_CONVERGENCE, message=sol.message, extra=extra)
         n = o["samples_per_period"] * k
         Q = sol.coefficients
         wb = hb.omega(f)
-        x = np.empty((n, 4))
-        for row in range(2):
+        nd = hb.n_dofs
+        x = np.empty((n, 2 * nd))
+        for row in range(nd):
             x[:, row] = hb.synthesise(Q[row], n)
-            x[:, 2 + row] = wb * hb.synthesise(hb.D @ Q[row], n)
+            x[:, nd + row] = wb * hb.synthesise(hb.D @ Q[row], n)
         stable = mabs = None
         if o["stability"]:
             mult = hb.hill_multipliers(Q.ravel(), f)

@@ -35,7 +35,7 @@ _PKG = _HERE.parent
 KERNEL_SOURCES = {
     "time": ("dynamics.py", "model/_law_kernels.py", "solvers/time_integration.py"),
     "exact": ("dynamics.py", "model/_law_kernels.py", "solvers/_exact_kernels.py"),
-    "hbm": ("dynamics.py", "model/_law_kernels.py", "solvers/_hbm_kernels.py"),
+    "hbm": ("model/joint.py", "model/_law_kernels.py", "solvers/_hbm_kernels.py"),
 }
 
 _pending: set[str] = set()

@@ -1,0 +1,225 @@
+"""Sine response of the joint between real structures: any named DOF, the joint, the force.
+
+Beyond the paper. A stepped sine (:func:`clampband.analysis.stepping.stepped_sine`)
+of :func:`clampband.structures.coupling.coupled_system` with any solver that takes
+assembled systems. At every frequency, from the steady period: the
+displacement and acceleration amplitudes (half peak-to-peak) of every DOF, the
+acceleration transmissibility from the base (``a / (w^2 Z_H)``), the joint's
+largest opening ``Z_R = 2 z_r``, the fraction of the period it is open, and
+the interface force (the tension the shells carry around the whole ring,
+``2 pi Rbar [(k_s/2)(z - u) - k_s z_r]``). Accelerations come from the
+equations of motion at each sample (the time solver's compiled right-hand
+side), not from differencing. A failed point is missing (NaN), flagged by its
+status.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..parameters import JointParameters
+from ..solvers.base import Status, get_solver, solver_names
+from .stepping import stepped_sine
+
+DIRECTIONS = {"up": ("up",), "down": ("down",), "both": ("up", "down")}
+
+
+@dataclass
+class CoupledSweep:
+    """One stepped sine in one direction: arrays over frequency (and DOF)."""
+
+    direction: str
+    freqs: np.ndarray
+    status: list[str]
+    period_multiple: np.ndarray
+    displacement_m: np.ndarray  # (n_f, n) half peak-to-peak
+    acceleration_m_s2: np.ndarray  # (n_f, n) half peak-to-peak
+    output_displacement_m: np.ndarray  # (n_f, n_out): the outputs (recovered DOFs too)
+    output_acceleration_m_s2: np.ndarray
+    opening_max_m: np.ndarray  # Z_R
+    open_fraction: np.ndarray
+    interface_force_N: np.ndarray  # half peak-to-peak of the ring's tension
+
+    @property
+    def converged(self) -> np.ndarray:
+        return np.array([s == Status.PERIODIC.value for s in self.status])
+
+
+@dataclass
+class CoupledResponse:
+    """Stepped-sine response of the coupled system, with the DOFs' names."""
+
+    params: JointParameters
+    dof_names: tuple[str, ...]
+    outputs: tuple[str, ...]  # the DOFs the summary and the plot show
+    amplitude_m: float  # Z_H
+    method: str
+    sweeps: list[CoupledSweep]
+
+    def failed_points(self) -> list[tuple[str, float, str]]:
+        return [(sw.direction, float(f), s) for sw in self.sweeps
+                for f, s in zip(sw.freqs, sw.status) if s != Status.PERIODIC.value]
+
+    def transmissibility(self, sweep: CoupledSweep, dof: str) -> np.ndarray:
+        """``|a| / (w^2 Z_H)`` of the output ``dof`` at each frequency of ``sweep``."""
+        i = self.outputs.index(dof)
+        w = 2.0 * math.pi * sweep.freqs
+        return sweep.output_acceleration_m_s2[:, i] / (w * w * self.amplitude_m)
+
+    def to_json(self) -> dict:
+        def listed(a):
+            return [None if not math.isfinite(float(x)) else float(x) for x in np.ravel(a)]
+
+        out = {"dof_names": list(self.dof_names), "outputs": list(self.outputs),
+               "base_amplitude_m": self.amplitude_m, "method": self.method, "sweeps": []}
+        for sw in self.sweeps:
+            d = {"direction": sw.direction, "frequency_hz": sw.freqs.tolist(),
+                 "status": list(sw.status), "period_multiple": sw.period_multiple.tolist(),
+                 "opening_max_m": listed(sw.opening_max_m),
+                 "open_fraction": listed(sw.open_fraction),
+                 "interface_force_N": listed(sw.interface_force_N)}
+            for i, name in enumerate(self.outputs):
+                d[f"{name}.displacement_m"] = listed(sw.output_displacement_m[:, i])
+                d[f"{name}.acceleration_m_s2"] = listed(sw.output_acceleration_m_s2[:, i])
+                d[f"{name}.transmissibility"] = listed(self.transmissibility(sw, name))
+            out["sweeps"].append(d)
+        out["failed"] = [{"direction": a, "frequency_hz": f, "status": s}
+                         for a, f, s in self.failed_points()]
+        return out
+
+    def to_xarray(self):
+        import xarray as xr
+
+        parts = []
+        for sw in self.sweeps:
+            ds = xr.Dataset(
+                {"status": ("frequency", np.array(sw.status, dtype=str)),
+                 "period_multiple": ("frequency", sw.period_multiple, {"units": "1"}),
+                 "displacement": (("frequency", "dof"), sw.displacement_m, {
+                     "units": "m", "long_name": "displacement amplitude (half p-p)"}),
+                 "acceleration": (("frequency", "dof"), sw.acceleration_m_s2, {
+                     "units": "m/s^2", "long_name": "acceleration amplitude (half p-p)"}),
+                 "output_displacement": (("frequency", "output"), sw.output_displacement_m, {
+                     "units": "m", "long_name": "displacement amplitude of the outputs"}),
+                 "output_acceleration": (("frequency", "output"), sw.output_acceleration_m_s2,
+                                         {"units": "m/s^2"}),
+                 "opening_max": ("frequency", sw.opening_max_m, {
+                     "units": "m", "long_name": "largest joint opening Z_R"}),
+                 "open_fraction": ("frequency", sw.open_fraction, {"units": "1"}),
+                 "interface_force": ("frequency", sw.interface_force_N, {
+                     "units": "N", "long_name": "ring tension amplitude (half p-p)"})},
+                coords={"frequency": ("frequency", sw.freqs, {"units": "Hz"}),
+                        "dof": ("dof", np.array(self.dof_names, dtype=str)),
+                        "output": ("output", np.array(self.outputs, dtype=str))})
+            parts.append(ds.expand_dims(direction=[sw.direction]))
+        ds = xr.concat(parts, dim="direction") if len(parts) > 1 else parts[0]
+        ds.attrs.update({"base_amplitude_m": self.amplitude_m, "method": self.method,
+                         **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
+        return ds
+
+    def plot(self, ax=None, path=None):
+        """Acceleration transmissibility of the output DOFs against frequency."""
+        from ..plotting.common import finish
+        from ..plotting.coupled import plot_coupled_response
+
+        return finish(plot_coupled_response(self, ax=ax), path)
+
+
+def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
+                  outputs=(), direction: str = "up", method: str = "time", options=None,
+                  amplitude_m: float | None = None, contact=None,
+                  progress: bool = False) -> CoupledResponse:
+    """Stepped sine of the joint between ``payload`` and ``adapter`` structures.
+
+    Parameters
+    ----------
+    params : the joint (``Z_H`` the default base amplitude)
+    freqs : ascending frequencies (Hz)
+    payload, adapter : structures (:class:`~clampband.structures.model.StructureModel`,
+        file paths or built-in example names); see :func:`coupled_system`
+    outputs : DOF names to report (``payload.<name>``; for a Craig-Bampton payload any
+        recovered physical DOF too); default the payload's interface and its last physical DOF
+    direction : ``up``, ``down`` or ``both``
+    method : a solver that takes assembled systems
+    """
+    from ..progress import Progress
+    from ..solvers.time_integration import harmonic_excitation, kernel_system, state_derivative
+    from ..structures.coupling import coupled_system
+
+    if direction not in DIRECTIONS:
+        raise InputError(f"direction = {direction!r}; allowed: {', '.join(DIRECTIONS)}")
+    freqs = np.asarray(freqs, float)
+    if freqs.ndim != 1 or freqs.size == 0 or not np.all(np.isfinite(freqs)) \
+            or np.any(freqs <= 0) or np.any(np.diff(freqs) <= 0):
+        raise InputError("frequencies: expected ascending finite values > 0 (Hz)")
+    cm = coupled_system(params, payload, adapter, contact)
+    ms = cm.system
+    names = ms.dof_names
+    rows = cm.output_rows()
+    outs = tuple(outputs) or cm.default_outputs()
+    for o in outs:
+        if o not in rows:
+            shown = ", ".join(list(rows)[:12]) + (", ..." if len(rows) > 12 else "")
+            raise InputError(f"output {o!r}: no DOF of that name; allowed: {shown}")
+    R = np.array([rows[o] for o in outs])
+    cls = get_solver(method)
+    if not cls.takes_assemblies:
+        raise InputError(f"method = '{method}' does not take coupled structures; allowed: "
+                         f"{', '.join(solver_names('takes_assemblies'))}")
+    Z = float(params.Z_H if amplitude_m is None else amplitude_m)
+    if not math.isfinite(Z) or Z <= 0:
+        raise InputError(f"amplitude = {amplitude_m!r} m; allowed: (0, inf)")
+    solver = cls(ms, Z, **(options or {}))
+    S = kernel_system(ms)
+    n = ms.n_dofs
+    iz, ir = cm.interface, names.index("z_r")
+    iu = next((names.index(s) for s in names if s.startswith("adapter.")), None)
+    from ..model.paper import eq22_coefficients
+
+    e = eq22_coefficients(params, contact)
+    L = params.M / e.m
+    bar = Progress(freqs.size * len(DIRECTIONS[direction]), "coupled sweep", enabled=progress)
+    sweeps = []
+    for d in DIRECTIONS[direction]:
+        fs = freqs if d == "up" else freqs[::-1]
+        nf = fs.size
+        disp, acc = np.full((nf, n), np.nan), np.full((nf, n), np.nan)
+        odisp, oacc = np.full((nf, len(outs)), np.nan), np.full((nf, len(outs)), np.nan)
+        zmax, fopen, force = (np.full(nf, np.nan) for _ in range(3))
+        status, k = [], np.zeros(nf, int)
+        for i, ss in enumerate(stepped_sine(solver, fs)):
+            status.append(ss.status.value)
+            k[i] = ss.period_multiple
+            if ss.ok:
+                q = ss.x[:, :n]
+                E = harmonic_excitation(Z, float(fs[i]))
+                a = np.empty((q.shape[0], n))
+                out = np.empty(2 * n)
+                fe = np.empty(ms.n_joints)
+                for j, (t, y) in enumerate(zip(ss.t, ss.x)):
+                    closed = np.array([y[dd] <= 0.0 for dd in ms.joint_dofs])
+                    state_derivative(float(t), y, S, closed, 0, E, fe, out)
+                    a[j] = out[n:]
+                disp[i] = 0.5 * np.ptp(q, axis=0)
+                acc[i] = 0.5 * np.ptp(a, axis=0)
+                odisp[i] = 0.5 * np.ptp(q @ R.T, axis=0)
+                oacc[i] = 0.5 * np.ptp(a @ R.T, axis=0)
+                zr = q[:, ir]
+                zmax[i] = 2.0 * zr.max()
+                fopen[i] = float((zr > 0.0).mean())
+                u = q[:, iu] if iu is not None else Z * np.sin(2 * math.pi * fs[i] * ss.t)
+                p_line = e.k_s / 2.0 * (q[:, iz] - u) - e.k_s * zr
+                force[i] = 0.5 * L * np.ptp(p_line)
+            bar.update()
+        sweeps.append(CoupledSweep(direction=d, freqs=fs, status=status, period_multiple=k,
+                                   displacement_m=disp, acceleration_m_s2=acc,
+                                   output_displacement_m=odisp, output_acceleration_m_s2=oacc,
+                                   opening_max_m=zmax, open_fraction=fopen,
+                                   interface_force_N=force))
+    bar.close()
+    return CoupledResponse(params=params, dof_names=names, outputs=outs, amplitude_m=Z,
+                           method=method, sweeps=sweeps)

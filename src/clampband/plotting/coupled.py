@@ -1,0 +1,24 @@
+"""The joint between real structures: transmissibility at the output DOFs."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .common import new_axes
+
+
+def plot_coupled_response(resp, ax=None):
+    """Acceleration transmissibility from the base of each output DOF (failed points missing)."""
+    ax = new_axes(ax)
+    for sw in resp.sweeps:
+        order = np.argsort(sw.freqs)
+        for name in resp.outputs:
+            tr = np.where(sw.converged, resp.transmissibility(sw, name), np.nan)[order]
+            ax.semilogy(sw.freqs[order], tr, "-" if sw.direction == "up" else "--", lw=1.4,
+                        label=f"{name} ({sw.direction})")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("acceleration transmissibility from the base")
+    ax.set_title(f"base amplitude {resp.amplitude_m * 1e3:g} mm", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    return ax

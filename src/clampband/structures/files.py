@@ -1,0 +1,156 @@
+"""Linear structures from files: NumPy ``.npz``, a TOML description, Matrix Market.
+
+* ``.npz``: arrays ``M``, ``K`` (n x n, SI, the whole structure), ``interface``
+  (indices of the DOFs attached to the joint), optional ``C`` or
+  ``modal_damping`` (a ratio per mode), ``base`` (an adapter's bottom DOFs),
+  ``dof_names``, and for a reduced model ``recovery`` with ``recovery_names`` (the
+  physical DOFs as rows over the reduced ones). :func:`save_npz` writes this format
+  (``structure reduce --out``).
+* ``.toml``: one of ``[matrices]`` with ``M``, ``K`` (and ``C``) naming Matrix Market
+  files (``scipy.io.mmread``; paths relative to the TOML file) and top-level
+  ``interface``, ``base``, ``dof_names``, ``modal_damping``; ``[beam]``, a bar or
+  Timoshenko beam (:func:`clampband.structures.beams.beam_structure`); ``[chain]``,
+  masses and springs (:func:`clampband.structures.beams.chain_structure`);
+* a built-in example by name (:data:`EXAMPLES`), shipped in ``clampband/examples/``.
+
+Nastran OP4/BDF files are not read yet: pyNastran, the library for them, requires
+NumPy < 2 (version 1.4.1, the newest), which clampband's other dependencies do not
+allow in one environment. Export the matrices to Matrix Market or ``.npz``.
+
+Every problem is one line naming the file and what is wrong (an
+:class:`~clampband.errors.InputError`: exit code 2 at the command line).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .beams import beam_structure, chain_structure
+from .model import StructureModel
+
+#: built-in example name -> file in clampband/examples
+EXAMPLES = {"spacecraft-beam": "structure_spacecraft_beam.toml",
+            "adapter-beam": "structure_adapter_beam.toml",
+            "two-mass": "structure_two_mass.toml"}
+
+
+def load_structure(source) -> StructureModel:
+    """A :class:`StructureModel` from a file path or a built-in example's name."""
+    if isinstance(source, StructureModel):
+        return source
+    if not isinstance(source, str | Path):
+        raise InputError(f"structure {source!r}: expected a file path or one of "
+                         f"{', '.join(EXAMPLES)}")
+    if str(source) in EXAMPLES:
+        ref = resources.files("clampband") / "examples" / EXAMPLES[str(source)]
+        with resources.as_file(ref) as path:
+            return _toml(Path(path), label=str(source))
+    path = Path(source)
+    if not path.is_file():
+        raise InputError(f"structure {path}: no such file; allowed: a .npz or .toml file, or "
+                         f"a built-in example ({', '.join(EXAMPLES)})")
+    suffix = path.suffix.lower()
+    if suffix == ".npz":
+        return _npz(path)
+    if suffix == ".toml":
+        return _toml(path)
+    if suffix in (".op4", ".bdf", ".dat", ".nas"):
+        raise InputError(f"structure {path}: Nastran files are not read yet (pyNastran needs "
+                         "NumPy < 2); export the matrices as Matrix Market (.mtx, named in "
+                         "a .toml) or .npz")
+    raise InputError(f"structure {path}: unknown format '{suffix}'; allowed: .npz, .toml")
+
+
+def _npz(path: Path) -> StructureModel:
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            data = {k: d[k] for k in d.files}
+    except Exception as exc:  # noqa: BLE001  (any unreadable file: one line)
+        raise InputError(f"structure {path}: not a readable .npz ({exc})") from None
+    for key in ("M", "K", "interface"):
+        if key not in data:
+            raise InputError(f"structure {path}: missing array '{key}' (has: "
+                             f"{', '.join(sorted(data)) or 'none'})")
+    names = tuple(str(s) for s in data["dof_names"]) if "dof_names" in data else ()
+    if ("recovery" in data) != ("recovery_names" in data):
+        raise InputError(f"structure {path}: 'recovery' and 'recovery_names' come together")
+    return StructureModel(M=data["M"], K=data["K"], C=data.get("C"),
+                          recovery=data.get("recovery"),
+                          recovery_names=tuple(str(x) for x in data.get("recovery_names", ())),
+                          modal_damping=tuple(np.atleast_1d(data["modal_damping"]))
+                          if "modal_damping" in data else (),
+                          interface=tuple(np.atleast_1d(data["interface"])),
+                          base=tuple(np.atleast_1d(data["base"])) if "base" in data else (),
+                          dof_names=names, name=path.name)
+
+
+def _toml(path: Path, label: str | None = None) -> StructureModel:
+    name = label or path.name
+    try:
+        spec = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise InputError(f"structure {name}: not readable TOML ({exc})") from None
+    kinds = [k for k in ("matrices", "beam", "chain") if k in spec]
+    if len(kinds) != 1:
+        raise InputError(f"structure {name}: expected exactly one of [matrices], [beam], "
+                         f"[chain]; found {', '.join(kinds) or 'none'}")
+    if kinds[0] == "beam":
+        return beam_structure(spec["beam"], name)
+    if kinds[0] == "chain":
+        return chain_structure(spec["chain"], name)
+    return _matrix_market(path, spec, name)
+
+
+def _matrix_market(path: Path, spec: dict, name: str) -> StructureModel:
+    from scipy.io import mmread
+
+    mats = spec["matrices"]
+    out = {}
+    for key in ("M", "K", "C"):
+        if key not in mats:
+            if key == "C":
+                continue
+            raise InputError(f"structure {name}: [matrices] has no '{key}' file")
+        f = path.parent / str(mats[key])
+        try:
+            a = mmread(f)
+        except Exception as exc:  # noqa: BLE001
+            raise InputError(f"structure {name}: {key} = {f.name}: not a readable Matrix "
+                             f"Market file ({exc})") from None
+        out[key] = a.toarray() if hasattr(a, "toarray") else np.asarray(a)
+    if "interface" not in spec:
+        raise InputError(f"structure {name}: missing 'interface' (the DOF indices attached "
+                         "to the joint)")
+    return StructureModel(M=out["M"], K=out["K"], C=out.get("C"),
+                          modal_damping=tuple(np.atleast_1d(spec.get("modal_damping", ())))
+                          if "modal_damping" in spec else (),
+                          interface=tuple(np.atleast_1d(spec["interface"])),
+                          base=tuple(np.atleast_1d(spec.get("base", ()))),
+                          dof_names=tuple(spec.get("dof_names", ())), name=name)
+
+
+def save_npz(structure: StructureModel, path) -> None:
+    """Write ``structure`` in the ``.npz`` format :func:`load_structure` reads (atomically)."""
+    from ..io import atomic_write
+
+    arrays = dict(M=structure.M, K=structure.K, interface=np.array(structure.interface, int),
+                  base=np.array(structure.base, int),
+                  dof_names=np.array(structure.dof_names, dtype=str))
+    if structure.C is not None:
+        arrays["C"] = structure.C
+    if structure.modal_damping:
+        arrays["modal_damping"] = np.array(structure.modal_damping)
+    if structure.recovery is not None:
+        arrays["recovery"] = structure.recovery
+        arrays["recovery_names"] = np.array(structure.recovery_names, dtype=str)
+
+    def write(tmp):
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    atomic_write(str(path), write)

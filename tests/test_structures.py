@@ -1,0 +1,251 @@
+"""Real structures on both sides of the joint (issue 16): files, Craig-Bampton, coupling."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from clampband.analysis.coupled import coupled_sweep
+from clampband.cli import main
+from clampband.errors import InputError
+from clampband.model.paper import paper_system
+from clampband.parameters import JointParameters
+from clampband.solvers.base import get_solver
+from clampband.structures.beams import beam_structure
+from clampband.structures.coupling import coupled_system, rigid_payload
+from clampband.structures.craig_bampton import craig_bampton
+from clampband.structures.files import load_structure, save_npz
+from clampband.structures.model import StructureModel
+
+P = JointParameters()
+
+
+def _amplitude(system, f, Z=1e-3):
+    ss = get_solver("time")(system, Z).solve(f)
+    assert ss.ok, ss.message
+    return 0.5 * np.ptp(ss.x[:, 0])
+
+
+# --- coupling ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("damping", [0, 1, 2])
+def test_one_dof_payload_is_the_built_in_model(damping):
+    p = P.replace(damping_model=damping)
+    a = coupled_system(p, rigid_payload(p)).system
+    b = paper_system(p)
+    for x, y in zip(a.all_closed(), b.all_closed()):
+        np.testing.assert_allclose(x, y, rtol=1e-12, atol=0)
+    for k in ("base", "base_velocity", "base_acceleration"):
+        np.testing.assert_allclose(getattr(a.structure, k), getattr(b.structure, k),
+                                   rtol=1e-12, atol=0)
+    if damping == 0:
+        for f in (100.0, 300.0):
+            assert _amplitude(a, f) == pytest.approx(_amplitude(b, f), rel=1e-10)
+
+
+def test_stiff_two_mass_chain_converges_to_the_rigid_payload():
+    e_c = rigid_payload(P).C[0, 0]
+    ref = _amplitude(paper_system(P), 100.0)
+    errs = []
+    for k in (1e10, 1e11, 1e12):  # the chain mode at 0.66, 2.1, 6.6 kHz
+        chain = {"masses_kg": [P.M / 2, P.M / 2], "springs_N_m": [k],
+                 "absolute_dampers_N_s_m": [e_c / 2, e_c / 2]}
+        from clampband.structures.beams import chain_structure
+
+        s = chain_structure(chain)
+        errs.append(abs(_amplitude(coupled_system(P, s).system, 100.0) / ref - 1))
+    assert errs[2] < errs[1] < errs[0]
+    assert errs[2] < 1e-3
+
+
+def test_adapter_moves_the_response_and_a_stiff_one_is_the_rigid_base():
+    ref = _amplitude(paper_system(P), 100.0)
+    errs = []
+    for E in (7e12, 7e13):  # 100 and 1000 times aluminium's modulus
+        stiff = {"motion": "axial", "length_m": 0.5, "elements": 2, "E_Pa": E,
+                 "rho_kg_m3": 2700.0, "area_m2": 0.01, "interface": "top", "base": "bottom",
+                 "modal_damping": [0.02]}
+        a = coupled_system(P, None, beam_structure(stiff, "stiff adapter")).system
+        errs.append(abs(_amplitude(a, 100.0) / ref - 1))
+    assert errs[1] < errs[0] and errs[1] < 3e-3
+    soft = coupled_system(P, None, "adapter-beam").system
+    assert abs(_amplitude(soft, 100.0) / ref - 1) > 1e-3
+
+
+def test_coupled_sweep_outputs_and_transmissibility():
+    r = coupled_sweep(P, [60.0, 80.0], payload="two-mass", outputs=("payload.m1",),
+                      amplitude_m=1e-5)
+    sw = r.sweeps[0]
+    assert all(s == "periodic" for s in sw.status)
+    tr = r.transmissibility(sw, "payload.m1")
+    assert np.all(tr > 0) and np.all(np.isfinite(tr))
+    d = r.to_json()
+    assert len(d["sweeps"][0]["payload.m1.transmissibility"]) == 2
+    with pytest.raises(InputError, match="no DOF"):
+        coupled_sweep(P, [60.0], payload="two-mass", outputs=("payload.nope",))
+
+
+def test_mechanism_is_refused():
+    free = StructureModel(M=np.eye(2), K=np.zeros((2, 2)), interface=(0,), name="loose")
+    with pytest.raises(InputError, match="mechanism"):
+        coupled_system(P, free)
+
+
+# --- Craig-Bampton ----------------------------------------------------------------------
+
+def _bar(elements=40):
+    return beam_structure({"length_m": 2.0, "elements": elements, "E_Pa": 70e9,
+                           "rho_kg_m3": 2700.0, "area_m2": 0.01}, "bar")
+
+
+def test_craig_bampton_frequencies_against_the_full_model_and_the_closed_form():
+    s = _bar()
+    full = s.natural_frequencies_hz(s.interface)
+    red = craig_bampton(s, 6)
+    # the kept fixed-interface modes are the full model's
+    np.testing.assert_allclose(red.mode_frequencies_hz, full[:6], rtol=1e-10)
+    # a fixed-free bar: f_n = (2 n - 1) / (4 L) sqrt(E / rho)
+    c = math.sqrt(70e9 / 2700.0)
+    closed = np.array([(2 * n - 1) / (4 * 2.0) * c for n in (1, 2, 3)])
+    np.testing.assert_allclose(full[:3], closed, rtol=3e-3)
+    # free-free modes of the reduced model converge to the full model's as modes are added
+    ff = s.natural_frequencies_hz()[1:3]
+    errs = [np.abs(craig_bampton(s, k).structure.natural_frequencies_hz()[1:3] / ff - 1).max()
+            for k in (2, 4, 8)]
+    assert errs[2] < errs[1] < errs[0] and errs[2] < 1e-3
+
+
+def test_effective_mass_fraction_grows_to_one():
+    s = load_structure("spacecraft-beam")
+    fr = [craig_bampton(s, k).effective_mass_fraction for k in (1, 3, 9)]
+    assert fr[0] < fr[1] < fr[2] <= 1.0 + 1e-9
+    assert fr[2] > 0.999999
+    assert craig_bampton(s, 3).structure.mass == pytest.approx(s.mass, rel=1e-9)
+
+
+def test_modal_truncation_converges_in_the_response():
+    s = load_structure("spacecraft-beam")
+    f, Z = 120.0, 2e-4
+    ref = coupled_sweep(P, [f], payload=s, amplitude_m=Z).sweeps[0].displacement_m[0, 0]
+    errs = []
+    for k in (1, 2, 5):
+        red = craig_bampton(s, k).structure
+        a = coupled_sweep(P, [f], payload=red, amplitude_m=Z).sweeps[0].displacement_m[0, 0]
+        errs.append(abs(a / ref - 1))
+    assert errs[2] < errs[0]
+    assert errs[2] < 1e-3
+
+
+# --- files ------------------------------------------------------------------------------
+
+def test_npz_round_trip(tmp_path):
+    s = load_structure("spacecraft-beam")
+    path = tmp_path / "s.npz"
+    save_npz(s, path)
+    t = load_structure(path)
+    np.testing.assert_array_equal(t.M, s.M)
+    np.testing.assert_array_equal(t.K, s.K)
+    assert t.interface == s.interface and t.dof_names == s.dof_names
+    assert t.modal_damping == s.modal_damping
+
+
+def test_matrix_market_manifest(tmp_path):
+    from scipy.io import mmwrite
+
+    s = _bar(6)
+    mmwrite(tmp_path / "M.mtx", s.M)
+    mmwrite(tmp_path / "K.mtx", s.K)
+    (tmp_path / "bar.toml").write_text('interface = [0]\nmodal_damping = [0.02]\n'
+                                      '[matrices]\nM = "M.mtx"\nK = "K.mtx"\n')
+    t = load_structure(tmp_path / "bar.toml")
+    np.testing.assert_allclose(t.M, s.M, rtol=1e-14)
+    np.testing.assert_allclose(t.K, s.K, rtol=1e-14)
+
+
+def test_checked_matrices():
+    with pytest.raises(InputError, match="not symmetric"):
+        StructureModel(M=[[1.0, 0.1], [0.0, 1.0]], K=np.zeros((2, 2)), interface=(0,))
+    with pytest.raises(InputError, match="positive definite"):
+        StructureModel(M=[[1.0, 0.0], [0.0, 0.0]], K=np.zeros((2, 2)), interface=(0,))
+    with pytest.raises(InputError, match="semi-definite"):
+        StructureModel(M=np.eye(2), K=[[1.0, 0.0], [0.0, -1.0]], interface=(0,))
+    with pytest.raises(InputError, match="out of range"):
+        StructureModel(M=np.eye(2), K=np.eye(2), interface=(2,))
+
+
+def test_bad_files(tmp_path):
+    np.savez(tmp_path / "nok.npz", M=np.eye(2), interface=[0])
+    with pytest.raises(InputError, match=r"nok.npz: missing array 'K'"):
+        load_structure(tmp_path / "nok.npz")
+    np.savez(tmp_path / "shape.npz", M=np.eye(2), K=np.eye(3), interface=[0])
+    with pytest.raises(InputError, match=r"shape.npz: K: shape"):
+        load_structure(tmp_path / "shape.npz")
+    np.savez(tmp_path / "idx.npz", M=np.eye(2), K=np.eye(2), interface=[5])
+    with pytest.raises(InputError, match=r"idx.npz: interface index 5 out of range"):
+        load_structure(tmp_path / "idx.npz")
+    (tmp_path / "m.op4").write_text("x")
+    with pytest.raises(InputError, match="Nastran"):
+        load_structure(tmp_path / "m.op4")
+
+
+# --- CLI --------------------------------------------------------------------------------
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_structure_info_and_reduce(tmp_path, capsys):
+    code, out, _ = _run(capsys, "structure", "info", "spacecraft-beam", "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["interface"] == ["n0.u"] and d["mass_kg"] == pytest.approx(2300.0, rel=1e-6)
+    cb = tmp_path / "cb.npz"
+    code, out, _ = _run(capsys, "structure", "reduce", "spacecraft-beam", "--modes", "3",
+                        "--out", str(cb), "--json")
+    assert code == 0 and json.loads(out)["reduced_dofs"] == 4
+    assert load_structure(cb).n_dofs == 4
+
+
+@pytest.mark.parametrize("args", [["structure", "info", "missing.npz"],
+                                  ["structure", "reduce", "two-mass", "--modes", "9", "--out",
+                                   "x.npz"],
+                                  ["frf", "--freqs", "60:80:10", "--payload", "two-mass",
+                                   "--output", "payload.nope"],
+                                  ["frf", "--freqs", "60:80:10", "--payload", "two-mass",
+                                   "--sectors", "4"]])
+def test_cli_bad_structures_exit_2(args, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = _run(capsys, *args)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "x.npz").exists()
+
+
+def test_cli_frf_payload_json(capsys):
+    code, out, err = _run(capsys, "frf", "--freqs", "60,80", "--payload", "two-mass",
+                          "--direction", "up", "--output", "payload.m1", "--json", "--quiet")
+    assert code == 0, err
+    sw = json.loads(out)["sweeps"][0]
+    assert len(sw["payload.m1.transmissibility"]) == 2
+
+
+def test_reduced_model_reports_the_physical_dofs(tmp_path):
+    """A Craig-Bampton payload keeps its recovery: the top node is an output, and its
+    response approaches the full model's as modes are added; the .npz keeps it."""
+    s = load_structure("spacecraft-beam")
+    f, Z = 60.0, 2e-5
+    full = coupled_sweep(P, [f], payload=s, outputs=("payload.n10.u",), amplitude_m=Z)
+    a_full = full.sweeps[0].output_displacement_m[0, 0]
+    errs = []
+    for k in (1, 4):
+        red = craig_bampton(s, k).structure
+        save_npz(red, tmp_path / f"cb{k}.npz")
+        r = coupled_sweep(P, [f], payload=tmp_path / f"cb{k}.npz", amplitude_m=Z)
+        assert r.outputs == ("payload.n0.u", "payload.n10.u")
+        errs.append(abs(r.sweeps[0].output_displacement_m[0, 1] / a_full - 1))
+    assert errs[1] < errs[0] and errs[1] < 1e-3
