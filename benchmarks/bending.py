@@ -25,8 +25,9 @@ def main(argv=None) -> None:
     ap.add_argument("--sectors", type=int, default=16)
     ap.add_argument("--points", type=int, default=200)
     ap.add_argument("--accel", type=float, default=0.5, help="lateral level (g)")
-    ap.add_argument("--method", default=None, help="solver (default: the fastest that "
-                    "takes the sector model)")
+    ap.add_argument("--method", default="time", help="solver (default time: measured here "
+                    "the fastest on the sector model; exact takes it too, about 4x slower "
+                    "at 16 sectors)")
     a = ap.parse_args(argv)
 
     from clampband.analysis.bending import bending_sweep
@@ -36,7 +37,7 @@ def main(argv=None) -> None:
 
     p = JointParameters()
     names = solver_names("takes_assemblies")
-    method = a.method or ("exact" if "exact" in names else "time")
+    method = a.method
     freqs = np.linspace(20.0, 80.0, a.points)
     print(f"load average {os.getloadavg()[0]:.2f}; solver {method}; solvers that take the "
           f"sector model: {', '.join(names)}")

@@ -267,3 +267,17 @@ def test_cli_frf_lateral_json(capsys):
     sw = json.loads(out)["sweeps"][0]
     assert len(sw["rocking_deg"]) == len(sw["line_load_max_N_per_m"]) == 2
     assert all(v > 0 for v in sw["rocking_deg"])
+
+
+def test_exact_solver_on_the_sector_model_against_the_linear_closed_form():
+    """The exact solver takes the sector model; joint closed, it is the linear response."""
+    bm = bending_system(P, 3, "lateral")
+    X, f = 2e-6, 30.0
+    ss = get_solver("exact")(bm.system, X).solve(f)
+    assert ss.ok, ss.message
+    M, C, K, _ = bm.system.all_closed()
+    s = bm.system.structure
+    w = 2 * math.pi * f
+    Q = np.linalg.solve(K - w * w * M + 1j * w * C,
+                        (s.base + 1j * w * s.base_velocity - w * w * s.base_acceleration) * X)
+    assert 0.5 * np.ptp(ss.x[:, 1]) == pytest.approx(abs(Q[1]), rel=1e-4)

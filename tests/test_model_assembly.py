@@ -16,7 +16,7 @@ from clampband.errors import InputError
 from clampband.model import ClampBandJoint, LinearStructure, MechanicalSystem, paper_system
 from clampband.model.excitation import HarmonicBase
 from clampband.model.joint import CLOSED, CLOSING, OPENING
-from clampband.solvers.base import get_solver
+from clampband.solvers.base import SteadyStateSolver, get_solver, resolve_problem
 from clampband.solvers.time_integration import simulate
 
 P0 = JointParameters()
@@ -157,8 +157,10 @@ def _joint(**kw):
                                               ("u", "b")), (_joint(), _joint())),
      "two elements act on the same DOF"),
     (lambda: paper_system(P0, sectors=0), r"sectors = 0; allowed: an integer in 1\.\.4096"),
-    (lambda: get_solver("exact")(paper_system(P0), excitation=1e-3),
-     "takes Eq. \\(22\\) \\(a DynamicSystem\\) only; for a MechanicalSystem allowed: hbm, time"),
+    (lambda: resolve_problem(type("Eq22Only", (SteadyStateSolver,), {"name": "eq22-only"}),
+                             paper_system(P0), 1e-3),
+     "'eq22-only' takes Eq. \\(22\\) \\(a DynamicSystem\\) only; for a MechanicalSystem "
+     "allowed: exact, hbm, time"),
     (lambda: get_solver("time")(paper_system(P0)), "excitation: a MechanicalSystem needs"),
     (lambda: get_solver("time")(SYSTEM, excitation=-1.0), r"amplitude_m = -1.0; allowed"),
     (lambda: get_solver("time")(paper_system(P0, sectors=2), excitation=1e-3).solve(

@@ -249,3 +249,22 @@ def test_reduced_model_reports_the_physical_dofs(tmp_path):
         assert r.outputs == ("payload.n0.u", "payload.n10.u")
         errs.append(abs(r.sweeps[0].output_displacement_m[0, 1] / a_full - 1))
     assert errs[1] < errs[0] and errs[1] < 1e-3
+
+
+def test_hbm_branch_of_a_coupled_payload_against_the_time_solver(capsys):
+    """Continuation (HBM, linear DOFs condensed) of the two-mass payload on the joint agrees
+    with the time solver's stepped sine; the CLI runs it."""
+    from clampband import api
+
+    bs = api.branches(P, 100.0, 140.0, "hbm", 10, follow_subharmonics=False,
+                      payload="two-mass")
+    b = bs.branches[0]
+    i = int(np.argmin(np.abs(b.value - 120.0)))
+    t = coupled_sweep(P, [float(b.value[i])], payload="two-mass").sweeps[0]
+    assert b.amplitude[i] == pytest.approx(t.displacement_m[0, 0], rel=1e-2)
+    with pytest.raises(InputError, match="allowed: hbm"):
+        api.branches(P, 100.0, 140.0, "shooting", payload="two-mass")
+    code, out, err = _run(capsys, "branch", "--payload", "two-mass", "--from", "100", "--to",
+                          "120", "-H", "5", "--json", "--quiet")
+    assert code == 0, err
+    assert json.loads(out)["branches"]

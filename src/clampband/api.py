@@ -109,10 +109,16 @@ def sweep(params, freqs, direction: str = "both", method: str = "exact",
 
 
 def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "shooting",
-             harmonics: int | None = None, follow_subharmonics: bool = True):
+             harmonics: int | None = None, follow_subharmonics: bool = True,
+             payload=None, adapter=None, hill_modes: int | None = 4):
     """Continued branches of periodic solutions over ``[f_from, f_to]`` Hz, stable and
     unstable, with folds and period doublings (``shooting``: exact return map; ``hbm``:
     harmonic balance with Hill stability).
+
+    With a ``payload`` and/or ``adapter`` structure (beyond the paper; see
+    :func:`coupled_sweep`): harmonic balance with the linear DOFs condensed, Hill's
+    stability on a Craig-Bampton reduction to the joint and ``hill_modes`` modes (None:
+    the full system), the amplitude that of the payload's interface.
 
     Returns
     -------
@@ -120,8 +126,22 @@ def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "s
     """
     from .analysis.branches import frequency_response_branches
 
-    return frequency_response_branches(_params(params), f_from, f_to, method, harmonics,
-                                       follow_subharmonics=follow_subharmonics)
+    p = _params(params)
+    if payload is None and adapter is None:
+        return frequency_response_branches(p, f_from, f_to, method, harmonics,
+                                           follow_subharmonics=follow_subharmonics)
+    from .structures.coupling import coupled_system
+
+    if method != "hbm":
+        raise InputError(f"method = '{method}' with payload/adapter structures; allowed: hbm")
+    cm = coupled_system(p, payload, adapter)
+    n_lin = cm.system.n_dofs - cm.system.n_joints
+    if hill_modes is not None and hill_modes >= n_lin:
+        hill_modes = None  # as many modes as linear DOFs: Hill on the full system
+    return frequency_response_branches(None, f_from, f_to, "hbm", harmonics,
+                                       follow_subharmonics=follow_subharmonics,
+                                       system=cm.system, excitation=p.Z_H, condense=True,
+                                       hill_modes=hill_modes)
 
 
 @dataclass

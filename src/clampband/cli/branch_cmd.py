@@ -38,8 +38,13 @@ from .options import (
               help="Write the figure (stable solid, unstable dashed, sweep points on top).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the branches as data (.nc, .csv or .json).")
+@click.option("--payload", default=None, metavar="FILE|EXAMPLE",
+              help="Beyond the paper: the payload as a structure (see 'clampband structure "
+                   "info'); harmonic balance with the linear DOFs condensed.")
+@click.option("--adapter", default=None, metavar="FILE|EXAMPLE",
+              help="The launch-vehicle side as a structure (its base DOFs move with z_H).")
 def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_subharmonics,
-                   sweep_step, plot_path, out_path):
+                   sweep_step, plot_path, out_path, payload, adapter):
     """Branches of periodic solutions over a frequency range, with folds and doublings."""
     from .. import api
 
@@ -58,12 +63,20 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
     if sweep_step is not None and not (0 < sweep_step <= f_to - f_from):
         raise click.BadParameter(f"--sweep-step {sweep_step}: must be in (0, TO - FROM]")
     check_outputs(out_path, plot_path)
+    coupled = payload is not None or adapter is not None
+    if coupled:
+        if method != "hbm":
+            raise click.BadParameter("--payload/--adapter need --method hbm")
+        if sweep_step is not None:
+            raise click.BadParameter("--sweep-step applies to the paper's system only")
+        api.check_coupled(params, payload, adapter)
     info(quiet, f"continuing {f_from:g}..{f_to:g} Hz by {method} ...")
     announce_kernels(quiet, "exact" if method == "shooting" else "hbm")
     bs = api.branches(params, f_from, f_to, method, harmonics,
-                      follow_subharmonics=not no_subharmonics)
+                      follow_subharmonics=not no_subharmonics, payload=payload,
+                      adapter=adapter)
     sweep = None
-    if plot_path or sweep_step:
+    if (plot_path or sweep_step) and not coupled:
         import numpy as np
 
         step = sweep_step or 5.0

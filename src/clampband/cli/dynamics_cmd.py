@@ -369,7 +369,7 @@ def _frf_coupled(params, grid, direction, method, settings, payload, adapter, ou
     """``frf --payload/--adapter``: the joint between structures, outputs at named DOFs."""
     api.check_coupled(params, payload, adapter, outputs)
     contact = _load_contact(contact_path)
-    announce_kernels(quiet, method)
+    announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
     resp = api.coupled_sweep(params, grid, payload, adapter, outputs, direction, method,
                              settings, contact=contact, progress=show_progress(quiet))
     failed = _write_result(resp, out_path, plot_path, quiet)
@@ -392,7 +392,7 @@ def _frf_bending(params, grid, direction, method, settings, input_axes, sectors,
                  out_path, plot_path, as_json, quiet):
     """``frf`` of the sector model: rocking, line loads and margins per frequency."""
     api.check_bending(params, sectors, input_axes, accel_g)
-    announce_kernels(quiet, method)
+    announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
     bar = show_progress(quiet)
     resp = api.bending_sweep(params, grid, sectors, input_axes, accel_g=accel_g,
                              direction=direction, method=method, options=settings,

@@ -595,6 +595,12 @@ class ExactSolver(SteadyStateSolver):
     states, the switching rules and the ``settings`` keys. The whole
     pipeline runs compiled in one call (:func:`_exact_kernels.steady_point`).
 
+    ``system`` is a :class:`DynamicSystem` (Eq. (22): these 4-state kernels) or any
+    :class:`~clampband.model.system.MechanicalSystem` with an ``excitation`` (the
+    general path, :mod:`clampband.solvers.exact_assembled`: combined states of its
+    elements, states of ``2 n`` numbers, ``state_codes`` one column per element when
+    there are several).
+
     Options: :data:`DEFAULTS` (kinds and ranges in :data:`SETTINGS`). :meth:`solve`
     takes ``x0``, the state at phase 0 (default :meth:`DynamicSystem.static_state`),
     and returns a :class:`SteadyState`: ``t`` has ``samples_per_period * k`` uniform
@@ -620,14 +626,25 @@ class ExactSolver(SteadyStateSolver):
     resolves_contact_states = True
     shoots_orbits = True
     simulates = True
+    takes_assemblies = True
 
-    def __init__(self, system: DynamicSystem, **options):
-        super().__init__(system, **options)
+    def __init__(self, system, excitation=None, **options):
+        super().__init__(system, excitation, **options)
         self._args = _point_args(self.options)
-        self._model = ExactModel.of(system)
+        if isinstance(self.system, DynamicSystem):
+            self._general = None
+            self._model = ExactModel.of(self.system)
+        else:
+            # any MechanicalSystem: the general path (combined states of m elements)
+            from .exact_assembled import AssembledExact
+
+            self._general = AssembledExact(self.system, self.excitation, self.options)
+            self._model = None
 
     def simulate(self, schedule, x0=None, samples_per_period: int = 64):
         """Exact time history under ``(frequency_hz, duration_s)`` steps (see the base)."""
+        if self._general is not None:
+            return self._general.simulate(schedule, x0, samples_per_period)
         starts = np.cumsum([0.0] + [float(d) for _, d in schedule[:-1]])
         steps = [(float(s0), float(fr)) for s0, (fr, _) in zip(starts, schedule)]
         t_end = float(sum(float(d) for _, d in schedule))
@@ -646,6 +663,8 @@ class ExactSolver(SteadyStateSolver):
         its Floquet multipliers and the payload amplitude (m); on failure
         ``(False, x, None, None)``.
         """
+        if self._general is not None:
+            return self._general.shoot(frequency_hz, x, k)
         s = self.options
         model = self._model
         fd = model.freq(frequency_hz)
@@ -669,6 +688,8 @@ class ExactSolver(SteadyStateSolver):
 
     def solve(self, frequency_hz: float, x0: np.ndarray | None = None) -> SteadyState:
         """The stable steady state at ``frequency_hz`` from ``x0`` (phase 0; default rest)."""
+        if self._general is not None:
+            return self._general.solve(frequency_hz, x0)
         s = self.options
         model = self._model
         f = V.frequency("frequency_hz", frequency_hz)

@@ -36,6 +36,9 @@ KERNEL_SOURCES = {
     "time": ("dynamics.py", "model/_law_kernels.py", "solvers/time_integration.py"),
     "exact": ("dynamics.py", "model/_law_kernels.py", "solvers/_exact_kernels.py"),
     "hbm": ("model/joint.py", "model/_law_kernels.py", "solvers/_hbm_kernels.py"),
+    # the exact solver's general path (assembled systems: sectors, structures)
+    "exact-assembled": ("model/joint.py", "solvers/_exact_kernels.py",
+                        "solvers/_exact_assembled_kernels.py"),
 }
 
 _pending: set[str] = set()

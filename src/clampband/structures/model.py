@@ -167,14 +167,14 @@ class StructureModel:
 
 
 def _indices(name: str, what: str, idx, n: int) -> tuple[int, ...]:
+    msg = f"{name}: {what}: expected DOF indices (integers)"
     try:
-        arr = np.atleast_1d(np.asarray(idx))
-        if arr.size and not np.issubdtype(arr.dtype, np.integer):
-            if not np.all(arr == np.round(arr)):
-                raise ValueError
-        vals = tuple(int(i) for i in arr.ravel())
+        arr = np.atleast_1d(np.asarray(idx, dtype=float))
     except (TypeError, ValueError):
-        raise InputError(f"{name}: {what}: expected DOF indices (integers)") from None
+        raise InputError(msg) from None
+    if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
+        raise InputError(msg)
+    vals = tuple(int(i) for i in arr.ravel())
     bad = [i for i in vals if not 0 <= i < n]
     if bad:
         raise InputError(f"{name}: {what} index {bad[0]} out of range; allowed: 0..{n - 1}")
