@@ -268,3 +268,20 @@ def test_hbm_branch_of_a_coupled_payload_against_the_time_solver(capsys):
                           "120", "-H", "5", "--json", "--quiet")
     assert code == 0, err
     assert json.loads(out)["branches"]
+
+
+def test_per_frequency_amplitudes_and_the_sine_command(capsys):
+    """A sine spec's amplitude changes with the frequency; with the joint closed the
+    transmissibility does not depend on it. The sine command runs on a structure."""
+    f = [40.0, 45.0]
+    a = coupled_sweep(P, f, payload="two-mass", amplitude_m=[1e-6, 3e-6])
+    b = coupled_sweep(P, f, payload="two-mass", amplitude_m=1e-6)
+    np.testing.assert_allclose(a.sweeps[0].base_amplitude_m, [1e-6, 3e-6])
+    for o in a.outputs:
+        np.testing.assert_allclose(a.transmissibility(a.sweeps[0], o),
+                                   b.transmissibility(b.sweeps[0], o), rtol=2e-3)
+    code, out, err = _run(capsys, "sine", "--spec", "acceptance", "--payload", "two-mass",
+                          "--points-per-octave", "4", "--direction", "up", "--json", "--quiet")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["spec"] and len(d["sweeps"][0]["payload.m1.transmissibility"]) > 10

@@ -1195,3 +1195,20 @@ def check_coupled(params, payload=None, adapter=None, outputs=()) -> None:
         if o not in rows:
             shown = ", ".join(list(rows)[:12]) + (", ..." if len(rows) > 12 else "")
             raise InputError(f"--output {o!r}: no DOF of that name; allowed: {shown}")
+
+
+def coupled_sine(params, spec, freqs=None, payload=None, adapter=None, outputs=(),
+                 direction: str = "up", method: str = "time", options=None,
+                 progress: bool = False):
+    """Stepped sine of the joint between structures under a sine spec (beyond the paper).
+
+    The spec's base displacement at each frequency (``freqs`` default its stepped grid,
+    48 points per octave); see :func:`coupled_sweep`.
+
+    Returns
+    -------
+    clampband.analysis.coupled.CoupledResponse
+    """
+    grid = sine_grid(spec) if freqs is None else np.asarray(freqs, float)
+    return coupled_sweep(params, grid, payload, adapter, outputs, direction, method, options,
+                         spec.displacement_m(grid), progress=progress)

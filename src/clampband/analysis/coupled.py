@@ -34,6 +34,7 @@ class CoupledSweep:
 
     direction: str
     freqs: np.ndarray
+    base_amplitude_m: np.ndarray  # the base's displacement amplitude at each frequency
     status: list[str]
     period_multiple: np.ndarray
     displacement_m: np.ndarray  # (n_f, n) half peak-to-peak
@@ -56,7 +57,7 @@ class CoupledResponse:
     params: JointParameters
     dof_names: tuple[str, ...]
     outputs: tuple[str, ...]  # the DOFs the summary and the plot show
-    amplitude_m: float  # Z_H
+    amplitude_m: float  # Z_H at the first frequency (see each sweep's base_amplitude_m)
     method: str
     sweeps: list[CoupledSweep]
 
@@ -68,7 +69,7 @@ class CoupledResponse:
         """``|a| / (w^2 Z_H)`` of the output ``dof`` at each frequency of ``sweep``."""
         i = self.outputs.index(dof)
         w = 2.0 * math.pi * sweep.freqs
-        return sweep.output_acceleration_m_s2[:, i] / (w * w * self.amplitude_m)
+        return sweep.output_acceleration_m_s2[:, i] / (w * w * sweep.base_amplitude_m)
 
     def to_json(self) -> dict:
         def listed(a):
@@ -78,6 +79,7 @@ class CoupledResponse:
                "base_amplitude_m": self.amplitude_m, "method": self.method, "sweeps": []}
         for sw in self.sweeps:
             d = {"direction": sw.direction, "frequency_hz": sw.freqs.tolist(),
+                 "base_amplitude_m": sw.base_amplitude_m.tolist(),
                  "status": list(sw.status), "period_multiple": sw.period_multiple.tolist(),
                  "opening_max_m": listed(sw.opening_max_m),
                  "open_fraction": listed(sw.open_fraction),
@@ -98,6 +100,7 @@ class CoupledResponse:
         for sw in self.sweeps:
             ds = xr.Dataset(
                 {"status": ("frequency", np.array(sw.status, dtype=str)),
+                 "base_amplitude": ("frequency", sw.base_amplitude_m, {"units": "m"}),
                  "period_multiple": ("frequency", sw.period_multiple, {"units": "1"}),
                  "displacement": (("frequency", "dof"), sw.displacement_m, {
                      "units": "m", "long_name": "displacement amplitude (half p-p)"}),
@@ -141,6 +144,8 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     freqs : ascending frequencies (Hz)
     payload, adapter : structures (:class:`~clampband.structures.model.StructureModel`,
         file paths or built-in example names); see :func:`coupled_system`
+    amplitude_m : the base's displacement amplitude (m), one or one per frequency (a sine
+        spec's); default ``params.Z_H``
     outputs : DOF names to report (``payload.<name>``; for a Craig-Bampton payload any
         recovered physical DOF too); default the payload's interface and its last physical DOF
     direction : ``up``, ``down`` or ``both``
@@ -170,10 +175,18 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     if not cls.takes_assemblies:
         raise InputError(f"method = '{method}' does not take coupled structures; allowed: "
                          f"{', '.join(solver_names('takes_assemblies'))}")
-    Z = float(params.Z_H if amplitude_m is None else amplitude_m)
-    if not math.isfinite(Z) or Z <= 0:
-        raise InputError(f"amplitude = {amplitude_m!r} m; allowed: (0, inf)")
-    solver = cls(ms, Z, **(options or {}))
+    amps = np.broadcast_to(np.asarray(params.Z_H if amplitude_m is None else amplitude_m,
+                                      float), freqs.shape).copy()
+    if not np.all(np.isfinite(amps)) or np.any(amps <= 0):
+        raise InputError(f"amplitude = {amplitude_m!r} m; allowed: (0, inf) at every "
+                         "frequency")
+    amp_at = dict(zip(freqs.tolist(), amps.tolist()))
+    opts = options or {}
+    if np.all(amps == amps[0]):
+        solver = cls(ms, float(amps[0]), **opts)
+    else:
+        def solver(f):  # a new amplitude at every frequency (a sine spec's)
+            return cls(ms, amp_at[f], **opts)
     S = kernel_system(ms)
     n = ms.n_dofs
     iz, ir = cm.interface, names.index("z_r")
@@ -192,6 +205,7 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
         zmax, fopen, force = (np.full(nf, np.nan) for _ in range(3))
         status, k = [], np.zeros(nf, int)
         for i, ss in enumerate(stepped_sine(solver, fs)):
+            Z = amp_at[float(fs[i])]
             status.append(ss.status.value)
             k[i] = ss.period_multiple
             if ss.ok:
@@ -215,11 +229,14 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
                 p_line = e.k_s / 2.0 * (q[:, iz] - u) - e.k_s * zr
                 force[i] = 0.5 * L * np.ptp(p_line)
             bar.update()
-        sweeps.append(CoupledSweep(direction=d, freqs=fs, status=status, period_multiple=k,
+        sweeps.append(CoupledSweep(direction=d, freqs=fs,
+                                   base_amplitude_m=np.array([amp_at[f] for f in fs.tolist()]),
+                                   status=status, period_multiple=k,
                                    displacement_m=disp, acceleration_m_s2=acc,
                                    output_displacement_m=odisp, output_acceleration_m_s2=oacc,
                                    opening_max_m=zmax, open_fraction=fopen,
                                    interface_force_N=force))
     bar.close()
-    return CoupledResponse(params=params, dof_names=names, outputs=outs, amplitude_m=Z,
+    return CoupledResponse(params=params, dof_names=names, outputs=outs,
+                           amplitude_m=float(amps[0]),
                            method=method, sweeps=sweeps)

@@ -74,12 +74,26 @@ def _load_limits(text: str | None):
                    "sector model with the payload rocking (stepped sine; --sectors).")
 @click.option("--sectors", type=int, default=16, show_default=True,
               help="With --axis lateral|both: circumferential sectors (3..4096).")
+@click.option("--payload", default=None, metavar="FILE|EXAMPLE",
+              help="Beyond the paper: the payload as a structure (stepped sine; see "
+                   "'clampband structure info').")
+@click.option("--adapter", default=None, metavar="FILE|EXAMPLE",
+              help="The launch-vehicle side as a structure (its base DOFs follow the spec).")
+@click.option("--output", "outputs", multiple=True, metavar="DOF",
+              help="With --payload/--adapter: a DOF to report; repeatable.")
 def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, direction,
                  limits_path, points_per_octave, plot_path, out_path, worst_case,
-                 worst_case_samples, axis, sectors):
+                 worst_case_samples, axis, sectors, payload, adapter, outputs):
     """Payload and joint response to a sine spec (stepped and swept), margins, notching."""
     from .. import api
 
+    if payload or adapter or outputs:
+        if axis != "axial":
+            raise click.BadParameter("--payload/--adapter: the axisymmetric joint, --axis "
+                                     "axial only")
+        _coupled_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,
+                      points_per_octave, plot_path, out_path, payload, adapter, outputs)
+        return
     if axis != "axial":
         _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,
                       points_per_octave, plot_path, out_path, axis, sectors)
@@ -179,6 +193,58 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
     n_total = (sum(r.frequency_hz.size for r in stepped) + (nres.factor.size if nres else 0)
                + (wc.frequency_hz.size if wc is not None else 0))
     exit_if_failed(n_failed, n_total, "stepped-sine points")
+
+
+def _coupled_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,
+                  points_per_octave, plot_path, out_path, payload, adapter, outputs):
+    """``sine --payload/--adapter``: the stepped sine of the joint between structures."""
+    from .. import api
+
+    if limits_path or worst_case:
+        raise click.BadParameter("--limits and --worst-case apply to the paper's rigid "
+                                 "payload only")
+    if not 4 <= points_per_octave <= 1000:
+        raise click.BadParameter(f"--points-per-octave {points_per_octave}: allowed 4..1000")
+    if out_path and not out_path.lower().endswith(".nc"):
+        raise click.BadParameter(f"--out {out_path}: use a .nc file name")
+    check_outputs(plot_path=plot_path)
+    from .options import check_writable
+
+    check_writable(out_path, "--out")
+    api.check_coupled(params, payload, adapter, outputs)
+    spec = _load_spec(spec_path)
+    grid = api.sine_grid(spec, points_per_octave)
+    info(quiet, f"spec '{spec.name}': stepped sine of the coupled structures on {grid.size} "
+                "frequencies (no swept simulation for them yet)")
+    announce_kernels(quiet, "time")
+    resp = api.coupled_sine(params, spec, grid, payload, adapter, outputs, direction,
+                            progress=show_progress(quiet))
+    if out_path:
+        from ..io import save_dataset
+
+        save_dataset(resp.to_xarray(), out_path)
+    if plot_path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        save_figure(resp.plot(), plot_path)
+    failed = resp.failed_points()
+    if as_json:
+        out = resp.to_json()
+        out["spec"] = spec.to_json()
+        emit_json(out)
+    else:
+        for sw in resp.sweeps:
+            ok = sw.converged
+            for i, o in enumerate(resp.outputs):
+                a = np.where(ok, sw.output_acceleration_m_s2[:, i], np.nan)
+                j = int(np.nanargmax(a)) if ok.any() else 0
+                click.echo(f"{sw.direction}: {o} peak {a[j] / 9.80665:.4g} g at "
+                           f"{sw.freqs[j]:.4g} Hz")
+            if ok.any():
+                click.echo(f"{sw.direction}: largest opening Z_R {np.nanmax(sw.opening_max_m):.4g}"
+                           f" m, ring force {np.nanmax(sw.interface_force_N):.5g} N")
+    exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
 
 
 def _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,

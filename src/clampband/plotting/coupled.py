@@ -18,7 +18,10 @@ def plot_coupled_response(resp, ax=None):
                         label=f"{name} ({sw.direction})")
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("acceleration transmissibility from the base")
-    ax.set_title(f"base amplitude {resp.amplitude_m * 1e3:g} mm", fontsize=9)
+    a = resp.sweeps[0].base_amplitude_m
+    level = (f"base amplitude {a[0] * 1e3:g} mm" if np.all(a == a[0])
+             else "base amplitude of the sine spec")
+    ax.set_title(level, fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     return ax
