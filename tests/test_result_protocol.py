@@ -23,7 +23,7 @@ import clampband  # noqa: E402
 from clampband import JointParameters, load_cycle  # noqa: E402
 from clampband.analysis.bending import BendingResponse, RockingLevels  # noqa: E402
 from clampband.analysis.branches import BranchSet  # noqa: E402
-from clampband.analysis.coupled import CoupledResponse  # noqa: E402
+from clampband.analysis.coupled import CoupledResponse, CoupledSteadyState  # noqa: E402
 from clampband.analysis.frf import FrequencyResponse  # noqa: E402
 from clampband.analysis.response import JumpSimulation, SteadyResponse, jump_in_time  # noqa: E402
 from clampband.api import TimeHistory  # noqa: E402
@@ -51,7 +51,7 @@ RESULT_CLASSES = [StaticResult, SteadyResponse, JumpSimulation, TimeHistory, Fre
                   BranchSet, AttractorSet, AttractorDiagram, BasinMap, WorstCase, SineResponse,
                   NotchResult, CalibrationResult, StudyResult, FEResult, IdentifiedContact,
                   DampingComparison, CapacityEnvelope, LineLoadDistribution, BendingResponse,
-                  RockingLevels, CoupledResponse]
+                  RockingLevels, CoupledResponse, CoupledSteadyState]
 
 P = JointParameters()
 
@@ -138,6 +138,7 @@ def _builders():
         "RockingLevels": lambda: clampband.rocking_vs_level(P, [0.1, 0.3], [44.0, 48.0], 3),
         "CoupledResponse": lambda: clampband.coupled_sweep(P, [60.0, 80.0], payload="two-mass",
                                                            amplitude_m=1e-5),
+        "CoupledSteadyState": lambda: clampband.api.coupled_steady_state(P, 60.0, "two-mass"),
     }
 
 

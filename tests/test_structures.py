@@ -285,3 +285,19 @@ def test_per_frequency_amplitudes_and_the_sine_command(capsys):
     assert code == 0, err
     d = json.loads(out)
     assert d["spec"] and len(d["sweeps"][0]["payload.m1.transmissibility"]) > 10
+
+
+def test_simulate_a_coupled_payload(capsys, tmp_path):
+    """simulate --payload: the steady period; exact and time solvers agree on it."""
+    from clampband import api
+
+    a = api.coupled_steady_state(P, 80.0, "two-mass", method="exact")
+    b = api.coupled_steady_state(P, 80.0, "two-mass", method="time")
+    assert a.ok and b.ok
+    np.testing.assert_allclose(np.ptp(a.output_q, axis=0), np.ptp(b.output_q, axis=0),
+                               rtol=5e-3)
+    nc = tmp_path / "s.nc"
+    code, out, err = _run(capsys, "simulate", "--freq", "80", "--payload", "two-mass",
+                          "--json", "--out", str(nc))
+    assert code == 0, err
+    assert json.loads(out)["output_amplitude_m"] and nc.stat().st_size > 0

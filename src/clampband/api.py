@@ -1212,3 +1212,18 @@ def coupled_sine(params, spec, freqs=None, payload=None, adapter=None, outputs=(
     grid = sine_grid(spec) if freqs is None else np.asarray(freqs, float)
     return coupled_sweep(params, grid, payload, adapter, outputs, direction, method, options,
                          spec.displacement_m(grid), progress=progress)
+
+
+def coupled_steady_state(params, frequency_hz: float, payload=None, adapter=None,
+                         outputs=(), method: str = "time", options=None,
+                         amplitude_m: float | None = None):
+    """The steady period at one frequency of the joint between structures, from rest.
+
+    Returns
+    -------
+    clampband.analysis.coupled.CoupledSteadyState
+    """
+    from .analysis.coupled import coupled_steady_state as run
+
+    return run(_params(params), frequency_hz, payload, adapter, outputs, method, options,
+               amplitude_m)

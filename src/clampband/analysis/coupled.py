@@ -240,3 +240,83 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     return CoupledResponse(params=params, dof_names=names, outputs=outs,
                            amplitude_m=float(amps[0]),
                            method=method, sweeps=sweeps)
+
+
+@dataclass
+class CoupledSteadyState:
+    """One steady period of the joint between structures: every DOF over time."""
+
+    params: JointParameters
+    frequency_hz: float
+    amplitude_m: float
+    status: str
+    message: str
+    period_multiple: int
+    t: np.ndarray  # s, one response period from phase 0
+    q: np.ndarray  # (n_t, n) displacements of the system's DOFs (m)
+    outputs: tuple[str, ...]
+    output_q: np.ndarray  # (n_t, n_out) the outputs' displacements (recovered DOFs too)
+    dof_names: tuple[str, ...]
+
+    @property
+    def ok(self) -> bool:
+        return self.status == Status.PERIODIC.value
+
+    def to_json(self) -> dict:
+        amp = (0.5 * np.ptp(self.output_q, axis=0)).tolist() if self.ok else None
+        return {"frequency_hz": self.frequency_hz, "status": self.status,
+                "message": self.message, "period_multiple": self.period_multiple,
+                "base_amplitude_m": self.amplitude_m, "outputs": list(self.outputs),
+                "output_amplitude_m": amp}
+
+    def to_xarray(self):
+        import xarray as xr
+
+        return xr.Dataset(
+            {"q": (("time", "dof"), self.q, {"units": "m", "long_name": "displacement"}),
+             "output": (("time", "output_dof"), self.output_q, {"units": "m"})},
+            coords={"time": ("time", self.t, {"units": "s"}),
+                    "dof": ("dof", np.array(self.dof_names, dtype=str)),
+                    "output_dof": ("output_dof", np.array(self.outputs, dtype=str))},
+            attrs={"frequency_hz": self.frequency_hz, "status": self.status,
+                   "period_multiple": self.period_multiple,
+                   "base_amplitude_m": self.amplitude_m})
+
+    def plot(self, ax=None, path=None):
+        """The outputs' displacements over the steady period (mm)."""
+        from ..plotting.common import finish
+        from ..plotting.coupled import plot_coupled_period
+
+        return finish(plot_coupled_period(self, ax=ax), path)
+
+
+def coupled_steady_state(params: JointParameters, frequency_hz: float, payload=None,
+                         adapter=None, outputs=(), method: str = "time", options=None,
+                         amplitude_m: float | None = None) -> CoupledSteadyState:
+    """The steady state from rest at one frequency of the joint between structures."""
+    from ..structures.coupling import coupled_system
+
+    f = float(frequency_hz)
+    if not (math.isfinite(f) and f > 0):
+        raise InputError(f"frequency = {frequency_hz!r} Hz; allowed: (0, inf)")
+    cm = coupled_system(params, payload, adapter)
+    rows = cm.output_rows()
+    outs = tuple(outputs) or cm.default_outputs()
+    for o in outs:
+        if o not in rows:
+            raise InputError(f"output {o!r}: no DOF of that name; allowed: "
+                             + ", ".join(list(rows)[:12]))
+    cls = get_solver(method)
+    if not cls.takes_assemblies:
+        raise InputError(f"method = '{method}' does not take coupled structures; allowed: "
+                         f"{', '.join(solver_names('takes_assemblies'))}")
+    Z = float(params.Z_H if amplitude_m is None else amplitude_m)
+    ss = cls(cm.system, Z, **(options or {})).solve(f)
+    n = cm.system.n_dofs
+    q = ss.x[:, :n] if ss.ok else np.zeros((0, n))
+    R = np.array([rows[o] for o in outs])
+    return CoupledSteadyState(params=params, frequency_hz=f, amplitude_m=Z,
+                              status=ss.status.value, message=ss.message,
+                              period_multiple=ss.period_multiple,
+                              t=ss.t if ss.ok else np.zeros(0), q=q, outputs=outs,
+                              output_q=q @ R.T, dof_names=cm.system.dof_names)

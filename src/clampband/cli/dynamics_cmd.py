@@ -206,8 +206,15 @@ def _matplotlib():
               help="Write the Fig. 12 analogue (time response and spectra).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the steady period as data (.nc, .csv or .json).")
+@click.option("--payload", default=None, metavar="FILE|EXAMPLE",
+              help="Beyond the paper: the payload as a structure (see 'clampband structure "
+                   "info').")
+@click.option("--adapter", default=None, metavar="FILE|EXAMPLE",
+              help="The launch-vehicle side as a structure.")
+@click.option("--output", "outputs", multiple=True, metavar="DOF",
+              help="With --payload/--adapter: a DOF to report; repeatable.")
 def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, contact_path,
-                     plot_path, out_path):
+                     plot_path, out_path, payload, adapter, outputs):
     """Steady-state time response at one frequency, its period and harmonic content."""
     from ..io import save_dataset
 
@@ -216,6 +223,30 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
     _check_method(method)
     check_outputs(out_path, plot_path)
     settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling
+    if payload or adapter or outputs:
+        if contact_path:
+            raise click.BadParameter("--contact applies to the paper's rigid payload only")
+        api.check_coupled(params, payload, adapter, outputs)
+        announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
+        res = api.coupled_steady_state(params, freq, payload, adapter, outputs, method,
+                                       settings)
+        if out_path:
+            save_dataset(res.to_xarray(), out_path)
+        if plot_path and res.ok:
+            _matplotlib()
+            save_figure(res.plot(), plot_path)
+        d = res.to_json()
+        if as_json:
+            emit_json(d)
+        elif res.ok:
+            click.echo(f"f = {freq:g} Hz  [{res.status}]  period = {res.period_multiple} T")
+            for o, a in zip(res.outputs, d["output_amplitude_m"]):
+                click.echo(f"  {o}: amplitude {a:.6g} m")
+        else:
+            click.echo(f"f = {freq:g} Hz  [{res.status}]: no steady state"
+                       + (f" ({res.message})" if res.message else ""))
+        exit_if_failed(0 if res.ok else 1, 1, "steady states")
+        return
     contact = _load_contact(contact_path)
     announce_kernels(quiet, method)
     resp = api.steady_state(params, freq, method, settings=settings, contact=contact)

@@ -25,3 +25,17 @@ def plot_coupled_response(resp, ax=None):
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     return ax
+
+
+def plot_coupled_period(ss, ax=None):
+    """Displacement of each output DOF over the steady period (mm)."""
+    ax = new_axes(ax)
+    for i, name in enumerate(ss.outputs):
+        ax.plot(ss.t * 1e3, ss.output_q[:, i] * 1e3, lw=1.4, label=name)
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("displacement (mm)")
+    ax.set_title(f"{ss.frequency_hz:g} Hz, period {ss.period_multiple} T [{ss.status}]",
+                 fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return ax

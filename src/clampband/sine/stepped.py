@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validation as V
+from ..analysis import stepping
 from ..analysis.stepping import carried_state
 from ..coefficients import derive
 from ..dynamics import I_A, I_C, I_CB, I_CPR, I_FW, I_KS, I_M, I_R0, DynamicSystem
@@ -412,15 +413,18 @@ def stepped_sine(params: JointParameters | DynamicSystem, spec: SineSpec, freqs=
     f = default_grid(spec) if freqs is None else np.sort(V.frequencies("freqs", freqs))
     if direction == "down":
         f = f[::-1]
-    Z = spec.displacement_m(f)
+    Z = dict(zip(f.tolist(), spec.displacement_m(f).tolist()))
     t0 = time.perf_counter()
-    x0 = None
+    cls = get_solver(method)
+
+    def solver_at(fi):  # the spec's amplitude at each frequency: a solver per frequency
+        return cls(with_amplitude(system, Z[fi]), **(settings or {}))
+
     pts = []
     with Progress(f.size, f"stepped sine {direction}", enabled=progress) as bar:
-        for fi, zi in zip(f, Z):
-            pt = point_response(system, float(fi), float(zi), x0, method, settings)
-            pts.append(pt)
-            x0 = pt.x0 if np.all(np.isfinite(pt.x0)) else None
+        # the one stepped-sine loop (analysis.stepping): each point from the last one's state
+        for fi, ss in zip(f.tolist(), stepping.stepped_sine(solver_at, f)):
+            pts.append(response_of(with_amplitude(system, Z[fi]), fi, Z[fi], ss))
             bar.update(1)
     freqs_asc, data, status, messages = _finish(f, pts, direction)
     caps = joint_capacities(system)
