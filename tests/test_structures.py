@@ -129,11 +129,13 @@ def test_effective_mass_fraction_grows_to_one():
 def test_modal_truncation_converges_in_the_response():
     s = load_structure("spacecraft-beam")
     f, Z = 120.0, 2e-4
-    ref = coupled_sweep(P, [f], payload=s, amplitude_m=Z).sweeps[0].displacement_m[0, 0]
+    ref = coupled_sweep(P, [f], payload=s, amplitude_m=Z,
+                        method="exact").sweeps[0].displacement_m[0, 0]
     errs = []
     for k in (1, 2, 5):
         red = craig_bampton(s, k).structure
-        a = coupled_sweep(P, [f], payload=red, amplitude_m=Z).sweeps[0].displacement_m[0, 0]
+        a = coupled_sweep(P, [f], payload=red, amplitude_m=Z,
+                          method="exact").sweeps[0].displacement_m[0, 0]
         errs.append(abs(a / ref - 1))
     assert errs[2] < errs[0]
     assert errs[2] < 1e-3
@@ -239,13 +241,15 @@ def test_reduced_model_reports_the_physical_dofs(tmp_path):
     response approaches the full model's as modes are added; the .npz keeps it."""
     s = load_structure("spacecraft-beam")
     f, Z = 60.0, 2e-5
-    full = coupled_sweep(P, [f], payload=s, outputs=("payload.n10.u",), amplitude_m=Z)
+    full = coupled_sweep(P, [f], payload=s, outputs=("payload.n10.u",), amplitude_m=Z,
+                         method="exact")
     a_full = full.sweeps[0].output_displacement_m[0, 0]
     errs = []
     for k in (1, 4):
         red = craig_bampton(s, k).structure
         save_npz(red, tmp_path / f"cb{k}.npz")
-        r = coupled_sweep(P, [f], payload=tmp_path / f"cb{k}.npz", amplitude_m=Z)
+        r = coupled_sweep(P, [f], payload=tmp_path / f"cb{k}.npz", amplitude_m=Z,
+                          method="exact")
         assert r.outputs == ("payload.n0.u", "payload.n10.u")
         errs.append(abs(r.sweeps[0].output_displacement_m[0, 1] / a_full - 1))
     assert errs[1] < errs[0] and errs[1] < 1e-3

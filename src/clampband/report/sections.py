@@ -1110,10 +1110,10 @@ def bending(ctx: ReportContext) -> Section:
              f"{m[k] / ml[k] - 1:+.1%}") for k, name in
             (("gap_onset", "gap onset"), ("slip_onset", "slip onset"),
              ("ultimate", "wedge slips out"))]
-    sectors = 8
+    sectors = 4 if ctx.quick else 8
     levels = (0.2, 1.0) if ctx.quick else (0.1, 0.4, 1.0)
     f_lin = api.linear_rocking_frequency_hz(p)
-    freqs = np.arange(0.5 * f_lin, 1.2 * f_lin + 1e-9, (0.05 if ctx.quick else 0.04) * f_lin)
+    freqs = np.arange(0.5 * f_lin, 1.2 * f_lin + 1e-9, (0.08 if ctx.quick else 0.04) * f_lin)
     rk = api.rocking_vs_level(p, levels, freqs, sectors)
     ax = plt.subplots(figsize=(6.4, 4.4), layout="constrained")[1]
     for a, r in zip(rk.levels_g, rk.responses):
