@@ -195,30 +195,23 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
     exit_if_failed(n_failed, n_total, "stepped-sine points")
 
 
-def _coupled_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,
-                  points_per_octave, plot_path, out_path, payload, adapter, outputs):
-    """``sine --payload/--adapter``: the stepped sine of the joint between structures."""
-    from .. import api
+def _check_stepped_only(limits_path, worst_case, points_per_octave, out_path, plot_path,
+                        where: str) -> None:
+    """The options of a stepped-sine-only path (sector model, structures), checked."""
+    from .options import check_writable
 
     if limits_path or worst_case:
-        raise click.BadParameter("--limits and --worst-case apply to the paper's rigid "
-                                 "payload only")
+        raise click.BadParameter(f"--limits and --worst-case apply to {where}")
     if not 4 <= points_per_octave <= 1000:
         raise click.BadParameter(f"--points-per-octave {points_per_octave}: allowed 4..1000")
     if out_path and not out_path.lower().endswith(".nc"):
         raise click.BadParameter(f"--out {out_path}: use a .nc file name")
     check_outputs(plot_path=plot_path)
-    from .options import check_writable
-
     check_writable(out_path, "--out")
-    api.check_coupled(params, payload, adapter, outputs)
-    spec = _load_spec(spec_path)
-    grid = api.sine_grid(spec, points_per_octave)
-    info(quiet, f"spec '{spec.name}': stepped sine of the coupled structures on {grid.size} "
-                "frequencies (no swept simulation for them yet)")
-    announce_kernels(quiet, "time")
-    resp = api.coupled_sine(params, spec, grid, payload, adapter, outputs, direction,
-                            progress=show_progress(quiet))
+
+
+def _write_stepped(resp, spec, out_path, plot_path, as_json) -> list:
+    """Data, figure and JSON (with the spec) of a stepped-sine result; its failed points."""
     if out_path:
         from ..io import save_dataset
 
@@ -228,12 +221,30 @@ def _coupled_sine(params, as_json, quiet, spec_path, direction, limits_path, wor
 
         matplotlib.use("Agg")
         save_figure(resp.plot(), plot_path)
-    failed = resp.failed_points()
     if as_json:
         out = resp.to_json()
         out["spec"] = spec.to_json()
         emit_json(out)
-    else:
+    return resp.failed_points()
+
+
+def _coupled_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,
+                  points_per_octave, plot_path, out_path, payload, adapter, outputs):
+    """``sine --payload/--adapter``: the stepped sine of the joint between structures."""
+    from .. import api
+
+    _check_stepped_only(limits_path, worst_case, points_per_octave, out_path, plot_path,
+                        "the paper's rigid payload only")
+    api.check_coupled(params, payload, adapter, outputs)
+    spec = _load_spec(spec_path)
+    grid = api.sine_grid(spec, points_per_octave)
+    info(quiet, f"spec '{spec.name}': stepped sine of the coupled structures on {grid.size} "
+                "frequencies (no swept simulation for them yet)")
+    announce_kernels(quiet, "time")
+    resp = api.coupled_sine(params, spec, grid, payload, adapter, outputs, direction,
+                            progress=show_progress(quiet))
+    failed = _write_stepped(resp, spec, out_path, plot_path, as_json)
+    if not as_json:
         for sw in resp.sweeps:
             ok = sw.converged
             for i, o in enumerate(resp.outputs):
@@ -252,16 +263,8 @@ def _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, wor
     """``sine --axis lateral|both``: the stepped sine of the sector model under the spec."""
     from .. import api
 
-    if limits_path or worst_case:
-        raise click.BadParameter("--limits and --worst-case apply to --axis axial only")
-    if not 4 <= points_per_octave <= 1000:
-        raise click.BadParameter(f"--points-per-octave {points_per_octave}: allowed 4..1000")
-    if out_path and not out_path.lower().endswith(".nc"):
-        raise click.BadParameter(f"--out {out_path}: use a .nc file name")
-    check_outputs(plot_path=plot_path)
-    from .options import check_writable
-
-    check_writable(out_path, "--out")
+    _check_stepped_only(limits_path, worst_case, points_per_octave, out_path, plot_path,
+                        "--axis axial only")
     api.check_bending(params, sectors, axis)
     spec = _load_spec(spec_path)
     grid = api.sine_grid(spec, points_per_octave)
@@ -270,21 +273,8 @@ def _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, wor
     announce_kernels(quiet, "time")
     resp = api.bending_sine(params, spec, grid, sectors, axis, direction,
                             progress=show_progress(quiet))
-    if out_path:
-        from ..io import save_dataset
-
-        save_dataset(resp.to_xarray(), out_path)
-    if plot_path:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        save_figure(resp.plot(), plot_path)
-    failed = resp.failed_points()
-    if as_json:
-        out = resp.to_json()
-        out["spec"] = spec.to_json()
-        emit_json(out)
-    else:
+    failed = _write_stepped(resp, spec, out_path, plot_path, as_json)
+    if not as_json:
         for sw in resp.sweeps:
             f0, r0 = resp.rocking_peak(sw.direction) if sw.converged.any() else (math.nan,
                                                                                  math.nan)
