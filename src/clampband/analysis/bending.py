@@ -19,15 +19,15 @@ import numpy as np
 
 from ..errors import InputError
 from ..parameters import JointParameters
-from ..solvers.base import Status, get_solver, solver_names
-from .stepping import stepped_sine
+from ..solvers.base import get_solver, solver_names
+from .stepping import SteppedSweep, SteppedSweeps, stepped_sine
 
 G0 = 9.80665  # standard gravity (m/s^2), for accelerations given in g
 DIRECTIONS = {"up": ("up",), "down": ("down",), "both": ("up", "down")}
 
 
 @dataclass
-class BendingSweep:
+class BendingSweep(SteppedSweep):
     """One stepped sine of the sector model in one direction (arrays over frequency)."""
 
     direction: str
@@ -43,10 +43,6 @@ class BendingSweep:
     opening_max: np.ndarray  # (n_f, N) m, the largest Z_R per sector
     open_fraction: np.ndarray  # (n_f, N) the fraction of the period each sector is open
 
-    @property
-    def converged(self) -> np.ndarray:
-        return np.array([s == Status.PERIODIC.value for s in self.status])
-
 
 @dataclass
 class ThetaTimeMap:
@@ -61,7 +57,7 @@ class ThetaTimeMap:
 
 
 @dataclass
-class BendingResponse:
+class BendingResponse(SteppedSweeps):
     """Stepped-sine response of the sector model: per direction, per frequency, per sector."""
 
     params: JointParameters
@@ -73,10 +69,6 @@ class BendingResponse:
     levels: dict  # the sector's static levels (N/m): gap_onset, slip_onset, ultimate
     maps: list[ThetaTimeMap] = field(default_factory=list)
     acceleration_g: float | None = None
-
-    def failed_points(self) -> list[tuple[str, float, str]]:
-        return [(sw.direction, float(f), s) for sw in self.sweeps
-                for f, s in zip(sw.freqs, sw.status) if s != Status.PERIODIC.value]
 
     def rocking_peak(self, direction: str = "up") -> tuple[float, float]:
         """``(frequency_hz, rocking_deg)`` of the largest converged rocking amplitude."""

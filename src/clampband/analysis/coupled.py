@@ -23,13 +23,13 @@ import numpy as np
 from ..errors import InputError
 from ..parameters import JointParameters
 from ..solvers.base import Status, get_solver, solver_names
-from .stepping import stepped_sine
+from .stepping import SteppedSweep, SteppedSweeps, stepped_sine
 
 DIRECTIONS = {"up": ("up",), "down": ("down",), "both": ("up", "down")}
 
 
 @dataclass
-class CoupledSweep:
+class CoupledSweep(SteppedSweep):
     """One stepped sine in one direction: arrays over frequency (and DOF)."""
 
     direction: str
@@ -45,13 +45,9 @@ class CoupledSweep:
     open_fraction: np.ndarray
     interface_force_N: np.ndarray  # half peak-to-peak of the ring's tension
 
-    @property
-    def converged(self) -> np.ndarray:
-        return np.array([s == Status.PERIODIC.value for s in self.status])
-
 
 @dataclass
-class CoupledResponse:
+class CoupledResponse(SteppedSweeps):
     """Stepped-sine response of the coupled system, with the DOFs' names."""
 
     params: JointParameters
@@ -60,10 +56,6 @@ class CoupledResponse:
     amplitude_m: float  # Z_H at the first frequency (see each sweep's base_amplitude_m)
     method: str
     sweeps: list[CoupledSweep]
-
-    def failed_points(self) -> list[tuple[str, float, str]]:
-        return [(sw.direction, float(f), s) for sw in self.sweeps
-                for f, s in zip(sw.freqs, sw.status) if s != Status.PERIODIC.value]
 
     def transmissibility(self, sweep: CoupledSweep, dof: str) -> np.ndarray:
         """``|a| / (w^2 Z_H)`` of the output ``dof`` at each frequency of ``sweep``."""

@@ -53,3 +53,22 @@ def stepped_sine(solver: SteadyStateSolver, freqs: Iterable[float], x0=None,
         ss = at(float(f)).solve(float(f), x)
         yield ss
         x = carried_state(ss)
+
+
+class SteppedSweep:
+    """Mixin of a stepped sweep's result in one direction: ``direction``, ``freqs`` and
+    ``status`` (one :class:`Status` value per frequency) are its attributes."""
+
+    @property
+    def converged(self) -> np.ndarray:
+        """True where the point converged to a steady state."""
+        return np.array([s == Status.PERIODIC.value for s in self.status])
+
+
+class SteppedSweeps:
+    """Mixin of a result holding stepped sweeps (``sweeps``, each a :class:`SteppedSweep`)."""
+
+    def failed_points(self) -> list[tuple[str, float, str]]:
+        """``(direction, frequency_hz, status)`` of every point that did not converge."""
+        return [(sw.direction, float(f), s) for sw in self.sweeps
+                for f, s in zip(sw.freqs, sw.status) if s != Status.PERIODIC.value]

@@ -13,6 +13,7 @@ from .options import (
     info,
     parameter_options,
     save_figure,
+    structure_options,
 )
 
 
@@ -38,11 +39,7 @@ from .options import (
               help="Write the figure (stable solid, unstable dashed, sweep points on top).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the branches as data (.nc, .csv or .json).")
-@click.option("--payload", default=None, metavar="FILE|EXAMPLE",
-              help="Beyond the paper: the payload as a structure (see 'clampband structure "
-                   "info'); harmonic balance with the linear DOFs condensed.")
-@click.option("--adapter", default=None, metavar="FILE|EXAMPLE",
-              help="The launch-vehicle side as a structure (its base DOFs move with z_H).")
+@structure_options(outputs=False)
 def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_subharmonics,
                    sweep_step, plot_path, out_path, payload, adapter):
     """Branches of periodic solutions over a frequency range, with folds and doublings."""

@@ -17,6 +17,7 @@ from .options import (
     parameter_options,
     save_figure,
     show_progress,
+    structure_options,
 )
 
 
@@ -206,13 +207,7 @@ def _matplotlib():
               help="Write the Fig. 12 analogue (time response and spectra).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the steady period as data (.nc, .csv or .json).")
-@click.option("--payload", default=None, metavar="FILE|EXAMPLE",
-              help="Beyond the paper: the payload as a structure (see 'clampband structure "
-                   "info').")
-@click.option("--adapter", default=None, metavar="FILE|EXAMPLE",
-              help="The launch-vehicle side as a structure.")
-@click.option("--output", "outputs", multiple=True, metavar="DOF",
-              help="With --payload/--adapter: a DOF to report; repeatable.")
+@structure_options()
 def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, contact_path,
                      plot_path, out_path, payload, adapter, outputs):
     """Steady-state time response at one frequency, its period and harmonic content."""
@@ -301,16 +296,7 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
 @click.option("--accel", "accel_g", type=float, default=None,
               help="With the sector model: a constant base acceleration amplitude (g) "
               "instead of the displacement Z_H.")
-@click.option("--payload", "payload", default=None, metavar="FILE|EXAMPLE",
-              help="Beyond the paper: the payload as a structure (.npz, .toml, or "
-              "spacecraft-beam, two-mass) in place of the rigid mass; see 'clampband "
-              "structure info'.")
-@click.option("--adapter", "adapter", default=None, metavar="FILE|EXAMPLE",
-              help="The launch-vehicle side as a structure (its base DOFs move with z_H), "
-              "e.g. adapter-beam.")
-@click.option("--output", "outputs", multiple=True, metavar="DOF",
-              help="With --payload/--adapter: a DOF to report (payload.<name>, "
-              "adapter.<name>); repeatable.")
+@structure_options()
 def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, budget,
                 contact_path, serial, out_path, plot_path, linear_scale, start_k,
                 start_attractor, start_freq, start_samples, input_axes, sectors, accel_g,

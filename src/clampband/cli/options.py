@@ -139,3 +139,23 @@ def announce_kernels(quiet: bool, *solvers: str) -> None:
     from ..solvers.kernels import announce_compilation
 
     announce_compilation(*solvers, quiet=quiet)
+
+
+def structure_options(outputs: bool = True):
+    """``--payload``, ``--adapter`` (and ``--output``): real structures on the joint, passed
+    as ``payload``, ``adapter`` (and ``outputs``)."""
+
+    def deco(fn):
+        if outputs:
+            fn = click.option("--output", "outputs", multiple=True, metavar="DOF",
+                              help="With --payload/--adapter: a DOF to report "
+                                   "(payload.<name>, adapter.<name>); repeatable.")(fn)
+        fn = click.option("--adapter", default=None, metavar="FILE|EXAMPLE",
+                          help="The launch-vehicle side as a structure (its base DOFs move "
+                               "with the base), e.g. adapter-beam.")(fn)
+        return click.option("--payload", default=None, metavar="FILE|EXAMPLE",
+                            help="Beyond the paper: the payload as a structure (.npz, .toml, "
+                                 "or spacecraft-beam, two-mass) in place of the rigid mass; "
+                                 "see 'clampband structure info'.")(fn)
+
+    return deco

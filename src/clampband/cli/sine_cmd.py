@@ -16,6 +16,7 @@ from .options import (
     parameter_options,
     save_figure,
     show_progress,
+    structure_options,
 )
 
 
@@ -74,13 +75,7 @@ def _load_limits(text: str | None):
                    "sector model with the payload rocking (stepped sine; --sectors).")
 @click.option("--sectors", type=int, default=16, show_default=True,
               help="With --axis lateral|both: circumferential sectors (3..4096).")
-@click.option("--payload", default=None, metavar="FILE|EXAMPLE",
-              help="Beyond the paper: the payload as a structure (stepped sine; see "
-                   "'clampband structure info').")
-@click.option("--adapter", default=None, metavar="FILE|EXAMPLE",
-              help="The launch-vehicle side as a structure (its base DOFs follow the spec).")
-@click.option("--output", "outputs", multiple=True, metavar="DOF",
-              help="With --payload/--adapter: a DOF to report; repeatable.")
+@structure_options()
 def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, direction,
                  limits_path, points_per_octave, plot_path, out_path, worst_case,
                  worst_case_samples, axis, sectors, payload, adapter, outputs):

@@ -43,7 +43,7 @@ import numpy as np
 from numba.core import types as _nbtypes
 from numba.np.linalg import _LAPACK, _dummy_liveness_func, ensure_lapack
 
-from ._exact_kernels import (
+from ._exact_kernels import (  # the shared allocation helpers and constants
     APPROACH_REL,
     DECAYED_EXPONENT,
     E_CODE,
@@ -77,6 +77,14 @@ from ._exact_kernels import (
     S_SWITCHES,
     TRY_NEWTON,
     TRY_UNSTABLE,
+    _cmat,
+    _copy_mat,
+    _copy_vec,
+    _cvec,
+    _filled,
+    _ivec,
+    _mat,
+    _vec,
     new_stats,
 )
 
@@ -153,39 +161,7 @@ def lookup(HK, HS, key, nslots):
     return -1
 
 
-# --- allocation helpers (one compiled specialisation each) ------------------------
-
-@numba.njit(cache=True)
-def _vec(n):
-    return np.empty(n)
-
-
-@numba.njit(cache=True)
-def _cvec(n):
-    return np.empty(n, np.complex128)
-
-
-@numba.njit(cache=True)
-def _ivec(n):
-    return np.empty(n, np.int64)
-
-
-@numba.njit(cache=True)
-def _mat(n, m):
-    return np.empty((n, m))
-
-
-@numba.njit(cache=True)
-def _cmat(n, m):
-    return np.empty((n, m), np.complex128)
-
-
-@numba.njit(cache=True)
-def _filled(n, v):
-    a = np.empty(n)
-    for i in range(n):
-        a[i] = v
-    return a
+# --- allocation helpers beyond those of _exact_kernels -----------------------------
 
 
 @numba.njit(cache=True)
@@ -196,18 +172,6 @@ def _eye(n):
             a[i, j] = 1.0 if i == j else 0.0
     return a
 
-
-@numba.njit(cache=True)
-def _copy_vec(dst, src):
-    for r in range(dst.shape[0]):
-        dst[r] = src[r]
-
-
-@numba.njit(cache=True)
-def _copy_mat(dst, src):
-    for r in range(dst.shape[0]):
-        for c in range(dst.shape[1]):
-            dst[r, c] = src[r, c]
 
 
 # --- matrix products below OpenBLAS's threading thresholds ------------------------
