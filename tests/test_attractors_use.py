@@ -29,11 +29,13 @@ def params():
 
 
 # --- item 3: frf started on an attractor ------------------------------------------------
-def test_frf_started_on_k3_leaves_the_branch_at_the_fold(capsys):
+def test_frf_started_on_k3_leaves_the_branch_at_the_fold(capsys, tmp_path):
+    png = tmp_path / "started.png"
     code, out, err = run(capsys, "frf", *P, "--freqs", "455:465:0.5", "--method", "exact",
                          "--start-k", "3", "--start-freq", "456", "--samples", "16",
-                         "--json", "--quiet")
+                         "--json", "--quiet", "--plot", str(png))
     assert code == 0, err
+    assert png.stat().st_size > 10_000  # the two halves, the start, the linear reference
     j = json.loads(out)
     assert j["start"]["period_multiple"] == 3 and j["start"]["frequency_hz"] == 456
     up, down = j["up"], j["down"]

@@ -219,7 +219,7 @@ def test_cli_structure_info_and_reduce(tmp_path, capsys):
                                   ["frf", "--freqs", "60:80:10", "--payload", "two-mass",
                                    "--output", "payload.nope"],
                                   ["frf", "--freqs", "60:80:10", "--payload", "two-mass",
-                                   "--sectors", "4"]])
+                                   "--sectors", "4", "--input", "lateral"]])
 def test_cli_bad_structures_exit_2(args, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code, out, err = _run(capsys, *args)
@@ -305,3 +305,26 @@ def test_simulate_a_coupled_payload(capsys, tmp_path):
                           "--json", "--out", str(nc))
     assert code == 0, err
     assert json.loads(out)["output_amplitude_m"] and nc.stat().st_size > 0
+
+
+def test_craig_bampton_of_a_planar_beam_keeps_its_interface_rotation():
+    """The interface node's lateral and rotation DOFs stay boundary DOFs, so a reduced planar
+    payload still rocks on the sector model, at the full model's closed-joint frequency."""
+    from scipy.linalg import eigh
+
+    from clampband.structures.beams import beam_structure
+    from clampband.structures.coupling import coupled_bending_system
+    from clampband.structures.craig_bampton import craig_bampton
+
+    spec = dict(motion="planar", length_m=2.5, elements=10, E_Pa=70e9, G_Pa=26e9,
+                rho_kg_m3=2700.0, area_m2=0.01131, I_m4=2.0358e-3,
+                mass=[dict(z_m=1.25, mass_kg=2200.0, I_kg_m2=1000.0)])
+    full = beam_structure(spec, "planar")
+    red = craig_bampton(full, 6).structure
+    assert red.dof_names[:3] == ("n0.u", "n0.v", "n0.rot") and red.interface == (0,)
+
+    def first_hz(s):
+        M, _, K, _ = coupled_bending_system(P, s, None, 8, "lateral").system.all_closed()
+        return np.sqrt(eigh(K, M, eigvals_only=True)[:2]) / (2 * np.pi)
+
+    np.testing.assert_allclose(first_hz(red), first_hz(full), rtol=1e-6)

@@ -1187,14 +1187,10 @@ def coupled_sweep(params, freqs, payload=None, adapter=None, outputs=(), directi
 def check_coupled(params, payload=None, adapter=None, outputs=()) -> None:
     """Build the coupled system once (cheap) so that bad structures or DOF names are refused
     before anything compiles."""
+    from .analysis.coupled import output_matrix
     from .structures.coupling import coupled_system
 
-    cm = coupled_system(_params(params), payload, adapter)
-    rows = cm.output_rows()
-    for o in outputs:
-        if o not in rows:
-            shown = ", ".join(list(rows)[:12]) + (", ..." if len(rows) > 12 else "")
-            raise InputError(f"--output {o!r}: no DOF of that name; allowed: {shown}")
+    output_matrix(coupled_system(_params(params), payload, adapter), outputs, "--output")
 
 
 def coupled_sine(params, spec, freqs=None, payload=None, adapter=None, outputs=(),
@@ -1227,3 +1223,53 @@ def coupled_steady_state(params, frequency_hz: float, payload=None, adapter=None
 
     return run(_params(params), frequency_hz, payload, adapter, outputs, method, options,
                amplitude_m)
+
+
+def check_coupled_bending(params, payload=None, adapter=None, sectors: int = 8,
+                          input_axes: str = "lateral", outputs=(),
+                          acceleration_g: float | None = None) -> None:
+    """Check the inputs of :func:`coupled_bending_sweep` (an InputError naming the bad one;
+    nothing is compiled)."""
+    from .analysis.coupled import check_coupled_bending as check
+
+    check(_params(params), payload, adapter, sectors, input_axes, outputs, acceleration_g)
+
+
+def coupled_bending_sweep(params, freqs, payload=None, adapter=None, sectors: int = 8,
+                          input_axes: str = "lateral", outputs=(), **options):
+    """The sector model (joint under bending) between a payload and an adapter structure:
+    :func:`clampband.analysis.coupled.coupled_bending_sweep`."""
+    from .analysis.coupled import coupled_bending_sweep as run
+
+    return run(_params(params), freqs, payload, adapter, sectors, input_axes, outputs,
+               **options)
+
+
+def with_structures(study, payload=None, adapter=None):
+    """A defined study (:func:`define_study`) with a payload and/or an adapter structure on
+    the joint of every case: :func:`clampband.studies.runner.with_structures`."""
+    from .studies.runner import with_structures as put
+
+    return put(study, payload, adapter)
+
+
+def bending_swept_sine(params, spec, sectors: int = 16, axis: str = "lateral",
+                       rate_oct_per_min: float = 2.0, direction: str = "up",
+                       progress: bool = False):
+    """The swept sine of a sine spec on the sector model (joint under bending):
+    :func:`clampband.sine.swept.bending_swept_sine`."""
+    from .sine.swept import bending_swept_sine as run
+
+    return run(_params(params), spec, sectors, axis, rate_oct_per_min, direction,
+               progress=bool(progress))
+
+
+def sector_model(params, sectors: int, input_axes: str = "lateral",
+                 accel_g: float | None = None, box_factor: float = 5.0):
+    """The sector model as an orbit model for the attractor search
+    (:class:`clampband.attractors.sectors.SectorModel`; :func:`find_attractors` and the
+    basin maps take it)."""
+    from .attractors.sectors import SectorModel
+
+    return SectorModel(_params(params), sectors, input_axes, accel_g=accel_g,
+                       box_factor=box_factor)

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import InputError
 from ..parameters import JointParameters
 from ..solvers.base import get_solver, solver_names
-from .stepping import SteppedSweep, SteppedSweeps, stepped_sine
+from .stepping import SteppedSweep, SteppedSweeps, amplitude_solver, stepped_sine
 
 G0 = 9.80665  # standard gravity (m/s^2), for accelerations given in g
 DIRECTIONS = {"up": ("up",), "down": ("down",), "both": ("up", "down")}
@@ -208,7 +208,7 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
     direction : ``up``, ``down`` or ``both``
     method : a solver that takes assembled systems (``time`` today)
     direction_deg : the plane of bending from sector 1 (deg)
-    options : the solver's options
+    options : the solver's options (the time solver's ``extrapolate`` defaults to True here)
     progress : a progress bar on stderr
     """
     from ..capacity import JointStatics
@@ -224,6 +224,8 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
     model = bending_system(params, sectors, input_axes, direction_deg)
     cls = _solver_class(method)
     cls.check_options(options)
+    if "extrapolate" in cls.OPTIONS:  # the rocking decays slowly: extrapolate the return map
+        options = {"extrapolate": True, **(options or {})}
     if amplitude_m is None and acceleration_g is None:
         amplitude_m = params.Z_H
     amps = _amplitudes(freqs, amplitude_m, acceleration_g)
@@ -236,18 +238,10 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
     total = freqs.size * len(DIRECTIONS[direction])
     bar = Progress(total, "bending sweep", enabled=progress)
     sweeps, maps = [], []
-    constant = bool(np.all(amps == amps[0]))
-    shared = cls(model.system, float(amps[0]), **(options or {})) if constant else None
+    solver = amplitude_solver(cls, model.system, freqs, amps, options)
     for d in DIRECTIONS[direction]:
         order = np.arange(freqs.size) if d == "up" else np.arange(freqs.size)[::-1]
         fs, A = freqs[order], amps[order]
-        if constant:
-            solver = shared
-        else:
-            amp_at = dict(zip(fs.tolist(), A.tolist()))
-
-            def solver(f, _amp=amp_at):  # a new amplitude at every frequency
-                return cls(model.system, _amp[f], **(options or {}))
         rows = _empty(fs.size, model.sectors)
         best = (-1.0, None)
         for i, ss in enumerate(stepped_sine(solver, fs)):

@@ -11,19 +11,25 @@ the interface force (the tension the shells carry around the whole ring,
 equations of motion at each sample (the time solver's compiled right-hand
 side), not from differencing. A failed point is missing (NaN), flagged by its
 status.
+
+:func:`coupled_bending_sweep` does the same for the sector model between
+structures (:func:`clampband.structures.coupling.coupled_bending_system`), with
+the sector model's results (rocking, line loads, margins) of
+:mod:`clampband.analysis.bending`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError
 from ..parameters import JointParameters
 from ..solvers.base import Status, get_solver, solver_names
-from .stepping import SteppedSweep, SteppedSweeps, stepped_sine
+from .bending import BendingResponse, BendingSweep, ThetaTimeMap
+from .stepping import SteppedSweep, SteppedSweeps, amplitude_solver, stepped_sine
 
 DIRECTIONS = {"up": ("up",), "down": ("down",), "both": ("up", "down")}
 
@@ -124,6 +130,28 @@ class CoupledResponse(SteppedSweeps):
         return finish(plot_coupled_response(self, ax=ax), path)
 
 
+def output_matrix(model, outputs, label: str = "output"
+                  ) -> tuple[tuple[str, ...], np.ndarray]:
+    """The output DOF names (default the model's) and their rows over the system's DOFs;
+    an unknown name is refused, naming it (as ``label``) and the names allowed."""
+    rows = model.output_rows()
+    outs = tuple(outputs) or model.default_outputs()
+    for o in outs:
+        if o not in rows:
+            shown = ", ".join(list(rows)[:12]) + (", ..." if len(rows) > 12 else "")
+            raise InputError(f"{label} {o!r}: no DOF of that name; allowed: {shown}")
+    return outs, np.array([rows[o] for o in outs])
+
+
+def _assembly_solver(method: str):
+    """The solver class ``method``, refused unless it takes assembled systems."""
+    cls = get_solver(method)
+    if not cls.takes_assemblies:
+        raise InputError(f"method = '{method}' does not take coupled structures; allowed: "
+                         f"{', '.join(solver_names('takes_assemblies'))}")
+    return cls
+
+
 def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
                   outputs=(), direction: str = "up", method: str = "time", options=None,
                   amplitude_m: float | None = None, contact=None,
@@ -156,29 +184,15 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     cm = coupled_system(params, payload, adapter, contact)
     ms = cm.system
     names = ms.dof_names
-    rows = cm.output_rows()
-    outs = tuple(outputs) or cm.default_outputs()
-    for o in outs:
-        if o not in rows:
-            shown = ", ".join(list(rows)[:12]) + (", ..." if len(rows) > 12 else "")
-            raise InputError(f"output {o!r}: no DOF of that name; allowed: {shown}")
-    R = np.array([rows[o] for o in outs])
-    cls = get_solver(method)
-    if not cls.takes_assemblies:
-        raise InputError(f"method = '{method}' does not take coupled structures; allowed: "
-                         f"{', '.join(solver_names('takes_assemblies'))}")
+    outs, R = output_matrix(cm, outputs)
+    cls = _assembly_solver(method)
     amps = np.broadcast_to(np.asarray(params.Z_H if amplitude_m is None else amplitude_m,
                                       float), freqs.shape).copy()
     if not np.all(np.isfinite(amps)) or np.any(amps <= 0):
         raise InputError(f"amplitude = {amplitude_m!r} m; allowed: (0, inf) at every "
                          "frequency")
+    solver = amplitude_solver(cls, ms, freqs, amps, options)
     amp_at = dict(zip(freqs.tolist(), amps.tolist()))
-    opts = options or {}
-    if np.all(amps == amps[0]):
-        solver = cls(ms, float(amps[0]), **opts)
-    else:
-        def solver(f):  # a new amplitude at every frequency (a sine spec's)
-            return cls(ms, amp_at[f], **opts)
     S = kernel_system(ms)
     n = ms.n_dofs
     iz, ir = cm.interface, names.index("z_r")
@@ -312,3 +326,198 @@ def coupled_steady_state(params: JointParameters, frequency_hz: float, payload=N
                               period_multiple=ss.period_multiple,
                               t=ss.t if ss.ok else np.zeros(0), q=q, outputs=outs,
                               output_q=q @ R.T, dof_names=cm.system.dof_names)
+
+
+# --- the sector model between structures (bending) --------------------------------------
+
+def _accelerations(ms, S, ss, E) -> np.ndarray:
+    """``q''`` at every sample of a steady period, from the equations of motion."""
+    from ..solvers.time_integration import state_derivative
+
+    n = ms.n_dofs
+    a = np.empty((ss.x.shape[0], n))
+    out = np.empty(2 * n)
+    fe = np.empty(ms.n_joints)
+    for j, (t, y) in enumerate(zip(ss.t, ss.x)):
+        closed = np.array([y[dd] <= 0.0 for dd in ms.joint_dofs])
+        state_derivative(float(t), y, S, closed, 0, E, fe, out)
+        a[j] = out[n:]
+    return a
+
+
+@dataclass
+class CoupledBendingSweep(BendingSweep):
+    """One stepped sine of the coupled sector model, with the outputs' amplitudes."""
+
+    output_displacement_m: np.ndarray = None  # (n_f, n_out) half peak-to-peak
+    output_acceleration_m_s2: np.ndarray = None
+
+
+@dataclass
+class CoupledBendingResponse(BendingResponse):
+    """Stepped-sine response of the sector model between structures: the sector model's
+    results (the rocking angle is the payload's interface rotation, ``-rot``) and the
+    outputs at named DOFs."""
+
+    outputs: tuple = ()
+    interface_dofs: dict = field(default_factory=dict)
+    dof_names: tuple = ()
+
+    def transmissibility(self, sweep, dof: str) -> np.ndarray:
+        """``|a| / (w^2 S)`` of output ``dof`` (``S`` the base sine's amplitude)."""
+        i = self.outputs.index(dof)
+        w = 2.0 * math.pi * sweep.freqs
+        return sweep.output_acceleration_m_s2[:, i] / (w * w * sweep.amplitude_m)
+
+    def to_json(self) -> dict:
+        out = super().to_json()
+        out.update({"outputs": list(self.outputs), "dof_names": list(self.dof_names),
+                    "interface_dofs": dict(self.interface_dofs)})
+        for sw, d in zip(self.sweeps, out["sweeps"]):
+            for i, name in enumerate(self.outputs):
+                for key, arr in (("displacement_m", sw.output_displacement_m[:, i]),
+                                 ("acceleration_m_s2", sw.output_acceleration_m_s2[:, i]),
+                                 ("transmissibility", self.transmissibility(sw, name))):
+                    d[f"{name}.{key}"] = [None if not math.isfinite(float(x)) else float(x)
+                                          for x in arr]
+        return out
+
+    def to_xarray(self):
+        import xarray as xr
+
+        ds = super().to_xarray()
+        dirs = [sw.direction for sw in self.sweeps]
+        extra = {}
+        for key, attr, units in (("output_displacement", "output_displacement_m", "m"),
+                                 ("output_acceleration", "output_acceleration_m_s2",
+                                  "m/s^2")):
+            parts = [xr.DataArray(getattr(sw, attr), dims=("frequency", "output"),
+                                  coords={"frequency": sw.freqs}) for sw in self.sweeps]
+            da = (xr.concat(parts, dim="direction").assign_coords(direction=dirs)
+                  if len(parts) > 1 else parts[0].expand_dims(direction=dirs))
+            da.attrs = {"units": units, "long_name": f"{key.replace('_', ' ')} amplitude of "
+                        "the outputs (half p-p)"}
+            extra[key] = da
+        ds = ds.assign(extra).assign_coords(output=("output", np.array(self.outputs,
+                                                                        dtype=str)))
+        ds.attrs["interface_dofs"] = ", ".join(f"{k}={v}" for k, v in
+                                               self.interface_dofs.items() if v)
+        return ds
+
+
+def check_coupled_bending(params: JointParameters, payload=None, adapter=None,
+                          sectors: int = 8, input_axes: str = "lateral", outputs=(),
+                          acceleration_g: float | None = None) -> None:
+    """Check the inputs of :func:`coupled_bending_sweep` (an InputError naming the bad one);
+    cheap (the model is built, nothing compiled), so the command line checks first."""
+    from ..structures.coupling import coupled_bending_system
+    from .bending import check_acceleration
+
+    model = coupled_bending_system(params, payload, adapter, sectors, input_axes)
+    output_matrix(model, outputs, "--output")
+    check_acceleration(acceleration_g)
+
+
+def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=None,
+                          sectors: int = 8, input_axes: str = "lateral", outputs=(),
+                          amplitude_m=None, acceleration_g: float | None = None,
+                          direction: str = "up", method: str = "time",
+                          direction_deg: float = 0.0, options=None, payload_dofs=None,
+                          adapter_dofs=None, progress: bool = False):
+    """Stepped sine of the sector model between a payload and an adapter structure.
+
+    :func:`clampband.structures.coupling.coupled_bending_system` swept as
+    :func:`clampband.analysis.bending.bending_sweep` sweeps the sector model: per
+    frequency the payload's interface axial amplitude and rocking angle (``-rot``), the
+    line load, opening and margins of every sector, and, as :func:`coupled_sweep`, the
+    displacement and acceleration amplitudes of the ``outputs`` (default the payload's
+    interface and its last physical DOF) with their transmissibility from the base sine.
+
+    Parameters
+    ----------
+    params : the joint
+    freqs : ascending frequencies (Hz)
+    payload, adapter : structures, files or example names (default the rigid rocking
+        payload, which gives :func:`~clampband.analysis.bending.bending_sweep`)
+    sectors, input_axes, direction_deg : see :func:`coupled_bending_system`
+    amplitude_m : the base sine's displacement amplitude (m), one or one per frequency;
+        default ``params.Z_H``; or ``acceleration_g``, a constant acceleration (g)
+    direction : ``up``, ``down`` or ``both``
+    method : a solver that takes assembled systems
+    """
+    from ..capacity import JointStatics
+    from ..progress import Progress
+    from ..solvers.time_integration import harmonic_excitation, kernel_system
+    from ..structures.coupling import coupled_bending_system
+    from .bending import _amplitudes
+
+    Sweep, Response = CoupledBendingSweep, CoupledBendingResponse
+    if direction not in DIRECTIONS:
+        raise InputError(f"direction = {direction!r}; allowed: {', '.join(DIRECTIONS)}")
+    freqs = np.asarray(freqs, float)
+    if freqs.ndim != 1 or freqs.size == 0 or not np.all(np.isfinite(freqs)) \
+            or np.any(freqs <= 0) or np.any(np.diff(freqs) <= 0):
+        raise InputError("frequencies: expected ascending finite values > 0 (Hz)")
+    model = coupled_bending_system(params, payload, adapter, sectors, input_axes,
+                                   direction_deg, None, payload_dofs, adapter_dofs)
+    ms = model.system
+    outs, R = output_matrix(model, outputs)
+    cls = _assembly_solver(method)
+    cls.check_options(options)
+    if amplitude_m is None and acceleration_g is None:
+        amplitude_m = params.Z_H
+    amps = _amplitudes(freqs, amplitude_m, acceleration_g)
+    levels = JointStatics(params).levels.as_dict()
+    axial = 0.0 if input_axes == "lateral" else 1.0
+    n, N = ms.n_dofs, model.sectors
+    cos = np.cos(model.theta - model.direction_rad)
+    dL = 2.0 * math.pi * params.R0 / N
+    S = kernel_system(ms)
+    bar = Progress(freqs.size * len(DIRECTIONS[direction]), "coupled bending sweep",
+                   enabled=progress)
+    solver = amplitude_solver(cls, ms, freqs, amps, options)
+    sweeps, maps = [], []
+    for d in DIRECTIONS[direction]:
+        order = np.arange(freqs.size) if d == "up" else np.arange(freqs.size)[::-1]
+        fs, A = freqs[order], amps[order]
+        nf = fs.size
+        r1 = {k: np.full(nf, np.nan) for k in ("z", "rock", "mom")}
+        r2 = {k: np.full((nf, N), np.nan) for k in ("pmax", "pmin", "zmax", "open")}
+        odisp, oacc = np.full((nf, len(outs)), np.nan), np.full((nf, len(outs)), np.nan)
+        status, k = [], np.zeros(nf, int)
+        best = (-1.0, None)
+        for i, ss in enumerate(stepped_sine(solver, fs)):
+            status.append(ss.status.value)
+            k[i] = ss.period_multiple
+            if ss.ok:
+                q = ss.x[:, :n]
+                s = A[i] * np.sin(2.0 * math.pi * fs[i] * ss.t)
+                p = model.line_loads(q, axial * s)
+                Z = model.openings(q)
+                r1["z"][i] = 0.5 * np.ptp(q[:, model.interface])
+                r1["rock"][i] = math.degrees(0.5 * np.ptp(model.rocking(q)))
+                mom = dL * params.R0 * (p * cos).sum(axis=1)
+                r1["mom"][i] = 0.5 * np.ptp(mom)
+                r2["pmax"][i], r2["pmin"][i] = p.max(axis=0), p.min(axis=0)
+                r2["zmax"][i], r2["open"][i] = Z.max(axis=0), (Z > 0.0).mean(axis=0)
+                a = _accelerations(ms, S, ss, harmonic_excitation(float(A[i]), float(fs[i])))
+                odisp[i] = 0.5 * np.ptp(q @ R.T, axis=0)
+                oacc[i] = 0.5 * np.ptp(a @ R.T, axis=0)
+                if r1["rock"][i] > best[0]:
+                    best = (r1["rock"][i], ThetaTimeMap(float(fs[i]), d, ss.t.copy(),
+                                                        model.theta, p, Z))
+            bar.update()
+        sweeps.append(Sweep(direction=d, freqs=fs, amplitude_m=A, status=status,
+                            period_multiple=k, z_amplitude_m=r1["z"], rocking_deg=r1["rock"],
+                            moment_amplitude_Nm=r1["mom"], line_load_max=r2["pmax"],
+                            line_load_min=r2["pmin"], opening_max=r2["zmax"],
+                            open_fraction=r2["open"], output_displacement_m=odisp,
+                            output_acceleration_m_s2=oacc))
+        if best[1] is not None:
+            maps.append(best[1])
+    bar.close()
+    return Response(params=params, sectors=N, input_axes=input_axes, theta=model.theta,
+                    method=method, sweeps=sweeps, levels=levels, maps=maps,
+                    acceleration_g=acceleration_g, outputs=outs,
+                    interface_dofs=dict(model.interface_dofs or {}),
+                    dof_names=ms.dof_names)

@@ -55,6 +55,22 @@ def stepped_sine(solver: SteadyStateSolver, freqs: Iterable[float], x0=None,
         x = carried_state(ss)
 
 
+def amplitude_solver(cls, system, freqs, amplitudes_m, options=None):
+    """What :func:`stepped_sine` takes for a base amplitude per frequency: one solver when
+    the amplitudes are all equal, else ``f -> solver`` at that frequency's amplitude (a
+    sine spec's, or a constant acceleration's ``a / w^2``)."""
+    amps = np.asarray(amplitudes_m, dtype=float)
+    opts = options or {}
+    if np.all(amps == amps.flat[0]):
+        return cls(system, float(amps.flat[0]), **opts)
+    amp_at = dict(zip(np.asarray(freqs, dtype=float).tolist(), amps.tolist()))
+
+    def solver(f):
+        return cls(system, amp_at[f], **opts)
+
+    return solver
+
+
 class SteppedSweep:
     """Mixin of a stepped sweep's result in one direction: ``direction``, ``freqs`` and
     ``status`` (one :class:`Status` value per frequency) are its attributes."""

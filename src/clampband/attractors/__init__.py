@@ -6,7 +6,9 @@
 * :mod:`.basins`: a 2-D slice of initial states coloured by the attractor it ends on;
 * :mod:`.diagram`: attractors over a frequency range, matched from one frequency to the
   next, and every branch continued (stable and unstable parts, folds);
-* :mod:`.ode_model`: reference oscillators (Duffing, bilinear) for tests and comparison.
+* :mod:`.ode_model`: reference oscillators (Duffing, bilinear) for tests and comparison;
+* :mod:`.sectors`: the joint under bending (the sector model of
+  :mod:`clampband.model.bending`, beyond the paper) with the exact solver.
 """
 
 from .model import JointModel, OrbitModel

@@ -83,6 +83,9 @@ class AttractorDiagram:
         return [(float(f), len(s.attractors)) for f, s in zip(self.frequencies_hz, self.sets)
                 if len(s.attractors) > 1]
 
+    def _suffix(self) -> str:
+        return {"m": "_m", "rad": "_rad"}.get(self.response_unit, "")
+
     def branch_summary(self) -> list[dict]:
         out = []
         for i, b in enumerate(self.branches):
@@ -92,7 +95,8 @@ class AttractorDiagram:
                 "frequency_span_hz": [float(b.value.min()), float(b.value.max())]
                 if len(b.value) else None,
                 "stable_span_hz": [float(st.min()), float(st.max())] if len(st) else None,
-                "max_amplitude_m": float(np.nanmax(b.amplitude)) if len(b.value) else None,
+                f"max_amplitude{self._suffix()}": float(np.nanmax(b.amplitude))
+                if len(b.value) else None,
                 "points": len(b.value), "end_reason": b.end_reason,
                 "closed": bool(b.extra.get("closed", False)),
                 "folds_hz": b.points("fold"),
@@ -100,7 +104,13 @@ class AttractorDiagram:
                 "neimark_sacker_hz": b.points("neimark_sacker")})
         return out
 
+    @property
+    def response_unit(self) -> str:
+        """Unit of the attractors' and branches' amplitudes (the response component's)."""
+        return getattr(self.sets[0], "response_unit", "m") if self.sets else "m"
+
     def to_json(self, model: OrbitModel | None = None) -> dict:
+        u = {"m": "_m", "rad": "_rad"}.get(self.response_unit, "")
         return {"frequency_hz": self.frequencies_hz.tolist(), "samples": self.samples,
                 "kmax": self.kmax, "seed": self.seed,
                 "branches": self.branch_summary(),
@@ -109,8 +119,8 @@ class AttractorDiagram:
                 "neimark_sacker_hz": list(self.neimark_sacker_hz),
                 "coexisting": [{"frequency_hz": f, "stable_responses": n}
                                for f, n in self.coexisting()],
-                "largest_amplitude_m": _nan_none(self.largest_amplitude()),
-                "from_rest_amplitude_m": _nan_none(self.from_rest_amplitude()),
+                f"largest_amplitude{u}": _nan_none(self.largest_amplitude()),
+                f"from_rest_amplitude{u}": _nan_none(self.from_rest_amplitude()),
                 "per_frequency": [s.to_json(model) for s in self.sets],
                 "wall_time_s": self.wall_time_s, "search_time_s": self.search_time_s,
                 "continuation_time_s": self.continuation_time_s, "notes": list(self.notes)}
@@ -120,6 +130,7 @@ class AttractorDiagram:
         import xarray as xr
 
         n = max([len(s.attractors) for s in self.sets] + [1])
+        unit = self.response_unit
         shape = (len(self.sets), n)
         amp, mean, share, lo, hi, fl = (np.full(shape, np.nan) for _ in range(6))
         kk = np.zeros(shape, np.int16)
@@ -131,9 +142,10 @@ class AttractorDiagram:
         rows = [(i, b, j) for i, b in enumerate(self.branches) for j in range(len(b.value))]
         dims = ("frequency", "slot")
         ds = xr.Dataset(
-            {"amplitude": (dims, amp, {"units": "m", "long_name": "attractor amplitude "
-                                       "(half peak-to-peak of z), largest first"}),
-             "mean": (dims, mean, {"units": "m"}),
+            {"amplitude": (dims, amp, {"units": unit, "long_name": "attractor amplitude "
+                                       "(half peak-to-peak of the response component), "
+                                       "largest first"}),
+             "mean": (dims, mean, {"units": unit}),
              "period_multiple": (dims, kk, {"units": "1",
                                             "long_name": "k (0: no attractor in this slot)"}),
              "basin_fraction": (dims, share, {"units": "1"}),
@@ -142,12 +154,13 @@ class AttractorDiagram:
              "floquet_max_abs": (dims, fl, {"units": "1"}),
              "not_settled": ("frequency", np.array([s.not_settled for s in self.sets]),
                              {"units": "1", "long_name": "samples that reached no attractor"}),
-             "from_rest_amplitude": ("frequency", self.from_rest_amplitude(), {"units": "m"}),
-             "largest_amplitude": ("frequency", self.largest_amplitude(), {"units": "m"}),
+             "from_rest_amplitude": ("frequency", self.from_rest_amplitude(),
+                                     {"units": unit}),
+             "largest_amplitude": ("frequency", self.largest_amplitude(), {"units": unit}),
              "branch_frequency": ("point", np.array([b.value[j] for _, b, j in rows]),
                                   {"units": "Hz"}),
              "branch_amplitude": ("point", np.array([b.amplitude[j] for _, b, j in rows]),
-                                  {"units": "m"}),
+                                  {"units": unit}),
              "branch_stable": ("point", np.array([bool(b.stable[j]) for _, b, j in rows], bool)),
              "branch": ("point", np.array([i for i, _, _ in rows], np.int32),
                         {"units": "1", "long_name": "branch index"}),

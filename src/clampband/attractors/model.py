@@ -86,6 +86,11 @@ class OrbitModel(abc.ABC):
         r = samples[:, self.response]
         return {"amplitude": 0.5 * float(r.max() - r.min()), "mean": float(r.mean())}
 
+    def describe_steady_state(self, ss: SteadyState) -> dict:
+        """:meth:`describe` of a converged orbit's samples (a model whose outputs depend on
+        the frequency, e.g. through its excitation, reads it from ``ss``)."""
+        return self.describe(ss.x)
+
     def releases_gil(self) -> bool:
         """True when :meth:`periods` and :meth:`steady_state` run without the GIL
         (then samples run in threads)."""

@@ -98,7 +98,7 @@ class Attractor:
 
     @classmethod
     def from_steady_state(cls, model: OrbitModel, ss: SteadyState, found_by: str) -> Attractor:
-        d = model.describe(ss.x)
+        d = model.describe_steady_state(ss)
         return cls(frequency_hz=float(ss.frequency_hz), period_multiple=int(ss.period_multiple),
                    points=poincare_points(ss), steady_state=ss, amplitude=d["amplitude"],
                    mean=d["mean"], floquet_max_abs=float(ss.floquet_max_abs),
@@ -118,12 +118,15 @@ class Attractor:
 
     def to_json(self, model: OrbitModel | None = None) -> dict:
         unit = model.state_units[model.response] if model is not None else "m"
-        suffix = "_m" if unit == "m" else ""
+        suffix = {"m": "_m", "rad": "_rad"}.get(unit, "")
         out = {"period_multiple": self.period_multiple,
                f"amplitude{suffix}": self.amplitude, f"mean{suffix}": self.mean}
         for key in ("zr_min", "zr_max"):
             if key in self.describe:
                 out[f"{key}_m"] = self.describe[key]
+        # a model's further outputs carry their units in their names (e.g. rocking_deg)
+        out.update({k: v for k, v in self.describe.items()
+                    if k not in ("amplitude", "mean", "zr_min", "zr_max")})
         out.update({"stable": self.stable, "floquet_max_abs": self.floquet_max_abs,
                     "basin_fraction": self.basin_fraction, "basin_ci": list(self.basin_ci),
                     "basin_count": self.basin_count, "found_by": self.found_by,
@@ -153,6 +156,13 @@ class AttractorSet:
     from_rest: int | None = None  # index of the attractor reached from rest (None: none)
     wall_time_s: float = 0.0
     state_names: tuple = ()
+    state_units: tuple = ()  # of the model's states (empty: displacements m, "d*" m/s)
+    response: int = 0  # the component whose amplitude orders the attractors
+
+    @property
+    def response_unit(self) -> str:
+        """Unit of ``amplitude`` and ``mean`` (the response component's)."""
+        return self.state_units[self.response] if self.state_units else "m"
 
     @property
     def not_settled(self) -> int:
@@ -198,11 +208,18 @@ class AttractorSet:
                    "kmax": self.kmax, "seed": -1 if self.seed is None else self.seed,
                    "not_settled": self.not_settled,
                    "from_rest": -1 if self.from_rest is None else self.from_rest})
-        # both models' states are displacements (m) and their velocities (m/s: d*, v)
         for v in ("amplitude", "mean"):
-            ds[v].attrs["units"] = "m"
-        ds["state_units"] = ("state", np.array(
-            ["m/s" if n.startswith("d") or n == "v" else "m" for n in names], str))
+            ds[v].attrs["units"] = self.response_unit
+        units = list(self.state_units) if len(self.state_units) == len(names) else [
+            "m/s" if n.startswith("d") or n == "v" else "m" for n in names]
+        ds["state_units"] = ("state", np.array(units, str))
+        # a model's further outputs of every attractor (their units in their names)
+        extra = [k for k in (A[0].describe if A else {})
+                 if k not in ("amplitude", "mean") and all(
+                     isinstance(a.describe.get(k), int | float) for a in A)]
+        for k in extra:
+            ds[k] = ("attractor", np.array([a.describe[k] for a in A], float),
+                     {"units": _unit_of(k)})
         return ds
 
     def plot(self, ax=None, path=None):
@@ -228,6 +245,15 @@ class AttractorSet:
 
 
 # --- the search -----------------------------------------------------------------------
+
+#: the unit of a model's further output, from the end of its name
+_SUFFIX_UNITS = (("_N_per_m", "N/m"), ("_Nm", "N m"), ("_deg", "deg"), ("_rad", "rad"),
+                 ("_m", "m"), ("_sector", "1"), ("zr_min", "m"), ("zr_max", "m"))
+
+
+def _unit_of(name: str) -> str:
+    return next((u for s, u in _SUFFIX_UNITS if name.endswith(s)), "1")
+
 
 def sobol_states(centre: np.ndarray, half: np.ndarray, n: int, seed: int | None) -> np.ndarray:
     """``n`` initial states of a scrambled Sobol design over the box ``centre +- half``."""
@@ -450,7 +476,8 @@ def find_attractors(model: OrbitModel, frequency_hz: float, samples: int = 256, 
         labels=labels, initial_states=X, box_centre=centre, box_half_width=half,
         not_settled_reasons=reasons,
         from_rest=None if from_rest is None else new_index[from_rest],
-        wall_time_s=time.perf_counter() - t0, state_names=tuple(model.state_names))
+        wall_time_s=time.perf_counter() - t0, state_names=tuple(model.state_names),
+        state_units=tuple(model.state_units), response=int(model.response))
 
 
 def _cpu_count() -> int:

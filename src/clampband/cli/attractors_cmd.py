@@ -49,20 +49,37 @@ def _fmt_attractor(i, a, zr=True) -> str:
 @click.option("--basin-grid", default=None, metavar="NxM",
               help="With --freq: map the basins on an N x M grid of initial states "
                    "(default 60x60 when --plot is given).")
-@click.option("--basin-axes", default="z,z_r", show_default=True, metavar="A,B",
-              help="The two state components of the basin slice (z, z_r, dz, dz_r); the "
-                   "others are the box centre with zero velocities.")
+@click.option("--basin-axes", default=None, metavar="A,B",
+              help="The two state components of the basin slice (z, z_r, dz, dz_r; the "
+                   "sector model's: z, phi, z_r1.., dz, dphi, ..); the others are the box "
+                   "centre with zero velocities. Default z,z_r (sector model: phi,z_r1).")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="--freq: the basin map; --freqs: the diagram with the from-rest stepped "
                    "sine on top (.png, .svg, .pdf).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the result as data (.json; with --freqs also .nc or .csv).")
+@click.option("--input", "input_axes", type=click.Choice(["axial", "lateral", "both"]),
+              default="axial", show_default=True,
+              help="Beyond the paper: the base input's axis; lateral and both search the "
+                   "sector model with the payload rocking (parameters I_cg, h_cg).")
+@click.option("--sectors", type=int, default=1, show_default=True,
+              help="Circumferential sectors of the joint: 1 is the paper's axisymmetric "
+                   "model; 3..31 the sector model (exact solver), needed for --input "
+                   "lateral|both.")
+@click.option("--accel", "accel_g", type=float, default=None,
+              help="With the sector model: a constant base acceleration amplitude (g) "
+                   "instead of the displacement Z_H.")
 def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed, box_factor,
-                       do_continue, basin_grid, basin_axes, plot_path, out_path):
+                       do_continue, basin_grid, basin_axes, plot_path, out_path, input_axes,
+                       sectors, accel_g):
     """Every stable steady state at a frequency (basin shares), or over a frequency range.
 
     Measured here (benchmarks/attractors.py, 2 cores, warm kernels): one frequency with
     256 samples 0.6 s; --freqs 20:600:2 with 64 samples and --continue 55 s.
+
+    Beyond the paper, --sectors N --input lateral|axial|both [--accel G] searches the joint
+    under bending (the sector model with the exact solver); each attractor then carries
+    the rocking amplitude, the largest line load and opening of the sectors.
     """
     from .. import api
     from .. import validation as V
@@ -82,34 +99,67 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
     samples = samples if samples is not None else (256 if freq is not None else 64)
     api.check_attractor_search(samples, kmax)
     V.number("--box-factor", box_factor, 0.0)
+    sector = input_axes != "axial" or sectors != 1 or accel_g is not None
+    if sector:
+        api.check_bending(params, sectors, input_axes, accel_g)
+        model = api.sector_model(params, sectors, input_axes, accel_g=accel_g,
+                                 box_factor=box_factor)
+        names = model.state_names
+        default_axes = "phi,z_r1" if "phi" in names else "z,z_r1"
+    else:
+        model = None
+        names, default_axes = api.STATE_NAMES, "z,z_r"
+    basin_axes = basin_axes or default_axes
     axes = tuple(a.strip() for a in basin_axes.split(","))
-    if len(axes) != 2 or any(a not in api.STATE_NAMES for a in axes) or \
-            axes[0] == axes[1]:
+    if len(axes) != 2 or any(a not in names for a in axes) or axes[0] == axes[1]:
         raise click.BadParameter(f"--basin-axes {basin_axes}: give two different of "
-                                 f"{', '.join(api.STATE_NAMES)}, e.g. z,z_r")
+                                 f"{', '.join(names)}, e.g. {default_axes}")
     if basin_grid:
         api.parse_basin_grid(basin_grid)
     check_outputs(out_path, plot_path)
-    model = api.joint_model(params, box_factor=box_factor)
-    announce_kernels(quiet, "exact")
+    if model is None:
+        model = api.joint_model(params, box_factor=box_factor)
+    announce_kernels(quiet, "exact-assembled" if sector else "exact")
     if freq is not None:
         _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path,
-                       out_path, as_json, quiet)
+                       out_path, as_json, quiet, sector)
     else:
         _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, as_json,
-               quiet)
+               quiet, sector)
+
+
+def _fmt_sector(i, a) -> str:
+    """One attractor of the sector model: k, rocking, axial amplitude, line load, opening."""
+    d = a.describe
+    ci = f"[{a.basin_ci[0]:.2f}, {a.basin_ci[1]:.2f}]"
+    return (f"  #{i}: k = {a.period_multiple}, rocking {d['rocking_deg']:.4g} deg, axial "
+            f"{d['z_amplitude_m'] * 1e3:.4g} mm, line load max "
+            f"{d['line_load_max_N_per_m']:.5g} N/m (sector {d['line_load_max_sector']}), "
+            f"Z_R max {d['opening_max_m'] * 1e6:.3g} um, max |multiplier| "
+            f"{a.floquet_max_abs:.3f}, basin {100 * a.basin_fraction:.1f} % {ci} "
+            f"({a.found_by})")
+
+
+def _sector_header(model) -> dict:
+    """What the sector model's JSON says about the model searched."""
+    return {"sectors": model.sectors, "input": model.input_axes,
+            "accel_g": model.accel_g, "amplitude_m": model.amplitude_m,
+            "response": model.state_names[model.response],
+            "levels_N_per_m": model.levels()}
 
 
 def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path, out_path,
-                   as_json, quiet):
+                   as_json, quiet, sector=False):
     from .. import api
     from ..io import atomic_write, dumps
 
     info(quiet, f"searching attractors at {freq:g} Hz: {samples} samples, k <= {kmax} ...")
     res = api.find_attractors(model, freq, samples, kmax, seed)
     out = res.to_json(model)
+    if sector:
+        out = {**_sector_header(model), **out}
     basins = None
-    if basin_grid or plot_path:
+    if basin_grid or (plot_path and not sector):
         grid = basin_grid or "60x60"
         info(quiet, f"mapping basins on a {grid} grid of initial {axes[0]}, {axes[1]} ...")
         basins = api.basin_map(model, freq, axes, grid, kmax=kmax, samples=samples,
@@ -119,7 +169,12 @@ def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path
         import matplotlib
 
         matplotlib.use("Agg")
-        save_figure(basins.plot(), plot_path)
+        if sector:
+            from ..plotting.bending import plot_sector_attractors
+
+            save_figure(plot_sector_attractors(res, model), plot_path)
+        else:
+            save_figure(basins.plot(), plot_path)
     if out_path:
         atomic_write(out_path, lambda tmp: tmp.write_text(dumps(out) + "\n"))
     if as_json:
@@ -127,9 +182,11 @@ def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path
         return
     click.echo(f"{res.frequency_hz:g} Hz: {len(res.attractors)} stable steady state"
                f"{'s' if len(res.attractors) != 1 else ''} from {res.samples} samples "
-               f"(k <= {kmax}), {res.not_settled} not settled, {res.wall_time_s:.2f} s")
+               f"(k <= {kmax}), {res.not_settled} not settled, {res.wall_time_s:.2f} s"
+               + (f"; {model.sectors} sectors, {model.input_axes} input" if sector else ""))
+    fmt = _fmt_sector if sector else _fmt_attractor
     for i, a in enumerate(res.attractors):
-        click.echo(_fmt_attractor(i, a) + ("  <- from rest" if i == res.from_rest else ""))
+        click.echo(fmt(i, a) + ("  <- from rest" if i == res.from_rest else ""))
     if res.not_settled_reasons:
         for why, n in res.not_settled_reasons.items():
             click.echo(f"  not settled ({n}): {why}")
@@ -138,7 +195,8 @@ def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path
         click.echo(f"  basin slice {axes[0]} x {axes[1]}: {shares}")
 
 
-def _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, as_json, quiet):
+def _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, as_json, quiet,
+           sector=False):
     from .. import api
     from ..progress import Progress
 
@@ -149,26 +207,39 @@ def _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, a
         d = api.attractor_map(model, grid, samples, kmax, seed, continue_branches=do_continue,
                               progress=bar)
     sweep = None
-    if plot_path:
+    if plot_path and not sector:
         info(quiet, "from-rest stepped sine (exact) for the plot ...")
         sweep = api.sweep(model.params, grid, "both", "exact", parallel=False)
+    result = d.to_json(model)
+    if sector:
+        result = {**_sector_header(model), **result}
     if out_path:
         suffix = out_path.rsplit(".", 1)[-1].lower()
         if suffix == "json":
             from ..io import atomic_write, dumps
 
-            atomic_write(out_path, lambda tmp: tmp.write_text(dumps(d.to_json(model)) + "\n"))
+            atomic_write(out_path, lambda tmp: tmp.write_text(dumps(result) + "\n"))
         else:
             from ..io import save_dataset
 
-            save_dataset(d.to_xarray(), out_path)
+            ds = d.to_xarray()
+            if sector:
+                ds.attrs.update({k: v for k, v in _sector_header(model).items()
+                                 if isinstance(v, int | float | str)})
+            save_dataset(ds, out_path)
     if plot_path:
         import matplotlib
 
         matplotlib.use("Agg")
-        save_figure(d.plot(sweep=sweep), plot_path)
+        if sector:
+            from ..plotting.bending import plot_sector_diagram
+            from ..plotting.common import finish
+
+            save_figure(finish(plot_sector_diagram(d, model)), plot_path)
+        else:
+            save_figure(d.plot(sweep=sweep), plot_path)
     if as_json:
-        emit_json(d.to_json(model))
+        emit_json(result)
         return
     co = d.coexisting()
     click.echo(f"{grid[0]:g}..{grid[-1]:g} Hz, {len(grid)} frequencies: search "

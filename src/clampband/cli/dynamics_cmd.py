@@ -292,7 +292,8 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
               "sector model with the payload rocking (parameters I_cg, h_cg).")
 @click.option("--sectors", type=int, default=1, show_default=True,
               help="Circumferential sectors of the joint: 1 is the paper's axisymmetric "
-              "model; >= 3 the sector model (needed for --input lateral|both).")
+              "model; >= 3 the sector model (needed for --input lateral|both; with "
+              "--payload/--adapter the structures rock on the sectors).")
 @click.option("--accel", "accel_g", type=float, default=None,
               help="With the sector model: a constant base acceleration amplitude (g) "
               "instead of the displacement Z_H.")
@@ -316,10 +317,20 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     check_outputs(out_path, plot_path)
     settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling
     if payload or adapter or outputs:
-        if input_axes != "axial" or sectors != 1 or accel_g is not None or start_k is not None \
-                or start_attractor is not None:
-            raise click.BadParameter("--payload/--adapter: the axisymmetric joint under axial "
-                                     "input only (no --sectors, --input, --accel, --start-*)")
+        if start_k is not None or start_attractor is not None:
+            raise click.BadParameter("--start-k and --start-attractor apply to the paper's "
+                                     "rigid payload only (not with --payload/--adapter)")
+        if input_axes != "axial" or sectors != 1:
+            if contact_path:
+                raise click.BadParameter("--contact applies to the axisymmetric model only "
+                                         "(--sectors 1 --input axial)")
+            _frf_coupled_bending(params, grid, direction, method, settings, input_axes,
+                                 sectors, accel_g, payload, adapter, outputs, out_path,
+                                 plot_path, as_json, quiet)
+            return
+        if accel_g is not None:
+            raise click.BadParameter("--accel applies to the sector model (--sectors N, "
+                                     "--input lateral|both)")
         _frf_coupled(params, grid, direction, method, settings, payload, adapter, outputs,
                      contact_path, out_path, plot_path, as_json, quiet)
         return
@@ -405,6 +416,43 @@ def _frf_coupled(params, grid, direction, method, settings, payload, adapter, ou
     exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
 
 
+def _frf_coupled_bending(params, grid, direction, method, settings, input_axes, sectors,
+                         accel_g, payload, adapter, outputs, out_path, plot_path, as_json,
+                         quiet):
+    """``frf --sectors N --input ... --payload/--adapter``: the sector model between
+    structures (axial and rocking motion of the interfaces), outputs at named DOFs."""
+    from .. import api
+
+    # cheap checks first: bad structures, DOF names or levels before anything compiles
+    api.check_coupled_bending(params, payload, adapter, sectors, input_axes, outputs, accel_g)
+    announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
+    resp = api.coupled_bending_sweep(params, grid, payload, adapter, sectors, input_axes,
+                                     outputs, acceleration_g=accel_g, direction=direction,
+                                     method=method, options=settings,
+                                     progress=show_progress(quiet))
+    failed = _write_result(resp, out_path, plot_path, quiet)
+    if as_json:
+        emit_json(resp.to_json())
+    else:
+        lv = resp.levels
+        iface = resp.interface_dofs
+        info(quiet, f"{resp.sectors} sectors, {input_axes} input; payload interface "
+             f"{iface.get('axial')}, rotation {iface.get('rotation') or 'held'}; sector "
+             f"levels (N/m): gap onset {lv['gap_onset']:.5g}, slip onset "
+             f"{lv['slip_onset']:.5g}")
+        for sw in resp.sweeps:
+            click.echo(f"{sw.direction} sweep: rocking, line load and transmissibility from "
+                       "the base")
+            click.echo(f"{'f [Hz]':>9} {'rocking [deg]':>14} {'p_max [N/m]':>12} "
+                       + " ".join(f"{o:>16}" for o in resp.outputs) + "  status")
+            pmax = sw.line_load_max.max(axis=1)
+            tr = [resp.transmissibility(sw, o) for o in resp.outputs]
+            for i, f in enumerate(sw.freqs):
+                click.echo(f"{f:9.4g} {sw.rocking_deg[i]:14.5g} {pmax[i]:12.5g} "
+                           + " ".join(f"{t[i]:16.5g}" for t in tr) + f"  {sw.status[i]}")
+    exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
+
+
 def _frf_bending(params, grid, direction, method, settings, input_axes, sectors, accel_g,
                  out_path, plot_path, as_json, quiet):
     """``frf`` of the sector model: rocking, line loads and margins per frequency."""
@@ -486,8 +534,12 @@ def _frf_from_attractor(params, grid, i0, start, method, settings, serial, conta
         _save_halves(halves, out, out_path)
     if plot_path:
         _matplotlib()
-        save_figure(_plot_halves(halves, grid, a, res.frequency_hz, not linear_scale),
-                    plot_path)
+        from ..plotting.frf import plot_started_sweeps
+
+        ref = (grid, api.linear_reference(halves["up"].params, grid, 0.5))
+        ax = plot_started_sweeps(halves, res.frequency_hz, a.amplitude, a.period_multiple, ref,
+                                 log=not linear_scale)
+        save_figure(ax.figure, plot_path)
     if as_json:
         emit_json(out)
     else:
@@ -556,31 +608,6 @@ def _save_halves(halves, out, path):
                 "start_state_at_phase0": np.array(st["state_at_phase0"]),
                 "points": out["points"], "failed_points": out["failed_points"]}
     save_dataset(ds, path)
-
-
-def _plot_halves(halves, grid, a, f0, log):
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.5, 4.6), layout="constrained")
-    fr_any = halves["up"]
-    styles = {"up": ("-", "tab:blue"), "down": ("--", "tab:orange")}
-    for d, fr in halves.items():
-        ls, col = styles[d]
-        ax.plot(fr.frequency_hz, fr.ascending(d, "amplitude") * 1e3, ls, color=col, lw=1.4,
-                marker=".", ms=3, label=f"stepped sine {d} from the k = "
-                                        f"{a.period_multiple} attractor")
-        for j in fr.jumps_hz:
-            ax.axvline(j, color="tab:red", ls=":", lw=0.9)
-    ax.plot(grid, api.linear_reference(fr_any.params, grid, 0.5) * 1e3, ":", color="k",
-            lw=1.0, label="rings fixed together, Eq. (24) (k_s/2)")
-    ax.plot([f0], [a.amplitude * 1e3], "o", color="tab:green", label="start")
-    if log:
-        ax.set_yscale("log")
-    ax.set_xlabel("excitation frequency f (Hz)")
-    ax.set_ylabel("payload amplitude (mm)")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3, which="both")
-    return fig
 
 
 def _print_frf(frf, grid, direction, method, failed) -> None:

@@ -156,6 +156,8 @@ def structure_options(outputs: bool = True):
         return click.option("--payload", default=None, metavar="FILE|EXAMPLE",
                             help="Beyond the paper: the payload as a structure (.npz, .toml, "
                                  "or spacecraft-beam, two-mass) in place of the rigid mass; "
-                                 "see 'clampband structure info'.")(fn)
+                                 "see 'clampband structure info'. With --sectors N >= 3 "
+                                 "and a lateral input its interface needs a rotation DOF "
+                                 "(a beam with motion = \"planar\").")(fn)
 
     return deco

@@ -72,7 +72,8 @@ def _load_limits(text: str | None):
 @click.option("--axis", type=click.Choice(["axial", "lateral", "both"]), default="axial",
               show_default=True,
               help="Beyond the paper: the axis of the base input; lateral and both run the "
-                   "sector model with the payload rocking (stepped sine; --sectors).")
+                   "sector model with the payload rocking (stepped and swept sine; "
+                   "--sectors).")
 @click.option("--sectors", type=int, default=16, show_default=True,
               help="With --axis lateral|both: circumferential sectors (3..4096).")
 @structure_options()
@@ -91,14 +92,11 @@ def sine_command(params, as_json, quiet, spec_path, sweep_rate, stepped_only, di
         return
     if axis != "axial":
         _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,
-                      points_per_octave, plot_path, out_path, axis, sectors)
+                      points_per_octave, plot_path, out_path, axis, sectors, sweep_rate,
+                      stepped_only)
         return
 
-    if not (sweep_rate > 0 and math.isfinite(sweep_rate)):
-        raise click.BadParameter(f"--sweep-rate {sweep_rate}: must be > 0 oct/min and finite")
-    if sweep_rate < 0.05:
-        raise click.BadParameter(f"--sweep-rate {sweep_rate}: below 0.05 oct/min the "
-                                 "simulation runs for hours; use --stepped for the limit")
+    _check_sweep_rate(sweep_rate)
     if not 4 <= points_per_octave <= 1000:
         raise click.BadParameter(f"--points-per-octave {points_per_octave}: allowed 4..1000")
     if not 1 <= worst_case_samples <= 100_000:
@@ -253,31 +251,98 @@ def _coupled_sine(params, as_json, quiet, spec_path, direction, limits_path, wor
     exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
 
 
+def _check_sweep_rate(sweep_rate) -> None:
+    if not (sweep_rate > 0 and math.isfinite(sweep_rate)):
+        raise click.BadParameter(f"--sweep-rate {sweep_rate}: must be > 0 oct/min and finite")
+    if sweep_rate < 0.05:
+        raise click.BadParameter(f"--sweep-rate {sweep_rate}: below 0.05 oct/min the "
+                                 "simulation runs for hours; use --stepped for the limit")
+
+
 def _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, worst_case,
-                  points_per_octave, plot_path, out_path, axis, sectors):
-    """``sine --axis lateral|both``: the stepped sine of the sector model under the spec."""
+                  points_per_octave, plot_path, out_path, axis, sectors, sweep_rate,
+                  stepped_only):
+    """``sine --axis lateral|both``: the stepped sine of the sector model under the spec,
+    then (unless ``--stepped``) its swept sine in ``--direction``."""
     from .. import api
 
     _check_stepped_only(limits_path, worst_case, points_per_octave, out_path, plot_path,
                         "--axis axial only")
+    if not stepped_only:
+        _check_sweep_rate(sweep_rate)
     api.check_bending(params, sectors, axis)
     spec = _load_spec(spec_path)
     grid = api.sine_grid(spec, points_per_octave)
+    progress = show_progress(quiet)
     info(quiet, f"spec '{spec.name}' on the {axis} axis, {sectors} sectors: stepped sine "
-                f"on {grid.size} frequencies (the sector model has no swept simulation yet)")
+                f"on {grid.size} frequencies ...")
     announce_kernels(quiet, "time")
-    resp = api.bending_sine(params, spec, grid, sectors, axis, direction,
-                            progress=show_progress(quiet))
-    failed = _write_stepped(resp, spec, out_path, plot_path, as_json)
-    if not as_json:
+    resp = api.bending_sine(params, spec, grid, sectors, axis, direction, progress=progress)
+    swept = None
+    if not stepped_only:
+        for f_edge, jump in spec.discontinuities():
+            info(quiet, f"note: the spec level steps by {100 * jump:+.2g} % at {f_edge:g} Hz; "
+                        "in the swept simulation that is a base displacement step")
+        dur = api.sine_sweep_duration(spec, sweep_rate)
+        info(quiet, f"swept sine {direction} at {sweep_rate:g} oct/min: {dur:.1f} s simulated "
+                    "per direction ...")
+        swept = api.bending_swept_sine(params, spec, sectors, axis, sweep_rate, direction,
+                                       progress=progress)
+    if out_path:
+        from ..io import save_dataset
+
+        save_dataset(_bending_dataset(resp, swept, spec), out_path)
+    if plot_path:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        fig = (swept.plot(stepped=resp, title=f"{spec.name}: {axis} axis, {resp.sectors} "
+                                              "sectors")
+               if swept is not None else resp.plot())
+        save_figure(fig, plot_path)
+    if as_json:
+        out = resp.to_json()
+        out["spec"] = spec.to_json()
+        if swept is not None:
+            sj = swept.to_json()
+            out["swept"] = {sw.pop("direction"): sw for sw in sj["sweeps"]}
+        emit_json(out)
+    else:
+        lv = resp.levels
         for sw in resp.sweeps:
             f0, r0 = resp.rocking_peak(sw.direction) if sw.converged.any() else (math.nan,
                                                                                  math.nan)
             pmax = np.nanmax(sw.line_load_max) if sw.converged.any() else math.nan
-            click.echo(f"{sw.direction}: rocking peak {r0:.4g} deg at {f0:g} Hz; largest "
-                       f"line load {pmax:.5g} N/m (gap onset {resp.levels['gap_onset']:.5g}, "
-                       f"slip onset {resp.levels['slip_onset']:.5g} N/m)")
+            click.echo(f"stepped {sw.direction}: rocking peak {r0:.4g} deg at {f0:g} Hz; "
+                       f"largest line load {pmax:.5g} N/m (gap onset {lv['gap_onset']:.5g}, "
+                       f"slip onset {lv['slip_onset']:.5g} N/m)")
+        for sw in swept.sweeps if swept is not None else ():
+            i = int(np.argmax(sw.rocking_deg))
+            a = sw.attrs
+            click.echo(f"swept {sw.direction} {a['rate_oct_per_min']:g} oct/min "
+                       f"({a['duration_s']:.1f} s simulated, {a['cycles']} cycles, wall "
+                       f"{sw.wall_time_s:.1f} s): rocking peak {sw.rocking_deg[i]:.4g} deg at "
+                       f"{sw.freqs[i]:.4g} Hz; largest line load "
+                       f"{np.max(sw.line_load_max):.5g} N/m")
+    failed = resp.failed_points()
     exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
+
+
+def _bending_dataset(resp, swept, spec):
+    """The stepped sine's Dataset and, beside it, the swept sine's (variables and their
+    cycle-frequency dimensions prefixed ``swept_``)."""
+    ds = resp.to_xarray()
+    if swept is not None:
+        sw = swept.to_xarray()
+        names = {v: f"swept_{v}" for v in list(sw.data_vars) + [d for d in sw.dims
+                                                                 if d != "sector"]}
+        sw = sw.rename(names)
+        ds = ds.merge(sw.drop_vars("theta"), combine_attrs="override")
+        # (the levels, sectors and input are the stepped sine's: not repeated)
+        ds.attrs.update({f"swept_{k}": v for k, v in sw.attrs.items() if k not in ds.attrs
+                         and k not in ("spec",)})
+    ds.attrs.update({"spec_name": spec.name, "spec_bands": spec.describe()})
+    return ds
 
 
 def _margins_from(wc) -> str:

@@ -4,6 +4,8 @@ Studies run on a local Dask cluster by default (all cores, processes),
 ``--scheduler tcp://HOST:PORT`` (or ``DASK_SCHEDULER_ADDRESS``) sends them to
 an existing cluster, ``--serial`` runs them in-process. Each case is cached
 under ``--cache DIR`` (default ``~/.cache/clampband/studies``).
+``--payload``/``--adapter`` put structures on the joint of every case (beyond
+the paper; :func:`clampband.studies.runner.with_structures`).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from .options import (
     parameter_options,
     save_figure,
     show_progress,
+    structure_options,
 )
 
 
@@ -48,11 +51,15 @@ def _execution_options(fn):
                   help="Write the study Dataset (.nc, .csv or .json).")
     @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
                   help="Write the study's figure (.png, .svg, .pdf).")
+    @structure_options(outputs=False)
     @functools.wraps(fn)
     def wrapper(*args, serial, scheduler, workers, cache_dir, no_cache, method, out_path,
-                plot_path, **kwargs):
+                plot_path, payload, adapter, **kwargs):
         from .. import api
 
+        for s in (payload, adapter):  # a bad structure file: refused before anything starts
+            if s is not None:
+                api.load_structure(s)
         if workers is not None and workers < 1:
             raise click.BadParameter(f"--workers {workers}: must be >= 1")
         check_outputs(out_path)
@@ -65,7 +72,8 @@ def _execution_options(fn):
         if hasattr(backend, "address") and backend.address:
             backend.start()  # an unreachable scheduler fails now, in a few seconds
         ex = {"backend": backend, "cache": False if no_cache else (cache_dir or None),
-              "method": method, "out_path": out_path, "plot_path": plot_path}
+              "method": method, "out_path": out_path, "plot_path": plot_path,
+              "payload": payload, "adapter": adapter}
         try:
             rv = fn(*args, ex=ex, **kwargs)
         finally:
@@ -85,10 +93,14 @@ def _run(study, ex, quiet):
     from .. import api
     from ..io import save_dataset
 
+    study = api.with_structures(study, ex["payload"], ex["adapter"])
     why = f" (auto: {api.study_method_reason()})" if ex["method"] == "auto" else ""
+    on = "".join(f", {role} {s.name}" for role, s in (study.structures or {}).items()
+                 if s is not None)
     info(quiet, f"{study.name}: {len(study)} cases, analysis {study.analysis}, method "
-                f"{study.method}{why}, on {ex['backend'].describe()}")
-    announce_kernels(quiet, study.method)
+                f"{study.method}{why}{on}, on {ex['backend'].describe()}")
+    announce_kernels(quiet, "exact-assembled" if study.structures and study.method == "exact"
+                     else study.method)
     res, problems = api.run_defined_study(study, backend=ex["backend"], cache=ex["cache"],
                                           progress=show_progress(quiet))
     if problems:

@@ -124,6 +124,15 @@ class BendingModel:
         return np.asarray(q, float) @ self.opening_rows.T
 
 
+def check_input(input_axes: str, direction_deg: float) -> None:
+    """Refuse an unknown input axis or a non-finite plane of bending (one line each)."""
+    if input_axes not in INPUT_AXES:
+        raise InputError(f"input = {input_axes!r}; allowed: {', '.join(INPUT_AXES)}")
+    if isinstance(direction_deg, bool) or not isinstance(direction_deg, int | float) \
+            or not math.isfinite(direction_deg):
+        raise InputError(f"direction = {direction_deg!r} deg; allowed: a finite angle")
+
+
 def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
                    direction_deg: float = 0.0, contact=None) -> BendingModel:
     """The joint in ``sectors`` circumferential sectors under a rocking rigid payload.
@@ -138,11 +147,7 @@ def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
     direction_deg : ``psi``, the plane of bending, from sector 1 (deg)
     contact : an identified contact law, see :func:`clampband.model.paper.eq22_coefficients`
     """
-    if input_axes not in INPUT_AXES:
-        raise InputError(f"input = {input_axes!r}; allowed: {', '.join(INPUT_AXES)}")
-    if isinstance(direction_deg, bool) or not isinstance(direction_deg, int | float) \
-            or not math.isfinite(direction_deg):
-        raise InputError(f"direction = {direction_deg!r} deg; allowed: a finite angle")
+    check_input(input_axes, direction_deg)
     N = check_sectors(sectors, rocking=True)
     e = eq22_coefficients(p, contact)
     psi = math.radians(direction_deg)

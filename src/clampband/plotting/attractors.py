@@ -8,6 +8,18 @@ from .branches import COLOURS, draw_branch
 from .branches import branch_name as _name
 
 
+def response_axis(unit: str) -> tuple[float, str, str]:
+    """Scale, unit shown and axis label of a response amplitude in ``unit`` (the attractor
+    set's ``response_unit``): the payload's displacement in mm, the rocking angle in deg."""
+    if unit == "rad":
+        return 180.0 / np.pi, "deg", "rocking amplitude (deg)"
+    return 1e3, "mm", "payload amplitude (mm)"
+
+
+def _unit_of(sets) -> str:
+    return next((getattr(s, "response_unit", "m") for s in sets), "m")
+
+
 def plot_diagram(diagram, ax=None, sweep=None, log: bool = True):
     """Draw an :class:`~clampband.attractors.diagram.AttractorDiagram`.
 
@@ -21,6 +33,7 @@ def plot_diagram(diagram, ax=None, sweep=None, log: bool = True):
 
     if ax is None:
         _, ax = plt.subplots(figsize=(7.4, 4.8))
+    scale, _, ylabel = response_axis(_unit_of(diagram.sets))
     labelled: set = set()
     for b in diagram.branches:
         draw_branch(ax, b, labelled)
@@ -30,18 +43,18 @@ def plot_diagram(diagram, ax=None, sweep=None, log: bool = True):
             k = a.period_multiple
             lab = None if k in seen else f"attractor {_name(k)} (size: basin share)"
             seen.add(k)
-            ax.plot(f, a.amplitude * 1e3, "o", color=COLOURS.get(k, "C5"),
+            ax.plot(f, a.amplitude * scale, "o", color=COLOURS.get(k, "C5"),
                     ms=2.0 + 6.0 * np.sqrt(a.basin_fraction), alpha=0.8, ls="none",
                     label=lab)
     if sweep is not None:
         for d, mk in (("up", "^"), ("down", "v")):
             if getattr(sweep, d, None) is not None:
-                ax.plot(sweep.frequency_hz, sweep.ascending(d, "amplitude") * 1e3, mk,
+                ax.plot(sweep.frequency_hz, sweep.ascending(d, "amplitude") * scale, mk,
                         ms=2.5, color="0.3", alpha=0.6, ls="none", label=f"from rest, {d}")
     if log:
         ax.set_yscale("log")
     ax.set_xlabel("excitation frequency f (Hz)")
-    ax.set_ylabel("payload amplitude (mm)")
+    ax.set_ylabel(ylabel)
     ax.set_title(f"every steady state: {diagram.samples} samples per frequency, "
                  f"k <= {diagram.kmax}; dashed: unstable", fontsize=9)
     ax.legend(fontsize=7, loc="best")
@@ -65,9 +78,10 @@ def plot_basins(basins, ax=None):
     ax.imshow(basins.labels + 1, origin="lower", extent=ext, aspect="auto", cmap=cmap,
               vmin=-0.5, vmax=n + 0.5, interpolation="nearest")
     shares = basins.shares()
+    scale, shown, _ = response_axis(basins.result.response_unit)
     handles = [Patch(color=palette[i + 1],
-                     label=f"#{i}: k = {a.period_multiple}, amplitude {a.amplitude * 1e3:.3g} "
-                           f"mm, {100 * shares[i]:.0f} %")
+                     label=f"#{i}: k = {a.period_multiple}, amplitude "
+                           f"{a.amplitude * scale:.3g} {shown}, {100 * shares[i]:.0f} %")
                for i, a in enumerate(basins.attractors)]
     if np.any(basins.labels < 0):
         handles.append(Patch(color=palette[0], label="not settled"))
@@ -90,14 +104,16 @@ def plot_largest_vs_rest(diagrams, ax=None):
 
     if ax is None:
         _, ax = plt.subplots(figsize=(7.4, 4.4))
+    ylabel = "payload amplitude (mm)"
     for i, (name, d) in enumerate(diagrams.items()):
         c = f"C{i}"
-        ax.semilogy(d.frequencies_hz, d.largest_amplitude() * 1e3, "-", color=c, lw=1.3,
+        scale, _, ylabel = response_axis(_unit_of(d.sets))
+        ax.semilogy(d.frequencies_hz, d.largest_amplitude() * scale, "-", color=c, lw=1.3,
                     label=f"{name}: largest stable response")
-        ax.semilogy(d.frequencies_hz, d.from_rest_amplitude() * 1e3, ":", color=c, lw=1.3,
+        ax.semilogy(d.frequencies_hz, d.from_rest_amplitude() * scale, ":", color=c, lw=1.3,
                     label=f"{name}: response from rest")
     ax.set_xlabel("excitation frequency f (Hz)")
-    ax.set_ylabel("payload amplitude (mm)")
+    ax.set_ylabel(ylabel)
     ax.set_title("worst case (largest stable steady state) against the from-rest response",
                  fontsize=9)
     ax.legend(fontsize=7, loc="best")

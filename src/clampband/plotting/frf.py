@@ -46,3 +46,31 @@ def plot_frf(frf, ax=None, log: bool = True):
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     return ax
+
+
+def plot_started_sweeps(halves, start_hz: float, start_amplitude_m: float,
+                        period_multiple: int, reference_m=None, ax=None, log: bool = True):
+    """Stepped sines started on one attractor: ``halves`` ``{"up": FrfResult, "down": ...}``
+    (each its own single-direction sweep from ``start_hz``), the start marked, and the
+    rings-fixed linear response ``reference_m`` (Eq. (24), over the up half's grid)."""
+    ax = new_axes(ax, figsize=(7.5, 4.6))
+    styles = {"up": ("-", "tab:blue"), "down": ("--", "tab:orange")}
+    for d, fr in halves.items():
+        ls, col = styles[d]
+        ax.plot(fr.frequency_hz, fr.ascending(d, "amplitude") * 1e3, ls, color=col, lw=1.4,
+                marker=".", ms=3, label=f"stepped sine {d} from the k = {period_multiple} "
+                                        "attractor")
+        for j in fr.jumps_hz:
+            ax.axvline(j, color="tab:red", ls=":", lw=0.9)
+    if reference_m is not None:
+        f, z = reference_m
+        ax.plot(f, np.asarray(z) * 1e3, ":", color="k", lw=1.0,
+                label="rings fixed together, Eq. (24) (k_s/2)")
+    ax.plot([start_hz], [start_amplitude_m * 1e3], "o", color="tab:green", label="start")
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel("excitation frequency f (Hz)")
+    ax.set_ylabel("payload amplitude (mm)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    return ax

@@ -54,11 +54,44 @@ def _sym(a):
     return None if a is None else 0.5 * (a + a.T)
 
 
+def companions(s: StructureModel) -> tuple[int, ...]:
+    """The other DOFs of the interface's and base's nodes, kept as boundary DOFs too.
+
+    A planar beam's interface node ``n0.u`` brings ``n0.v`` and ``n0.rot`` (the joint
+    under bending couples its rotation); a Nastran grid's ``1.T3`` brings the grid's other
+    components ``1.T1`` ... ``1.R3``, as a Nastran Craig-Bampton boundary set does. Held in
+    the fixed-interface modes; free DOFs of the reduced model, under their own names.
+    """
+    import re
+
+    index = {nm: j for j, nm in enumerate(s.dof_names)}
+    taken = set(s.interface + s.base)
+    out = []
+    for j in s.interface + s.base:
+        nm = s.dof_names[j]
+        if nm.endswith(".u"):
+            cands = [nm[:-2] + ".v", nm[:-2] + ".rot"]
+        elif re.fullmatch(r".+\.[TR][1-3]", nm):
+            cands = [nm[:-3] + "." + c for c in ("T1", "T2", "T3", "R1", "R2", "R3")]
+        else:
+            cands = []
+        for c in cands:
+            if c in index and index[c] not in taken:
+                taken.add(index[c])
+                out.append(index[c])
+    return tuple(out)
+
+
 def craig_bampton(s: StructureModel, modes: int) -> Reduction:
-    """Reduce ``s`` to its boundary DOFs and ``modes`` fixed-interface modes."""
+    """Reduce ``s`` to its boundary DOFs and ``modes`` fixed-interface modes.
+
+    The boundary: the interface, the base and their nodes' other DOFs
+    (:func:`companions`).
+    """
     from scipy.linalg import cho_factor, cho_solve, eigh
 
-    b = np.array(s.interface + s.base, int)
+    extra = companions(s)
+    b = np.array(s.interface + s.base + extra, int)
     i = np.setdiff1d(np.arange(s.n_dofs), b)
     if isinstance(modes, bool) or not isinstance(modes, int | np.integer) \
             or not 0 <= modes <= i.size:
@@ -102,7 +135,11 @@ def craig_bampton(s: StructureModel, modes: int) -> Reduction:
     reduced = StructureModel(M=_sym(Mr), K=_sym(Kr), C=_sym(Cr), modal_damping=s.modal_damping,
                              recovery=R, recovery_names=s.physical_names(),
                              interface=tuple(range(len(s.interface))),
-                             base=tuple(range(len(s.interface), nb)), dof_names=names,
+                             base=tuple(range(len(s.interface),
+                                              len(s.interface) + len(s.base))),
+                             dof_names=names,
+                             axial=tuple(c for c, j in enumerate(b) if j in s.axial)
+                             if s.axial else (),
                              name=f"{s.name} (Craig-Bampton, {k} modes)")
     return Reduction(structure=reduced, modes_kept=k,
                      mode_frequencies_hz=np.sqrt(np.clip(lam, 0, None)) / (2 * np.pi),

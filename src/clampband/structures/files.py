@@ -11,11 +11,9 @@
   ``interface``, ``base``, ``dof_names``, ``modal_damping``; ``[beam]``, a bar or
   Timoshenko beam (:func:`clampband.structures.beams.beam_structure`); ``[chain]``,
   masses and springs (:func:`clampband.structures.beams.chain_structure`);
+  ``[op4]``, Nastran matrices, and ``[bdf]``, a small Nastran model
+  (:mod:`clampband.structures.nastran`, through pyNastran);
 * a built-in example by name (:data:`EXAMPLES`), shipped in ``clampband/examples/``.
-
-Nastran OP4/BDF files are not read yet: pyNastran, the library for them, requires
-NumPy < 2 (version 1.4.1, the newest), which clampband's other dependencies do not
-allow in one environment. Export the matrices to Matrix Market or ``.npz``.
 
 Every problem is one line naming the file and what is wrong (an
 :class:`~clampband.errors.InputError`: exit code 2 at the command line).
@@ -36,7 +34,12 @@ from .model import StructureModel
 #: built-in example name -> file in clampband/examples
 EXAMPLES = {"spacecraft-beam": "structure_spacecraft_beam.toml",
             "adapter-beam": "structure_adapter_beam.toml",
-            "two-mass": "structure_two_mass.toml"}
+            "two-mass": "structure_two_mass.toml",
+            "spacecraft-planar": "structure_spacecraft_planar.toml",
+            "spacecraft-nastran": "structure_spacecraft_nastran.toml"}
+
+#: the tables a structure's TOML may hold (exactly one)
+KINDS = ("matrices", "beam", "chain", "op4", "bdf")
 
 
 def load_structure(source) -> StructureModel:
@@ -59,10 +62,11 @@ def load_structure(source) -> StructureModel:
         return _npz(path)
     if suffix == ".toml":
         return _toml(path)
-    if suffix in (".op4", ".bdf", ".dat", ".nas"):
-        raise InputError(f"structure {path}: Nastran files are not read yet (pyNastran needs "
-                         "NumPy < 2); export the matrices as Matrix Market (.mtx, named in "
-                         "a .toml) or .npz")
+    if suffix in (".op4", ".bdf", ".dat", ".nas", ".pch"):
+        kind = "op4" if suffix == ".op4" else "bdf"
+        raise InputError(f"structure {path}: a Nastran file is read through a .toml that "
+                         f"names it and the interface ([{kind}] file = \"{path.name}\" and "
+                         "interface = [...]; see the documentation's structures page)")
     raise InputError(f"structure {path}: unknown format '{suffix}'; allowed: .npz, .toml")
 
 
@@ -86,7 +90,9 @@ def _npz(path: Path) -> StructureModel:
                           if "modal_damping" in data else (),
                           interface=tuple(np.atleast_1d(data["interface"])),
                           base=tuple(np.atleast_1d(data["base"])) if "base" in data else (),
-                          dof_names=names, name=path.name)
+                          dof_names=names, name=path.name,
+                          axial=tuple(np.atleast_1d(data["axial"])) if "axial" in data
+                          else ())
 
 
 def _toml(path: Path, label: str | None = None) -> StructureModel:
@@ -95,10 +101,22 @@ def _toml(path: Path, label: str | None = None) -> StructureModel:
         spec = tomllib.loads(path.read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise InputError(f"structure {name}: not readable TOML ({exc})") from None
-    kinds = [k for k in ("matrices", "beam", "chain") if k in spec]
+    kinds = [k for k in KINDS if k in spec]
     if len(kinds) != 1:
-        raise InputError(f"structure {name}: expected exactly one of [matrices], [beam], "
-                         f"[chain]; found {', '.join(kinds) or 'none'}")
+        raise InputError(f"structure {name}: expected exactly one of "
+                         f"{', '.join(f'[{k}]' for k in KINDS)}; found "
+                         f"{', '.join(kinds) or 'none'}")
+    for k in KINDS[3:]:
+        if kinds[0] == k and not isinstance(spec[k], dict):
+            raise InputError(f"structure {name}: [{k}] must be a table")
+    if kinds[0] == "op4":
+        from .nastran import op4_structure
+
+        return op4_structure(spec, path, name)
+    if kinds[0] == "bdf":
+        from .nastran import bdf_structure
+
+        return bdf_structure(spec, path, name)
     if kinds[0] == "beam":
         return beam_structure(spec["beam"], name)
     if kinds[0] == "chain":
@@ -143,6 +161,8 @@ def save_npz(structure: StructureModel, path) -> None:
                   dof_names=np.array(structure.dof_names, dtype=str))
     if structure.C is not None:
         arrays["C"] = structure.C
+    if structure.axial:
+        arrays["axial"] = np.array(structure.axial, int)
     if structure.modal_damping:
         arrays["modal_damping"] = np.array(structure.modal_damping)
     if structure.recovery is not None:

@@ -37,6 +37,8 @@ class StructureModel:
     name : for messages (the file's name)
     recovery : (m, n) matrix giving the ``m`` physical DOFs of the model this one was
         reduced from (Craig-Bampton), or None; ``recovery_names`` their names
+    axial : indices of the DOFs that move with a rigid axial translation (default: from
+        the names, see :meth:`rigid_axial`)
     """
 
     M: np.ndarray
@@ -49,6 +51,7 @@ class StructureModel:
     name: str = "structure"
     recovery: np.ndarray | None = None
     recovery_names: tuple[str, ...] = ()
+    axial: tuple[int, ...] = ()
 
     def __post_init__(self):
         M = check_square(f"{self.name}: M", self.M, None)
@@ -71,6 +74,7 @@ class StructureModel:
         if set(base) & set(iface):
             raise InputError(f"{self.name}: DOFs {sorted(set(base) & set(iface))} are both "
                              "interface and base")
+        axial = _indices(self.name, "axial", self.axial, n) if len(self.axial) else ()
         names = tuple(str(s) for s in self.dof_names) or tuple(f"q{i}" for i in range(n))
         if len(names) != n or len(set(names)) != n:
             raise InputError(f"{self.name}: dof_names: expected {n} unique names, got "
@@ -89,7 +93,8 @@ class StructureModel:
         for a in (M, K) + ((C,) if C is not None else ()):
             a.setflags(write=False)
         for k, v in (("M", M), ("K", K), ("C", C), ("modal_damping", zeta),
-                     ("interface", iface), ("base", base), ("dof_names", names)):
+                     ("interface", iface), ("base", base), ("dof_names", names),
+                     ("axial", axial)):
             object.__setattr__(self, k, v)
 
     @property
@@ -107,10 +112,16 @@ class StructureModel:
     def rigid_axial(self) -> np.ndarray:
         """The rigid axial translation as a DOF vector: 1 on axial DOFs, 0 on others.
 
-        A DOF is axial unless its name ends in ``.v`` (lateral) or ``.rot`` (rotation), the
-        names of :mod:`clampband.structures.beams`, or it is a modal coordinate of a
-        Craig-Bampton model (``cb_mode<j>``: the constraint modes carry the rigid motion).
+        The DOFs listed in ``axial`` when it is given (a Nastran model: those of the launch
+        axis's component). Otherwise a DOF is axial unless its name ends in ``.v``
+        (lateral) or ``.rot`` (rotation), the names of :mod:`clampband.structures.beams`,
+        or it is a modal coordinate of a Craig-Bampton model (``cb_mode<j>``: the
+        constraint modes carry the rigid motion).
         """
+        if self.axial:
+            r = np.zeros(self.n_dofs)
+            r[list(self.axial)] = 1.0
+            return r
         return np.array([0.0 if s.endswith((".v", ".rot")) or s.startswith("cb_mode") else 1.0
                          for s in self.dof_names])
 

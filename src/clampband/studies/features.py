@@ -33,6 +33,15 @@ The axial joint load of a steady state is ``T(t) = 2 pi R0 p_t(t)`` with
 ``p_t = (k_s/2)(z - z_H) - k_s z_r`` (Eq. 12 with the symmetric flanges of
 Eq. 13), the elastic force the shells carry; positive is tension.
 Every feature has its unit and meaning in :func:`feature_schema`.
+
+Beyond the paper: with structures (a ``payload`` and/or ``adapter``,
+:func:`clampband.structures.coupling.coupled_system`) the ``sweep``, ``steady``
+and ``branch`` analyses run on the coupled system: ``z`` is the payload's
+interface, ``T(t)`` the ring's tension with ``z - u`` (``u`` the adapter's
+interface, else ``z_H``), the Eq. (24) features are NaN (they are the rigid
+payload's), and ``branch`` continues by harmonic balance with the linear DOFs
+condensed. ``static`` (the joint's own load cycle) and the worst-case search
+(the paper's model) do not take structures.
 """
 
 from __future__ import annotations
@@ -83,6 +92,13 @@ BRANCH_DEFAULTS = {"f_min": 60.0, "f_max": 200.0, "continuation": "hbm", "harmon
 
 class StudyError(InputError):
     """Bad study input (one-line message)."""
+
+
+#: Hill modes of the branch analysis on structures (as ``clampband branch --payload``)
+BRANCH_HILL_MODES = 4
+STATIC_WITH_STRUCTURES = ("analysis static with --payload/--adapter: the Eq. (23) load cycle "
+                          "is the joint's alone (no structure enters it); allowed with "
+                          "structures: sweep, steady, branch")
 
 
 # --- settings ----------------------------------------------------------------------
@@ -230,9 +246,11 @@ def feature_schema(analysis: str, s: dict) -> dict[str, dict]:
             "slip_capacity_N": f("N", "slip capacity T_max (ERRATA closed form of Eq. 18)"),
             "slip_margin_N": f("N", "slip margin T_max - max T(t) (negative: the wedge would "
                                     "slip out)"),
-            "linear_resonance_hz": f("Hz", "Eq. (24) as printed, sqrt(k_s/(2m))/(2 pi)"),
+            "linear_resonance_hz": f("Hz", "Eq. (24) as printed, sqrt(k_s/(2m))/(2 pi) "
+                                           "(NaN with structures)"),
             "linear_resonance_paper_hz": f("Hz", "Eq. (24) with k_s, sqrt(k_s/m)/(2 pi): the "
-                                                 "paper's 242 Hz convention"),
+                                                 "paper's 242 Hz convention (NaN with "
+                                                 "structures)"),
             "n_not_periodic": f("1", "coarse sweep points that did not converge (not "
                                      "periodic, or a solver failure)"),
             "n_points": f("1", "steady states computed (coarse and refined)"),
@@ -303,14 +321,17 @@ def nan_features(analysis: str, s: dict) -> dict:
 
 # --- helpers -----------------------------------------------------------------------
 def _tension_max(ss, p: JointParameters, k_s: float) -> float:
-    """Largest ``T(t) = 2 pi R0 ((k_s/2)(z - z_H) - k_s z_r)`` of a steady state (N).
+    """Largest ``T(t) = 2 pi R0 ((k_s/2)(z - u) - k_s z_r)`` of a steady state (N).
 
-    NaN for a point that did not converge (its trajectory is no steady state).
+    ``u`` is ``z_H``, or the adapter's interface: the fifth column of a coupled system's
+    view (:func:`_coupled_view`). NaN for a point that did not converge (its trajectory
+    is no steady state).
     """
     if not ss.ok or len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
         return float("nan")
     zh = p.Z_H * np.sin(2.0 * math.pi * ss.frequency_hz * np.asarray(ss.t))
-    pt = 0.5 * k_s * (ss.x[:, 0] - zh) - k_s * ss.x[:, 1]
+    u = ss.x[:, 4] if ss.x.shape[1] > 4 else zh
+    pt = 0.5 * k_s * (ss.x[:, 0] - u) - k_s * ss.x[:, 1]
     return float(2.0 * math.pi * p.R0 * pt.max())
 
 
@@ -323,11 +344,13 @@ class _Context:
 
     Its :meth:`solve` is the solver's, counted, so that it can stand for the
     solver in :func:`~clampband.analysis.stepping.stepped_sine` and the jump
-    confirmation.
+    confirmation. ``view`` maps a coupled system's steady state to the paper's
+    layout (:func:`_coupled_view`); ``state_size`` is the length of a carried state.
     """
 
-    def __init__(self, solver, refine_step):
+    def __init__(self, solver, refine_step, view=None, state_size=4):
         self.solver, self.h = solver, refine_step
+        self.view, self.state_size = view, state_size
         self.points = 0
         self.failed = 0
 
@@ -335,7 +358,46 @@ class _Context:
         ss = self.solver.solve(frequency_hz, x0)
         self.points += 1
         self.failed += 0 if ss.ok else 1
-        return ss
+        return ss if self.view is None else self.view(ss)
+
+
+def _coupled_view(cm):
+    """A steady state of the coupled system ``cm`` seen in the paper's layout.
+
+    Its ``x`` becomes ``(z, z_r, z', z_r')`` of the payload's interface and the flange
+    (what :func:`~clampband.analysis.harmonics.summarise` reads), with the adapter's
+    interface ``u`` as a fifth column when there is one; ``x0`` stays the full state
+    (the one a stepped sine carries on).
+    """
+    from dataclasses import replace
+
+    names = cm.system.dof_names
+    n = len(names)
+    iz, ir = cm.interface, names.index("z_r")
+    iu = next((j for j, nm in enumerate(names) if nm.startswith("adapter.")), None)
+    cols = [iz, ir, n + iz, n + ir] + ([iu] if iu is not None else [])
+
+    def view(ss):
+        x = np.asarray(ss.x, float)
+        if x.ndim != 2 or x.shape[1] != 2 * n:
+            return ss  # no trajectory kept (a failed point): nothing to map
+        return replace(ss, x=x[:, cols])
+
+    return view
+
+
+def _solver_of(p: JointParameters, method: str, options: dict, structures):
+    """``(solver, view, state_size)`` for Eq. (22) of ``p`` or, with ``structures``
+    (``{"payload": ..., "adapter": ...}``), the coupled system."""
+    if not structures:
+        return get_solver(method)(DynamicSystem.from_params(p), **options), None, 4
+    from ..structures.coupling import coupled_system
+
+    cm = coupled_system(p, structures.get("payload"), structures.get("adapter"))
+    cls = get_solver(method)
+    if not cls.takes_assemblies:
+        raise StudyError(f"method '{method}' does not take structures (--payload/--adapter)")
+    return cls(cm.system, p.Z_H, **options), _coupled_view(cm), 2 * cm.system.n_dofs
 
 
 def _step(ctx: _Context, freqs, x0):
@@ -348,7 +410,7 @@ def _coarse_sweep(ctx: _Context, direction, freqs) -> SweepResult:
     """A stepped-sine sweep as :func:`~clampband.analysis.frf.frequency_sweep` does it
     (each steady state starts from the previous one), keeping every state."""
     pts, states = [], []
-    carried = np.full((len(freqs), 4), np.nan)
+    carried = np.full((len(freqs), ctx.state_size), np.nan)
     for n, ss in enumerate(stepped_sine(ctx, freqs)):
         pts.append(summarise(ss))
         states.append(ss)
@@ -439,14 +501,17 @@ def _refine_jumps(ctx: _Context, sweep, max_jumps):
 
 
 # --- analyses ----------------------------------------------------------------------
-def sweep_features(p: JointParameters, method: str, s: dict) -> dict:
-    """Features of a coarse sweep with local refinement (see the module docstring)."""
+def sweep_features(p: JointParameters, method: str, s: dict, structures=None) -> dict:
+    """Features of a coarse sweep with local refinement (see the module docstring);
+    ``structures``: ``{"payload": ..., "adapter": ...}`` on the joint, or None."""
     s = normalise_settings("sweep", s)
+    if structures and s.get("worst_case"):
+        raise StudyError("sweep setting worst_case searches the paper's model only; not with "
+                         "structures (--payload/--adapter)")
     c = derive(p)
     freqs = sweep_grid(s)
-    sset = dict(s["solver"])
-    system = DynamicSystem.from_params(p)
-    ctx = _Context(get_solver(method)(system, **(sset or {})), s["refine_step"])
+    solver, view, size = _solver_of(p, method, dict(s["solver"]), structures)
+    ctx = _Context(solver, s["refine_step"], view, size)
     up = _coarse_sweep(ctx, "up", freqs)
     down = _coarse_sweep(ctx, "down", freqs[::-1]) if s["direction"] == "both" else None
     # features from the converged points of the up sweep (ascending) only
@@ -496,8 +561,9 @@ def sweep_features(p: JointParameters, method: str, s: dict) -> dict:
     out["tension_max_N"] = tmax
     out["slip_capacity_N"] = c.slip_capacity_N
     out["slip_margin_N"] = c.slip_capacity_N - tmax
-    out["linear_resonance_hz"] = linear_resonance_hz(p, 0.5)
-    out["linear_resonance_paper_hz"] = linear_resonance_hz(p, 1.0)
+    if not structures:  # Eq. (24) is the rigid payload's: NaN with structures
+        out["linear_resonance_hz"] = linear_resonance_hz(p, 0.5)
+        out["linear_resonance_paper_hz"] = linear_resonance_hz(p, 1.0)
     out["n_not_periodic"] = float(sum(len(sw.failed()) for sw in sweeps))
     out["n_points"] = float(ctx.points)
     out["n_failed_points"] = float(ctx.failed)
@@ -513,10 +579,12 @@ def sweep_features(p: JointParameters, method: str, s: dict) -> dict:
             for k, v in out.items()}
 
 
-def static_features(p: JointParameters, method: str, s: dict) -> dict:
+def static_features(p: JointParameters, method: str, s: dict, structures=None) -> dict:
     """Features of the Eq. (23) load cycle to ``load_max`` (``method`` is not used)."""
     from ..static import load_cycle
 
+    if structures:
+        raise StudyError(STATIC_WITH_STRUCTURES)
     s = normalise_settings("static", s)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -532,12 +600,13 @@ def static_features(p: JointParameters, method: str, s: dict) -> dict:
     }
 
 
-def steady_features(p: JointParameters, method: str, s: dict) -> dict:
+def steady_features(p: JointParameters, method: str, s: dict, structures=None) -> dict:
     """Steady states from rest at each frequency of ``s["freqs"]`` (Fig. 16)."""
     s = normalise_settings("steady", s)
     c = derive(p)
-    system = DynamicSystem.from_params(p)
-    solver = get_solver(method)(system, **dict(s["solver"]))
+    solver, view, _ = _solver_of(p, method, dict(s["solver"]), structures)
+    if view is not None:
+        solver = _Context(solver, 0.0, view)
     cols = {k: [] for k in ("amplitude_m", "mean_m", "period_multiple", "gap_max_m",
                             "tension_max_N", "slip_margin_N")}
     failed = 0
@@ -560,20 +629,38 @@ def steady_features(p: JointParameters, method: str, s: dict) -> dict:
     return out
 
 
-def branch_features(p: JointParameters, method: str, s: dict) -> dict:
+def branch_features(p: JointParameters, method: str, s: dict, structures=None) -> dict:
     """Primary resonance and bifurcations from continuation (``analysis.branches``).
 
     ``method`` (the steady-state solver) is not used: the branch is continued by
-    ``s["continuation"]`` (``hbm`` or ``shooting`` on the exact return map).
+    ``s["continuation"]`` (``hbm`` or ``shooting`` on the exact return map). With
+    ``structures``: harmonic balance on the coupled system, its linear DOFs condensed,
+    Hill's stability on a reduction to the joint and :data:`BRANCH_HILL_MODES` modes
+    (as ``clampband branch --payload``).
     """
     try:
         from ..analysis.branches import frequency_response_branches
     except ImportError as exc:
         raise StudyError(f"the branch analysis is not available: {exc}") from None
     s = normalise_settings("branch", s)
-    bs = frequency_response_branches(p, s["f_min"], s["f_max"], method=s["continuation"],
-                                     harmonics=s["harmonics"] or None,
-                                     follow_subharmonics=s["follow_subharmonics"])
+    if not structures:
+        bs = frequency_response_branches(p, s["f_min"], s["f_max"], method=s["continuation"],
+                                         harmonics=s["harmonics"] or None,
+                                         follow_subharmonics=s["follow_subharmonics"])
+    else:
+        from ..structures.coupling import coupled_system
+
+        if s["continuation"] != "hbm":
+            raise StudyError(f"branch continuation '{s['continuation']}' with structures "
+                             "(--payload/--adapter); allowed: hbm")
+        cm = coupled_system(p, structures.get("payload"), structures.get("adapter"))
+        n_lin = cm.system.n_dofs - cm.system.n_joints
+        hill = BRANCH_HILL_MODES if BRANCH_HILL_MODES < n_lin else None
+        bs = frequency_response_branches(None, s["f_min"], s["f_max"], "hbm",
+                                         s["harmonics"] or None,
+                                         follow_subharmonics=s["follow_subharmonics"],
+                                         system=cm.system, excitation=p.Z_H, condense=True,
+                                         hill_modes=hill)
     nan = float("nan")
     out = {"resonance_hz": nan, "resonance_amplitude_m": nan, "resonance_stable": nan}
     best = None
@@ -603,6 +690,10 @@ ANALYSIS_FUNCTIONS = {"sweep": sweep_features, "static": static_features,
                       "steady": steady_features, "branch": branch_features}
 
 
-def evaluate(p: JointParameters, analysis: str, method: str, settings: dict) -> dict:
-    """Run ``analysis`` on ``p`` and return its features (see :func:`feature_schema`)."""
+def evaluate(p: JointParameters, analysis: str, method: str, settings: dict,
+             structures=None) -> dict:
+    """Run ``analysis`` on ``p`` and return its features (see :func:`feature_schema`);
+    ``structures``: ``{"payload": ..., "adapter": ...}`` on the joint (beyond the paper)."""
+    if structures:
+        return ANALYSIS_FUNCTIONS[analysis](p, method, settings, structures)
     return ANALYSIS_FUNCTIONS[analysis](p, method, settings)

@@ -9,6 +9,11 @@ backend (:mod:`clampband.studies.backends`), caches each result on disk
 (:mod:`clampband.studies.cache`) and returns one ``xarray.Dataset`` indexed by
 the study's parameters, with units of every feature in its attributes.
 
+Beyond the paper, :func:`with_structures` puts a payload and/or an adapter
+structure on the joint of every case (the ``sweep``, ``steady`` and ``branch``
+analyses then run on :func:`clampband.structures.coupling.coupled_system`);
+the structures' matrices are part of each case's description, so of its cache key.
+
 Examples
 --------
 >>> from clampband.studies.runner import Study, run_study
@@ -23,7 +28,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +44,7 @@ from ..progress import Progress
 from .cache import CaseCache, case_key, default_dir
 from .features import (
     FEATURES_VERSION,
+    STATIC_WITH_STRUCTURES,
     StudyError,
     evaluate,
     feature_schema,
@@ -169,6 +175,9 @@ class Study:
     grid : ``{symbol: values}`` of a grid study (outer product, in this order)
     samples : ``{symbol: values}`` of a sample study (all of length N)
     name : a label kept in the Dataset attributes
+    structures : ``{"payload": StructureModel | None, "adapter": ...}`` on the joint of
+        every case, or None (the paper's rigid payload and base); see
+        :func:`with_structures`
     """
 
     base: JointParameters
@@ -179,6 +188,7 @@ class Study:
     samples: dict[str, np.ndarray] | None = None
     name: str = "study"
     attrs: dict = field(default_factory=dict)
+    structures: dict | None = None
 
     @classmethod
     def grid_study(cls, grid: dict, analysis: str = "sweep", settings: dict | None = None,
@@ -256,10 +266,15 @@ class Study:
         return out
 
     def descriptions(self) -> list[dict]:
-        """What decides each case's result (hashed into its cache key)."""
+        """What decides each case's result (hashed into its cache key): with structures,
+        their matrices too (:func:`structure_record`)."""
+        extra = {}
+        if self.structures:
+            extra["structures"] = {role: structure_record(s)
+                                   for role, s in self.structures.items() if s is not None}
         return [{"params": p.to_dict(), "analysis": self.analysis,
                  "settings": self.settings, "method": self.method,
-                 "features_version": FEATURES_VERSION}
+                 "features_version": FEATURES_VERSION, **extra}
                 for p in self.parameter_sets()]
 
     def __len__(self) -> int:
@@ -286,14 +301,19 @@ def evaluate_case(description: dict) -> dict:
     part of its result (NaN features, the message as status), so a study never
     stops on one bad case.
     """
+    from ..errors import InputError
     from ..solvers.base import SolverError
 
     analysis, settings = description["analysis"], description["settings"]
     try:
         p = JointParameters(**description["params"])
-        feats = evaluate(p, analysis, description["method"], settings)
+        structures = {role: structure_from_record(r)
+                      for role, r in description.get("structures", {}).items()}
+        feats = evaluate(p, analysis, description["method"], settings, structures or None)
         status = case_status(feats)
-    except (SolverError, ParameterError, FloatingPointError, np.linalg.LinAlgError) as exc:
+    except (SolverError, InputError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        # InputError (ParameterError among them): a case's parameter set that the
+        # structures or the joint refuse (e.g. damping_model = modal with structures)
         feats = nan_features(analysis, settings)
         status = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
     return {"status": status, "features": feats}
@@ -405,7 +425,7 @@ def run_study(study: Study, backend=None, cache: str | Path | bool | None = None
                                            [keys[i] for i in unique]):
                 i = unique[j]
                 if store is not None:
-                    store.store(keys[i], res, descs[i])
+                    store.store(keys[i], res, _stored_description(descs[i]))
                 for m in todo:
                     if keys[m] == keys[i]:
                         results[m] = res
@@ -422,6 +442,88 @@ def run_study(study: Study, backend=None, cache: str | Path | bool | None = None
     return StudyResult(ds, len(descs), n_cached, len(unique),
                        len(store.corrupted) if store else 0, n_failed, backend_name,
                        time.perf_counter() - t0, n_partial)
+
+
+# --- structures on the joint (beyond the paper) -----------------------------------------
+def structure_record(s) -> dict:
+    """A :class:`~clampband.structures.model.StructureModel` as a JSON-able dict (exact:
+    floats round-trip through the canonical JSON of the cache keys)."""
+    def mat(a):
+        return None if a is None else np.asarray(a, float).tolist()
+
+    return {"name": s.name, "M": mat(s.M), "K": mat(s.K), "C": mat(s.C),
+            "modal_damping": [float(z) for z in s.modal_damping],
+            "interface": list(s.interface), "base": list(s.base),
+            "dof_names": list(s.dof_names), "recovery": mat(s.recovery),
+            "recovery_names": list(s.recovery_names),
+            **({"axial": list(s.axial)} if s.axial else {})}
+
+
+def structure_from_record(r: dict):
+    """The structure of a :func:`structure_record`."""
+    from ..structures.model import StructureModel
+
+    return StructureModel(M=r["M"], K=r["K"], C=r["C"], modal_damping=tuple(r["modal_damping"]),
+                          interface=tuple(r["interface"]), base=tuple(r["base"]),
+                          dof_names=tuple(r["dof_names"]), name=r["name"],
+                          recovery=r["recovery"], recovery_names=tuple(r["recovery_names"]),
+                          axial=tuple(r.get("axial", ())))
+
+
+def _digest(record: dict) -> str:
+    return case_key(record)
+
+
+def _stored_description(desc: dict) -> dict:
+    """The description kept beside a cached result: the structures by name and digest
+    only (their matrices are in the key already)."""
+    if "structures" not in desc:
+        return desc
+    return {**desc, "structures": {role: {"name": r["name"], "sha256": _digest(r)}
+                                   for role, r in desc["structures"].items()}}
+
+
+def with_structures(study: Study, payload=None, adapter=None) -> Study:
+    """``study`` with a payload and/or an adapter structure on the joint of every case.
+
+    ``payload``, ``adapter``: :class:`~clampband.structures.model.StructureModel`, a file
+    or a built-in example name (see :func:`clampband.structures.files.load_structure`).
+    The ``sweep``, ``steady`` and ``branch`` (harmonic balance) analyses take them; the
+    ``static`` analysis (the joint's own load cycle) and the sweep's worst-case search
+    (the paper's model) do not, nor a grid over ``M`` with a payload structure (whose
+    own mass replaces it): each refused with one line. The coupled system of the base
+    parameter set is built once here, so bad structures are refused before any case runs.
+    """
+    from ..solvers.base import get_solver
+    from ..structures.coupling import coupled_system
+    from ..structures.files import load_structure
+
+    if payload is None and adapter is None:
+        return study
+    if study.analysis == "static":
+        raise StudyError(STATIC_WITH_STRUCTURES)
+    if study.settings.get("worst_case"):
+        raise StudyError("sweep setting worst_case searches the paper's model only; not with "
+                         "--payload/--adapter")
+    if study.analysis == "branch" and study.settings.get("continuation") != "hbm":
+        raise StudyError(f"branch continuation '{study.settings.get('continuation')}' with "
+                         "--payload/--adapter; allowed: hbm")
+    if study.analysis != "branch" and not get_solver(study.method).takes_assemblies:
+        raise StudyError(f"method '{study.method}' does not take structures "
+                         "(--payload/--adapter)")
+    structures = {"payload": None if payload is None else load_structure(payload),
+                  "adapter": None if adapter is None else load_structure(adapter)}
+    varied = study.grid or study.samples or {}
+    if payload is not None and "M" in varied:
+        raise StudyError("M (the rigid payload's mass) is not used with --payload: the "
+                         "structure's own mass replaces it; vary another parameter")
+    coupled_system(study.base, structures["payload"], structures["adapter"])
+    attrs = dict(study.attrs)
+    for role, s in structures.items():
+        if s is not None:
+            attrs[role] = s.name
+            attrs[f"{role}_sha256"] = _digest(structure_record(s))
+    return replace(study, structures=structures, attrs=attrs)
 
 
 def _attr(v):
