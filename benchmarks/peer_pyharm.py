@@ -17,8 +17,10 @@ amplitudes of both at the points pyHarm reaches nearest 100, 122 and 400 Hz
 (clampband solved at pyHarm's exact frequency; agreement required within
 0.5 %), the time per continuation point of each (clampband with Hill stability
 at every point, pyHarm without stability, which it does not compute) and the
-ratio; then the whole ``clampband branch --method hbm --set mu=0`` (paper
-damping, period-2 branch included) against pyHarm's whole period-1 branch.
+ratio, and how much of clampband's time per point is Hill's eigenproblem (LAPACK
+``dgeev`` on the ``4 (2H+1)``-square companion matrix of Eq. (22)); then the whole
+``clampband branch --method hbm --set mu=0`` (paper damping, period-2 branch
+included) against pyHarm's whole period-1 branch.
 """
 
 from __future__ import annotations
@@ -181,12 +183,23 @@ def clampband_branch(params, system, H, f_from, f_to):
     prob = HBMProblem(params, H)
     prob.base_system = system
     prob.hb = HarmonicBalance(system, H)
+    hill, spent = prob.hb.hill_multipliers, [0.0]
+
+    def timed_hill(*args, **kw):  # where the time goes: Hill's eigenproblem (LAPACK dgeev)
+        t0 = time.perf_counter()
+        try:
+            return hill(*args, **kw)
+        finally:
+            spent[0] += time.perf_counter() - t0
+
+    prob.hb.hill_multipliers = timed_hill
     with single_thread_blas():
         ss = start_from_time(params, f_from)
         y0 = hbm_start(prob, ss)
         b = continue_branch(prob, y0, f_from / prob.p_scale,
                             (f_from / prob.p_scale, f_to / prob.p_scale),
                             default_settings("hbm"), +1, method="hbm", harmonics=H)
+    b.extra["hill_s"] = spent[0]
     return b, prob
 
 
@@ -228,13 +241,14 @@ def main(argv=None) -> int:
 
         nti = HarmonicBalance(system, H).N  # the same AFT samples on both sides
         job = pyharm_job(system, H, a.f1, a.f2, nti)
-        t_ours, t_peer = [], []
+        t_ours, t_peer, t_hill = [], [], []
         for _ in range(a.repeat):  # alternating, so both see the same machine load
             peer = run_pyharm(job)
             t_peer.append(peer["time_s"] / peer["points"])
             b, prob = clampband_branch(params, system, H, a.f1, a.f2)
             # continuation only, as pyHarm's operate() (our time-solver start guess left out)
             t_ours.append(b.wall_time_s / len(b.value))
+            t_hill.append(b.extra["hill_s"] / len(b.value))
         peer_wall[H] = peer["time_s"]
         for f, ao, apy, rel in agreement(prob, b, peer):
             worst = max(worst, rel)
@@ -244,6 +258,10 @@ def main(argv=None) -> int:
         print(f"H={H:3d} per point: clampband {1e3 * min(t_ours):.2f} ms ({len(b.value)} points,"
               f" Hill stability), pyHarm {1e3 * min(t_peer):.2f} ms ({peer['points']} points,"
               f" no stability): pyHarm / clampband = {ratios[H]:.2f}")
+        i = int(np.argmin(t_ours))
+        print(f"H={H:3d} clampband per point: Hill's eigenproblem {1e3 * t_hill[i]:.2f} ms "
+              f"({100 * t_hill[i] / t_ours[i]:.0f} %), the rest {1e3 * (t_ours[i] - t_hill[i]):.2f}"
+              " ms")
     H0 = 10 if 10 in peer_wall else a.harmonics[0]
     frequency_response_branches(params, a.f1, a.f2, "hbm", H0)  # warm
     t0 = time.perf_counter()

@@ -106,3 +106,24 @@ def test_sweep_carries_state_and_locates_period_doubling(baseline):
     assert ok and np.abs(mu).max() < 1.0
     ok, x, mu, _ = solver.shoot(pd + 0.01, x, 1)
     assert (not ok) or np.abs(mu).max() > 1.0
+
+
+def test_bifurcations_of_an_assembly_equal_eq22s(baseline):
+    """The bifurcation locator takes any system the exact solver takes: Eq. (22) as an
+    assembly (the general path, paper_system) gives Eq. (22)'s period doubling."""
+    from clampband.model import paper_system
+
+    freqs = np.arange(211.0, 217.0)
+    found = []
+    for solver in (E.ExactSolver(baseline),
+                   E.ExactSolver(paper_system(baseline.params),
+                                 excitation=baseline.params.Z_H)):
+        x0, sweep = None, []
+        for f in freqs:
+            ss = solver.solve(f, x0)
+            sweep.append(ss)
+            x0 = ss.x0
+        found.append(locate_bifurcations(solver, freqs, sweep, tol_hz=0.01))
+    ref, res = (r["period_doublings_hz"] for r in found)
+    assert ref and len(res) == len(ref)
+    np.testing.assert_allclose(res, ref, atol=0.02)

@@ -125,6 +125,7 @@ class HBMProblem(_ParamMixin, Problem):
         self.y_scale = self.hb.ZH
         self.stability = stability
         self._hbs: dict[float, HarmonicBalance] = {}
+        self._corrector_work = None  # (hb, work arrays) of the compiled corrector
 
     def hb_at(self, lam: float) -> HarmonicBalance:
         if self.parameter == "frequency_hz":
@@ -151,6 +152,39 @@ class HBMProblem(_ParamMixin, Problem):
         Rp = self.hb_at(lam + h).residual(Q, f, jacobian=False)
         Rm = self.hb_at(lam - h).residual(Q, f, jacobian=False)
         return R, J * self.y_scale, (Rp - Rm) / (2 * h)
+
+    def corrector(self, u_pred, t, s):
+        """The bordered Newton corrector in one compiled call (frequency, uncondensed).
+
+        The loop of :func:`clampband.analysis.continuation._corrector_raw` with the same
+        residual, steps and tests (:func:`~clampband.solvers._hbm_kernels.
+        bordered_newton_kernel`); None (the Python loop) in a parameter other than the
+        frequency or with ``condense``.
+        """
+        if self.parameter != "frequency_hz" or self.hb.condense:
+            return None
+        from ..solvers._hbm_kernels import bordered_newton_kernel
+
+        hb, n = self.hb, self.n
+        w = self._corrector_work
+        if w is None or w[0] is not hb:
+            w = self._corrector_work = (hb, np.empty(n + 1), np.empty(n), np.empty((n, n)),
+                                        np.empty(n), np.empty(n), np.empty((n + 1, n + 1)),
+                                        np.empty(n + 1))
+        _, u, R, J, dRdf, Q, B, rhs = w
+        U3 = hb._UVA
+        status, it = bordered_newton_kernel(
+            np.ascontiguousarray(u_pred, dtype=float), np.ascontiguousarray(t, dtype=float),
+            int(s.max_iter), float(s.tol), float(s.step_tol), float(self.y_scale),
+            float(self.p_scale), float(hb.k), hb.H, hb.joint_dofs, hb.K, hb.C, hb.M, hb.F,
+            hb.Fv, hb.Fa, hb._row_weight_full, hb._cosp, hb._sinp, hb._jp, hb.mode, u, R, J,
+            dRdf, hb._Gw, hb._DZ, hb._DV, hb._DA, U3[0], U3[1], U3[2], hb._T3, hb._AB, hb._S,
+            Q, B, rhs)
+        if status == 0:
+            return True, u.copy(), J.copy(), dRdf.copy(), int(it), ""
+        msg = {1: "residual not finite", 2: "singular bordered Jacobian"}.get(
+            int(status), f"no convergence in {s.max_iter} iterations")
+        return False, u.copy(), None, None, int(it), msg
 
     def monitor(self, y, lam):
         Q = y * self.y_scale

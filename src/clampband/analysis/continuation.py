@@ -164,8 +164,17 @@ def branch_tangent(Jy, Rl, t_prev):
 
 
 def _corrector(problem, u_pred, t, s: ContinuationSettings):
-    """Newton on the bordered system; returns (ok, u, Jy, Rl, iterations, message)."""
+    """Newton on the bordered system; returns (ok, u, Jy, Rl, iterations, message).
+
+    A problem may offer ``corrector(u_pred, t, settings)``, the same loop compiled (one
+    call per corrector instead of one Python round per iteration); it returns None where
+    it does not apply.
+    """
     try:
+        fast = getattr(problem, "corrector", None)
+        out = None if fast is None else fast(u_pred, t, s)
+        if out is not None:
+            return out
         return _corrector_raw(problem, u_pred, t, s)
     except (FloatingPointError, ArithmeticError, RuntimeError, np.linalg.LinAlgError) as exc:
         return False, u_pred, None, None, s.max_iter, f"evaluation failed ({exc})"

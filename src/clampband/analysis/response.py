@@ -188,11 +188,13 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
     stepped-sine sweep up to ``f1`` from 0.9 f1 (so it starts on the branch an
     upward sweep would be on, as in Fig. 14).
     """
+    from ..model.excitation import FrequencySchedule
     from ..solvers.time_integration import simulate
 
     V.joint_parameters("params", params)
     f1, f2 = V.frequency("f1", f1), V.frequency("f2", f2)
     hold_s = V.number("hold_s", hold_s, low=0.0, unit="s")
+    schedule = FrequencySchedule.jump(f1, f2, hold_s)
     samples_per_period = V.integer("samples_per_period", samples_per_period, low=2)
     if x0 is not None:
         x0 = _initial_state(x0)
@@ -204,14 +206,13 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
                                np.linspace(0.9 * f1, f1, 11)):
             x = carried_state(ss)
         x0 = x
-    schedule = [(f1, hold_s), (f2, hold_s), (f1, hold_s)]
-    t, x, f = simulate(system, schedule, x0=x0, samples_per_period=samples_per_period,
-                       settings=settings)
+    t, x, f = simulate(system, list(schedule.segments), x0=x0,
+                       samples_per_period=samples_per_period, settings=settings)
     # envelope: half peak-to-peak of z over windows of ENVELOPE_PERIODS periods, so a
     # 1/2 (or 1/4) subharmonic reads as one amplitude, as a peak-hold would
     starts, amps = [], []
     t_seg = 0.0
-    for fr, dur in schedule:
+    for fr, dur in schedule.segments:
         n_per = int(round(dur * fr))
         for j in range(n_per - ENVELOPE_PERIODS + 1):
             a = t_seg + j / fr
@@ -220,4 +221,5 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
                 starts.append(a)
                 amps.append(0.5 * float(np.ptp(x[sel, 0])))
         t_seg += dur
-    return JumpSimulation(params, schedule, t, x, f, np.array(starts), np.array(amps))
+    return JumpSimulation(params, list(schedule.segments), t, x, f, np.array(starts),
+                          np.array(amps))

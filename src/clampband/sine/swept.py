@@ -29,6 +29,7 @@ import numpy as np
 
 from ..contact import ATAN
 from ..dynamics import DynamicSystem
+from ..model.excitation import LogSweep, cycle_time_s, sweep_rate_per_s
 from ..parameters import JointParameters
 from ..progress import Progress
 from ..solvers.base import InputError, SolverError
@@ -55,11 +56,6 @@ SWEPT_DEFAULTS = dict(rtol=1e-5, atol=1e-5, samples_per_cycle=64, cycles_per_chu
                       max_steps_per_cycle=200_000, max_switches_per_cycle=200)
 
 
-def sweep_rate_per_s(rate_oct_per_min: float) -> float:
-    """``r = d ln f / dt`` (1/s) of a sweep at ``rate_oct_per_min`` octaves per minute."""
-    return math.log(2.0) * rate_oct_per_min / 60.0
-
-
 def sweep_duration_s(f_lo_hz: float, f_hi_hz: float, rate_oct_per_min: float) -> float:
     """Time a log sweep takes from ``f_lo_hz`` to ``f_hi_hz`` (s)."""
     return math.log(f_hi_hz / f_lo_hz) / sweep_rate_per_s(rate_oct_per_min)
@@ -79,11 +75,6 @@ def base_motion(spec: SineSpec, t, f0_hz: float, rate_per_s: float):
     ph = 2.0 * np.pi * f0_hz * (e - 1.0) / rate_per_s
     f = f0_hz * e
     return spec.displacement_m(f) * np.sin(ph), ph, f
-
-
-def _cycle_time(k, f0, r):
-    """Time at which the sweep phase reaches ``2 pi k``."""
-    return math.log1p(r * k / f0) / r
 
 
 class _Reducer:
@@ -169,13 +160,13 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
         When the integration fails (diverges, step or switch limit).
     """
     s = {**SWEPT_DEFAULTS, **(settings or {})}
-    lo, hi = _sweep_range(spec, rate_oct_per_min, direction, f_lo_hz, f_hi_hz)
+    sweep = _spec_sweep(spec, rate_oct_per_min, direction, f_lo_hz, f_hi_hz)
     base = params if isinstance(params, DynamicSystem) else DynamicSystem.from_params(params)
-    zmax = spec.max_displacement_m(lo, hi)
+    zmax = spec.max_displacement_m(sweep.f_lo_hz, sweep.f_hi_hz)
     p = base.params.replace(Z_H=zmax)
     system = DynamicSystem(params=p, P=_with_zh(base.P, zmax), rest=base.rest,
                            contact=base.contact)
-    f0, r, n_total, duration = _sweep_cycles(lo, hi, rate_oct_per_min, direction)
+    f0, r, n_total, duration = sweep.start_hz, sweep.rate_per_s, sweep.cycles, sweep.duration_s
     E = spec_sweep_descriptor(spec, f0, r, zmax)
     if x0 is None or (isinstance(x0, str) and x0 == "steady"):
         y = _steady_start(base, spec, f0)
@@ -209,39 +200,18 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
                         wall_time_s=wall)
 
 
-def _sweep_range(spec, rate_oct_per_min, direction, f_lo_hz, f_hi_hz) -> tuple[float, float]:
-    """The checked sweep range ``(f_lo, f_hi)`` (Hz) within the spec; InputError otherwise."""
+def _spec_sweep(spec, rate_oct_per_min, direction, f_lo_hz, f_hi_hz) -> LogSweep:
+    """The checked sweep within the spec's range (default all of it); InputError otherwise."""
     if not isinstance(spec, SineSpec):
         raise InputError(f"spec = {spec!r} is not a SineSpec (read one with "
                          "clampband.sine.load_spec or make one with SineSpec.from_bands)")
-    if direction not in ("up", "down"):
-        raise InputError(f"direction = '{direction}'; allowed: up, down")
-    if not (isinstance(rate_oct_per_min, int | float | np.floating)
-            and not isinstance(rate_oct_per_min, bool) and rate_oct_per_min > 0
-            and math.isfinite(rate_oct_per_min)):
-        raise InputError(f"rate_oct_per_min = {rate_oct_per_min}: the sweep rate must be "
-                         f"> 0 and finite (oct/min)")
     lo = spec.f_min_hz if f_lo_hz is None else float(f_lo_hz)
     hi = spec.f_max_hz if f_hi_hz is None else float(f_hi_hz)
-    if not (0 < lo < hi):
-        raise InputError(f"sweep range f_lo_hz-f_hi_hz = {lo:g}-{hi:g} Hz: "
-                         f"need 0 < f_lo < f_hi")
+    sweep = LogSweep(lo, hi, rate_oct_per_min, direction)
     if lo < spec.f_min_hz * (1 - 1e-9) or hi > spec.f_max_hz * (1 + 1e-9):
         raise InputError(f"sweep range {lo:g}-{hi:g} Hz leaves the spec "
                          f"({spec.f_min_hz:g}-{spec.f_max_hz:g} Hz)")
-    return lo, hi
-
-
-def _sweep_cycles(lo, hi, rate_oct_per_min, direction):
-    """``(f0, r, complete cycles, duration_s)`` of the sweep over ``lo..hi`` Hz."""
-    r = sweep_rate_per_s(rate_oct_per_min)
-    f0, f1 = (lo, hi) if direction == "up" else (hi, lo)
-    r = r if direction == "up" else -r
-    n_total = int(math.floor((f1 - f0) / r + 1e-9))  # complete cycles in the sweep
-    if n_total < 1:
-        raise InputError(f"sweep {f0:g} -> {f1:g} Hz at {rate_oct_per_min:g} oct/min has "
-                         f"less than one cycle; allowed: a range or a rate giving >= 1 cycle")
-    return f0, r, n_total, _cycle_time(n_total, f0, r)
+    return sweep
 
 
 def _run_sweep(plant, y, E, f0, r, n_total, spec, s, mode, add, title, where, progress):
@@ -263,7 +233,7 @@ def _run_sweep(plant, y, E, f0, r, n_total, spec, s, mode, add, title, where, pr
     k = 0
     while k < n_total:
         n = min(chunk, n_total - k)
-        ta, tb = _cycle_time(k, f0, r), _cycle_time(k + n, f0, r)
+        ta, tb = cycle_time_s(k, f0, r), cycle_time_s(k + n, f0, r)
         fa, fb = f0 + r * k, f0 + r * (k + n)
         fmax = max(fa, fb)
         dt = 1.0 / (fmax * spc)
@@ -527,11 +497,11 @@ def bending_swept_sine(params: JointParameters, spec: SineSpec, sectors: int = 1
         parts[0].sweeps.append(parts[1].sweeps[0])
         return parts[0]
     s = {**SWEPT_DEFAULTS, **(settings or {})}
-    lo, hi = _sweep_range(spec, rate_oct_per_min, direction, f_lo_hz, f_hi_hz)
+    sweep = _spec_sweep(spec, rate_oct_per_min, direction, f_lo_hz, f_hi_hz)
     model = bending_system(params, sectors, input_axes, direction_deg)
     ms = model.system
-    f0, r, n_total, duration = _sweep_cycles(lo, hi, rate_oct_per_min, direction)
-    zmax = spec.max_displacement_m(lo, hi)
+    f0, r, n_total, duration = sweep.start_hz, sweep.rate_per_s, sweep.cycles, sweep.duration_s
+    zmax = spec.max_displacement_m(sweep.f_lo_hz, sweep.f_hi_hz)
     E = spec_sweep_descriptor(spec, f0, r, zmax)
     plant = Plant(ms, zmax)
     if x0 is None or (isinstance(x0, str) and x0 == "steady"):

@@ -25,6 +25,12 @@ cell in closed form, so ``g_n`` is a continuous, piecewise smooth function of
 quadrature is second order in ``dt`` at kinks and jumps (point sampling: first
 order, discontinuous). The wedge law itself, Eq. (18), is
 :func:`clampband.model._law_kernels.wedge_force_slip_kernel`.
+
+Around that kernel: :func:`hbm_residual_kernel`, the whole uncondensed balance (linear
+operator, synthesis, kernel, analysis, Jacobian blocks) in one call, and
+:func:`bordered_newton_kernel`, the continuation's pseudo-arclength corrector around it
+(issue 17: the numpy balance cost some ten calls and an ``nh x 3N x nh`` product per
+evaluation, the Python corrector one round per Newton iteration).
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 from ..model._law_kernels import ATAN, wedge_force_slip_kernel
 from ..model.joint import J_CA, J_DC, J_EPS, J_HPS, J_KP, J_LEVER, J_MU, J_SA
@@ -128,3 +135,246 @@ def element_force_kernel(U, V, A, dt, jp, mode, g, dg_dz, dg_dv, dg_da):
             dg_dv[e, n] = (kp * dmn_v + dphi_v * (g_open - g_closed)
                            + phi * lever * dfv_ds * ds_dv + (1.0 - phi) * dcr)
             dg_da[e, n] = phi * lever * dfv_ds * ds_da
+
+
+# --- the whole residual in one compiled call (the uncondensed balance) ------------------
+
+@numba.njit(cache=True)
+def _fourier_pairs(c, cosp, sinp, alpha, beta):
+    """``alpha_p = mean(c cos p theta)``, ``beta_p = mean(c sin p theta)``, ``p = 0..P``."""
+    N = c.shape[0]
+    for p in range(cosp.shape[0]):
+        sa = 0.0
+        sb = 0.0
+        for n in range(N):
+            sa += c[n] * cosp[p, n]
+            sb += c[n] * sinp[p, n]
+        alpha[p] = sa / N
+        beta[p] = sb / N
+
+
+@numba.njit(cache=True)
+def _product_matrix(alpha, beta, H, T):
+    """``T = F diag(c) E`` (nh x nh) from the Fourier sums of ``c`` up to ``2 H``.
+
+    Exact (pointwise product identities of cos/sin at the samples): the AFT Jacobian
+    block of a sampled slope ``c`` without the ``nh x N x nh`` product.
+    """
+    T[0, 0] = alpha[0]
+    for j in range(1, H + 1):
+        T[0, 2 * j - 1] = alpha[j]
+        T[0, 2 * j] = beta[j]
+        T[2 * j - 1, 0] = 2.0 * alpha[j]
+        T[2 * j, 0] = 2.0 * beta[j]
+    for i in range(1, H + 1):
+        for j in range(1, H + 1):
+            d = i - j
+            ad = alpha[d] if d >= 0 else alpha[-d]
+            bji = -beta[d] if d >= 0 else beta[-d]  # beta_{j-i}
+            T[2 * i - 1, 2 * j - 1] = ad + alpha[i + j]
+            T[2 * i - 1, 2 * j] = beta[i + j] + bji
+            T[2 * i, 2 * j - 1] = beta[i + j] - bji
+            T[2 * i, 2 * j] = ad - alpha[i + j]
+
+
+@numba.njit(cache=True)
+def _analyse_into(s, cosp, sinp, H, out, o0):
+    """Add the real Fourier coefficients of samples ``s`` to ``out[o0:o0 + 2H + 1]``."""
+    N = s.shape[0]
+    a = 0.0
+    for n in range(N):
+        a += s[n]
+    out[o0] += a / N
+    for j in range(1, H + 1):
+        sa = 0.0
+        sb = 0.0
+        for n in range(N):
+            sa += s[n] * cosp[j, n]
+            sb += s[n] * sinp[j, n]
+        out[o0 + 2 * j - 1] += 2.0 * sa / N
+        out[o0 + 2 * j] += 2.0 * sb / N
+
+
+@numba.njit(cache=True)
+def hbm_residual_kernel(Q, w, H, jd, K, C, M, F, Fv, Fa, rw, dscale, cosp, sinp, jp, mode,
+                        jacobian, R, J, dRdf, G, DZ, DV, DA, U, V, A, T3, AB, S):
+    """Weighted HBM residual ``R`` (and ``J = dR/dQ``, ``dRdf``) of all DOFs, compiled.
+
+    The same balance as :meth:`HarmonicBalance._full_residual` (linear operator
+    ``K - w^2 M j^2 + w C D`` harmonic by harmonic, the elements' ``g`` by AFT), in
+    one call: ``Q`` (n nh), ``w`` the base angular frequency, ``jd`` the elements'
+    DOFs, ``F, Fv, Fa`` the forcing pieces, ``rw`` the row weights, ``dscale`` =
+    ``2 pi / k`` (``dw/df``), ``cosp, sinp`` (2H+1, N) the tables of ``cos/sin(p
+    theta_n)``. Fills ``G, DZ, DV, DA`` (m, N) as the kernel does and ``U, V, A``
+    (m, N) with the elements' ``u, u', u''``. Scratch: ``T3`` (3, nh, nh), ``AB``
+    (2, 2H+1), ``S`` (N,).
+    """
+    n = K.shape[0]
+    nh = 2 * H + 1
+    m = jd.shape[0]
+    N = cosp.shape[1]
+    # --- the linear operator: R = L Q - F(w), J = L, dRdf = dL/dw Q - dF/dw
+    for a in range(n):
+        for c in range(nh):
+            R[a * nh + c] = 0.0
+            dRdf[a * nh + c] = 0.0
+    if jacobian:
+        for r in range(n * nh):
+            for c in range(n * nh):
+                J[r, c] = 0.0
+    for a in range(n):
+        for b in range(n):
+            kab, cab, mab = K[a, b], C[a, b], M[a, b]
+            if kab == 0.0 and cab == 0.0 and mab == 0.0:
+                continue
+            R[a * nh] += kab * Q[b * nh]
+            if jacobian:
+                J[a * nh, b * nh] = kab
+            for j in range(1, H + 1):
+                ca, sb_ = a * nh + 2 * j - 1, a * nh + 2 * j
+                cb, sbb = b * nh + 2 * j - 1, b * nh + 2 * j
+                diag = kab - w * w * mab * (j * j)
+                R[ca] += diag * Q[cb] + w * cab * j * Q[sbb]
+                R[sb_] += diag * Q[sbb] - w * cab * j * Q[cb]
+                dd = -2.0 * w * mab * (j * j)
+                dRdf[ca] += dd * Q[cb] + cab * j * Q[sbb]
+                dRdf[sb_] += dd * Q[sbb] - cab * j * Q[cb]
+                if jacobian:
+                    J[ca, cb] = diag
+                    J[sb_, sbb] = diag
+                    J[ca, sbb] = w * cab * j
+                    J[sb_, cb] = -w * cab * j
+    for r in range(n * nh):
+        R[r] -= F[r] + w * Fv[r] + (w * w) * Fa[r]
+        dRdf[r] -= Fv[r] + (2.0 * w) * Fa[r]
+    # --- the elements: samples, kernel, analysis
+    for e in range(m):
+        o = jd[e] * nh
+        for t in range(N):
+            u = Q[o]
+            v = 0.0
+            acc = 0.0
+            for j in range(1, H + 1):
+                qc, qs = Q[o + 2 * j - 1], Q[o + 2 * j]
+                cj, sj = cosp[j, t], sinp[j, t]
+                u += qc * cj + qs * sj
+                v += j * (qs * cj - qc * sj)
+                acc -= (j * j) * (qc * cj + qs * sj)
+            U[e, t] = u
+            V[e, t] = w * v
+            A[e, t] = (w * w) * acc
+    dt = 2.0 * math.pi / w / N
+    element_force_kernel(U, V, A, dt, jp, mode, G, DZ, DV, DA)
+    s = S
+    for e in range(m):
+        o = jd[e] * nh
+        _analyse_into(G[e], cosp, sinp, H, R, o)
+        for t in range(N):
+            s[t] = (DV[e, t] * V[e, t] + 2.0 * DA[e, t] * A[e, t]) / w
+        _analyse_into(s, cosp, sinp, H, dRdf, o)
+        if jacobian:
+            Tz, Tv, Ta = T3[0], T3[1], T3[2]
+            al, be = AB[0], AB[1]
+            _fourier_pairs(DZ[e], cosp, sinp, al, be)
+            _product_matrix(al, be, H, Tz)
+            for t in range(N):
+                s[t] = w * DV[e, t]
+            _fourier_pairs(s, cosp, sinp, al, be)
+            _product_matrix(al, be, H, Tv)
+            for t in range(N):
+                s[t] = (w * w) * DA[e, t]
+            _fourier_pairs(s, cosp, sinp, al, be)
+            _product_matrix(al, be, H, Ta)
+            # block = Tz + Tv D + Ta D^2 (D: d/dtheta on the coefficients)
+            for r in range(nh):
+                J[o + r, o] += Tz[r, 0]
+                for j in range(1, H + 1):
+                    J[o + r, o + 2 * j - 1] += (Tz[r, 2 * j - 1] - j * Tv[r, 2 * j]
+                                                - (j * j) * Ta[r, 2 * j - 1])
+                    J[o + r, o + 2 * j] += (Tz[r, 2 * j] + j * Tv[r, 2 * j - 1]
+                                            - (j * j) * Ta[r, 2 * j])
+    for r in range(n * nh):
+        R[r] *= rw[r]
+        dRdf[r] *= rw[r] * dscale
+    if jacobian:
+        for r in range(n * nh):
+            for c in range(n * nh):
+                J[r, c] *= rw[r]
+
+
+# --- the continuation's corrector in one compiled call ------------------------------------
+
+@numba.njit(cache=True)
+def _bordered_eval(u, nu, ys, ps, k, H, jd, K, C, M, F, Fv, Fa, rw, cosp, sinp, jp, mode,
+                   R, J, dRdf, G, DZ, DV, DA, U, V, A, T3, AB, S, Q):
+    """The continuation problem's ``R(y, lambda)``, ``ys J`` and ``ps dR/df`` at ``u``."""
+    for i in range(nu):
+        Q[i] = u[i] * ys
+    w = 2.0 * math.pi * (u[nu] * ps) / k
+    hbm_residual_kernel(Q, w, H, jd, K, C, M, F, Fv, Fa, rw, 2.0 * math.pi / k, cosp, sinp, jp,
+                        mode, True, R, J, dRdf, G, DZ, DV, DA, U, V, A, T3, AB, S)
+    for i in range(nu):
+        dRdf[i] *= ps
+        for c in range(nu):
+            J[i, c] *= ys
+
+
+@numba.njit(cache=True)
+def bordered_newton_kernel(u_pred, tvec, max_iter, tol, step_tol, ys, ps, k, H, jd, K, C, M,
+                           F, Fv, Fa, rw, cosp, sinp, jp, mode, u, R, J, dRdf, G, DZ, DV, DA,
+                           U, V, A, T3, AB, S, Q, B, rhs):
+    """Pseudo-arclength corrector (Newton on the bordered system) of the HBM branch, compiled.
+
+    The loop of :func:`clampband.analysis.continuation._corrector_raw` with the
+    residual of :func:`hbm_residual_kernel` (frequency continuation, unknowns scaled by
+    ``ys``, frequency by ``ps``, period multiple ``k``). Returns ``(status,
+    iterations)``: 0 converged (``u``, ``J``, ``dRdf`` at the solution), 1 residual not
+    finite, 2 singular bordered Jacobian, 3 no convergence.
+    """
+    nu = u_pred.shape[0] - 1
+    for i in range(nu + 1):
+        u[i] = u_pred[i]
+    for it in range(1, max_iter + 1):
+        _bordered_eval(u, nu, ys, ps, k, H, jd, K, C, M, F, Fv, Fa, rw, cosp, sinp, jp, mode,
+                       R, J, dRdf, G, DZ, DV, DA, U, V, A, T3, AB, S, Q)
+        rmax = 0.0
+        for i in range(nu):
+            if not math.isfinite(R[i]):
+                return 1, it
+            rmax = max(rmax, abs(R[i]))
+        tu = 0.0
+        for i in range(nu + 1):
+            tu += tvec[i] * (u[i] - u_pred[i])
+        for i in range(nu):
+            for c in range(nu):
+                B[i, c] = J[i, c]
+            B[i, nu] = dRdf[i]
+            rhs[i] = -R[i]
+        for c in range(nu + 1):
+            B[nu, c] = tvec[c]
+        rhs[nu] = -tu
+        finite = True
+        for i in range(nu + 1):
+            for c in range(nu + 1):
+                if not math.isfinite(B[i, c]):
+                    finite = False
+        if finite:
+            try:
+                du = np.linalg.solve(B, rhs)
+            except Exception:  # noqa: BLE001 - numba raises LinAlgError for a singular B
+                return 2, it
+        else:  # as numpy's solve: a non-finite step, caught at the next residual
+            du = np.full(nu + 1, np.nan)
+        dmax = 0.0
+        for i in range(nu + 1):
+            u[i] += du[i]
+            dmax = max(dmax, abs(du[i])) if math.isfinite(du[i]) else math.inf
+        if (dmax < step_tol and rmax < max(tol, 1e-3)) or (rmax < tol and dmax < 1e2 * step_tol):
+            _bordered_eval(u, nu, ys, ps, k, H, jd, K, C, M, F, Fv, Fa, rw, cosp, sinp, jp,
+                           mode, R, J, dRdf, G, DZ, DV, DA, U, V, A, T3, AB, S, Q)
+            rmax = 0.0
+            for i in range(nu):
+                rmax = max(rmax, abs(R[i])) if math.isfinite(R[i]) else math.inf
+            if rmax < tol:
+                return 0, it
+    return 3, max_iter

@@ -23,7 +23,13 @@ samples by a compiled kernel (:mod:`clampband.solvers._hbm_kernels`) and brought
 back by the FFT. The Jacobian comes the same way, analytically: ``dG/dQ = F
 diag(dg/du) E + F diag(dg/du') E'`` (``E``, ``E'``: synthesis of ``u`` and
 ``u'``, ``F``: FFT analysis), one ``(2H+1)^2`` block per element; no finite
-differences.
+differences. Uncondensed, the residual, its Jacobian and ``dR/df`` are one compiled
+call (:func:`~clampband.solvers._hbm_kernels.hbm_residual_kernel`): each block is
+built from the Fourier sums of the slopes up to ``2H`` (the product identities of
+cos/sin at the samples, exact), not as an ``nh x N x nh`` product. Measured on
+Eq. (22), H = 10 (benchmarks/peer_pyharm.py, issue 17): what is left of a
+continuation point's time is mostly Hill's eigenproblem below (LAPACK ``dgeev`` on
+the ``2 n (2H+1)``-square companion matrix).
 
 Condensation (``condense=True``): Newton's unknowns are the harmonics of the m
 joint DOFs only. The linear DOFs ``L`` are eliminated harmonic by harmonic with
@@ -74,7 +80,12 @@ import scipy.linalg as sla
 from .. import validation as V
 from ..contact import ATAN, SIGN
 from ..dynamics import I_KS, I_R0, I_ZH, DynamicSystem
-from ._hbm_kernels import element_force_kernel
+from ._hbm_kernels import (
+    _fourier_pairs,
+    _product_matrix,
+    element_force_kernel,
+    hbm_residual_kernel,
+)
 
 _BLAS_SYMBOLS = (("numpy", "numpy.libs", "libscipy_openblas64_",
                   "scipy_openblas_set_num_threads64_", "scipy_openblas_get_num_threads64_"),
@@ -356,6 +367,11 @@ class HarmonicBalance:
         Ed[:, 2::2] = j * E[:, 1::2]
         Edd = np.zeros((self.N, nh))  # d^2/d(theta)^2
         Edd[:, 1:] = -np.repeat(j, 2)[None, :] ** 2 * E[:, 1:]
+        # cos / sin (p theta_n), p = 0..2H: the compiled residual's synthesis, analysis and
+        # Jacobian blocks (products of two harmonics reach 2H)
+        p2 = np.arange(2 * self.H + 1)
+        self._cosp = np.ascontiguousarray(np.cos(np.outer(p2, theta)))
+        self._sinp = np.ascontiguousarray(np.sin(np.outer(p2, theta)))
         self.E, self.Ed, self.Edd = E, Ed, Edd
         self._ET, self._EdT, self._EddT = (np.ascontiguousarray(a.T) for a in (E, Ed, Edd))
         # for the Jacobian: the AFT analysis as a matrix (nh x N; what analyse() does by FFT)
@@ -375,7 +391,7 @@ class HarmonicBalance:
         self.model = model
         self.Z_H = float(Z_H)
         s = model.structure
-        self.M, self.C, self.K = (np.array(a) for a in (s.M, s.C, s.K))
+        self.M, self.C, self.K = (np.array(a, dtype=float, order="C") for a in (s.M, s.C, s.K))
         self._jp = np.ascontiguousarray(np.array([e.kernel_row() for e in model.joints]))
         self._lin = None  # the full linear operator's pieces, made when first needed
         self._hill = None  # and Hill's
@@ -394,6 +410,11 @@ class HarmonicBalance:
         self._dv = self._DV[0] if one else self._DV
         self._da = self._DA[0] if one else self._DA
         self._Fw = np.empty((self.nh, 3 * N))
+        self._UVA = np.empty((3, m, N))
+        self._T3 = np.empty((3, self.nh, self.nh))
+        self._AB = np.empty((2, 2 * self.H + 1))
+        self._S = np.empty(N)
+        self._J0 = np.empty((1, 1))  # J's placeholder when no Jacobian is wanted
 
     def retarget(self, system, excitation=None) -> HarmonicBalance:
         """The same discretisation (and weights) for another system of the same layout.
@@ -598,32 +619,30 @@ class HarmonicBalance:
     def _full_residual(self, Q, frequency_hz, jacobian=True, hill=False):
         """:meth:`residual` with all DOFs' coefficients as the unknowns."""
         w = self.omega(frequency_hz)
-        L = self.linear_operator(w)
-        nh, jd = self.nh, self.joint_dofs
-        vr, ar, dt = self._kernel(Q.reshape(self.n_dofs, nh)[jd], w)
-        R = L @ Q
-        R.reshape(self.n_dofs, nh)[jd] += self._analyse_rows(self._Gw)
-        R -= self.forcing(w)
-        rw = self._row_weight_full
-        R *= rw
+        Q = np.ascontiguousarray(Q, dtype=float).ravel()
+        nt = self.n_dofs * self.nh
+        R, dRdf = np.empty(nt), np.empty(nt)
+        J = np.empty((nt, nt)) if jacobian else self._J0
+        # one compiled call (linear operator, samples, kernel, analysis, Jacobian blocks):
+        # the numpy version of this balance cost ~10 calls and an (nh x 3N x nh) product
+        U3 = self._UVA
+        hbm_residual_kernel(Q, w, self.H, self.joint_dofs, self.K, self.C, self.M, self.F,
+                            self.Fv, self.Fa, self._row_weight_full, 2.0 * math.pi / self.k,
+                            self._cosp, self._sinp, self._jp, self.mode, bool(jacobian), R, J,
+                            dRdf, self._Gw, self._DZ, self._DV, self._DA, U3[0], U3[1], U3[2],
+                            self._T3, self._AB, self._S)
         if not jacobian:
             return R
-        J = L
-        for e, d in enumerate(jd):
-            J[d * nh:(d + 1) * nh, d * nh:(d + 1) * nh] += self._element_jacobian(e, w)
-        J *= rw[:, None]
-        dRdf = self.linear_operator_dw(w) @ Q
-        dRdf.reshape(self.n_dofs, nh)[jd] += self._dG_dw(vr, ar, w)
-        dRdf -= self.Fv
-        if self._has_fa:
-            dRdf -= (2.0 * w) * self.Fa
-        dRdf *= rw * (2.0 * math.pi / self.k)
         if not hill:
             return R, J, dRdf
-        Cv = np.stack([self.analyse(self._DV[e][:, None] * self.E)
-                       for e in range(self.n_joints)])
-        Ca = np.stack([self.analyse(self._DA[e][:, None] * self.E)
-                       for e in range(self.n_joints)])
+        # F diag(dg/du') E and F diag(dg/du'') E from the slopes' Fourier sums (compiled)
+        m, nh = self.n_joints, self.nh
+        Cv, Ca = np.empty((m, nh, nh)), np.empty((m, nh, nh))
+        al, be = self._AB
+        for e in range(m):
+            for src, out in ((self._DV[e], Cv[e]), (self._DA[e], Ca[e])):
+                _fourier_pairs(src, self._cosp, self._sinp, al, be)
+                _product_matrix(al, be, self.H, out)
         if self.n_joints == 1:
             Cv, Ca = Cv[0], Ca[0]
         return R, J, dRdf, (Cv, Ca)
