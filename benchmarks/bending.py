@@ -8,7 +8,11 @@ envelope at 50 axial levels in under 10 s. Printed with a reference measured in 
 same run, so that a busy machine shows as a ratio: the axisymmetric model (Eq. (22),
 2 DOFs, one element) over the same number of points with the same solver and input
 level scaled to the same joint state (the ratio is the cost of the sectors).
-Kernels are compiled (and cached) before the clocks start.
+Kernels are compiled (and cached) before the clocks start. With the time solver,
+``--compare K`` also times K consecutive points (``--compare-from``, default the
+first ones) on the previous path (no return-map extrapolation, dense kernels)
+against the default one: a speedup measured in the same run, with the largest
+relative difference of the rocking amplitudes.
 """
 
 from __future__ import annotations
@@ -26,8 +30,14 @@ def main(argv=None) -> None:
     ap.add_argument("--points", type=int, default=200)
     ap.add_argument("--accel", type=float, default=0.5, help="lateral level (g)")
     ap.add_argument("--method", default="time", help="solver (default time: measured here "
-                    "the fastest on the sector model; exact takes it too, about 4x slower "
-                    "at 16 sectors)")
+                    "the fastest on the sector model; exact takes it too but stops on too "
+                    "many contact/friction switches at 46-50 Hz, 0.5 g, 16 sectors)")
+    ap.add_argument("--compare", type=int, default=10, help="time solver: also run COMPARE "
+                    "consecutive points with the previous path (extrapolate=False, "
+                    "block_sparse=False) and print the speedup and the largest rocking "
+                    "difference (0: not)")
+    ap.add_argument("--compare-from", type=float, default=20.0, help="the first frequency "
+                    "(Hz) of the --compare window (default 20: the sweep's first points)")
     a = ap.parse_args(argv)
 
     from clampband.analysis.bending import bending_sweep
@@ -64,6 +74,23 @@ def main(argv=None) -> None:
           f"({ref.sweeps[0].converged.sum()} converged); ratio {t_lat / t_ref:.1f}")
     f_pk, r_pk = r.rocking_peak()
     print(f"rocking peak {r_pk:.4g} deg at {f_pk:.4g} Hz")
+    if method == "time" and a.compare > 0:
+        i0 = min(int(np.searchsorted(freqs, a.compare_from)), freqs.size - 1)
+        fc = freqs[i0:i0 + a.compare]
+        times, rock = [], []
+        for opts in ({"extrapolate": False, "block_sparse": False}, {}):
+            t0 = time.perf_counter()
+            rc = bending_sweep(p, fc, a.sectors, "lateral", acceleration_g=a.accel,
+                               method=method, options=opts)
+            times.append(time.perf_counter() - t0)
+            rock.append(np.where(rc.sweeps[0].converged, rc.sweeps[0].rocking_deg, np.nan))
+        rel = np.nanmax(np.abs(rock[1] / rock[0] - 1.0))
+        print(f"{fc.size} points from {fc[0]:.4g} Hz (from rest), previous path "
+              f"(extrapolate=False, block_sparse=False) {times[0]:.1f} s, this one "
+              f"{times[1]:.1f} s: speedup {times[0] / times[1]:.1f}; "
+              f"largest relative rocking difference {rel:.1e} "
+              f"({int(np.isfinite(rock[0]).sum())}/{int(np.isfinite(rock[1]).sum())} "
+              "converged)")
 
 
 if __name__ == "__main__":

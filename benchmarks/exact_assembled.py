@@ -23,7 +23,7 @@ the Floquet multipliers).
 
 ``--blas-threads N`` sets ``OPENBLAS_NUM_THREADS`` before NumPy is imported (default:
 not set). The general path runs scipy's OpenBLAS on one thread while it solves
-(``exact_assembled._OneBlasThread``): its 100 x 100 products are too small for BLAS
+(``clampband.solvers.blas.OneBlasThread``): its 100 x 100 products are too small for BLAS
 threads to pay, and BLAS threads spinning beside two sweep threads oversubscribe the
 cores (41 s instead of 11 s before that, with two BLAS threads).
 """
@@ -142,7 +142,7 @@ def _stats(times, cpu=None):
 def point_parts(ms, Z_H, f=300.0):
     """Milliseconds of the parts of one 50-DOF point (from its own orbit)."""
     from clampband.solvers import _exact_assembled_kernels as G
-    from clampband.solvers.exact_assembled import _OneBlasThread
+    from clampband.solvers.blas import OneBlasThread
 
     solver = get_solver("exact")(ms, excitation=Z_H)
     g = solver._general
@@ -157,7 +157,7 @@ def point_parts(ms, Z_H, f=300.0):
         return (time.perf_counter() - t) / n * 1e3
 
     mono = g.map(x0, 1, f)[1]
-    with _OneBlasThread():  # as in a solve
+    with OneBlasThread():  # as in a solve
         parts = _parts(tm, solver, g, G, f, x0, mono)
     return parts, ss
 

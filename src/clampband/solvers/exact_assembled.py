@@ -41,6 +41,7 @@ from ..model.joint import CLOSED, CLOSING, OPENING, STICK
 from . import _exact_assembled_kernels as G
 from . import _exact_kernels as K
 from .base import Status, SteadyState
+from .blas import OneBlasThread
 
 #: the most elements a system may have (the combined state's key is 4^m in an int64)
 MAX_ELEMENTS = 31
@@ -58,60 +59,6 @@ _ERR_STATUS = {K.ERR_SWITCHES: Status.TOO_MANY_SWITCHES, K.ERR_STEPS: Status.NO_
                K.ERR_NONFINITE: Status.DIVERGED, K.ERR_BUDGET: Status.BUDGET_EXHAUSTED}
 
 
-class _OneBlasThread:
-    """Context: scipy's OpenBLAS (the BLAS and LAPACK of the compiled kernels) on one thread.
-
-    The kernels' products and the multipliers' LAPACK call (N ~ 100) are just above
-    OpenBLAS's threading thresholds; its threads then spin between calls and, with the
-    sweep threads on the same cores, the 50-DOF benchmark took 41 s instead of 11 s.
-    The thread count is set to 1 while any solve of this path runs (a count of the
-    active ones, under a lock) and restored after the last; a no-op where the library
-    does not export ``scipy_openblas_set_num_threads`` (another BLAS).
-    """
-
-    _lock = threading.Lock()
-    _active = 0
-    _saved = None
-    _api = None
-
-    @classmethod
-    def _functions(cls):
-        """``[(get, set)]`` of scipy's OpenBLAS and of NumPy's (the flip search's eig)."""
-        if cls._api is None:
-            import ctypes
-            import importlib
-
-            cls._api = []
-            for module, suffix in (("scipy.linalg.cython_blas", ""),
-                                   ("numpy.linalg._umath_linalg", "64_")):
-                try:
-                    lib = ctypes.CDLL(importlib.import_module(module).__file__)
-                    cls._api.append((getattr(lib, f"scipy_openblas_get_num_threads{suffix}"),
-                                     getattr(lib, f"scipy_openblas_set_num_threads{suffix}")))
-                except (ImportError, OSError, AttributeError):
-                    pass
-        return cls._api
-
-    def __enter__(self):
-        api = self._functions()
-        with self._lock:
-            if _OneBlasThread._active == 0:
-                _OneBlasThread._saved = [int(get()) for get, _ in api]
-                for _, set_ in api:
-                    set_(1)
-            _OneBlasThread._active += 1
-        return self
-
-    def __exit__(self, *exc):
-        api = self._functions()
-        with self._lock:
-            _OneBlasThread._active -= 1
-            if _OneBlasThread._active == 0:
-                for (_, set_), n in zip(api, _OneBlasThread._saved or ()):
-                    set_(max(n, 1))
-        return False
-
-
 class AssembledModel:
     """Per-system data of the general exact path: system data and the combined-state table.
 
@@ -124,25 +71,28 @@ class AssembledModel:
     kernel asks for it; :meth:`call` repeats the kernel call until none is missing.
     """
 
-    #: system -> {amplitude: model}: solvers made for the same system share its table
+    #: system -> model: solvers made for the same system share its table, at any amplitude
     _cache = None
     _cache_lock = threading.Lock()
 
     @classmethod
-    def of(cls, system, amplitude_m: float) -> AssembledModel:
-        """The model of ``system`` at ``amplitude_m``, shared by the solvers made for it."""
+    def of(cls, system, amplitude_m: float) -> AssembledModel | AtAmplitude:
+        """The model of ``system`` at ``amplitude_m``, shared by the solvers made for it.
+
+        The combined states' table does not depend on the amplitude (the kernels scale
+        the base inputs' particular solutions by ``Z_H``): one table per system, seen at
+        another amplitude through :class:`AtAmplitude`, so that a sweep at constant
+        base acceleration (a new ``Z_H`` at every frequency) builds each state once.
+        """
         import weakref
 
         with cls._cache_lock:
             if cls._cache is None:
                 cls._cache = weakref.WeakKeyDictionary()
-            per = cls._cache.setdefault(system, {})
-            model = per.get(float(amplitude_m))
+            model = cls._cache.get(system)
             if model is None:
-                if len(per) > 16:
-                    per.clear()
-                model = per[float(amplitude_m)] = cls(system, amplitude_m)
-            return model
+                model = cls._cache[system] = cls(system, amplitude_m)
+        return model if float(amplitude_m) == model.ZH else AtAmplitude(model, amplitude_m)
 
     def __init__(self, system, amplitude_m: float):
         m = system.n_joints
@@ -161,14 +111,18 @@ class AssembledModel:
         self.fvu = np.array([j.wedge_force(1.0) for j in system.joints])
         self.fvd = np.array([j.wedge_force(-1.0) for j in system.joints])
         self.rest = np.asarray(system.rest_state(), float)
-        floor = np.full(n, K.SCALE_DISPLACEMENT * self.ZH)
-        for e in range(m):
-            dd = int(self.jd[e])
-            floor[dd] = max(abs(float(self.rest[dd])), K.SCALE_OPENING * self.ZH)
-        self.floor = floor
+        self.floor = self.floor_at(self.ZH)
         self.lock = threading.Lock()
         self.slots: dict[int, int] = {}
         self._alloc(min(4 ** m, INITIAL_SLOTS))
+
+    def floor_at(self, amplitude_m: float) -> np.ndarray:
+        """The kernels' per-DOF scale floors at the base amplitude ``amplitude_m`` (m)."""
+        floor = np.full(self.n, K.SCALE_DISPLACEMENT * amplitude_m)
+        for e in range(self.m):
+            dd = int(self.jd[e])
+            floor[dd] = max(abs(float(self.rest[dd])), K.SCALE_OPENING * amplitude_m)
+        return floor
 
     # --- the table -----------------------------------------------------------------
     def _alloc(self, cap: int) -> None:
@@ -337,12 +291,13 @@ class AssembledModel:
     def _names(self, codes) -> str:
         return "(" + ", ".join(K.STATE_NAMES[int(c)] for c in codes) + ")"
 
-    def call(self, fn, *args):
+    def call(self, fn, *args, at: AtAmplitude | None = None):
         """``fn(D, T, nslots, *args, need)`` repeated until it needs no new state.
 
         The arguments are copied for each call (the kernels update some in place); a
         kernel that meets a state not in the table ends at once with its key in
-        ``need[0]`` (else ``need[0]`` stays -1). Returns ``fn``'s result.
+        ``need[0]`` (else ``need[0]`` stays -1). Returns ``fn``'s result. ``at``: the
+        amplitude to call at (default the model's own).
         """
         need = np.full(1, -1, np.int64)
         while True:
@@ -350,7 +305,9 @@ class AssembledModel:
             need[0] = -1
             with self.lock:  # the table and its size as one (another thread may grow it)
                 D, T, nslots = self.D, self.T, len(self.slots)
-            with _OneBlasThread():  # (nested in solve and shoot: counted)
+            if at is not None:
+                D = D._replace(ZH=at.ZH, FLOOR=at.floor)
+            with OneBlasThread():  # (nested in solve and shoot: counted)
                 out = fn(D, T, nslots, *fresh, need)
             if need[0] < 0:
                 return out
@@ -360,6 +317,31 @@ class AssembledModel:
                     raise SolverError(f"{self.system.name}: joint state {key} is in the table "
                                       "but not found (internal error)")
             self.build(key)  # at most 4^m times in the model's life
+
+    def freq(self, omega: float):
+        return G.freq_data(self.D, self.T, len(self.slots), float(omega))
+
+
+class AtAmplitude:
+    """An :class:`AssembledModel` (its table shared) at another base amplitude ``Z_H``."""
+
+    def __init__(self, model: AssembledModel, amplitude_m: float):
+        self.model = model
+        self.ZH = float(amplitude_m)
+        self.floor = model.floor_at(self.ZH)
+
+    def __getattr__(self, name):
+        return getattr(self.model, name)
+
+    @property
+    def D(self):
+        """The system data at this amplitude (the table's current hash arrays)."""
+        with self.model.lock:
+            return self.model.D._replace(ZH=self.ZH, FLOOR=self.floor)
+
+    def call(self, fn, *args):
+        """:meth:`AssembledModel.call` at this amplitude."""
+        return self.model.call(fn, *args, at=self)
 
     def freq(self, omega: float):
         return G.freq_data(self.D, self.T, len(self.slots), float(omega))
@@ -501,7 +483,7 @@ class AssembledExact:
     # --- the solver's methods --------------------------------------------------------
     def solve(self, frequency_hz: float, x0=None) -> SteadyState:
         """The stable steady state at ``frequency_hz`` from ``x0`` (see :class:`ExactSolver`)."""
-        with _OneBlasThread():
+        with OneBlasThread():
             return self._solve(frequency_hz, x0)
 
     def _solve(self, frequency_hz, x0):
@@ -627,7 +609,7 @@ class AssembledExact:
 
     def shoot(self, frequency_hz: float, x, k: int):
         """Newton shooting of the period-``k`` orbit from the guess ``x`` (see ExactSolver)."""
-        with _OneBlasThread():
+        with OneBlasThread():
             return self._shoot(frequency_hz, x, k)
 
     def _shoot(self, frequency_hz, x, k):

@@ -69,7 +69,6 @@ modes ~40 ms, the largest multiplier within 1e-5.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import warnings
 from dataclasses import dataclass
@@ -86,44 +85,11 @@ from ._hbm_kernels import (
     element_force_kernel,
     hbm_residual_kernel,
 )
+from .blas import OneBlasThread
 
-_BLAS_SYMBOLS = (("numpy", "numpy.libs", "libscipy_openblas64_",
-                  "scipy_openblas_set_num_threads64_", "scipy_openblas_get_num_threads64_"),
-                 ("scipy", "scipy.libs", "libscipy_openblas", "scipy_openblas_set_num_threads",
-                  "scipy_openblas_get_num_threads"))
-
-
-@contextlib.contextmanager
-def single_thread_blas():
-    """Run the block with one OpenBLAS thread (numpy's and scipy's bundled libraries).
-
-    Why: HBM and shooting solve many small dense systems (n ~ 20..400), for
-    which OpenBLAS threads cost more than they give (measured 30x slower on
-    a machine with few cores when another process is busy). A no-op where the
-    libraries cannot be found.
-    """
-    import ctypes
-    import glob
-    import importlib
-    import os
-
-    saved = []
-    for pkg, libdir, stem, setter, getter in _BLAS_SYMBOLS:
-        try:
-            mod = importlib.import_module(pkg)
-            root = os.path.join(os.path.dirname(mod.__file__), os.pardir, libdir)
-            for path in glob.glob(os.path.join(root, stem + "*.so")):
-                lib = ctypes.CDLL(path)
-                get, put = getattr(lib, getter), getattr(lib, setter)
-                saved.append((put, int(get())))
-                put(1)
-        except (OSError, AttributeError, ImportError):
-            continue
-    try:
-        yield
-    finally:
-        for put, n in saved:
-            put(n)
+#: HBM and shooting solve many small dense systems (n ~ 20..400), for which OpenBLAS
+#: threads cost more than they give: the continuation runs on one (see :mod:`.blas`)
+single_thread_blas = OneBlasThread
 
 
 #: default harmonics of the excitation frequency f (see docs/continuation.md, convergence study)
@@ -931,7 +897,7 @@ class HarmonicBalance:
         # (about 1.5x (H = 10) to 2.5x (H = 20) cheaper than QZ on the pencil)
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
-        with np.errstate(all="ignore"), warnings.catch_warnings():
+        with OneBlasThread(), np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", sla.LinAlgWarning)
             lu = sla.lu_factor(D2, check_finite=False)
             A[n:, :n] = -sla.lu_solve(lu, J0, check_finite=False)
@@ -939,8 +905,9 @@ class HarmonicBalance:
         if np.all(np.isfinite(A)):
             # dgeev directly: right vectors only, no complex copies or normalisation (the
             # score below is scale-free); a complex pair's vector is (re, im) in j, j+1
-            wr, wi, _, vr, info = sla.lapack.dgeev(A, compute_vl=0, compute_vr=1,
-                                                   overwrite_a=1)
+            with OneBlasThread():  # (N ~ 100-400: OpenBLAS's threads only spin, see blas)
+                wr, wi, _, vr, info = sla.lapack.dgeev(A, compute_vl=0, compute_vr=1,
+                                                       overwrite_a=1)
             if info != 0:
                 raise np.linalg.LinAlgError(f"Hill eigenproblem: dgeev info = {info}")
             lam = wr + 1j * wi

@@ -22,7 +22,17 @@ there, so the right-hand side is smooth inside every step.
 
 Steady state: the state sampled once per excitation period (return map)
 must repeat after ``k`` periods, ``k = 1..kmax``, with the distance to the
-fixed point estimated from the map's contraction, below ``tol``.
+fixed point estimated from the map's contraction, below ``tol``. With the
+``extrapolate`` setting the map is tested every period and the integration
+may restart at the reduced-rank extrapolation of its iterates where the map is
+nearly affine (:class:`_Extrapolation`): slowly decaying transients such as
+the sector model's rocking take tens of periods instead of hundreds.
+
+Block-sparse systems: when the DOFs couple only through a few hub DOFs (the
+sectors of the bending model through the payload's ``z`` and ``phi``), the
+Schur complement is an arrowhead, factored by eliminating the leaves first
+(:func:`_sparse_layout`; the kernels' loops follow the coupling pattern):
+measured 2x less per step at 16 sectors (18 DOFs), the same trajectory.
 """
 
 from __future__ import annotations
@@ -69,14 +79,16 @@ MAX_STEPS_DEFAULT = 50_000_000
 MAX_WALL_S_DEFAULT = 300.0
 DEFAULTS = dict(rtol=3e-5, atol=3e-5, tol=1e-5, kmax=4, max_periods=4000, min_periods=4,
                 samples_per_period=256, max_switches_per_period=200, chunk=8, mode=0,
-                max_steps=MAX_STEPS_DEFAULT, max_wall_s=MAX_WALL_S_DEFAULT)
+                max_steps=MAX_STEPS_DEFAULT, max_wall_s=MAX_WALL_S_DEFAULT, extrapolate=False,
+                block_sparse=True)
 
 #: kinds and open ranges of the settings (checked by :func:`check_time_settings`)
 SETTINGS = dict(rtol=("float", 0.0, 0.1), atol=("float", 0.0, 0.1), tol=("float", 0.0, 1.0),
                 kmax=("int", 1, 64), max_periods=("int", 1, 10**8), min_periods=("int", 1, 10**8),
                 samples_per_period=("int", 2, 10**6), max_switches_per_period=("int", 1, 10**9),
                 chunk=("int", 1, 10**6), mode=("choice", (ATAN, SIGN)),
-                max_steps=("int", 1, 10**15), max_wall_s=("float", 0.0, 1e9))
+                max_steps=("int", 1, 10**15), max_wall_s=("float", 0.0, 1e9),
+                extrapolate=("bool",), block_sparse=("bool",))
 
 _D = 1.0 / (2.0 + math.sqrt(2.0))
 _E32 = 6.0 + math.sqrt(2.0)
@@ -154,7 +166,8 @@ def excitation_rate(t, E):
 #    Af = M^-1 f0 (n),
 #    Aj (n x m: the columns of M^-1 at the elements' DOFs), jd (m: those DOFs),
 #    jp (m x N_JP: the elements' parameters, layout of clampband.model.joint),
-#    has_a (1 if the base acceleration enters, else 0), Aa = M^-1 b_a (n)]
+#    has_a (1 if the base acceleration enters, else 0), Aa = M^-1 b_a (n),
+#    the block-sparse layout of _sparse_layout, or [0] (the dense kernels)]
 # has_a spares the paper's system (b_a = 0) the evaluation of d2z_H/dt2 in every call.
 
 def kernel_system(system) -> np.ndarray:
@@ -163,14 +176,65 @@ def kernel_system(system) -> np.ndarray:
     d = ms.kernel_data()
     Minv = np.linalg.inv(d["M"])
     n, m = Minv.shape[0], len(d["jd"])
-    S = np.concatenate([[n, m], (Minv @ d["K"]).ravel(), (Minv @ d["C"]).ravel(),
-                        Minv @ d["b"], Minv @ d["bv"], Minv @ d["f0"],
-                        Minv[:, d["jd"]].ravel(),
+    AK, AC, Aj = Minv @ d["K"], Minv @ d["C"], Minv[:, d["jd"]]
+    S = np.concatenate([[n, m], AK.ravel(), AC.ravel(),
+                        Minv @ d["b"], Minv @ d["bv"], Minv @ d["f0"], Aj.ravel(),
                         d["jd"].astype(float), d["jp"].ravel(),
-                        [float(np.any(d["ba"] != 0.0))], Minv @ d["ba"]])
-    assert S.shape[0] == 3 + 2 * n * n + 4 * n + n * m + m + m * N_JP
+                        [float(np.any(d["ba"] != 0.0))], Minv @ d["ba"],
+                        _sparse_layout(AK, AC, Aj, d["jd"])])
     S.setflags(write=False)
     return S
+
+
+#: the block-sparse path: at least this many DOFs, and hubs at most this fraction of them
+SPARSE_MIN_DOFS, SPARSE_MAX_HUB_FRACTION = 8, 0.25
+
+
+def _sparse_layout(AK, AC, Aj, jd) -> np.ndarray:
+    """The tail of the kernel array: ``[0]`` (dense path), or the block-sparse layout.
+
+    The Jacobian's coupling pattern (``M^-1 K``, ``M^-1 C`` and the joint slopes'
+    columns) is split into hub DOFs (a greedy vertex cover of its off-diagonal
+    couplings) and leaf DOFs coupled to hubs only, as the sectors of
+    :func:`clampband.model.bending.bending_system` couple only through the
+    payload's ``z`` and ``phi``: the iteration matrix is then an arrowhead,
+    factored by eliminating the leaves (diagonal) first, ``O(n nh^2)`` instead of
+    ``O(n^3)``. Layout: ``[1, nh, nl, nnz, hubs, leaves, rowptr (n + 1), cols (nnz),
+    eptr (m + 1), erows]``, CSR rows of the pattern (with the diagonal) and each
+    element's rows of ``M^-1`` at its DOF.
+    """
+    n, m = AK.shape[0], Aj.shape[1]
+    P = (AK != 0.0) | (AC != 0.0)
+    for e in range(m):
+        P[:, jd[e]] |= Aj[:, e] != 0.0
+    np.fill_diagonal(P, True)
+    G = P | P.T
+    np.fill_diagonal(G, False)
+    hubs = []
+    while G.any():
+        h = int(np.argmax(G.sum(axis=1)))
+        hubs.append(h)
+        G[h, :] = G[:, h] = False
+    if n < SPARSE_MIN_DOFS or len(hubs) > SPARSE_MAX_HUB_FRACTION * n:
+        return np.zeros(1)
+    hubs = np.array(sorted(hubs), np.int64)
+    leaves = np.array([i for i in range(n) if i not in set(hubs.tolist())], np.int64)
+    rowptr = np.concatenate([[0], np.cumsum(P.sum(axis=1))])
+    cols = np.concatenate([np.flatnonzero(P[i]) for i in range(n)])
+    erows = [np.flatnonzero(Aj[:, e] != 0.0) for e in range(m)]
+    eptr = np.concatenate([[0], np.cumsum([r.size for r in erows])])
+    return np.concatenate([[1.0, hubs.size, leaves.size, cols.size], hubs, leaves, rowptr,
+                           cols, eptr, np.concatenate(erows + [np.zeros(0, np.int64)])]
+                          ).astype(float)
+
+
+@numba.njit(cache=True, inline="always")
+def _sparse_offset(S):
+    """Offset of the block-sparse layout in ``S`` (see :func:`_sparse_layout`), or -1."""
+    n = int(S[0])
+    m = int(S[1])
+    o = 3 + 2 * n * n + 4 * n + n * m + m + m * N_JP
+    return o if S[o] != 0.0 else -1
 
 
 @numba.njit(cache=True, inline="always")
@@ -241,6 +305,28 @@ def state_derivative(t, y, S, closed, mode, E, force, out):
     for e in range(m):
         d = int(S[od + e])
         force[e] = _element_force(y[d], y[n + d], closed[e], S, op + e * N_JP, mode)
+    osp = _sparse_offset(S)
+    if osp >= 0:
+        # the pattern's CSR rows, then each element's rows (see _sparse_layout)
+        nh, nl, nnz = int(S[osp + 1]), int(S[osp + 2]), int(S[osp + 3])
+        orp = osp + 4 + nh + nl
+        oc = orp + n + 1
+        oe = oc + nnz
+        oer = oe + m + 1
+        for i in range(n):
+            out[i] = y[n + i]
+            acc = S[ob + i] * zh + S[ov + i] * zhd + S[of + i]
+            if oa >= 0:
+                acc += S[oa + i] * zhdd
+            for q in range(int(S[orp + i]), int(S[orp + i + 1])):
+                j = int(S[oc + q])
+                acc -= S[oK + i * n + j] * y[j] + S[oC + i * n + j] * y[n + j]
+            out[n + i] = acc
+        for e in range(m):
+            for q in range(int(S[oe + e]), int(S[oe + e + 1])):
+                i = int(S[oer + q])
+                out[n + i] += S[oj + i * m + e] * force[e]
+        return
     for i in range(n):
         out[i] = y[n + i]
         acc = S[ob + i] * zh + S[ov + i] * zhd + S[of + i]
@@ -274,9 +360,20 @@ def state_jacobian(y, S, closed, mode, J, J0):
     their DOFs' columns.
     """
     n, m, oK, oC, ob, ov, of, oj, od, op = _offsets(S)
+    osp = _sparse_offset(S)
     for e in range(m):
         d = int(S[od + e])
         dfu, dfv = _element_slopes(y[n + d], closed[e], S, op + e * N_JP, mode)
+        if osp >= 0:  # only the element's rows change (the others stay J0's)
+            nh, nl, nnz = int(S[osp + 1]), int(S[osp + 2]), int(S[osp + 3])
+            oe = osp + 4 + nh + nl + n + 1 + nnz
+            oer = oe + m + 1
+            for q in range(int(S[oe + e]), int(S[oe + e + 1])):
+                i = int(S[oer + q])
+                a = S[oj + i * m + e]
+                J[n + i, d] = J0[n + i, d] + a * dfu
+                J[n + i, n + d] = J0[n + i, n + d] + a * dfv
+            continue
         for i in range(n):
             a = S[oj + i * m + e]
             J[n + i, d] = J0[n + i, d] + a * dfu
@@ -354,9 +451,160 @@ def _solve_w(J, hd, S, piv, r, x2, n):
         r[n + i] = x2[i]
 
 
+#: a leaf pivot of the arrowhead factorisation below this: factor densely instead
+SPARSE_PIVOT_MIN = 1e-3
+
+
+@numba.njit(cache=True, inline="always")
+def _sparse_offsets(L, n):
+    """Where :func:`_sparse_layout`'s parts sit in ``L`` (hubs, leaves, row pointers,
+    columns) and the packed factors in ``W`` (``hd J21``, leaf pivots, leaf-hub block,
+    hub-leaf block, hub factors)."""
+    nh, nl, nnz = L[1], L[2], L[3]
+    oh = 4
+    ol = oh + nh
+    orp = ol + nl
+    oc = orp + n + 1
+    pD = nnz
+    pB = pD + nl
+    pC = pB + nl * nh
+    pG = pC + nh * nl
+    return nh, nl, oh, ol, orp, oc, pD, pB, pC, pG
+
+
+@numba.njit(cache=True, inline="always")
+def _factor_w_sparse(J, hd, W, piv, n, L):
+    """:func:`_factor_w` for the arrowhead pattern of :func:`_sparse_layout`.
+
+    The Schur complement ``I - hd J22 - hd^2 J21`` has a diagonal leaf block: the
+    leaves are eliminated first, then the hubs' dense ``nh x nh`` complement is
+    factored with partial pivoting. Everything the solves read is packed into
+    ``W``'s storage, in order (contiguous reads): ``hd J21`` on the pattern (nnz),
+    the leaves' inverse pivots (nl), the leaf-hub block (nl x nh), the hub-leaf
+    block (nh x nl), the hub factors (nh x nh). Returns False (nothing usable)
+    when a leaf pivot is below ``SPARSE_PIVOT_MIN`` (then the caller factors densely).
+    """
+    nh, nl, oh, ol, orp, oc, pD, pB, pC, pG = _sparse_offsets(L, n)
+    w = W.reshape(n * n)
+    hd2 = hd * hd
+    for i in range(n):
+        for q in range(L[orp + i], L[orp + i + 1]):
+            w[q] = hd * J[n + i, L[oc + q]]
+    for a in range(nl):
+        i = L[ol + a]
+        den = 1.0 - hd * J[n + i, n + i] - hd2 * J[n + i, i]
+        if not abs(den) >= SPARSE_PIVOT_MIN:
+            return False
+        w[pD + a] = 1.0 / den
+        for b in range(nh):
+            h = L[oh + b]
+            w[pB + a * nh + b] = -hd * J[n + i, n + h] - hd2 * J[n + i, h]
+            w[pC + b * nl + a] = -hd * J[n + h, n + i] - hd2 * J[n + h, i]
+    for b in range(nh):
+        i = L[oh + b]
+        for c in range(nh):
+            j = L[oh + c]
+            acc = -hd * J[n + i, n + j] - hd2 * J[n + i, j]
+            if i == j:
+                acc += 1.0
+            for a in range(nl):
+                acc -= w[pC + b * nl + a] * w[pD + a] * w[pB + a * nh + c]
+            w[pG + b * nh + c] = acc
+    # LU of the hub block with partial pivoting (rows swapped in place)
+    for k in range(nh):
+        p = k
+        big = abs(w[pG + k * nh + k])
+        for a in range(k + 1, nh):
+            if abs(w[pG + a * nh + k]) > big:
+                big = abs(w[pG + a * nh + k])
+                p = a
+        piv[k] = p
+        if p != k:
+            for c in range(nh):
+                tmp = w[pG + k * nh + c]
+                w[pG + k * nh + c] = w[pG + p * nh + c]
+                w[pG + p * nh + c] = tmp
+        inv = 1.0 / w[pG + k * nh + k]
+        for a in range(k + 1, nh):
+            w[pG + a * nh + k] *= inv
+            for c in range(k + 1, nh):
+                w[pG + a * nh + c] -= w[pG + a * nh + k] * w[pG + k * nh + c]
+    return True
+
+
+@numba.njit(cache=True, inline="always")
+def _solve_w_sparse(J, hd, W, piv, r, x2, n, L):
+    """:func:`_solve_w` with the packed factors of :func:`_factor_w_sparse`."""
+    nh, nl, oh, ol, orp, oc, pD, pB, pC, pG = _sparse_offsets(L, n)
+    w = W.reshape(n * n)
+    for i in range(n):  # the right-hand side of the Schur system: r2 + hd J21 r1
+        acc = r[n + i]
+        for q in range(L[orp + i], L[orp + i + 1]):
+            acc += w[q] * r[L[oc + q]]
+        x2[i] = acc
+    for a in range(nl):  # leaves: y = D^-1 b
+        x2[L[ol + a]] *= w[pD + a]
+    for b in range(nh):  # hubs: b_h - C y
+        acc = x2[L[oh + b]]
+        for a in range(nl):
+            acc -= w[pC + b * nl + a] * x2[L[ol + a]]
+        x2[L[oh + b]] = acc
+    for k in range(nh):  # the hub block: permute, forward, backward
+        p = piv[k]
+        if p != k:
+            hk, hp = L[oh + k], L[oh + p]
+            tmp = x2[hk]
+            x2[hk] = x2[hp]
+            x2[hp] = tmp
+    for a in range(nh):
+        acc = x2[L[oh + a]]
+        for c in range(a):
+            acc -= w[pG + a * nh + c] * x2[L[oh + c]]
+        x2[L[oh + a]] = acc
+    for a in range(nh - 1, -1, -1):
+        acc = x2[L[oh + a]]
+        for c in range(a + 1, nh):
+            acc -= w[pG + a * nh + c] * x2[L[oh + c]]
+        x2[L[oh + a]] = acc / w[pG + a * nh + a]
+    for a in range(nl):  # leaves: x = y - D^-1 B x_h
+        acc = 0.0
+        for b in range(nh):
+            acc += w[pB + a * nh + b] * x2[L[oh + b]]
+        x2[L[ol + a]] -= w[pD + a] * acc
+    for i in range(n):
+        r[i] += hd * x2[i]
+        r[n + i] = x2[i]
+
+
+def sparse_index(S) -> np.ndarray:
+    """The block-sparse layout of ``S`` (:func:`_sparse_layout`) as int64, or ``[0]``."""
+    o = _sparse_offset(S)
+    return np.zeros(1, np.int64) if o < 0 else S[o:].astype(np.int64)
+
+
+@numba.njit(cache=True, inline="always")
+def _factor(J, hd, W, piv, n, L):
+    """Factor ``I - hd J``: block-sparse when ``L`` (:func:`sparse_index`) is a layout
+    and the pivots allow. Returns True for the sparse factors, False for dense ones.
+    """
+    if L[0] != 0 and _factor_w_sparse(J, hd, W, piv, n, L):
+        return True
+    _factor_w(J, hd, W, piv, n)
+    return False
+
+
+@numba.njit(cache=True, inline="always")
+def _solve(J, hd, W, piv, r, x2, n, L, sparse):
+    """Solve with the factors of :func:`_factor` (``sparse`` its return value)."""
+    if sparse:
+        _solve_w_sparse(J, hd, W, piv, r, x2, n, L)
+    else:
+        _solve_w(J, hd, W, piv, r, x2, n)
+
+
 @numba.njit(cache=True)
 def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W, piv,
-                     Tv, tmp, force, x2):
+                     Tv, tmp, force, x2, L):
     """One ode23s step from ``(t, y)``; fills k1, k2, ynew, F2; returns the error vector in k3."""
     N = y.shape[0]
     n = N // 2
@@ -383,23 +631,23 @@ def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F
         for i in range(n):
             Tv[n + i] -= S[oa + i] * w * w * zhd
     hd = h * _D
-    _factor_w(J, hd, W, piv, n)
+    sparse = _factor(J, hd, W, piv, n, L)
     for i in range(N):
         k1[i] = F0[i] + hd * Tv[i]
-    _solve_w(J, hd, W, piv, k1, x2, n)
+    _solve(J, hd, W, piv, k1, x2, n, L, sparse)
     for i in range(N):
         tmp[i] = y[i] + 0.5 * h * k1[i]
     state_derivative(t + 0.5 * h, tmp, S, closed, mode, E, force, F1)
     for i in range(N):
         k2[i] = F1[i] - k1[i]
-    _solve_w(J, hd, W, piv, k2, x2, n)
+    _solve(J, hd, W, piv, k2, x2, n, L, sparse)
     for i in range(N):
         k2[i] += k1[i]
         ynew[i] = y[i] + h * k2[i]
     state_derivative(t + h, ynew, S, closed, mode, E, force, F2)
     for i in range(N):
         k3[i] = F2[i] - _E32 * (k2[i] - F1[i]) - 2.0 * (k1[i] - F0[i]) + hd * Tv[i]
-    _solve_w(J, hd, W, piv, k3, x2, n)
+    _solve(J, hd, W, piv, k3, x2, n, L, sparse)
     for i in range(N):
         k3[i] = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i])
 
@@ -462,6 +710,12 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
     force = np.empty(m)
     piv = np.empty(n, np.int64)
     sc = np.empty(N)
+    L = np.zeros(1, np.int64)  # the block-sparse layout as int64 (see sparse_index)
+    osp = _sparse_offset(S)
+    if osp >= 0:
+        L = np.empty(S.shape[0] - osp, np.int64)
+        for i in range(L.shape[0]):
+            L[i] = int(S[osp + i])
     ns = samples.shape[0]
     isamp = 0
     if sample_dt > 0.0:
@@ -492,7 +746,7 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
             h = t_b - t
             hit = True
         _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W,
-                         piv, Tv, tmp, force, x2)
+                         piv, Tv, tmp, force, x2, L)
         steps += 1
         for i in range(N):
             sc[i] = atol * (1.0 if i < n else 1.0 / period) + rtol * max(abs(y[i]),
@@ -530,7 +784,7 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
                 if hs <= ha or hs >= hb:
                     hs = 0.5 * (ha + hb)
                 _rosenbrock_step(t, y, hs, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1,
-                                 F2, W, piv, Tv, tmp, force, x2)
+                                 F2, W, piv, Tv, tmp, force, x2, L)
                 g = ynew[d]
                 if abs(g) <= ROOT_TOL * max(E[1], 1e-12) or (hb - ha) < END_TOL * period:
                     break
@@ -599,12 +853,13 @@ class Plant:
 
     ``system``: a DynamicSystem (Eq. (22); ``Z_H`` default its parameter) or a
     MechanicalSystem (``Z_H`` required), ``Z_H`` the base displacement amplitude (m).
-    The kernel data of a DynamicSystem are cached on its coefficients.
+    The kernel data of a DynamicSystem are cached on its coefficients. ``block_sparse``
+    False drops the block-sparse layout (:func:`_sparse_layout`): the dense kernels.
     """
 
     _cache: dict = {}
 
-    def __init__(self, system, Z_H: float | None = None):
+    def __init__(self, system, Z_H: float | None = None, block_sparse: bool = True):
         if isinstance(system, DynamicSystem):
             key = system.P.tobytes() + repr(system.contact).encode()
             hit = self._cache.get(key)
@@ -620,6 +875,11 @@ class Plant:
             self.S, rest = kernel_system(system), system.rest_state()
             self.Z_H = float(Z_H)
         self.rest = np.array(rest, float)
+        o = _sparse_offset(self.S)
+        if o >= 0 and not block_sparse:  # the dense kernels (a reference for the sparse ones)
+            self.S = np.append(self.S[:o], 0.0)
+            self.S.setflags(write=False)
+        self.block_sparse = o >= 0 and block_sparse
         self.n, m = int(self.S[0]), int(self.S[1])
         od = int(_offsets(self.S)[8])
         self.joint_dofs = self.S[od:od + m].astype(np.int64)
@@ -761,6 +1021,110 @@ def _return_map_period(history: np.ndarray, scale: np.ndarray, kmax: int, tol: f
     return 0
 
 
+#: return-map extrapolation: iterates fitted at most and at least, the largest jump (in
+#: units of the last period-to-period difference) and the largest relative fit residual
+EXTRAPOLATION_WINDOW, EXTRAPOLATION_MIN = 12, 6
+EXTRAPOLATION_MAX_JUMP, EXTRAPOLATION_MAX_RESIDUAL = 50.0, 0.02
+#: a jump is kept when the differences ``EXTRAPOLATION_MIN - 1`` periods after it are
+#: below this times the last one before it
+EXTRAPOLATION_GAIN = 0.3
+#: jumps only while the differences are between these times ``tol``: above the
+#: integrator's noise, and near enough the fixed point for the map to be linear (a jump
+#: from farther, 1e3 tol, took a gapping 40 Hz point onto a coexisting orbit)
+EXTRAPOLATION_NOISE, EXTRAPOLATION_NEAR = 10.0, 100.0
+#: and below this times ``tol`` when every period fitted has the same number of switches
+EXTRAPOLATION_NEAR_SMOOTH = 1000.0
+
+
+def _rre(history: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
+    """Reduced-rank extrapolation of the iterates ``x_0 .. x_K`` of the return map.
+
+    The fixed point of the affine map that fits the iterates: ``sum_j g_j x_(j+1)`` with
+    the weights ``g`` (``sum g = 1``) that minimise ``|sum_j g_j (x_(j+1) - x_j)|`` (in
+    the units of ``scale``). Returns it and that residual relative to the last difference.
+    """
+    X = history / scale
+    U = np.diff(X, axis=0)
+    A = (U[:-1] - U[-1]).T
+    c = np.linalg.lstsq(A, -U[-1], rcond=1e-12)[0]
+    g = np.append(c, 1.0 - c.sum())
+    res = np.max(np.abs(U.T @ g)) / max(np.max(np.abs(U[-1])), 1e-300)
+    return (g @ X[1:]) * scale, float(res)
+
+
+class _Extrapolation:
+    """The ``extrapolate`` setting: jumps to the extrapolated fixed point of the return map.
+
+    The period-end states approach the fixed point as the slowest modes decay (the
+    sector model's lightly damped rocking: ``exp(-4.4 T)`` a period, ~200 periods
+    to ``tol`` at 60 Hz); the reduced-rank extrapolation (:func:`_rre`) of the
+    iterates since the last jump skips most of that decay. The steady state is
+    still judged on integrated periods only: the return-map test sees only the
+    periods after the last jump.
+
+    A jump is made only where the map is (nearly) affine, so that it cannot take
+    the trajectory to another attractor than the integration would reach: every
+    element closed and no contact switch in all the periods fitted (the system is
+    linear), or differences below ``EXTRAPOLATION_NEAR_SMOOTH tol`` with the same
+    number of contact switches in every period fitted (the same switching: a
+    smooth map), or else differences below ``EXTRAPOLATION_NEAR tol`` (jumps from
+    1e3 to 6e3 tol in a transient whose switching still changed took a gapping
+    40 Hz point onto a coexisting orbit of twice the rocking). Besides: contracting
+    differences above the noise (``EXTRAPOLATION_NOISE tol``), a fit residual below
+    ``EXTRAPOLATION_MAX_RESIDUAL`` and a jump at most ``EXTRAPOLATION_MAX_JUMP``
+    last differences long. A jump after which the differences have not fallen
+    below ``EXTRAPOLATION_GAIN`` times the last one before it is undone (the
+    integration goes on from the state it replaced, with the history of before)
+    and the extrapolation is off for the rest of the point.
+    """
+
+    def __init__(self):
+        self.on = True
+        self.jumps = 0  # jumps made and kept
+        self.switches = []  # contact switches of each period since the last jump
+        self.linear = []  # per period since the last jump: no switch, every element closed
+        self.saved = None  # (y, closed, history, last difference) before the last jump
+
+    def after_period(self, integ, plant, history: list, scale: np.ndarray, tol: float,
+                     switches: int):
+        """Called after each integrated period with its number of contact switches
+        (``history`` is changed in place)."""
+        # every element closed all period: the system is linear, the map affine
+        self.linear.append(switches == 0 and bool(np.all(integ.closed)))
+        self.switches.append(switches)
+        if not self.on or len(history) < EXTRAPOLATION_MIN:
+            return
+        H = np.array(history[-EXTRAPOLATION_WINDOW:])
+        du = np.max(np.abs(np.diff(H, axis=0)) / scale, axis=1)
+        if self.saved is not None and du[-1] > EXTRAPOLATION_GAIN * self.saved[3]:
+            y, closed, old, _ = self.saved
+            integ.y, integ.closed = y.copy(), closed.copy()
+            history[:] = old
+            self.on = False  # (self.linear no longer matters)
+            self.jumps -= 1
+            return
+        self.saved = None  # the last jump helped: it stays
+        window = len(H) - 1
+        linear = len(self.linear) >= window and all(self.linear[-window:])
+        sw = self.switches[-window:]
+        same = len(sw) == window and min(sw) == max(sw)  # the same switching every period
+        near = (du[-1] < EXTRAPOLATION_NEAR * tol or linear
+                or (same and du[-1] < EXTRAPOLATION_NEAR_SMOOTH * tol))
+        if not (du[-1] < du[0] and EXTRAPOLATION_NOISE * tol < du[-1] and near):
+            return
+        x, res = _rre(H, scale)
+        step = np.max(np.abs(x - H[-1]) / scale)
+        if not (np.all(np.isfinite(x)) and res < EXTRAPOLATION_MAX_RESIDUAL
+                and step <= EXTRAPOLATION_MAX_JUMP * du[-1]):
+            return
+        self.saved = (integ.y.copy(), integ.closed.copy(), list(history), du[-1])
+        integ.y = x.copy()
+        integ.closed = plant.closed(integ.y)
+        history[:] = [integ.y.copy()]
+        self.linear, self.switches = [], []
+        self.jumps += 1
+
+
 def steady_state(system: DynamicSystem, frequency_hz: float, x0=None,
                  settings: dict | None = None) -> SteadyState:
     """``TimeIntegrationSolver(system, **settings).solve(frequency_hz, x0)``."""
@@ -779,7 +1143,15 @@ class TimeIntegrationSolver(SteadyStateSolver):
     ``max_switches_per_period``; ``mode`` (friction law: 0 arc tangent, 1 sign);
     the budget of one :meth:`solve`: ``max_steps`` (integrator steps in all) and
     ``max_wall_s`` (wall-clock seconds, checked between chunks; a first-run
-    compilation of the kernels is not counted).
+    compilation of the kernels is not counted); ``extrapolate`` (default False:
+    jump to the reduced-rank extrapolation of the return map's iterates, tested
+    every period, see :class:`_Extrapolation`; for slowly decaying transients such
+    as the sector model's rocking, which :func:`clampband.analysis.bending.bending_sweep`
+    turns it on for; ``periods_used`` and ``transient_time`` then count the
+    integrated periods, ``extra["extrapolation_jumps"]`` the jumps kept);
+    ``block_sparse`` (default True: the arrowhead factorisation of a system whose
+    DOFs couple only through a few hub DOFs, see :func:`_sparse_layout`; False:
+    the dense kernels).
 
     :meth:`solve` returns a :class:`SteadyState`. Periodic: one response period.
     Not periodic within ``max_periods``: status NOT_PERIODIC, ``period_multiple``
@@ -799,7 +1171,7 @@ class TimeIntegrationSolver(SteadyStateSolver):
 
     def __init__(self, system, excitation=None, **options):
         super().__init__(system, excitation, **options)
-        self.plant = Plant(self.system, self.excitation.amplitude_m)
+        self.plant = Plant(self.system, self.excitation.amplitude_m, self.options["block_sparse"])
 
     def solve(self, frequency_hz: float, x0=None) -> SteadyState:
         """The steady state at ``frequency_hz`` (Hz) from ``x0`` (phase 0; default rest)."""
@@ -830,12 +1202,16 @@ def _steady_state(plant: Plant, frequency_hz: float, x0, s: dict) -> SteadyState
     budget = ""
     max_steps, max_wall = s["max_steps"], s["max_wall_s"]
     compiled = bool(integrate.signatures)  # else the first chunk compiles: not counted
+    jumps = _Extrapolation() if s["extrapolate"] else None
     while integ.periods < s["max_periods"]:
         # budget checks between chunks (a chunk of 8 periods: ~0.1 s at baseline)
         if time.perf_counter() - t_start > max_wall:
             budget = "seconds"
             break
-        st, pc = integ.run(s["chunk"], max_steps=max_steps - integ.steps)
+        # extrapolating: the return map is tested (and a jump tried) after every period
+        switches = integ.switches
+        st, pc = integ.run(1 if jumps is not None else s["chunk"],
+                           max_steps=max_steps - integ.steps)
         if not compiled:
             t_start, compiled = time.perf_counter(), True
         history.extend(pc)
@@ -844,11 +1220,13 @@ def _steady_state(plant: Plant, frequency_hz: float, x0, s: dict) -> SteadyState
                 budget = "steps"
             status = st
             break
-        if integ.periods >= s["min_periods"]:
+        if integ.periods >= s["min_periods"] and len(history) > s["min_periods"]:
             k = _return_map_period(np.array(history[-(2 * s["kmax"] + 1):]), scale, s["kmax"],
                                    s["tol"])
             if k:
                 break
+        if jumps is not None:
+            jumps.after_period(integ, plant, history, scale, s["tol"], integ.switches - switches)
     transient = integ.t
     base = dict(frequency_hz=frequency_hz, transient_time=transient,
                 extra={"steps": integ.steps, "switches": integ.switches})
@@ -883,6 +1261,8 @@ def _steady_state(plant: Plant, frequency_hz: float, x0, s: dict) -> SteadyState
     t = np.arange(n) * (integ.period / s["samples_per_period"])
     base["extra"] = {"steps": integ.steps, "switches": integ.switches,
                      "switches_per_period": integ.switches / max(integ.periods, 1)}
+    if jumps is not None:
+        base["extra"]["extrapolation_jumps"] = jumps.jumps
     if not periodic:
         return SteadyState(period_multiple=0, t=t, x=samples, x0=start,
                            status=Status.NOT_PERIODIC,
