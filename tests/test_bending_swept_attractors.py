@@ -245,3 +245,19 @@ def test_attractor_figures_label_a_rocking_response_in_degrees():
     assert ax.lines[0].get_ydata()[0] == pytest.approx(1e-3 * 180 / np.pi)
     sets[0].response_unit = "m"
     assert plot_diagram(d).get_ylabel() == "payload amplitude (mm)"
+
+
+def test_sector_continuation_problem_is_zero_on_an_attractor():
+    """The sector model's shooting problem (continuation, ``--continue``): its residual
+    vanishes on a found attractor and its multipliers are the attractor's."""
+    c = COEXIST
+    model = SectorModel(P, c["sectors"], "lateral", accel_g=c["accel_g"])
+    f = c["frequency_hz"]
+    a = find_attractors(model, f, 8, 2, 0).attractors[0]
+    pb = model.continuation_problem(a.period_multiple)
+    y, lam = a.steady_state.x0 / pb.scale, pb.scaled(f)
+    R, J, Rl = pb.evaluate(y, lam)
+    assert np.max(np.abs(R)) < 1e-6 and J.shape == (pb.n, pb.n) and np.all(np.isfinite(Rl))
+    mon = pb.monitor(y, lam)
+    assert np.max(np.abs(mon["multipliers"])) == pytest.approx(a.floquet_max_abs, rel=1e-6)
+    assert mon["rocking_deg"] == pytest.approx(a.describe["rocking_deg"], rel=1e-6)

@@ -67,6 +67,84 @@ class Problem(abc.ABC):
         return lam
 
 
+class ReturnMapProblem(Problem):
+    """Shooting on a ``k T`` return map, in the frequency, for a model that gives the map.
+
+    Unknowns ``y = x0 / scale`` (the state at phase 0), parameter ``lam = f / F_SCALE``;
+    residual ``(P^k(x0) - x0) / scale``, ``dR/dy = M - I`` (scaled, ``M`` the monodromy),
+    ``dR/dlam`` by a central difference of the map. Multipliers: eigenvalues of ``M``.
+    Subclasses set ``n``, ``scale``, ``F_SCALE``, ``period_multiple`` and give
+    :meth:`period_map` (``(P^k(x), M)`` at ``f``), :meth:`orbit_at` (the states over
+    ``k T``) and :meth:`describe` (a converged orbit's outputs); a solver's failure there
+    is a :class:`~clampband.solvers.base.SolverError`.
+    """
+
+    parameter = "frequency_hz"
+    F_SCALE = 1.0
+    calls = 0
+
+    @abc.abstractmethod
+    def period_map(self, frequency_hz: float, x: np.ndarray, k: int):
+        """``(P^k(x), M)``: the state after ``k`` periods and its monodromy."""
+
+    @abc.abstractmethod
+    def orbit_at(self, frequency_hz: float, x: np.ndarray) -> np.ndarray:
+        """The states over ``k T`` from ``x`` (uniform samples)."""
+
+    def describe(self, xs: np.ndarray, frequency_hz: float) -> dict:
+        """A converged orbit's outputs (``amplitude`` at least)."""
+        return {}
+
+    def physical(self, lam):
+        return lam * self.F_SCALE
+
+    def scaled(self, value):
+        return value / self.F_SCALE
+
+    def _pmap(self, x, lam, k=None):
+        from ..solvers.base import SolverError
+
+        self.calls += 1
+        f = self.physical(lam)
+        if not (f > 0 and math.isfinite(f)):
+            raise RuntimeError(f"frequency {f:g} Hz is not > 0")
+        try:
+            return self.period_map(f, x, self.period_multiple if k is None else k)
+        except SolverError as exc:
+            raise RuntimeError(str(exc)) from exc
+
+    def evaluate(self, y, lam, jacobian=True):
+        x = y * self.scale
+        xe, M = self._pmap(x, lam)
+        R = (xe - x) / self.scale
+        if not jacobian:
+            return R
+        J = (M - np.eye(self.n)) * self.scale[None, :] / self.scale[:, None]
+        h = 1e-6 * max(abs(lam), 1e-2)
+        xp, _ = self._pmap(x, lam + h)
+        xm, _ = self._pmap(x, lam - h)
+        return R, J, (xp - xm) / (2 * h) / self.scale
+
+    def orbit(self, y, lam):
+        """States over one period ``k T``."""
+        from ..solvers.base import SolverError
+
+        try:
+            return self.orbit_at(self.physical(lam), y * self.scale)
+        except SolverError as exc:
+            raise RuntimeError(str(exc)) from exc
+
+    def monitor(self, y, lam):
+        f = self.physical(lam)
+        xs = self.orbit(y, lam)
+        _, M = self._pmap(y * self.scale, lam)
+        out = {**self.describe(xs, f), "multipliers": np.linalg.eigvals(M), "monodromy": M}
+        if self.period_multiple > 1:
+            x1, _ = self._pmap(y * self.scale, lam, k=1)
+            out["subharmonic_norm"] = float(np.max(np.abs(x1 - y * self.scale) / self.scale))
+        return out
+
+
 @dataclass
 class ContinuationSettings:
     """Step control of :func:`continue_branch` (scaled arclength units)."""

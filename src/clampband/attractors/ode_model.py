@@ -53,7 +53,7 @@ import numpy as np
 from numba import njit
 
 from .. import validation as V
-from ..analysis.continuation import Problem
+from ..analysis.continuation import ReturnMapProblem
 from ..errors import InputError
 from ..solvers.base import SolverError, Status, SteadyState
 from .model import OrbitModel
@@ -623,16 +623,10 @@ class ForcedOscillator(OrbitModel):
         return OscillatorShootingProblem(self, V.integer("k", k, 1, 1000))
 
 
-class OscillatorShootingProblem(Problem):
-    """Shooting on the ``k T`` return map of a :class:`ForcedOscillator`, in the frequency.
-
-    Unknowns ``y = x0 / scale`` (state at phase 0; ``scale = (x_ref, x_ref 2 pi f_scale)``),
-    parameter ``lam = f / f_scale`` (``F_SCALE`` = the model's linear natural frequency);
-    residual ``(P^k(x0) - x0) / scale``, ``dR/dy = (M - I)`` scaled, ``dR/dlam`` by a
-    central difference of the map. Multipliers: eigenvalues of ``M``.
-    """
-
-    parameter = "frequency_hz"
+class OscillatorShootingProblem(ReturnMapProblem):
+    """Shooting on the ``k T`` return map of a :class:`ForcedOscillator`, in the frequency
+    (:class:`~clampband.analysis.continuation.ReturnMapProblem`): ``scale = (x_ref, x_ref
+    2 pi f_scale)``, ``F_SCALE`` the model's linear natural frequency."""
 
     def __init__(self, model: ForcedOscillator, period_multiple: int = 1):
         self.model = model
@@ -643,47 +637,14 @@ class OscillatorShootingProblem(Problem):
         self.spp = model.spp
         self.calls = 0
 
-    def physical(self, lam):
-        return lam * self.F_SCALE
+    def period_map(self, frequency_hz, x, k):
+        return self.model.period_map(frequency_hz, x, k)
 
-    def scaled(self, value):
-        return value / self.F_SCALE
+    def orbit_at(self, frequency_hz, x):
+        return self.model.orbit(frequency_hz, x, self.period_multiple)
 
-    def _pmap(self, x, lam, k=None):
-        self.calls += 1
-        f = self.physical(lam)
-        if not (f > 0 and math.isfinite(f)):
-            raise RuntimeError(f"frequency {f:g} Hz is not > 0")
-        try:
-            return self.model.period_map(f, x, self.period_multiple if k is None else k)
-        except SolverError as exc:
-            raise RuntimeError(str(exc)) from exc
-
-    def evaluate(self, y, lam, jacobian=True):
-        x = y * self.scale
-        xe, M = self._pmap(x, lam)
-        R = (xe - x) / self.scale
-        if not jacobian:
-            return R
-        J = (M - np.eye(2)) * self.scale[None, :] / self.scale[:, None]
-        h = 1e-6 * max(abs(lam), 1e-2)
-        xp, _ = self._pmap(x, lam + h)
-        xm, _ = self._pmap(x, lam - h)
-        return R, J, (xp - xm) / (2 * h) / self.scale
-
-    def orbit(self, y, lam):
-        """States over one period ``k T`` (``k * spp`` uniform samples)."""
-        return self.model.orbit(self.physical(lam), y * self.scale, self.period_multiple)
-
-    def monitor(self, y, lam):
-        xs = self.orbit(y, lam)
-        _, M = self._pmap(y * self.scale, lam)
-        out = {**self.model.describe(xs),
-               "multipliers": np.linalg.eigvals(M), "monodromy": M}
-        if self.period_multiple > 1:
-            x1, _ = self._pmap(y * self.scale, lam, k=1)
-            out["subharmonic_norm"] = float(np.max(np.abs(x1 - y * self.scale) / self.scale))
-        return out
+    def describe(self, xs, frequency_hz):
+        return self.model.describe(xs)
 
 
 def duffing(m: float = 1.0, c: float = 0.1, k: float = 1.0, k3: float = 1.0, F: float = 1.0,

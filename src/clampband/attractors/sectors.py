@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from .. import validation as V
-from ..analysis.continuation import Problem
+from ..analysis.continuation import ReturnMapProblem
 from ..errors import InputError, SolverError
 from ..solvers.base import SteadyState
 from .model import OrbitModel
@@ -239,17 +239,13 @@ class SectorModel(OrbitModel):
         return self.describe(ss.x, ss.frequency_hz)
 
 
-class SectorShootingProblem(Problem):
-    """Shooting on the ``k T`` return map of a :class:`SectorModel`, in the frequency.
-
-    Unknowns ``y = x0 / scale`` (the state at phase 0; displacements scaled by the base
-    amplitude ``Z``, ``phi`` by ``Z / R0``, velocities by those times ``2 pi F_SCALE``),
-    parameter ``lam = f / F_SCALE`` (``F_SCALE`` the joint-closed rocking frequency, or
-    100 Hz for ``N = 1``); residual ``(P^k(x0) - x0) / scale`` with the exact monodromy,
-    ``dR/dlam`` by a central difference of the map. Multipliers: eigenvalues of ``M``.
+class SectorShootingProblem(ReturnMapProblem):
+    """Shooting on the ``k T`` return map of a :class:`SectorModel`, in the frequency
+    (:class:`~clampband.analysis.continuation.ReturnMapProblem`, with the exact
+    solver's monodromy): displacements scaled by the base amplitude ``Z``, ``phi`` by
+    ``Z / R0``, velocities by those times ``2 pi F_SCALE``; ``F_SCALE`` the joint-closed
+    rocking frequency, or 100 Hz for ``N = 1``.
     """
-
-    parameter = "frequency_hz"
 
     def __init__(self, model: SectorModel, period_multiple: int = 1):
         from ..model.bending import linear_rocking_frequency_hz
@@ -267,56 +263,18 @@ class SectorShootingProblem(Problem):
         self.scale = np.concatenate([q, q * 2.0 * math.pi * self.F_SCALE])
         self.calls = 0
 
-    def physical(self, lam):
-        return lam * self.F_SCALE
+    def period_map(self, frequency_hz, x, k):
+        return self.model._solver(frequency_hz).map(x, k, frequency_hz)
 
-    def scaled(self, value):
-        return value / self.F_SCALE
-
-    def _pmap(self, x, lam, k=None):
-        self.calls += 1
-        f = self.physical(lam)
-        if not (f > 0 and math.isfinite(f)):
-            raise RuntimeError(f"frequency {f:g} Hz is not > 0")
-        try:
-            return self.model._solver(f).map(x, self.period_multiple if k is None else k, f)
-        except SolverError as exc:
-            raise RuntimeError(str(exc)) from exc
-
-    def evaluate(self, y, lam, jacobian=True):
-        x = y * self.scale
-        xe, M = self._pmap(x, lam)
-        R = (xe - x) / self.scale
-        if not jacobian:
-            return R
-        J = (M - np.eye(self.n)) * self.scale[None, :] / self.scale[:, None]
-        h = 1e-6 * max(abs(lam), 1e-2)
-        xp, _ = self._pmap(x, lam + h)
-        xm, _ = self._pmap(x, lam - h)
-        return R, J, (xp - xm) / (2 * h) / self.scale
-
-    def orbit(self, y, lam):
-        """States over one period ``k T`` (``k * samples_per_period`` uniform samples)."""
+    def orbit_at(self, frequency_hz, x):
         from ..solvers.exact_assembled import _new_stats
 
-        f = self.physical(lam)
-        try:
-            _ts, xs, _c, _x, _phi = self.model._solver(f).sample(
-                y * self.scale, self.period_multiple, f, _new_stats())
-        except SolverError as exc:
-            raise RuntimeError(str(exc)) from exc
+        _ts, xs, _c, _x, _phi = self.model._solver(frequency_hz).sample(
+            x, self.period_multiple, frequency_hz, _new_stats())
         return xs
 
-    def monitor(self, y, lam):
-        f = self.physical(lam)
-        xs = self.orbit(y, lam)
-        _, M = self._pmap(y * self.scale, lam)
-        out = {**self.model.describe(xs, f), "multipliers": np.linalg.eigvals(M),
-               "monodromy": M}
-        if self.period_multiple > 1:
-            x1, _ = self._pmap(y * self.scale, lam, k=1)
-            out["subharmonic_norm"] = float(np.max(np.abs(x1 - y * self.scale) / self.scale))
-        return out
+    def describe(self, xs, frequency_hz):
+        return self.model.describe(xs, frequency_hz)
 
 
 __all__ = ["SectorModel", "SectorShootingProblem"]
