@@ -127,3 +127,19 @@ def test_bifurcations_of_an_assembly_equal_eq22s(baseline):
     ref, res = (r["period_doublings_hz"] for r in found)
     assert ref and len(res) == len(ref)
     np.testing.assert_allclose(res, ref, atol=0.02)
+
+
+def test_shooting_branches_of_an_assembly_equal_eq22s():
+    """Continuation by shooting on any MechanicalSystem (the exact solver's general path):
+    Eq. (22) as an assembly gives Eq. (22)'s branches and period doublings."""
+    from clampband.analysis.branches import frequency_response_branches
+    from clampband.model import paper_system
+
+    p = JointParameters()
+    a = frequency_response_branches(p, 190.0, 320.0, "shooting")
+    b = frequency_response_branches(None, 190.0, 320.0, "shooting", system=paper_system(p),
+                                    excitation=p.Z_H)
+    assert len(a.period_doublings_hz) == 2
+    np.testing.assert_allclose(b.period_doublings_hz, a.period_doublings_hz, rtol=1e-8)
+    assert [len(x.value) for x in b.branches] == [len(x.value) for x in a.branches]
+    np.testing.assert_allclose(b.branches[0].amplitude, a.branches[0].amplitude, rtol=1e-7)

@@ -266,12 +266,23 @@ def test_hbm_branch_of_a_coupled_payload_against_the_time_solver(capsys):
     i = int(np.argmin(np.abs(b.value - 120.0)))
     t = coupled_sweep(P, [float(b.value[i])], payload="two-mass").sweeps[0]
     assert b.amplitude[i] == pytest.approx(t.displacement_m[0, 0], rel=1e-2)
-    with pytest.raises(InputError, match="allowed: hbm"):
-        api.branches(P, 100.0, 140.0, "shooting", payload="two-mass")
+    # shooting on the exact return map of the coupled system: the same branch
+    sh = api.branches(P, 100.0, 140.0, "shooting", follow_subharmonics=False,
+                      payload="two-mass").branches[0]
+    j = int(np.argmin(np.abs(sh.value - b.value[i])))
+    assert abs(sh.value[j] - b.value[i]) < 1.0
+    assert sh.amplitude[j] == pytest.approx(np.interp(sh.value[j], b.value, b.amplitude),
+                                            rel=2e-2)
+    with pytest.raises(InputError, match="allowed: hbm, shooting"):
+        api.branches(P, 100.0, 140.0, "nope", payload="two-mass")
     code, out, err = _run(capsys, "branch", "--payload", "two-mass", "--from", "100", "--to",
                           "120", "-H", "5", "--json", "--quiet")
     assert code == 0, err
     assert json.loads(out)["branches"]
+    code, out, err = _run(capsys, "branch", "--payload", "two-mass", "--method", "shooting",
+                          "--from", "100", "--to", "120", "--json", "--quiet")
+    assert code == 0, err
+    assert json.loads(out)["method"] == "shooting" and json.loads(out)["branches"]
 
 
 def test_per_frequency_amplitudes_and_the_sine_command(capsys):

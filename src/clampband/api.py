@@ -116,9 +116,10 @@ def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "s
     harmonic balance with Hill stability).
 
     With a ``payload`` and/or ``adapter`` structure (beyond the paper; see
-    :func:`coupled_sweep`): harmonic balance with the linear DOFs condensed, Hill's
-    stability on a Craig-Bampton reduction to the joint and ``hill_modes`` modes (None:
-    the full system), the amplitude that of the payload's interface.
+    :func:`coupled_sweep`): ``hbm`` with the linear DOFs condensed, Hill's stability on a
+    Craig-Bampton reduction to the joint and ``hill_modes`` modes (None: the full
+    system); ``shooting`` on the exact solver's general path (its monodromy gives the
+    stability); the amplitude that of the payload's interface.
 
     Returns
     -------
@@ -130,18 +131,10 @@ def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "s
     if payload is None and adapter is None:
         return frequency_response_branches(p, f_from, f_to, method, harmonics,
                                            follow_subharmonics=follow_subharmonics)
-    from .structures.coupling import coupled_system
+    from .analysis.coupled import coupled_branches
 
-    if method != "hbm":
-        raise InputError(f"method = '{method}' with payload/adapter structures; allowed: hbm")
-    cm = coupled_system(p, payload, adapter)
-    n_lin = cm.system.n_dofs - cm.system.n_joints
-    if hill_modes is not None and hill_modes >= n_lin:
-        hill_modes = None  # as many modes as linear DOFs: Hill on the full system
-    return frequency_response_branches(None, f_from, f_to, "hbm", harmonics,
-                                       follow_subharmonics=follow_subharmonics,
-                                       system=cm.system, excitation=p.Z_H, condense=True,
-                                       hill_modes=hill_modes)
+    return coupled_branches(p, f_from, f_to, method, harmonics, follow_subharmonics,
+                            payload, adapter, hill_modes)
 
 
 @dataclass

@@ -35,7 +35,14 @@ from ..solvers.hbm import (
     check_hbm_arguments,
     single_thread_blas,
 )
-from .continuation import Branch, ContinuationSettings, Problem, branch_tangent, continue_branch
+from .continuation import (
+    Branch,
+    ContinuationSettings,
+    Problem,
+    ReturnMapProblem,
+    branch_tangent,
+    continue_branch,
+)
 
 F_SCALE = 100.0  # Hz per unit of the scaled frequency (arclength weight of f)
 PARAMETER_SCALES = {"frequency_hz": F_SCALE}
@@ -281,6 +288,50 @@ class ShootingProblem(_ParamMixin, Problem):
         return out
 
 
+class AssemblyShootingProblem(ReturnMapProblem):
+    """Shooting on the exact ``k T`` return map of any MechanicalSystem, in the frequency.
+
+    The exact solver's general path (its combined contact states' modal solutions and
+    monodromy); :class:`~clampband.analysis.continuation.ReturnMapProblem` with the
+    displacements scaled by ``Z_H``, the velocities by ``Z_H 2 pi F_SCALE``. Outputs as
+    Eq. (22)'s :class:`ShootingProblem`: the amplitude and mean of DOF 0 (the payload's
+    interface), the extremes of the joint DOFs.
+    """
+
+    def __init__(self, system, excitation, period_multiple: int = 1,
+                 settings: dict | None = None, samples_per_period: int = 256):
+        from ..model.excitation import harmonic
+        from ..solvers.exact import ExactSolver
+        from ..solvers.exact_assembled import AssembledExact
+
+        check_hbm_arguments(1, period_multiple)
+        exc = harmonic(excitation)
+        self.system = system
+        self.period_multiple = int(period_multiple)
+        n = system.n_dofs
+        self.n = 2 * n
+        Z = exc.amplitude_m if exc.amplitude_m > 0 else 1e-3
+        self.F_SCALE = self.p_scale = F_SCALE
+        self.scale = np.concatenate([np.full(n, Z), np.full(n, Z * 2 * math.pi * F_SCALE)])
+        options = ExactSolver.check_options({**(settings or {}),
+                                             "samples_per_period": samples_per_period})
+        self._exact = AssembledExact(system, exc, options)
+        self.calls = 0
+
+    def period_map(self, frequency_hz, x, k):
+        return self._exact.map(x, k, frequency_hz)
+
+    def orbit_at(self, frequency_hz, x):
+        from ..solvers.exact_assembled import _new_stats
+
+        return self._exact.sample(x, self.period_multiple, frequency_hz, _new_stats())[1]
+
+    def describe(self, xs, frequency_hz):
+        z, u = xs[:, 0], xs[:, list(self.system.joint_dofs)]
+        return {"amplitude": 0.5 * float(z.max() - z.min()), "mean": float(z.mean()),
+                "zr_min": float(u.min()), "zr_max": float(u.max())}
+
+
 # --- starting points ------------------------------------------------------------
 
 def start_from_time(params: JointParameters, frequency_hz: float, x0=None, settings=None):
@@ -386,13 +437,19 @@ def default_settings(method: str) -> ContinuationSettings:
 def make_problem(method, params, k, harmonics=None, parameter="frequency_hz",
                  frequency_hz=None, settings=None, model=None):
     """The continuation problem of ``method``; ``model``: None (Eq. (22) of ``params``) or
-    ``(system, excitation, condense, hill_modes)`` of a MechanicalSystem (HBM only)."""
+    ``(system, excitation, condense, hill_modes)`` of a MechanicalSystem (shooting: in the
+    frequency; ``condense`` and ``hill_modes`` are HBM's)."""
     if method == "hbm":
         system, excitation, condense, hill_modes = model or (None, None, False, None)
         return HBMProblem(params, k * (harmonics or DEFAULT_HARMONICS), k, parameter,
                           frequency_hz, system=system, excitation=excitation,
                           condense=condense, hill_modes=hill_modes)
     if method == "shooting":
+        if model is not None:
+            if parameter != "frequency_hz":
+                raise InputError(f"parameter = '{parameter}' with a given system; allowed: "
+                                 "frequency_hz")
+            return AssemblyShootingProblem(model[0], model[1], k, settings)
         return ShootingProblem(params, k, parameter, frequency_hz, settings)
     raise InputError(f"method = '{method}'; allowed: hbm, shooting")
 
@@ -414,7 +471,7 @@ def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None
     lam = sp.value / prob.p_scale
     if method == "shooting":
         old = make_problem(method, params, branch.period_multiple,
-                           settings=solver_settings)
+                           settings=solver_settings, model=model)
         y_star = sp.y * old.scale / prob.scale
         M = old.monitor(sp.y, sp.lam)["monodromy"]
         mu, V = np.linalg.eig(M)
@@ -487,7 +544,8 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
     follow_subharmonics : switch to and follow the period-2 branch at each doubling
     system, excitation : a :class:`~clampband.model.system.MechanicalSystem` and its
         excitation (amplitude ``Z_H``) in place of Eq. (22) of ``params`` (``params``
-        then None or unused; ``method`` hbm; the start point by the time solver)
+        then None or unused; ``method`` hbm, or shooting on the exact solver's general
+        path; the start point by the time solver)
     condense, hill_modes : HBM with the linear DOFs condensed, Hill's method on a
         Craig-Bampton reduction (see :class:`~clampband.solvers.hbm.HarmonicBalance`)
 
@@ -499,8 +557,6 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
         V.joint_parameters("params", params)
         model = None
     else:
-        if method != "hbm":
-            raise InputError(f"method = '{method}' with a given system; allowed: hbm")
         model = (system, excitation, V.flag("condense", condense), hill_modes)
     f_from, f_to = V.frequency("f_from", f_from), V.frequency("f_to", f_to)
     if not f_to > f_from:

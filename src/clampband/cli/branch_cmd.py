@@ -62,8 +62,6 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
     check_outputs(out_path, plot_path)
     coupled = payload is not None or adapter is not None
     if coupled:
-        if method != "hbm":
-            raise click.BadParameter("--payload/--adapter need --method hbm")
         if sweep_step is not None:
             raise click.BadParameter("--sweep-step applies to the paper's system only")
         api.check_coupled(params, payload, adapter)

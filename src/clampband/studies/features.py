@@ -648,19 +648,12 @@ def branch_features(p: JointParameters, method: str, s: dict, structures=None) -
                                          harmonics=s["harmonics"] or None,
                                          follow_subharmonics=s["follow_subharmonics"])
     else:
-        from ..structures.coupling import coupled_system
+        from ..analysis.coupled import coupled_branches
 
-        if s["continuation"] != "hbm":
-            raise StudyError(f"branch continuation '{s['continuation']}' with structures "
-                             "(--payload/--adapter); allowed: hbm")
-        cm = coupled_system(p, structures.get("payload"), structures.get("adapter"))
-        n_lin = cm.system.n_dofs - cm.system.n_joints
-        hill = BRANCH_HILL_MODES if BRANCH_HILL_MODES < n_lin else None
-        bs = frequency_response_branches(None, s["f_min"], s["f_max"], "hbm",
-                                         s["harmonics"] or None,
-                                         follow_subharmonics=s["follow_subharmonics"],
-                                         system=cm.system, excitation=p.Z_H, condense=True,
-                                         hill_modes=hill)
+        bs = coupled_branches(p, s["f_min"], s["f_max"], s["continuation"],
+                              s["harmonics"] or None, s["follow_subharmonics"],
+                              structures.get("payload"), structures.get("adapter"),
+                              BRANCH_HILL_MODES)
     nan = float("nan")
     out = {"resonance_hz": nan, "resonance_amplitude_m": nan, "resonance_stable": nan}
     best = None

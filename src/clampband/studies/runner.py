@@ -505,9 +505,6 @@ def with_structures(study: Study, payload=None, adapter=None) -> Study:
     if study.settings.get("worst_case"):
         raise StudyError("sweep setting worst_case searches the paper's model only; not with "
                          "--payload/--adapter")
-    if study.analysis == "branch" and study.settings.get("continuation") != "hbm":
-        raise StudyError(f"branch continuation '{study.settings.get('continuation')}' with "
-                         "--payload/--adapter; allowed: hbm")
     if study.analysis != "branch" and not get_solver(study.method).takes_assemblies:
         raise StudyError(f"method '{study.method}' does not take structures "
                          "(--payload/--adapter)")
