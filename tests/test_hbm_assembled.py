@@ -272,11 +272,12 @@ def test_continuation_of_an_assembly_in_a_parameter_is_refused():
     with pytest.raises(InputError, match="frequency_hz"):
         HBMProblem(None, 10, parameter="mu", frequency_hz=100.0, system=paper_system(P0),
                    excitation=P0.Z_H)
-    from clampband.analysis.branches import frequency_response_branches
+    from clampband.analysis.branches import make_problem
 
-    with pytest.raises(InputError, match="method"):
-        frequency_response_branches(None, 100.0, 120.0, "shooting", system=paper_system(P0),
-                                    excitation=P0.Z_H)
+    # shooting takes an assembly in the frequency only, too
+    with pytest.raises(InputError, match="parameter = 'mu' with a given system"):
+        make_problem("shooting", None, 1, parameter="mu",
+                     model=(paper_system(P0), P0.Z_H, False, None))
 
 
 def test_hill_on_a_craig_bampton_reduction():
