@@ -12,6 +12,7 @@ from .options import (
     info,
     parameter_options,
     save_figure,
+    sector_options,
     show_progress,
 )
 
@@ -58,17 +59,7 @@ def _fmt_attractor(i, a, zr=True) -> str:
                    "sine on top (.png, .svg, .pdf).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the result as data (.json; with --freqs also .nc or .csv).")
-@click.option("--input", "input_axes", type=click.Choice(["axial", "lateral", "both"]),
-              default="axial", show_default=True,
-              help="Beyond the paper: the base input's axis; lateral and both search the "
-                   "sector model with the payload rocking (parameters I_cg, h_cg).")
-@click.option("--sectors", type=int, default=1, show_default=True,
-              help="Circumferential sectors of the joint: 1 is the paper's axisymmetric "
-                   "model; 3..31 the sector model (exact solver), needed for --input "
-                   "lateral|both.")
-@click.option("--accel", "accel_g", type=float, default=None,
-              help="With the sector model: a constant base acceleration amplitude (g) "
-                   "instead of the displacement Z_H.")
+@sector_options("3..31 the sector model (exact solver), needed for --input lateral|both.")
 def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed, box_factor,
                        do_continue, basin_grid, basin_axes, plot_path, out_path, input_axes,
                        sectors, accel_g):

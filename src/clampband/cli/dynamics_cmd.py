@@ -16,6 +16,7 @@ from .options import (
     info,
     parameter_options,
     save_figure,
+    sector_options,
     show_progress,
     structure_options,
 )
@@ -286,17 +287,8 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
               help="Write the Fig. 13 analogue.")
 @click.option("--linear-scale", is_flag=True, help="Linear amplitude axis in the plot.")
 @_start_options
-@click.option("--input", "input_axes", type=click.Choice(["axial", "lateral", "both"]),
-              default="axial", show_default=True,
-              help="Beyond the paper: the base input's axis; lateral and both use the "
-              "sector model with the payload rocking (parameters I_cg, h_cg).")
-@click.option("--sectors", type=int, default=1, show_default=True,
-              help="Circumferential sectors of the joint: 1 is the paper's axisymmetric "
-              "model; >= 3 the sector model (needed for --input lateral|both; with "
-              "--payload/--adapter the structures rock on the sectors).")
-@click.option("--accel", "accel_g", type=float, default=None,
-              help="With the sector model: a constant base acceleration amplitude (g) "
-              "instead of the displacement Z_H.")
+@sector_options(">= 3 the sector model (needed for --input lateral|both; with "
+                "--payload/--adapter the structures rock on the sectors).")
 @structure_options()
 def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, budget,
                 contact_path, serial, out_path, plot_path, linear_scale, start_k,

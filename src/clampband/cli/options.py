@@ -161,3 +161,24 @@ def structure_options(outputs: bool = True):
                                  "(a beam with motion = \"planar\").")(fn)
 
     return deco
+
+
+def sector_options(sectors_help: str):
+    """``--input``, ``--sectors``, ``--accel``: the joint under bending (the sector model),
+    passed as ``input_axes``, ``sectors`` and ``accel_g``."""
+
+    def deco(fn):
+        fn = click.option("--accel", "accel_g", type=float, default=None,
+                          help="With the sector model: a constant base acceleration "
+                               "amplitude (g) instead of the displacement Z_H.")(fn)
+        fn = click.option("--sectors", type=int, default=1, show_default=True,
+                          help="Circumferential sectors of the joint: 1 is the paper's "
+                               f"axisymmetric model; {sectors_help}")(fn)
+        return click.option("--input", "input_axes",
+                            type=click.Choice(["axial", "lateral", "both"]), default="axial",
+                            show_default=True,
+                            help="Beyond the paper: the base input's axis; lateral and both "
+                                 "use the sector model with the payload rocking (parameters "
+                                 "I_cg, h_cg).")(fn)
+
+    return deco

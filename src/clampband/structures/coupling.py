@@ -122,6 +122,23 @@ def _tie(s, ids: tuple[int, ...], drop: tuple[int, ...] = ()):
     return T, rest, D
 
 
+def _payload_and_adapter(p: JointParameters, payload, adapter, rigid):
+    """The payload (``rigid()`` when None) and the adapter as checked structures."""
+    from .files import load_structure
+
+    if int(p.damping_model) == 3:
+        raise InputError("damping_model = modal with structures on the joint; allowed: paper, "
+                         "constant, relative (give the structures' own modal_damping)")
+    pay = rigid() if payload is None else load_structure(payload)
+    if pay.base:
+        raise InputError(f"{pay.name}: a payload has no base DOFs (found {len(pay.base)})")
+    ada = None if adapter is None else load_structure(adapter)
+    if ada is not None and not ada.base:
+        raise InputError(f"{ada.name}: an adapter needs base DOFs (its bottom, which moves "
+                         "with the base)")
+    return pay, ada
+
+
 def coupled_system(p: JointParameters, payload=None, adapter=None, contact=None
                    ) -> CoupledModel:
     """The joint of ``p`` between a ``payload`` and an optional ``adapter`` structure.
@@ -135,20 +152,10 @@ def coupled_system(p: JointParameters, payload=None, adapter=None, contact=None
         (the rigid base of the paper)
     contact : an identified contact law (see :func:`clampband.model.paper.eq22_coefficients`)
     """
-    from .files import load_structure
 
     e = eq22_coefficients(p, contact)
     model = int(p.damping_model)
-    if model == 3:
-        raise InputError("damping_model = modal with structures on the joint; allowed: paper, "
-                         "constant, relative (give the structures' own modal_damping)")
-    pay = rigid_payload(p, contact) if payload is None else load_structure(payload)
-    if pay.base:
-        raise InputError(f"{pay.name}: a payload has no base DOFs (found {len(pay.base)})")
-    ada = None if adapter is None else load_structure(adapter)
-    if ada is not None and not ada.base:
-        raise InputError(f"{ada.name}: an adapter needs base DOFs (its bottom, which moves "
-                         "with z_H)")
+    pay, ada = _payload_and_adapter(p, payload, adapter, lambda: rigid_payload(p, contact))
     w = e.r0 / 2.0
     L = p.M / e.m  # 2 pi Rbar
     Tp, _, _ = _tie(pay, pay.interface)
@@ -380,7 +387,6 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
         node (default: found from the interface DOF ``<node>.u``, see the module's beams)
     """
     from ..model.bending import check_input, check_sectors, sector_angles
-    from .files import load_structure
 
     check_input(input_axes, direction_deg)
     N = check_sectors(sectors, rocking=True)
@@ -412,16 +418,8 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
             line_load_rows=row[None, :],
             line_load_base=np.array([0.0 if iu is not None else -e.k_s / 2.0]),
             opening_rows=opening, rotation=None, interface_dofs={})
-    if int(p.damping_model) == 3:
-        raise InputError("damping_model = modal with structures on the joint; allowed: paper, "
-                         "constant, relative (give the structures' own modal_damping)")
-    pay = rigid_rocking_payload(p, contact) if payload is None else load_structure(payload)
-    if pay.base:
-        raise InputError(f"{pay.name}: a payload has no base DOFs (found {len(pay.base)})")
-    ada = None if adapter is None else load_structure(adapter)
-    if ada is not None and not ada.base:
-        raise InputError(f"{ada.name}: an adapter needs base DOFs (its bottom, which moves "
-                         "with the base)")
+    pay, ada = _payload_and_adapter(p, payload, adapter,
+                                    lambda: rigid_rocking_payload(p, contact))
     node_p = _interface_node(pay, payload_dofs, "payload")
     node_a = None if ada is None else _interface_node(ada, adapter_dofs, "adapter")
     for s, node in ((pay, node_p), (ada, node_a)):
