@@ -15,11 +15,13 @@ environment), in a subprocess fed the matrices as JSON.
 Printed, from one run, alternating the two tools at each ``H``: the period-1
 amplitudes of both at the points pyHarm reaches nearest 100, 122 and 400 Hz
 (clampband solved at pyHarm's exact frequency; agreement required within
-0.5 %), the time per continuation point of each (clampband with Hill stability
-at every point, pyHarm without stability, which it does not compute) and the
-ratio, and how much of clampband's time per point is Hill's eigenproblem (LAPACK
-``dgeev`` on the ``4 (2H+1)``-square companion matrix of Eq. (22)); then the whole
-``clampband branch --method hbm --set mu=0`` (paper damping, period-2 branch
+0.5 %), the time per continuation point of each (clampband with the Floquet
+multipliers of every point, pyHarm without stability, which it does not compute)
+and the ratio, and how much of clampband's time per point is its stability (at
+``mu = 0`` the default ``auto`` takes the exact one-period map from each orbit,
+:mod:`clampband.solvers.hbm_stability`; ``--stability hill`` times Hill's method,
+LAPACK ``dgeev`` on the ``4 (2H+1)``-square companion matrix of Eq. (22)); then the
+whole ``clampband branch --method hbm --set mu=0`` (paper damping, period-2 branch
 included) against pyHarm's whole period-1 branch.
 """
 
@@ -169,8 +171,8 @@ def run_pyharm(job) -> dict:
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-def clampband_branch(params, system, H, f_from, f_to):
-    """clampband's period-1 HBM branch of ``system`` with Hill stability; (branch, problem)."""
+def clampband_branch(params, system, H, f_from, f_to, stability="auto"):
+    """clampband's period-1 HBM branch of ``system`` with its stability; (branch, problem)."""
     from clampband.analysis.branches import (
         HBMProblem,
         default_settings,
@@ -182,17 +184,17 @@ def clampband_branch(params, system, H, f_from, f_to):
 
     prob = HBMProblem(params, H)
     prob.base_system = system
-    prob.hb = HarmonicBalance(system, H)
-    hill, spent = prob.hb.hill_multipliers, [0.0]
+    prob.hb = HarmonicBalance(system, H, stability=stability)
+    hill, spent = prob.hb.multipliers, [0.0]
 
-    def timed_hill(*args, **kw):  # where the time goes: Hill's eigenproblem (LAPACK dgeev)
+    def timed_hill(*args, **kw):  # where the time goes: the stability of each point
         t0 = time.perf_counter()
         try:
             return hill(*args, **kw)
         finally:
             spent[0] += time.perf_counter() - t0
 
-    prob.hb.hill_multipliers = timed_hill
+    prob.hb.multipliers = timed_hill
     with single_thread_blas():
         ss = start_from_time(params, f_from)
         y0 = hbm_start(prob, ss)
@@ -225,6 +227,9 @@ def main(argv=None) -> int:
     ap.add_argument("--from", dest="f1", type=float, default=20.0)
     ap.add_argument("--to", dest="f2", type=float, default=600.0)
     ap.add_argument("--repeat", type=int, default=2, help="alternating runs per H (min kept)")
+    ap.add_argument("--stability", default="auto", choices=["auto", "hill", "monodromy"],
+                    help="clampband's stability method (default auto: at mu = 0 the exact "
+                         "one-period map)")
     a = ap.parse_args(argv)
     from clampband import JointParameters
     from clampband.analysis.branches import frequency_response_branches
@@ -245,7 +250,7 @@ def main(argv=None) -> int:
         for _ in range(a.repeat):  # alternating, so both see the same machine load
             peer = run_pyharm(job)
             t_peer.append(peer["time_s"] / peer["points"])
-            b, prob = clampband_branch(params, system, H, a.f1, a.f2)
+            b, prob = clampband_branch(params, system, H, a.f1, a.f2, a.stability)
             # continuation only, as pyHarm's operate() (our time-solver start guess left out)
             t_ours.append(b.wall_time_s / len(b.value))
             t_hill.append(b.extra["hill_s"] / len(b.value))
@@ -255,18 +260,23 @@ def main(argv=None) -> int:
             print(f"H={H:3d} {f:8.3f} Hz: clampband {ao * 1e3:.5f} mm, pyHarm {apy * 1e3:.5f} mm,"
                   f" diff {100 * rel:.3f} %")
         ratios[H] = min(t_peer) / min(t_ours)
+        how = prob.hb.stability_method
         print(f"H={H:3d} per point: clampband {1e3 * min(t_ours):.2f} ms ({len(b.value)} points,"
-              f" Hill stability), pyHarm {1e3 * min(t_peer):.2f} ms ({peer['points']} points,"
-              f" no stability): pyHarm / clampband = {ratios[H]:.2f}")
+              f" stability by {how}), pyHarm {1e3 * min(t_peer):.2f} ms ({peer['points']} "
+              f"points, no stability): pyHarm / clampband = {ratios[H]:.2f}")
         i = int(np.argmin(t_ours))
-        print(f"H={H:3d} clampband per point: Hill's eigenproblem {1e3 * t_hill[i]:.2f} ms "
+        print(f"H={H:3d} clampband per point: stability ({how}) {1e3 * t_hill[i]:.2f} ms "
               f"({100 * t_hill[i] / t_ours[i]:.0f} %), the rest {1e3 * (t_ours[i] - t_hill[i]):.2f}"
               " ms")
     H0 = 10 if 10 in peer_wall else a.harmonics[0]
-    frequency_response_branches(params, a.f1, a.f2, "hbm", H0)  # warm
-    t0 = time.perf_counter()
-    bs = frequency_response_branches(params, a.f1, a.f2, "hbm", H0)
-    wall = time.perf_counter() - t0
+    kw = dict(stability_method=a.stability)
+    frequency_response_branches(params, a.f1, a.f2, "hbm", H0, **kw)  # warm
+    walls = []
+    for _ in range(a.repeat):  # the minimum, as for the points
+        t0 = time.perf_counter()
+        bs = frequency_response_branches(params, a.f1, a.f2, "hbm", H0, **kw)
+        walls.append(time.perf_counter() - t0)
+    wall = min(walls)
     npts = sum(len(b.value) for b in bs.branches)
     print(f"whole branch H={H0}: clampband branch --method hbm --set mu=0 {wall:.2f} s "
           f"({len(bs.branches)} branches, {npts} points, period doublings "

@@ -108,7 +108,8 @@ def test_continuation_of_eq22_keeps_its_doublings_folds_and_stability():
     """190-320 Hz, mu = 0, H = 10: the values computed before the compiled residual."""
     from clampband.analysis.branches import frequency_response_branches
 
-    bs = frequency_response_branches(P0.replace(mu=0.0), 190.0, 320.0, "hbm", 10)
+    bs = frequency_response_branches(P0.replace(mu=0.0), 190.0, 320.0, "hbm", 10,
+                                     stability_method="hill")
     assert np.allclose(bs.period_doublings_hz, [213.0345404555448, 301.35072574922236],
                        rtol=1e-7)
     assert np.allclose(bs.folds_hz, [213.04519862655286, 301.98237626354467], rtol=1e-7)

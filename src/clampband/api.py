@@ -110,10 +110,13 @@ def sweep(params, freqs, direction: str = "both", method: str = "exact",
 
 def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "shooting",
              harmonics: int | None = None, follow_subharmonics: bool = True,
-             payload=None, adapter=None, hill_modes: int | None = 4):
+             payload=None, adapter=None, hill_modes: int | None = 4,
+             stability: str = "auto"):
     """Continued branches of periodic solutions over ``[f_from, f_to]`` Hz, stable and
     unstable, with folds and period doublings (``shooting``: exact return map; ``hbm``:
-    harmonic balance with Hill stability).
+    harmonic balance, its stability by ``stability``: ``auto``, the exact one-period map
+    from each orbit where the balance's law is the exact solver's (no friction, or the
+    sign law), Hill's method otherwise; or ``hill`` / ``monodromy`` explicitly).
 
     With a ``payload`` and/or ``adapter`` structure (beyond the paper; see
     :func:`coupled_sweep`): ``hbm`` with the linear DOFs condensed, Hill's stability on a
@@ -126,15 +129,17 @@ def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "s
     clampband.analysis.branches.BranchSet
     """
     from .analysis.branches import frequency_response_branches
+    from .solvers.base import check_stability
 
     p = _params(params)
     if payload is None and adapter is None:
         return frequency_response_branches(p, f_from, f_to, method, harmonics,
-                                           follow_subharmonics=follow_subharmonics)
+                                           follow_subharmonics=follow_subharmonics,
+                                           stability_method=check_stability(stability))
     from .analysis.coupled import coupled_branches
 
     return coupled_branches(p, f_from, f_to, method, harmonics, follow_subharmonics,
-                            payload, adapter, hill_modes)
+                            payload, adapter, hill_modes, check_stability(stability))
 
 
 @dataclass

@@ -208,7 +208,8 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
     direction : ``up``, ``down`` or ``both``
     method : a solver that takes assembled systems (``time`` today)
     direction_deg : the plane of bending from sector 1 (deg)
-    options : the solver's options (the time solver's ``extrapolate`` defaults to True here)
+    options : the solver's options (the time solver's ``extrapolate`` defaults to True
+        here, and its ``scheme`` to ``rodas4`` with more than one sector)
     progress : a progress bar on stderr
     """
     from ..capacity import JointStatics
@@ -226,6 +227,11 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
     cls.check_options(options)
     if "extrapolate" in cls.OPTIONS:  # the rocking decays slowly: extrapolate the return map
         options = {"extrapolate": True, **(options or {})}
+    if "scheme" in cls.OPTIONS and model.sectors > 1:
+        # the sectors' closures ring the flanges: RODAS4 takes 2.5-2.9x fewer steps there
+        # (benchmarks/bending.py; N = 1 stays ode23s, Eq. (22)'s own scheme, so that it
+        # gives Eq. (22) bit for bit)
+        options = {"scheme": "rodas4", **options}
     if amplitude_m is None and acceleration_g is None:
         amplitude_m = params.Z_H
     amps = _amplitudes(freqs, amplitude_m, acceleration_g)

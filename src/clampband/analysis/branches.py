@@ -40,7 +40,6 @@ from .continuation import (
     ContinuationSettings,
     Problem,
     ReturnMapProblem,
-    branch_tangent,
     continue_branch,
 )
 
@@ -116,7 +115,8 @@ class HBMProblem(_ParamMixin, Problem):
                  period_multiple: int = 1, parameter: str = "frequency_hz",
                  frequency_hz: float | None = None, n_time: int | None = None,
                  stability: bool = True, *, system=None, excitation=None,
-                 condense: bool = False, hill_modes: int | None = None):
+                 condense: bool = False, hill_modes: int | None = None,
+                 stability_method: str = "auto"):
         if system is not None and parameter != "frequency_hz":
             raise InputError(f"parameter = '{parameter}': a given system is continued in "
                              "the frequency only; allowed: frequency_hz")
@@ -124,7 +124,7 @@ class HBMProblem(_ParamMixin, Problem):
         self.base_system = DynamicSystem.from_params(params) if system is None else system
         self.hb = HarmonicBalance(self.base_system, harmonics, period_multiple, n_time,
                                   excitation=excitation, condense=condense,
-                                  hill_modes=hill_modes)
+                                  hill_modes=hill_modes, stability=stability_method)
         self.excitation = excitation
         self.condense = self.hb.condense
         self.period_multiple = self.hb.k
@@ -132,6 +132,9 @@ class HBMProblem(_ParamMixin, Problem):
         self.y_scale = self.hb.ZH
         self.stability = stability
         self._hbs: dict[float, HarmonicBalance] = {}
+        # the tangent's layout with condense (unknowns: the joint DOFs' harmonics only)
+        self._joint_index = np.arange(self.hb.n_joints, dtype=np.int64)
+        self._no_dofs = np.empty(0, np.int64)
         self._corrector_work = None  # (hb, work arrays) of the compiled corrector
 
     def hb_at(self, lam: float) -> HarmonicBalance:
@@ -177,33 +180,47 @@ class HBMProblem(_ParamMixin, Problem):
         if w is None or w[0] is not hb:
             w = self._corrector_work = (hb, np.empty(n + 1), np.empty(n), np.empty((n, n)),
                                         np.empty(n), np.empty(n), np.empty((n + 1, n + 1)),
-                                        np.empty(n + 1))
-        _, u, R, J, dRdf, Q, B, rhs = w
+                                        np.empty(n + 1), np.empty(n + 1))
+        _, u, R, J, dRdf, Q, B, rhs, du = w
         U3 = hb._UVA
         status, it = bordered_newton_kernel(
             np.ascontiguousarray(u_pred, dtype=float), np.ascontiguousarray(t, dtype=float),
             int(s.max_iter), float(s.tol), float(s.step_tol), float(self.y_scale),
-            float(self.p_scale), float(hb.k), hb.H, hb.joint_dofs, hb.K, hb.C, hb.M, hb.F,
+            float(self.p_scale), float(hb.k), hb.H, hb.joint_dofs, hb.linear_dofs, hb.K, hb.C,
+            hb.M, hb.F,
             hb.Fv, hb.Fa, hb._row_weight_full, hb._cosp, hb._sinp, hb._jp, hb.mode, u, R, J,
             dRdf, hb._Gw, hb._DZ, hb._DV, hb._DA, U3[0], U3[1], U3[2], hb._T3, hb._AB, hb._S,
-            Q, B, rhs)
+            Q, B, rhs, du)
         if status == 0:
             return True, u.copy(), J.copy(), dRdf.copy(), int(it), ""
         msg = {1: "residual not finite", 2: "singular bordered Jacobian"}.get(
             int(status), f"no convergence in {s.max_iter} iterations")
         return False, u.copy(), None, None, int(it), msg
 
+    def tangent(self, Jy, Rl, t_prev):
+        """:func:`~clampband.analysis.continuation.branch_tangent` in one compiled call."""
+        from ..solvers._hbm_kernels import bordered_tangent_kernel
+
+        hb = self.hb
+        t = np.empty(Jy.shape[0] + 1)
+        full = not hb.condense  # condensed: the unknowns are the joint DOFs' alone
+        if not bordered_tangent_kernel(np.ascontiguousarray(Jy, dtype=float),
+                                       np.ascontiguousarray(Rl, dtype=float),
+                                       np.ascontiguousarray(t_prev, dtype=float), t,
+                                       hb.n_dofs if full else hb.n_joints, hb.H,
+                                       hb.joint_dofs if full else self._joint_index,
+                                       hb.linear_dofs if full else self._no_dofs):
+            raise np.linalg.LinAlgError("singular or non-finite bordered tangent system")
+        return t
+
     def monitor(self, y, lam):
         Q = y * self.y_scale
         hb = self.hb_at(lam)
         f = self.freq_at(lam)
-        w = hb.waveform(hb.full(Q, f))
-        u = w[:, hb.joint_dofs]
-        out = {"amplitude": 0.5 * float(w[:, 0].max() - w[:, 0].min()),
-               "mean": float(w[:, 0].mean()), "zr_min": float(u.min()),
-               "zr_max": float(u.max())}
+        amp, mean, zr_min, zr_max = hb.orbit_summary(hb.full(Q, f))
+        out = {"amplitude": amp, "mean": mean, "zr_min": zr_min, "zr_max": zr_max}
         if self.stability:
-            out["multipliers"] = hb.hill_multipliers(Q, f)
+            out["multipliers"] = hb.multipliers(Q, f)
         if self.period_multiple > 1:
             out["subharmonic_norm"] = _odd_norm(Q.reshape(-1, hb.nh), self.period_multiple) / \
                 self.y_scale
@@ -343,6 +360,30 @@ def start_from_time(params: JointParameters, frequency_hz: float, x0=None, setti
     return ss
 
 
+def start_state(params: JointParameters, frequency_hz: float, method: str):
+    """The stable steady state a branch of Eq. (22) starts from (its guess).
+
+    The exact solver's where its law is the branch's: shooting (the exact map itself),
+    or harmonic balance without friction (``mu = 0``: the arc-tangent law is the sign
+    law); else, or where the exact solution fails, the time solver's
+    (:func:`start_from_time`). Why: the exact steady state at 20 Hz from rest takes
+    ~1 ms, the time solver's ~50-130 ms (the flange's stiffness), some 15-30 % of a
+    whole 20-600 Hz HBM continuation at ``mu = 0``; the corrected start is the same
+    orbit (the branches equal to 1e-12, ``tests/test_hbm_stability.py``).
+    """
+    from ..solvers.base import SolverError
+    from ..solvers.exact import steady_state as exact_steady_state
+
+    if method == "shooting" or params.mu == 0.0:
+        try:
+            ss = exact_steady_state(DynamicSystem.from_params(params), frequency_hz)
+            if ss.ok and ss.stable:
+                return ss
+        except SolverError:
+            pass
+    return start_from_time(params, frequency_hz)
+
+
 def hbm_start(problem: HBMProblem, ss) -> np.ndarray:
     """HBM unknowns of a sampled steady state of period ``k T``."""
     k = problem.period_multiple
@@ -380,7 +421,9 @@ class BranchSet:
                           "stable": [bool(v) for v in b.stable],
                           "floquet_max_abs": b.floquet_max_abs.tolist(),
                           "end_reason": b.end_reason,
-                          "special_points": [p.to_json() for p in b.special]}
+                          "special_points": [p.to_json() for p in b.special],
+                          **{k: b.extra[k] for k in ("stability_method", "stability_fallbacks")
+                             if k in b.extra}}
                          for b in self.branches],
             "folds_hz": list(self.folds_hz),
             "period_doublings_hz": list(self.period_doublings_hz),
@@ -410,6 +453,9 @@ class BranchSet:
                    else self.harmonics, "folds_hz": np.array(self.folds_hz, float),
                    "period_doublings_hz": np.array(self.period_doublings_hz, float),
                    "wall_time_s": self.wall_time_s,
+                   "stability_method": ", ".join(sorted({str(b.extra.get("stability_method",
+                                                                         self.method))
+                                                         for b in self.branches})),
                    **({} if self.params is None else
                       {f"param_{k}": v for k, v in self.params.to_dict().items()})})
         return ds
@@ -435,15 +481,17 @@ def default_settings(method: str) -> ContinuationSettings:
 
 
 def make_problem(method, params, k, harmonics=None, parameter="frequency_hz",
-                 frequency_hz=None, settings=None, model=None):
+                 frequency_hz=None, settings=None, model=None, stability_method="auto"):
     """The continuation problem of ``method``; ``model``: None (Eq. (22) of ``params``) or
     ``(system, excitation, condense, hill_modes)`` of a MechanicalSystem (shooting: in the
-    frequency; ``condense`` and ``hill_modes`` are HBM's)."""
+    frequency; ``condense`` and ``hill_modes`` are HBM's). ``stability_method``: HBM's
+    (see :class:`~clampband.solvers.hbm.HarmonicBalance`)."""
     if method == "hbm":
         system, excitation, condense, hill_modes = model or (None, None, False, None)
         return HBMProblem(params, k * (harmonics or DEFAULT_HARMONICS), k, parameter,
                           frequency_hz, system=system, excitation=excitation,
-                          condense=condense, hill_modes=hill_modes)
+                          condense=condense, hill_modes=hill_modes,
+                          stability_method=stability_method)
     if method == "shooting":
         if model is not None:
             if parameter != "frequency_hz":
@@ -455,7 +503,8 @@ def make_problem(method, params, k, harmonics=None, parameter="frequency_hz",
 
 
 def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None,
-                              solver_settings=None, delta=0.05, model=None):
+                              solver_settings=None, delta=0.05, model=None,
+                              stability_method="auto"):
     """Start of the period-2 branch at a period doubling ``sp`` of a period-k branch.
 
     Returns ``(problem, y, lam, tangent)`` on the period-``2k`` branch, or None.
@@ -467,7 +516,8 @@ def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None
     period-``2k`` residual under ``mode^T (y - y*) = delta``.
     """
     k2 = 2 * branch.period_multiple
-    prob = make_problem(method, params, k2, harmonics, settings=solver_settings, model=model)
+    prob = make_problem(method, params, k2, harmonics, settings=solver_settings, model=model,
+                        stability_method=stability_method)
     lam = sp.value / prob.p_scale
     if method == "shooting":
         old = make_problem(method, params, branch.period_multiple,
@@ -518,7 +568,7 @@ def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None
             R, Jy, Rl = prob.evaluate(y, lam_c)
             # tangent pointing away from the doubling (growing subharmonic part)
             t0 = np.concatenate([sign * v, [0.0]])
-            return prob, y, lam_c, branch_tangent(Jy, Rl, t0)
+            return prob, y, lam_c, prob.tangent(Jy, Rl, t0)
     return None
 
 
@@ -529,7 +579,8 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                                 follow_subharmonics: bool = True,
                                 max_branches: int = 6, *, system=None, excitation=None,
                                 condense: bool = False,
-                                hill_modes: int | None = None) -> BranchSet:
+                                hill_modes: int | None = None,
+                                stability_method: str = "auto") -> BranchSet:
     """Period-1 branch over ``[f_from, f_to]`` and the subharmonic branches from its doublings.
 
     Parameters
@@ -548,6 +599,8 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
         path; the start point by the time solver)
     condense, hill_modes : HBM with the linear DOFs condensed, Hill's method on a
         Craig-Bampton reduction (see :class:`~clampband.solvers.hbm.HarmonicBalance`)
+    stability_method : HBM's stability: ``auto`` (default: the exact one-period map where
+        the balance's law is the exact solver's, else Hill), ``hill`` or ``monodromy``
 
     Returns
     -------
@@ -572,16 +625,18 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
     branches, notes = [], []
     with single_thread_blas():
         if model is None:
-            ss = start_from_time(params, f_from)
+            ss = start_state(params, f_from, method)
         else:
             from ..solvers.time_integration import TimeIntegrationSolver
 
             ss = TimeIntegrationSolver(system, excitation).solve(f_from).raise_for_status()
-        prob = make_problem(method, params, 1, H, settings=solver_settings, model=model)
+        prob = make_problem(method, params, 1, H, settings=solver_settings, model=model,
+                            stability_method=stability_method)
         y0 = hbm_start(prob, ss) if method == "hbm" else ss.x0 / prob.scale
         bounds = (f_from / prob.p_scale, f_to / prob.p_scale)
         main = continue_branch(prob, y0, f_from / prob.p_scale, bounds, cs, +1,
                                method=method, harmonics=H)
+        _note_stability(main, prob)
         branches.append(main)
         queue = [main]
         while follow_subharmonics and queue and len(branches) < max_branches:
@@ -595,7 +650,8 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                 if _near_existing_start(branches, sp, b):
                     continue
                 start = switch_at_period_doubling(method, params, b, sp, H, solver_settings,
-                                                  model=model)
+                                                  model=model,
+                                                  stability_method=stability_method)
                 if start is None:
                     notes.append(f"branch switching at {sp.value:.4g} Hz failed")
                     continue
@@ -614,6 +670,7 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                 nb = continue_branch(p2, y2, l2, bounds, cs, tangent=t2, stop=stop,
                                      method=method, harmonics=H)
                 nb.extra["born_at_hz"] = sp.value
+                _note_stability(nb, p2)
                 branches.append(nb)
                 queue.append(nb)
     fset = BranchSet(params=params, method=method, harmonics=H, f_range=(f_from, f_to),
@@ -625,6 +682,15 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
         p.value for b in branches for p in b.special if p.kind == "neimark_sacker")
     fset.wall_time_s = time.perf_counter() - t0
     return fset
+
+
+def _note_stability(branch: Branch, problem) -> None:
+    """Record on an HBM branch how its stability was computed (and where the exact map
+    failed and Hill's method stood in)."""
+    hb = getattr(problem, "hb", None)
+    if hb is not None:
+        branch.extra["stability_method"] = hb.stability_method
+        branch.extra["stability_fallbacks"] = int(hb.stability_fallbacks)
 
 
 def _near_existing_start(branches, sp, b):

@@ -38,6 +38,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..errors import InputError
 
@@ -65,6 +66,11 @@ class Problem(abc.ABC):
     def physical(self, lam: float) -> float:
         """The parameter value (SI) of ``lambda``."""
         return lam
+
+    def tangent(self, Jy: np.ndarray, Rl: np.ndarray, t_prev: np.ndarray) -> np.ndarray:
+        """The branch's unit tangent at a point (:func:`branch_tangent`; a problem may
+        compute the same compiled)."""
+        return branch_tangent(Jy, Rl, t_prev)
 
 
 class ReturnMapProblem(Problem):
@@ -228,14 +234,19 @@ def branch_tangent(Jy, Rl, t_prev):
     Solves ``[dR/dy, dR/dlambda; t_prev^T] t = (0, ..., 0, 1)``.
     """
     n = Jy.shape[0]
-    A = np.zeros((n + 1, n + 1))
+    A = np.empty((n + 1, n + 1), order="F")  # LAPACK's order: dgesv copies nothing
     A[:n, :n] = Jy
     A[:n, n] = Rl
     A[n] = t_prev
     b = np.zeros(n + 1)
     b[n] = 1.0
-    t = np.linalg.solve(A, b)
-    t /= np.linalg.norm(t)
+    if not (np.all(np.isfinite(A))):
+        raise np.linalg.LinAlgError("bordered tangent system not finite")
+    # LAPACK's dgesv directly (np.linalg.solve's checks cost as much as the n ~ 40 solve)
+    _lu, _piv, t, info = _dgesv(A, b, overwrite_a=1, overwrite_b=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("singular bordered tangent system")
+    t /= math.sqrt(float(t @ t))
     if t @ t_prev < 0:
         t = -t
     return t
@@ -294,12 +305,16 @@ def test_functions(mult, tangent_lam):
     out = {"fold": tangent_lam}
     if mult is None or len(mult) == 0:
         return out
-    mult = np.asarray(mult)
-    out["period_doubling"] = float(np.real(np.prod(mult + 1.0)))
-    cplx = np.abs(mult.imag) > 1e-4 * np.maximum(1e-12, np.abs(mult))
-    out["neimark_sacker"] = int(np.sum(cplx & (np.abs(mult) > 1.0)))
-    out["ns_modulus"] = float(np.max(np.abs(mult[cplx]))) if np.any(cplx) else 0.0
-    out["to_one"] = float(np.min(np.abs(mult - 1.0)))
+    # a handful of numbers: plain complex arithmetic (numpy's per-call cost dominated)
+    ms = [complex(m) for m in mult]
+    prod = 1.0 + 0.0j
+    for m in ms:
+        prod *= m + 1.0
+    out["period_doubling"] = float(prod.real)
+    cplx = [m for m in ms if abs(m.imag) > 1e-4 * max(1e-12, abs(m))]
+    out["neimark_sacker"] = sum(1 for m in cplx if abs(m) > 1.0)
+    out["ns_modulus"] = max(abs(m) for m in cplx) if cplx else 0.0
+    out["to_one"] = min(abs(m - 1.0) for m in ms)
     return out
 
 
@@ -353,10 +368,11 @@ def continue_branch(problem: Problem, y0, lam0: float, lam_bounds: tuple[float, 
     if tangent is None:
         t0 = np.zeros(n + 1)
         t0[n] = float(direction)
-        t = branch_tangent(Jy, Rl, t0)
+        t = problem.tangent(Jy, Rl, t0)
     else:
         t = np.asarray(tangent, float) / np.linalg.norm(tangent)
     pts_u = [u.copy()]
+    visited, n_visited = np.array(pts_u), 1
     infos = [problem.monitor(y, lam)]
     tests = [test_functions(infos[0].get("multipliers"), t[n])]
     special: list[SpecialPoint] = []
@@ -368,7 +384,7 @@ def continue_branch(problem: Problem, y0, lam0: float, lam_bounds: tuple[float, 
             u_pred = u + ds * t
             ok, u_new, Jy_n, Rl_n, its, msg = _corrector(problem, u_pred, t, s)
             if ok:
-                t_new = branch_tangent(Jy_n, Rl_n, t)
+                t_new = problem.tangent(Jy_n, Rl_n, t)
                 # orient by the direction of travel (the secant): at a corner of the
                 # piecewise-smooth branch the old tangent is no guide
                 if t_new @ (u_new - u) < 0:
@@ -378,8 +394,20 @@ def continue_branch(problem: Problem, y0, lam0: float, lam_bounds: tuple[float, 
                     ok, msg = False, f"tangent turned {ang:.2f} rad"
             if ok and len(pts_u) > 3:
                 # back on a point already visited: the corrector is cycling between the
-                # sheets of a piecewise-smooth corner
-                dist = np.min(np.max(np.abs(np.array(pts_u[:-2]) - u_new), axis=1))
+                # sheets of a piecewise-smooth corner (visited: the points' array, grown
+                # by doubling rather than rebuilt from the list at every step)
+                if visited.shape[0] < len(pts_u):
+                    visited = np.array(pts_u + pts_u)
+                else:
+                    for i in range(n_visited, len(pts_u)):
+                        visited[i] = pts_u[i]
+                n_visited = len(pts_u)
+                # the max-norm distance, taken only where the parameter alone is close
+                # enough (the same test: the parameter is one of the coordinates)
+                old = visited[:len(pts_u) - 2]
+                near = np.nonzero(np.abs(old[:, n] - u_new[n]) < 0.25 * ds)[0]
+                dist = (float(np.min(np.max(np.abs(old[near] - u_new), axis=1)))
+                        if near.size else math.inf)
                 if dist < 0.25 * ds:
                     ok, msg = False, "returned to a visited point"
                     ds = s.ds_min
@@ -458,7 +486,7 @@ def _step_over(problem, u, direction, s: ContinuationSettings):
         if ok:
             _, Jy, Rl = problem.evaluate(y, lam)
             un = np.concatenate([y, [lam]])
-            tn = branch_tangent(Jy, Rl, (un - u) / np.linalg.norm(un - u))
+            tn = problem.tangent(Jy, Rl, (un - u) / np.linalg.norm(un - u))
             return un, Jy, Rl, tn
     return None
 
@@ -504,7 +532,7 @@ def _detect(problem, u0, t0, ds, ta, tb, index, s: ContinuationSettings):
         ok, u, Jy, Rl, _, _ = _corrector(problem, u0 + sigma * t0, t0, s)
         if not ok:
             return None
-        tt = branch_tangent(Jy, Rl, t0)
+        tt = problem.tangent(Jy, Rl, t0)
         info = problem.monitor(u[:n], u[n])
         return u, test_functions(info.get("multipliers"), tt[n]), info
 

@@ -525,13 +525,16 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
 
 def coupled_branches(params: JointParameters, f_from: float, f_to: float, method: str = "hbm",
                      harmonics: int | None = None, follow_subharmonics: bool = True,
-                     payload=None, adapter=None, hill_modes: int | None = 4):
+                     payload=None, adapter=None, hill_modes: int | None = 4,
+                     stability: str = "auto"):
     """Continued branches of the joint between ``payload`` and ``adapter`` structures.
 
     ``hbm``: harmonic balance with the linear DOFs condensed, Hill's stability on a
     Craig-Bampton reduction to the joint and ``hill_modes`` modes (None, or as many as the
-    linear DOFs: the full system); ``shooting``: the exact return map of the coupled
-    system (its monodromy gives the stability). The amplitude is the payload's interface.
+    linear DOFs: the full system), or with ``stability="monodromy"`` the exact one-period
+    map of the whole system (``hill_modes`` then unused); ``shooting``: the exact return
+    map of the coupled system (its monodromy gives the stability). The amplitude is the
+    payload's interface.
     """
     from ..structures.coupling import coupled_system
     from .branches import frequency_response_branches
@@ -544,9 +547,10 @@ def coupled_branches(params: JointParameters, f_from: float, f_to: float, method
                                            follow_subharmonics=follow_subharmonics,
                                            system=cm.system, excitation=params.Z_H)
     n_lin = cm.system.n_dofs - cm.system.n_joints
-    if hill_modes is not None and hill_modes >= n_lin:
+    if (hill_modes is not None and hill_modes >= n_lin) or stability == "monodromy":
         hill_modes = None  # as many modes as linear DOFs: Hill on the full system
     return frequency_response_branches(None, f_from, f_to, "hbm", harmonics,
                                        follow_subharmonics=follow_subharmonics,
                                        system=cm.system, excitation=params.Z_H,
-                                       condense=True, hill_modes=hill_modes)
+                                       condense=True, hill_modes=hill_modes,
+                                       stability_method=stability)

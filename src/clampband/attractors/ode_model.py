@@ -56,6 +56,7 @@ from .. import validation as V
 from ..analysis.continuation import ReturnMapProblem
 from ..errors import InputError
 from ..solvers.base import SolverError, Status, SteadyState
+from ..solvers.time_integration import illinois_update
 from .model import OrbitModel
 
 KIND_DUFFING = 0
@@ -181,16 +182,7 @@ def _step(t, x, v, h, mode, p, w, J):
             xs, _, _, _, _, _ = _rk4(t + tau, x, v, th * hr, mode, p, w)
             if xs == 0.0 or hi - lo < 1e-14:
                 break
-            if (xs > 0.0) == (flo > 0.0):
-                lo, flo = th, xs
-                if side == -1:
-                    fhi *= 0.5
-                side = -1
-            else:
-                hi, fhi = th, xs
-                if side == 1:
-                    flo *= 0.5
-                side = 1
+            hi, fhi, lo, flo, side = illinois_update(th, xs, hi, fhi, lo, flo, side)
             if abs(xs) <= 1e-15 * (abs(x) + abs(xn)):
                 break
         hs = th * hr

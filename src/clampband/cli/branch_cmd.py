@@ -21,7 +21,8 @@ from .options import (
 @parameter_options
 @click.option("--method", type=click.Choice(["hbm", "shooting"]), default="hbm",
               show_default=True,
-              help="hbm: harmonic balance (AFT, Hill stability); shooting: exact return map "
+              help="hbm: harmonic balance (AFT; stability: see --stability); shooting: exact "
+                   "return map "
                    "(no truncation, Floquet multipliers of the monodromy).")
 @click.option("--from", "f_from", type=float, default=20.0, show_default=True,
               help="Start frequency (Hz).")
@@ -30,6 +31,11 @@ from .options import (
 @click.option("--harmonics", "-H", type=int, default=None,
               help="Harmonics of the excitation frequency kept by HBM (default 10; the "
                    "period-k branch uses k H harmonics of f/k).")
+@click.option("--stability", type=click.Choice(["auto", "hill", "monodromy"]), default="auto",
+              show_default=True,
+              help="hbm: how the Floquet multipliers of each orbit are computed. monodromy: "
+                   "the exact one-period map from the orbit's state (needs mu = 0 or the "
+                   "sign law); hill: Hill's method; auto: monodromy where it applies.")
 @click.option("--no-subharmonics", is_flag=True,
               help="Do not switch to the period-2 branches at period doublings.")
 @click.option("--sweep-step", type=float, default=None,
@@ -40,8 +46,8 @@ from .options import (
 @click.option("--out", "out_path", type=click.Path(dir_okay=False),
               help="Write the branches as data (.nc, .csv or .json).")
 @structure_options(outputs=False)
-def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_subharmonics,
-                   sweep_step, plot_path, out_path, payload, adapter):
+def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, stability,
+                   no_subharmonics, sweep_step, plot_path, out_path, payload, adapter):
     """Branches of periodic solutions over a frequency range, with folds and doublings."""
     from .. import api
 
@@ -57,6 +63,8 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
             api.check_harmonics(harmonics)
         except ValueError as exc:
             raise click.BadParameter(str(exc), param_hint="--harmonics") from None
+    if stability != "auto" and method != "hbm":
+        raise click.BadParameter("--stability applies to --method hbm only")
     if sweep_step is not None and not (0 < sweep_step <= f_to - f_from):
         raise click.BadParameter(f"--sweep-step {sweep_step}: must be in (0, TO - FROM]")
     check_outputs(out_path, plot_path)
@@ -69,7 +77,7 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
     announce_kernels(quiet, "exact" if method == "shooting" else "hbm")
     bs = api.branches(params, f_from, f_to, method, harmonics,
                       follow_subharmonics=not no_subharmonics, payload=payload,
-                      adapter=adapter)
+                      adapter=adapter, stability=stability)
     sweep = None
     if (plot_path or sweep_step) and not coupled:
         import numpy as np
@@ -94,7 +102,9 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, no_s
     if as_json:
         emit_json(out)
         return
-    click.echo(f"{method}{'' if bs.harmonics is None else f' (H = {bs.harmonics})'}, "
+    how = "" if bs.harmonics is None else f" (H = {bs.harmonics}, stability by " + ", ".join(
+        sorted({str(b.extra.get("stability_method", "?")) for b in bs.branches})) + ")"
+    click.echo(f"{method}{how}, "
                f"{f_from:g}..{f_to:g} Hz: {len(bs.branches)} branches, "
                f"{sum(len(b.value) for b in bs.branches)} points, {bs.wall_time_s:.2f} s")
     for b in bs.branches:

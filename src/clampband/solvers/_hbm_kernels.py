@@ -47,13 +47,6 @@ _TINY = 1e-300  # floor of a cell's half-range (a velocity of exactly 0)
 _POINT_CELL = 1e-3  # a cell whose velocity half-range is below this times eps: point value
 
 
-@numba.njit(cache=True, inline="always")
-def _atan_antiderivative(v, eps):
-    """``int (2/pi) atan(v/eps) dv``."""
-    r = v / eps
-    return (2.0 / math.pi) * (v * math.atan(r) - 0.5 * eps * math.log1p(r * r))
-
-
 @numba.njit(cache=True)
 def cell_direction(v, a, dt, eps, mode):
     """Cell average of the friction direction ``s(u')`` for ``u'`` linear in the cell.
@@ -73,9 +66,14 @@ def cell_direction(v, a, dt, eps, mode):
         q = v / eps
         return (2.0 / math.pi) * math.atan(q), (2.0 / math.pi) / eps / (1.0 + q * q), 0.0
     vp, vm = v + h, v - h
-    Fp, Fm = _atan_antiderivative(vp, eps), _atan_antiderivative(vm, eps)
-    sp = (2.0 / math.pi) * math.atan(vp / eps)
-    sm = (2.0 / math.pi) * math.atan(vm / eps)
+    # F(v) = (2/pi) (v atan(v/eps) - eps/2 log(1 + (v/eps)^2)), the antiderivative of s(v),
+    # at both ends of the cell, each atan taken once (it also gives s at the ends)
+    rp, rm = vp / eps, vm / eps
+    tp, tm = math.atan(rp), math.atan(rm)
+    Fp = (2.0 / math.pi) * (vp * tp - 0.5 * eps * math.log1p(rp * rp))
+    Fm = (2.0 / math.pi) * (vm * tm - 0.5 * eps * math.log1p(rm * rm))
+    sp = (2.0 / math.pi) * tp
+    sm = (2.0 / math.pi) * tm
     s = (Fp - Fm) / (2.0 * h)
     ds_dv = (sp - sm) / (2.0 * h)
     ds_dh = (sp + sm) / (2.0 * h) - s / h
@@ -124,7 +122,10 @@ def element_force_kernel(U, V, A, dt, jp, mode, g, dg_dz, dg_dv, dg_da):
                 dmn_z = (hh - z) / (2.0 * hh)
                 dmn_h = -(hh - z) / (2.0 * hh) + (hh - z) ** 2 / (4.0 * hh * hh)
                 dmn_v = dmn_h * 0.5 * dt * sv
-            s, ds_dv, ds_da = cell_direction(v, a, dt, eps, mode)
+            if mu == 0.0:  # f_v does not depend on the friction direction: skip it
+                s, ds_dv, ds_da = 0.0, 0.0, 0.0
+            else:
+                s, ds_dv, ds_da = cell_direction(v, a, dt, eps, mode)
             den = sa - s * mu * ca
             fv = wedge_force_slip_kernel(s, half_ps, ca, sa, mu)
             dfv_ds = half_ps * mu / (den * den)  # d/ds of Eq. (18): mu (sa^2 + ca^2) / den^2
@@ -139,7 +140,7 @@ def element_force_kernel(U, V, A, dt, jp, mode, g, dg_dz, dg_dv, dg_da):
 
 # --- the whole residual in one compiled call (the uncondensed balance) ------------------
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=True)
 def _fourier_pairs(c, cosp, sinp, alpha, beta):
     """``alpha_p = mean(c cos p theta)``, ``beta_p = mean(c sin p theta)``, ``p = 0..P``."""
     N = c.shape[0]
@@ -177,7 +178,7 @@ def _product_matrix(alpha, beta, H, T):
             T[2 * i, 2 * j] = ad - alpha[i + j]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=True)
 def _analyse_into(s, cosp, sinp, H, out, o0):
     """Add the real Fourier coefficients of samples ``s`` to ``out[o0:o0 + 2H + 1]``."""
     N = s.shape[0]
@@ -250,19 +251,23 @@ def hbm_residual_kernel(Q, w, H, jd, K, C, M, F, Fv, Fa, rw, dscale, cosp, sinp,
     # --- the elements: samples, kernel, analysis
     for e in range(m):
         o = jd[e] * nh
+        # harmonic by harmonic over the samples (the tables' rows are contiguous); each
+        # sample's sums are taken in the same order as a loop over j would
         for t in range(N):
-            u = Q[o]
-            v = 0.0
-            acc = 0.0
-            for j in range(1, H + 1):
-                qc, qs = Q[o + 2 * j - 1], Q[o + 2 * j]
-                cj, sj = cosp[j, t], sinp[j, t]
-                u += qc * cj + qs * sj
-                v += j * (qs * cj - qc * sj)
-                acc -= (j * j) * (qc * cj + qs * sj)
-            U[e, t] = u
-            V[e, t] = w * v
-            A[e, t] = (w * w) * acc
+            U[e, t] = Q[o]
+            V[e, t] = 0.0
+            A[e, t] = 0.0
+        for j in range(1, H + 1):
+            qc, qs = Q[o + 2 * j - 1], Q[o + 2 * j]
+            cr, sr = cosp[j], sinp[j]
+            for t in range(N):
+                cj, sj = cr[t], sr[t]
+                U[e, t] += qc * cj + qs * sj
+                V[e, t] += j * (qs * cj - qc * sj)
+                A[e, t] -= (j * j) * (qc * cj + qs * sj)
+        for t in range(N):
+            V[e, t] *= w
+            A[e, t] *= w * w
     dt = 2.0 * math.pi / w / N
     element_force_kernel(U, V, A, dt, jp, mode, G, DZ, DV, DA)
     s = S
@@ -281,10 +286,15 @@ def hbm_residual_kernel(Q, w, H, jd, K, C, M, F, Fv, Fa, rw, dscale, cosp, sinp,
                 s[t] = w * DV[e, t]
             _fourier_pairs(s, cosp, sinp, al, be)
             _product_matrix(al, be, H, Tv)
+            any_a = False  # dg/du'' is zero without friction (mu = 0): its block is zero
             for t in range(N):
                 s[t] = (w * w) * DA[e, t]
-            _fourier_pairs(s, cosp, sinp, al, be)
-            _product_matrix(al, be, H, Ta)
+                any_a = any_a or s[t] != 0.0
+            if any_a:
+                _fourier_pairs(s, cosp, sinp, al, be)
+                _product_matrix(al, be, H, Ta)
+            else:
+                Ta[:, :] = 0.0
             # block = Tz + Tv D + Ta D^2 (D: d/dtheta on the coefficients)
             for r in range(nh):
                 J[o + r, o] += Tz[r, 0]
@@ -319,21 +329,176 @@ def _bordered_eval(u, nu, ys, ps, k, H, jd, K, C, M, F, Fv, Fa, rw, cosp, sinp, 
             J[i, c] *= ys
 
 
+_GROUP_PIVOT = 1e-10  # a linear block's pivot below this times its size: the full solve
+_SMALL_REDUCED = 32  # reduced systems up to this size are eliminated in place, larger by LAPACK
+
+
 @numba.njit(cache=True)
-def bordered_newton_kernel(u_pred, tvec, max_iter, tol, step_tol, ys, ps, k, H, jd, K, C, M,
-                           F, Fv, Fa, rw, cosp, sinp, jp, mode, u, R, J, dRdf, G, DZ, DV, DA,
-                           U, V, A, T3, AB, S, Q, B, rhs):
+def _small_solve(A, X, q, ncol):
+    """``A[:q, :q] Y = X[:q, :ncol]`` in place (``X`` gets ``Y``), partial pivoting.
+
+    Returns False where a pivot is below :data:`_GROUP_PIVOT` times the largest entry.
+    """
+    big = 0.0
+    for i in range(q):
+        for c in range(q):
+            big = max(big, abs(A[i, c]))
+    if not big > 0.0:
+        return False
+    for k in range(q):
+        p = k
+        for i in range(k + 1, q):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        if not abs(A[p, k]) > _GROUP_PIVOT * big:
+            return False
+        if p != k:
+            for c in range(q):
+                A[k, c], A[p, c] = A[p, c], A[k, c]
+            for c in range(ncol):
+                X[k, c], X[p, c] = X[p, c], X[k, c]
+        for i in range(k + 1, q):
+            f = A[i, k] / A[k, k]
+            if f != 0.0:
+                for c in range(k + 1, q):
+                    A[i, c] -= f * A[k, c]
+                for c in range(ncol):
+                    X[i, c] -= f * X[k, c]
+    for k in range(q - 1, -1, -1):
+        for c in range(ncol):
+            v = X[k, c]
+            for j in range(k + 1, q):
+                v -= A[k, j] * X[j, c]
+            X[k, c] = v / A[k, k]
+    return True
+
+
+@numba.njit(cache=True)
+def structured_work(n, H, m):
+    """Work arrays of :func:`structured_bordered_solve` for n DOFs, m of them joint DOFs."""
+    nh = 2 * H + 1
+    nr = m * nh + 1
+    nl = n - m
+    return (np.empty((nr, nr)), np.empty((nr, 1)), np.empty(nr, np.int64),
+            np.empty((2 * nl, 2 * nl)), np.empty((H + 1, 2 * nl, 2 * m + 2)))
+
+
+@numba.njit(cache=True)
+def structured_bordered_solve(B, rhs, n, H, jd, lin, du, work):
+    """``B du = rhs`` for the bordered HBM system, the linear DOFs eliminated per harmonic.
+
+    ``B`` ((n nh + 1) square: the weighted Jacobian, ``dR/df`` and the border row) has,
+    in the rows of the linear DOFs ``lin``, entries only at the same harmonic (the
+    structure's operator ``K - (j w)^2 M + j w C D``; the elements act on the joint DOFs
+    ``jd`` alone), besides the last column. Each harmonic's linear block is solved
+    on its own (1 or 2 slots per DOF), and the joint DOFs' harmonics with the parameter
+    make a dense system of ``m nh + 1`` unknowns: LAPACK's LU on that instead of on the
+    whole. ``work``: :func:`structured_work`. Returns False (``du`` untouched) where a
+    linear block is singular (an undamped structure at a fixed-interface resonance): the
+    caller then solves ``B`` whole.
+    """
+    nh = 2 * H + 1
+    nu = n * nh
+    m = jd.shape[0]
+    nl = lin.shape[0]
+    nr = m * nh + 1
+    R, rr, ridx, A, Y = work
+    # the reduced system's rows and columns: joint DOFs' harmonics, then the parameter
+    for e in range(m):
+        for c in range(nh):
+            ridx[e * nh + c] = jd[e] * nh + c
+    ridx[nr - 1] = nu
+    for i in range(nr):
+        for c in range(nr):
+            R[i, c] = B[ridx[i], ridx[c]]
+        rr[i, 0] = rhs[ridx[i]]
+    # Y[g]: per harmonic g, A_g^-1 [C_g, d_g, r_g] (A_g the linear block, C_g its coupling
+    # to the joint DOFs, d_g the parameter column, r_g the right-hand side)
+    for g in range(H + 1):
+        ns = 1 if g == 0 else 2
+        q, p = nl * ns, m * ns
+        for a in range(nl):
+            for s1 in range(ns):
+                row = lin[a] * nh + (0 if g == 0 else 2 * g - 1 + s1)
+                i = a * ns + s1
+                for b in range(nl):
+                    for s2 in range(ns):
+                        A[i, b * ns + s2] = B[row, lin[b] * nh + (0 if g == 0 else
+                                                                   2 * g - 1 + s2)]
+                for e in range(m):
+                    for s2 in range(ns):
+                        Y[g, i, e * ns + s2] = B[row, jd[e] * nh + (0 if g == 0 else
+                                                                    2 * g - 1 + s2)]
+                Y[g, i, p] = B[row, nu]
+                Y[g, i, p + 1] = rhs[row]
+        if not _small_solve(A, Y[g], q, p + 2):
+            return False
+        # every reduced row sees this harmonic's linear unknowns through B[row, L_g]
+        for i in range(nr):
+            r0 = ridx[i]
+            for a in range(nl):
+                for s1 in range(ns):
+                    bl = B[r0, lin[a] * nh + (0 if g == 0 else 2 * g - 1 + s1)]
+                    if bl == 0.0:
+                        continue
+                    ia = a * ns + s1
+                    for e in range(m):
+                        for s2 in range(ns):
+                            R[i, e * nh + (0 if g == 0 else 2 * g - 1 + s2)] -= \
+                                bl * Y[g, ia, e * ns + s2]
+                    R[i, nr - 1] -= bl * Y[g, ia, p]
+                    rr[i, 0] -= bl * Y[g, ia, p + 1]
+    for i in range(nr):
+        for c in range(nr):
+            if not math.isfinite(R[i, c]):
+                return False
+    # a small reduced system (m nh + 1 unknowns): elimination in place beats LAPACK's
+    # per-call copies (measured 2x at 22 unknowns, the reverse at 42); a tiny pivot hands
+    # over to the whole solve
+    if nr <= _SMALL_REDUCED:
+        if not _small_solve(R, rr, nr, 1):
+            return False
+        z = rr[:, 0]
+    else:
+        try:
+            z = np.linalg.solve(R, rr[:, 0])
+        except Exception:  # noqa: BLE001 - singular reduced system: the caller decides
+            return False
+    for i in range(nr):
+        du[ridx[i]] = z[i]
+    dl = z[nr - 1]
+    for g in range(H + 1):
+        ns = 1 if g == 0 else 2
+        p = m * ns
+        for a in range(nl):
+            for s1 in range(ns):
+                ia = a * ns + s1
+                v = Y[g, ia, p + 1] - Y[g, ia, p] * dl
+                for e in range(m):
+                    for s2 in range(ns):
+                        v -= Y[g, ia, e * ns + s2] * z[e * nh + (0 if g == 0 else
+                                                               2 * g - 1 + s2)]
+                du[lin[a] * nh + (0 if g == 0 else 2 * g - 1 + s1)] = v
+    return True
+
+
+@numba.njit(cache=True)
+def bordered_newton_kernel(u_pred, tvec, max_iter, tol, step_tol, ys, ps, k, H, jd, lin, K, C,
+                           M, F, Fv, Fa, rw, cosp, sinp, jp, mode, u, R, J, dRdf, G, DZ, DV, DA,
+                           U, V, A, T3, AB, S, Q, B, rhs, du):
     """Pseudo-arclength corrector (Newton on the bordered system) of the HBM branch, compiled.
 
     The loop of :func:`clampband.analysis.continuation._corrector_raw` with the
     residual of :func:`hbm_residual_kernel` (frequency continuation, unknowns scaled by
-    ``ys``, frequency by ``ps``, period multiple ``k``). Returns ``(status,
+    ``ys``, frequency by ``ps``, period multiple ``k``; ``lin`` the linear DOFs, whose
+    harmonics :func:`structured_bordered_solve` eliminates; ``du`` work). Returns ``(status,
     iterations)``: 0 converged (``u``, ``J``, ``dRdf`` at the solution), 1 residual not
     finite, 2 singular bordered Jacobian, 3 no convergence.
     """
     nu = u_pred.shape[0] - 1
     for i in range(nu + 1):
         u[i] = u_pred[i]
+    work = structured_work(K.shape[0], H, jd.shape[0])
     for it in range(1, max_iter + 1):
         _bordered_eval(u, nu, ys, ps, k, H, jd, K, C, M, F, Fv, Fa, rw, cosp, sinp, jp, mode,
                        R, J, dRdf, G, DZ, DV, DA, U, V, A, T3, AB, S, Q)
@@ -359,12 +524,16 @@ def bordered_newton_kernel(u_pred, tvec, max_iter, tol, step_tol, ys, ps, k, H, 
                 if not math.isfinite(B[i, c]):
                     finite = False
         if finite:
-            try:
-                du = np.linalg.solve(B, rhs)
-            except Exception:  # noqa: BLE001 - numba raises LinAlgError for a singular B
-                return 2, it
+            # the linear DOFs eliminated harmonic by harmonic (a few times cheaper than the
+            # LU of the whole at Eq. (22)'s sizes); the whole where that cannot be done
+            if lin.shape[0] == 0 or not structured_bordered_solve(B, rhs, K.shape[0], H, jd,
+                                                                   lin, du, work):
+                try:
+                    du[:] = np.linalg.solve(B, rhs)
+                except Exception:  # noqa: BLE001 - numba raises LinAlgError for singular B
+                    return 2, it
         else:  # as numpy's solve: a non-finite step, caught at the next residual
-            du = np.full(nu + 1, np.nan)
+            du[:] = np.nan
         dmax = 0.0
         for i in range(nu + 1):
             u[i] += du[i]
@@ -378,3 +547,83 @@ def bordered_newton_kernel(u_pred, tvec, max_iter, tol, step_tol, ys, ps, k, H, 
             if rmax < tol:
                 return 0, it
     return 3, max_iter
+
+
+# --- the continuation's monitor ------------------------------------------------------------
+
+@numba.njit(cache=True, fastmath=True)
+def orbit_summary_kernel(Qm, jd, cos_tab, sin_tab, out):
+    """Payload and joint extremes of an orbit from its coefficients, compiled.
+
+    ``Qm`` (n, 2H+1) the coefficients of every DOF; ``cos_tab, sin_tab`` (n_s, H) the
+    tables of ``cos/sin(j theta_i)``, ``theta_i = 2 pi i / n_s`` (a sample's row
+    contiguous). Fills ``out`` with the half peak-to-peak and the sample mean of DOF 0
+    (the payload), and the smallest and largest sample of the joint DOFs ``jd``: what
+    :meth:`HarmonicBalance.waveform` gives on ``n_s`` samples, without the FFT's per-call
+    cost.
+    """
+    ns = cos_tab.shape[0]
+    H = cos_tab.shape[1]
+    zmin, zmax, zsum = math.inf, -math.inf, 0.0
+    umin, umax = math.inf, -math.inf
+    for i in range(ns):
+        z = Qm[0, 0]
+        for j in range(1, H + 1):
+            z += Qm[0, 2 * j - 1] * cos_tab[i, j - 1] + Qm[0, 2 * j] * sin_tab[i, j - 1]
+        zmin = min(zmin, z)
+        zmax = max(zmax, z)
+        zsum += z
+        for e in range(jd.shape[0]):
+            d = jd[e]
+            u = Qm[d, 0]
+            for j in range(1, H + 1):
+                u += Qm[d, 2 * j - 1] * cos_tab[i, j - 1] + Qm[d, 2 * j] * sin_tab[i, j - 1]
+            umin = min(umin, u)
+            umax = max(umax, u)
+    out[0] = 0.5 * (zmax - zmin)
+    out[1] = zsum / ns
+    out[2] = umin
+    out[3] = umax
+
+
+@numba.njit(cache=True)
+def bordered_tangent_kernel(J, dRdf, t_prev, out, n_dofs, H, jd, lin):
+    """Unit tangent of ``R(y, lambda) = 0`` oriented like ``t_prev``, compiled.
+
+    Solves ``[J, dRdf; t_prev^T] t = (0, ..., 0, 1)`` into ``out``, normalised, with
+    ``t . t_prev >= 0`` (:func:`clampband.analysis.continuation.branch_tangent`), by
+    :func:`structured_bordered_solve` (LAPACK on the whole where that cannot be done).
+    Returns False where the system is not finite or singular.
+    """
+    n = J.shape[0]
+    B = np.empty((n + 1, n + 1))
+    b = np.zeros(n + 1)
+    for i in range(n):
+        for c in range(n):
+            B[i, c] = J[i, c]
+        B[i, n] = dRdf[i]
+    for c in range(n + 1):
+        B[n, c] = t_prev[c]
+    b[n] = 1.0
+    for i in range(n + 1):
+        for c in range(n + 1):
+            if not math.isfinite(B[i, c]):
+                return False
+    t = np.empty(n + 1)
+    if lin.shape[0] == 0 or not structured_bordered_solve(B, b, n_dofs, H, jd, lin, t,
+                                                           structured_work(n_dofs, H,
+                                                                           jd.shape[0])):
+        try:
+            t[:] = np.linalg.solve(B, b)
+        except Exception:  # noqa: BLE001 - numba raises LinAlgError for a singular B
+            return False
+    nrm = 0.0
+    dot = 0.0
+    for i in range(n + 1):
+        nrm += t[i] * t[i]
+        dot += t[i] * t_prev[i]
+    nrm = math.sqrt(nrm)
+    sg = -1.0 if dot < 0.0 else 1.0
+    for i in range(n + 1):
+        out[i] = sg * t[i] / nrm
+    return math.isfinite(nrm) and nrm > 0.0

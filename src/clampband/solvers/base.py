@@ -97,6 +97,18 @@ class SteadyState:
         return self
 
 
+#: the stability methods of the harmonic balance (see :mod:`clampband.solvers.hbm_stability`)
+STABILITY_METHODS = ("auto", "hill", "monodromy")
+
+
+def check_stability(value) -> str:
+    """``value`` if it names a harmonic balance stability method (an InputError otherwise)."""
+    if not isinstance(value, str) or value not in STABILITY_METHODS:
+        raise InputError(f"harmonic balance stability = {value!r}: allowed "
+                         f"{', '.join(STABILITY_METHODS)}")
+    return value
+
+
 def check_settings(what: str, given: dict | None, spec: dict, defaults: dict) -> dict:
     """``defaults`` updated by ``given``, every given key known and every value checked.
 
@@ -131,7 +143,10 @@ def check_settings(what: str, given: dict | None, spec: dict, defaults: dict) ->
             s[key] = V.flag(name, value)
         else:
             allowed = kind[1]
-            ok = [a for a in allowed if V.is_number(value) and value == a]
+            # a number among numbers, a name among names (bools are neither here)
+            ok = [a for a in allowed if value == a and (
+                (isinstance(value, str) and isinstance(a, str))
+                or (V.is_number(value) and not isinstance(a, str)))]
             if not ok:
                 raise InputError(f"{name} = {value!r} is not known; allowed: "
                                  f"{', '.join(str(a) for a in allowed)}")

@@ -1,4 +1,4 @@
-"""Harmonic balance of an assembled system by alternating frequency-time (AFT), with Hill stability.
+"""Harmonic balance of an assembled system by alternating frequency-time (AFT), with stability.
 
 The system is any :class:`~clampband.model.system.MechanicalSystem` (n DOFs
 ``q``, m clamp band elements, each on one DOF), under the base motion
@@ -26,10 +26,9 @@ diag(dg/du) E + F diag(dg/du') E'`` (``E``, ``E'``: synthesis of ``u`` and
 differences. Uncondensed, the residual, its Jacobian and ``dR/df`` are one compiled
 call (:func:`~clampband.solvers._hbm_kernels.hbm_residual_kernel`): each block is
 built from the Fourier sums of the slopes up to ``2H`` (the product identities of
-cos/sin at the samples, exact), not as an ``nh x N x nh`` product. Measured on
-Eq. (22), H = 10 (benchmarks/peer_pyharm.py, issue 17): what is left of a
-continuation point's time is mostly Hill's eigenproblem below (LAPACK ``dgeev`` on
-the ``2 n (2H+1)``-square companion matrix).
+cos/sin at the samples, exact), not as an ``nh x N x nh`` product. The continuation's
+corrector solves its bordered Newton systems with the linear DOFs eliminated harmonic
+by harmonic (:func:`~clampband.solvers._hbm_kernels.structured_bordered_solve`).
 
 Condensation (``condense=True``): Newton's unknowns are the harmonics of the m
 joint DOFs only. The linear DOFs ``L`` are eliminated harmonic by harmonic with
@@ -52,7 +51,15 @@ the assembly (``k_s Z_H`` on the payload row, ``k_s r0 Z_H`` on the flange row,
 i.e. ``s = (k_s r0/2, k_s r0)`` on the assembly's symmetric rows), so that its
 tolerances and continuation steps mean what they meant.
 
-Stability by Hill's method: the Floquet exponents ``lambda`` solve the
+Stability (option ``stability``): ``monodromy``, the exact solution followed over one
+response period from the orbit's phase-0 state, whose monodromy matrix gives the
+multipliers (:mod:`clampband.solvers.hbm_stability`; where the exact solver's law is
+the balance's: the sign law, or ``mu = 0``), or ``hill``; ``auto`` (default) takes the
+first where it applies. Measured on Eq. (22), H = 10: Hill's eigenproblem (LAPACK
+``dgeev`` on the ``2 n (2H+1)``-square companion matrix, ~3-4 ms) was 80 % of a
+continuation point's time; the exact map costs some 60 us.
+
+Hill's method: the Floquet exponents ``lambda`` solve the
 quadratic eigenproblem ``(J + lambda D1 + lambda^2 D2) u = 0`` with ``J``
 the HBM Jacobian, ``D1 = 2 M (d/dt) + C_eff`` and ``D2 = M`` in the Fourier
 basis; of its ``2 n (2H+1)`` eigenvalues, the ``2 n`` whose eigenvectors are most
@@ -84,8 +91,11 @@ from ._hbm_kernels import (
     _product_matrix,
     element_force_kernel,
     hbm_residual_kernel,
+    orbit_summary_kernel,
 )
 from .blas import OneBlasThread
+from .exact import KernelError
+from .hbm_stability import ExactMonodromy, check_stability, exact_law
 
 #: HBM and shooting solve many small dense systems (n ~ 20..400), for which OpenBLAS
 #: threads cost more than they give: the continuation runs on one (see :mod:`.blas`)
@@ -265,6 +275,12 @@ class HarmonicBalance:
         linear DOFs (``2 (m + hill_modes)`` multipliers; the modes left out, which the
         joint drives quasi-statically, give none). Default None: Hill on every DOF (its
         eigenproblem has ``2 n (2H+1)`` unknowns: ~12 s a point for n = 50, H = 10).
+    stability : str
+        How :meth:`multipliers` computes the Floquet multipliers: ``"hill"``
+        (:meth:`hill_multipliers`), ``"monodromy"`` (the exact one-period map,
+        :mod:`clampband.solvers.hbm_stability`; needs the sign law or ``mu = 0`` on every
+        element, and no ``hill_modes``), or ``"auto"`` (default: ``monodromy`` where it
+        applies, else ``hill``). The choice made is ``stability_method``.
 
     Examples
     --------
@@ -277,9 +293,11 @@ class HarmonicBalance:
 
     def __init__(self, system, harmonics: int, period_multiple: int = 1,
                  n_time: int | None = None, mode: int = ATAN, *, excitation=None,
-                 condense: bool = False, hill_modes: int | None = None):
+                 condense: bool = False, hill_modes: int | None = None,
+                 stability: str = "auto"):
         harmonics, period_multiple, n_time = check_hbm_arguments(harmonics, period_multiple,
                                                                  n_time)
+        self.stability = check_stability(stability)
         if isinstance(mode, bool) or mode not in (ATAN, SIGN):
             raise V.InputError(f"harmonic balance mode = {mode!r}: allowed {ATAN} (arc "
                                f"tangent) or {SIGN} (sign)")
@@ -311,7 +329,13 @@ class HarmonicBalance:
                                f"(Hill on every DOF) or an integer in 1..{n_lin} (the linear "
                                "DOFs' fixed-interface modes kept)")
         self.hill_modes = None if hill_modes is None else int(hill_modes)
+        if self.stability == "monodromy" and self.hill_modes is not None:
+            raise V.InputError(f"harmonic balance stability = 'monodromy' with hill_modes = "
+                               f"{self.hill_modes}: hill_modes is Hill's reduction; allowed "
+                               "stability 'auto' or 'hill' with it")
         self._score_basis: np.ndarray | None = None  # see _reduced_for_hill
+        self.stability_fallbacks = 0  # points where the exact map failed (see multipliers)
+        self._summary_tables = None  # orbit_summary's cos/sin tables, made when first used
         self.ZH = Z_H if Z_H > 0 else 1e-3  # the scale of the unknowns and rows
         nh = self.nh
         self._row_weight_full = np.repeat(1.0 / (row_stiffness(system, model) * self.ZH), nh)
@@ -362,6 +386,15 @@ class HarmonicBalance:
         self._lin = None  # the full linear operator's pieces, made when first needed
         self._hill = None  # and Hill's
         self._hill_hb: HarmonicBalance | None = None  # the reduced model of hill_modes
+        self._monodromy: ExactMonodromy | None = None  # the exact map, made when first used
+        exact = exact_law(self._jp, self.mode)
+        if self.stability == "monodromy" and not exact:
+            raise V.InputError("harmonic balance stability = 'monodromy': needs the sign law "
+                               "(mode SIGN) or mu = 0 on every element (the exact solver's "
+                               "law); allowed here: 'auto' or 'hill'")
+        # auto: the exact map where it is the balance's law (and no Hill reduction asked)
+        self.stability_method = ("monodromy" if self.stability == "monodromy" or (
+            self.stability == "auto" and exact and self.hill_modes is None) else "hill")
         self._cond: _Condensation | None = None
         self.F, self.Fv, self.Fa = self._forcing(model)
         self._has_fa = bool(np.any(self.Fa != 0.0))
@@ -829,6 +862,24 @@ class HarmonicBalance:
         X[:, 1:hm + 1] = 0.5 * n * (Qm[:, 1:2 * hm:2] - 1j * Qm[:, 2:2 * hm + 1:2])
         return np.fft.irfft(X, n=n, axis=1).T
 
+    def orbit_summary(self, Q: np.ndarray) -> tuple[float, float, float, float]:
+        """``(amplitude, mean, zr_min, zr_max)`` on :meth:`waveform`'s samples (all DOFs' Q).
+
+        The half peak-to-peak and the mean of the first DOF (Eq. (22)'s payload ``z``), the
+        extremes of the joint DOFs; compiled (:func:`~._hbm_kernels.orbit_summary_kernel`).
+        """
+        if self._summary_tables is None:
+            n = max(4 * self.N, 1024)
+            th = 2.0 * math.pi * np.arange(n) / n
+            j = np.arange(1, self.H + 1)
+            self._summary_tables = (np.ascontiguousarray(np.cos(np.outer(th, j))),
+                                    np.ascontiguousarray(np.sin(np.outer(th, j))),
+                                    np.empty(4))
+        c, s_, out = self._summary_tables
+        Qm = np.ascontiguousarray(Q, dtype=float).reshape(self.n_dofs, self.nh)
+        orbit_summary_kernel(Qm, self.joint_dofs, c, s_, out)
+        return float(out[0]), float(out[1]), float(out[2]), float(out[3])
+
     def output_dof(self, dof=None) -> int:
         """Index of ``dof`` (a name or an index; None: the first DOF, Eq. (22)'s ``z``)."""
         if dof is None:
@@ -857,6 +908,25 @@ class HarmonicBalance:
             # the full system (in the modal coordinates the filter can keep a copy twice)
             self._hill_hb._score_basis = np.kron(T, np.eye(self.nh))
         return self._hill_hb
+
+    def multipliers(self, Q: np.ndarray, frequency_hz: float) -> np.ndarray:
+        """Floquet multipliers of the orbit ``Q`` by the balance's stability method.
+
+        ``stability_method`` (from the option ``stability``): ``"monodromy"``, the exact
+        ``k T`` map from the orbit's phase-0 state (:mod:`.hbm_stability`), or
+        ``"hill"`` (:meth:`hill_multipliers`). Where the exact map fails at a point (too
+        many switches, grazing), that point's multipliers are Hill's, counted in
+        ``stability_fallbacks``.
+        """
+        if self.stability_method == "monodromy":
+            if self._monodromy is None:
+                self._monodromy = ExactMonodromy(self.system, self.Z_H)
+            try:
+                return self._monodromy.multipliers(self.full(Q, frequency_hz), self.k,
+                                                   frequency_hz)
+            except KernelError:
+                self.stability_fallbacks += 1
+        return self.hill_multipliers(Q, frequency_hz)
 
     def hill_multipliers(self, Q: np.ndarray, frequency_hz: float, J=None, Cnl=None):
         """Floquet multipliers by Hill's method, spurious exponents filtered.

@@ -25,30 +25,33 @@ from __future__ import annotations
 import numpy as np
 
 from .. import validation as V
-from .base import Status, SteadyState, SteadyStateSolver, register
+from .base import STABILITY_METHODS, Status, SteadyState, SteadyStateSolver, register
 from .hbm import DEFAULT_HARMONICS, MAX_HARMONICS, MAX_SUBHARMONIC, HarmonicBalance
 
 DEFAULTS = dict(harmonics=DEFAULT_HARMONICS, period_multiple=1, n_time=0, tol=1e-9,
                 max_iter=40, samples_per_period=256, stability=True, condense=False,
-                hill_modes=0)
+                hill_modes=0, stability_method="auto")
 
 #: kinds and ranges of the options (``n_time`` 0: automatic, see HarmonicBalance)
 SETTINGS = dict(harmonics=("int", 1, MAX_HARMONICS), period_multiple=("int", 1, MAX_SUBHARMONIC),
                 n_time=("int", 0, 2**20), tol=("float", 0.0, 1.0), max_iter=("int", 1, 10**4),
                 samples_per_period=("int", 2, 10**6), stability=("bool",),
-                condense=("bool",), hill_modes=("int", 0, 10**6))
+                condense=("bool",), hill_modes=("int", 0, 10**6),
+                stability_method=("choice", STABILITY_METHODS))
 
 
 @register
 class HarmonicBalanceSolver(SteadyStateSolver):
-    """Steady state of an assembled system by harmonic balance (AFT) with Hill stability.
+    """Steady state of an assembled system by harmonic balance (AFT) with its stability.
 
     Options: ``harmonics`` (H, of the base frequency ``f/k``), ``period_multiple``
     (k), ``n_time`` (AFT samples per base period, 0: automatic), ``tol`` and
     ``max_iter`` of Newton, ``samples_per_period`` of the returned samples (per
-    excitation period), ``stability`` (Hill multipliers; False leaves ``stable``
-    None), ``condense`` (Newton on the joint DOFs' harmonics only, the linear DOFs
-    eliminated; stability on the rebuilt full system), ``hill_modes`` (0: Hill on every
+    excitation period), ``stability`` (Floquet multipliers; False leaves ``stable``
+    None), ``stability_method`` (``auto``, ``hill`` or ``monodromy``, see
+    :class:`~clampband.solvers.hbm.HarmonicBalance`), ``condense`` (Newton on the joint
+    DOFs' harmonics only, the linear DOFs eliminated; stability on the rebuilt full
+    system), ``hill_modes`` (0: Hill on every
     DOF; r > 0: on a Craig-Bampton reduction with r fixed-interface modes, for large
     structures). ``x`` holds the n DOFs' displacements then velocities; ``extra`` holds
     ``coefficients`` (one row per DOF), ``residual``, ``iterations`` and ``multipliers``.
@@ -69,7 +72,8 @@ class HarmonicBalanceSolver(SteadyStateSolver):
                                f"must be 0 (automatic) or >= 4 H = {4 * o['harmonics']}")
         self.hb = HarmonicBalance(self.system, o["harmonics"], o["period_multiple"],
                                   o["n_time"] or None, excitation=self.excitation,
-                                  condense=o["condense"], hill_modes=o["hill_modes"] or None)
+                                  condense=o["condense"], hill_modes=o["hill_modes"] or None,
+                                  stability=o["stability_method"])
         self._last: tuple[np.ndarray, np.ndarray] | None = None  # (x0, coefficients)
 
     def _linear_guess(self, frequency_hz: float, x0) -> np.ndarray:
@@ -147,7 +151,7 @@ class HarmonicBalanceSolver(SteadyStateSolver):
             x[:, nd + row] = wb * hb.synthesise(hb.D @ Q[row], n)
         stable = mabs = None
         if o["stability"]:
-            mult = hb.hill_multipliers(Q.ravel(), f)
+            mult = hb.multipliers(Q.ravel(), f)
             extra["multipliers"] = [complex(m) for m in mult]
             mabs = float(np.max(np.abs(mult)))
             stable = bool(mabs < 1.0 + 1e-6)

@@ -35,7 +35,9 @@ _PKG = _HERE.parent
 KERNEL_SOURCES = {
     "time": ("dynamics.py", "model/_law_kernels.py", "solvers/time_integration.py"),
     "exact": ("dynamics.py", "model/_law_kernels.py", "solvers/_exact_kernels.py"),
-    "hbm": ("model/joint.py", "model/_law_kernels.py", "solvers/_hbm_kernels.py"),
+    # with its stability by the exact one-period map (Eq. (22)'s exact kernels)
+    "hbm": ("model/joint.py", "model/_law_kernels.py", "solvers/_hbm_kernels.py",
+            "solvers/hbm_stability.py", "dynamics.py", "solvers/_exact_kernels.py"),
     # the exact solver's general path (assembled systems: sectors, structures)
     "exact-assembled": ("model/joint.py", "solvers/_exact_kernels.py",
                         "solvers/_exact_assembled_kernels.py"),

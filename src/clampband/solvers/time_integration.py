@@ -4,21 +4,34 @@ Any :class:`~clampband.model.system.MechanicalSystem` (n DOFs, m clamp band
 elements; Eq. (22) is the assembly of :func:`clampband.model.paper.paper_system`)
 is integrated with the arc-tangent (or sign) friction law of its elements.
 
-Method: the L-stable second-order Rosenbrock method of Shampine and Reichelt
-(1997, the ``ode23s`` scheme) with its embedded third-order error estimate
-and its dense output, on the smoothed friction law of Eq. (18). Why
-Rosenbrock: the flange equation is stiff (its closed mode is tens of kHz,
-and the arc-tangent smoothing adds a damping of order
-``(R1 - R_f) (f_v+ - f_v-) / (pi eps)`` on the tiny ``m_r``, ERRATA), so an
-explicit method would need steps of ~1e-8 s; a linearly implicit method
-needs one LU of the 2n x 2n iteration matrix per step and takes steps set by
-accuracy alone (factored through its n x n Schur complement).
+Method: an L-stable Rosenbrock method on the smoothed friction law of
+Eq. (18), chosen by the ``scheme`` setting: ``ode23s`` (default), the
+second-order method of Shampine and Reichelt (1997) with its embedded
+third-order error estimate and its dense output; or ``rodas4``, the
+fourth-order stiffly accurate method RODAS4 of Hairer and Wanner (Solving
+ODEs II, Sec. IV.7; six stages, one factorisation, an embedded third-order
+solution for the error, cubic Hermite dense output). Why Rosenbrock: the
+flange equation is stiff (its closed mode is tens of kHz, and the arc-tangent
+smoothing adds a damping of order ``(R1 - R_f) (f_v+ - f_v-) / (pi eps)`` on
+the tiny ``m_r``, ERRATA), so an explicit method would need steps of ~1e-8 s;
+a linearly implicit method needs one LU of the 2n x 2n iteration matrix per
+step and takes steps set by accuracy alone (factored through its n x n Schur
+complement). Why RODAS4 for the sector model: there the cost is each closing
+sector's flange ringing (53 kHz, 5 % damping, resolved until it has decayed
+to the velocity tolerance), where a fourth-order step is longer: measured at
+16 sectors, 0.5 g, 30-60 Hz and the default tolerances, 2.5-2.9x fewer steps
+at about twice the cost per step (1.2-1.5x less time), and a rocking amplitude
+20-100x closer to a tight-tolerance reference (1e-5 against ode23s' 3e-4 to
+7e-4). ``ode23s`` stays the default: Eq. (22) (two DOFs) is cheap either way
+and its tested results are ode23s'.
 
 Contact switching (Eq. (15): an element's DOF, the flange opening ``z_r``,
 through 0) is located, not stepped over: a step across it is shortened to
-the first crossing of any element by the Illinois method on the step length,
-and that element's contact state (``k_p``, ``c_r``, ``f_v``) changes only
-there, so the right-hand side is smooth inside every step.
+the first crossing of any element by the Illinois method on the step length
+(with RODAS4 the first length is the crossing of the step's dense output:
+2.4-3 steps per switch instead of 4-6), and that element's contact state
+(``k_p``, ``c_r``, ``f_v``) changes only there, so the right-hand side is
+smooth inside every step.
 
 Steady state: the state sampled once per excitation period (return map)
 must repeat after ``k`` periods, ``k = 1..kmax``, with the distance to the
@@ -26,7 +39,10 @@ fixed point estimated from the map's contraction, below ``tol``. With the
 ``extrapolate`` setting the map is tested every period and the integration
 may restart at the reduced-rank extrapolation of its iterates where the map is
 nearly affine (:class:`_Extrapolation`): slowly decaying transients such as
-the sector model's rocking take tens of periods instead of hundreds.
+the sector model's rocking take tens of periods instead of hundreds. There
+every period is sampled as it is integrated, and the steady state is the
+last ``k`` periods the map passed on (not ``k`` more periods: ~17 periods a
+point on the sector sweep, one fewer).
 
 Block-sparse systems: when the DOFs couple only through a few hub DOFs (the
 sectors of the bending model through the payload's ``z`` and ``phi``), the
@@ -77,10 +93,12 @@ EXC_SPEC_SWEEP = 2.0
 #: per period) and its wall-clock time (s; a baseline point takes at most ~1 s)
 MAX_STEPS_DEFAULT = 50_000_000
 MAX_WALL_S_DEFAULT = 300.0
+#: the Rosenbrock schemes (setting ``scheme``; their index is the compiled code's number)
+SCHEMES = ("ode23s", "rodas4")
 DEFAULTS = dict(rtol=3e-5, atol=3e-5, tol=1e-5, kmax=4, max_periods=4000, min_periods=4,
                 samples_per_period=256, max_switches_per_period=200, chunk=8, mode=0,
                 max_steps=MAX_STEPS_DEFAULT, max_wall_s=MAX_WALL_S_DEFAULT, extrapolate=False,
-                block_sparse=True)
+                block_sparse=True, scheme="ode23s")
 
 #: kinds and open ranges of the settings (checked by :func:`check_time_settings`)
 SETTINGS = dict(rtol=("float", 0.0, 0.1), atol=("float", 0.0, 0.1), tol=("float", 0.0, 1.0),
@@ -88,7 +106,7 @@ SETTINGS = dict(rtol=("float", 0.0, 0.1), atol=("float", 0.0, 0.1), tol=("float"
                 samples_per_period=("int", 2, 10**6), max_switches_per_period=("int", 1, 10**9),
                 chunk=("int", 1, 10**6), mode=("choice", (ATAN, SIGN)),
                 max_steps=("int", 1, 10**15), max_wall_s=("float", 0.0, 1e9),
-                extrapolate=("bool",), block_sparse=("bool",))
+                extrapolate=("bool",), block_sparse=("bool",), scheme=("choice", SCHEMES))
 
 _D = 1.0 / (2.0 + math.sqrt(2.0))
 _E32 = 6.0 + math.sqrt(2.0)
@@ -149,6 +167,19 @@ def excitation_rate(t, E):
         return -E[2] * E[2] * E[1] * math.sin(E[2] * t + E[3])
     d = 1e-7 / (2.0 * math.pi * E[4] * math.exp(E[5] * t))
     return (excitation(t + d, E)[1] - excitation(t - d, E)[1]) / (2.0 * d)
+
+
+@numba.njit(cache=True, inline="always")
+def _excitation3(t, E):
+    """``(z_H, dz_H/dt, d2z_H/dt2)`` of :func:`excitation` and :func:`excitation_rate`, the
+    same numbers with one sine for the harmonic excitation."""
+    if E[0] == EXC_HARMONIC:
+        w = E[2]
+        ph = w * t + E[3]
+        s = math.sin(ph)
+        return E[1] * s, E[1] * w * math.cos(ph), -E[2] * E[2] * E[1] * s
+    zh, zhd = excitation(t, E)
+    return zh, zhd, excitation_rate(t, E)
 
 
 # Inlining: the small helpers below are inlined (inline="always") into their callers, which
@@ -299,9 +330,12 @@ def state_derivative(t, y, S, closed, mode, E, force, out):
     elements' forces.
     """
     n, m, oK, oC, ob, ov, of, oj, od, op = _offsets(S)
-    zh, zhd = excitation(t, E)
     oa = _acceleration_offset(S, m, op)
-    zhdd = excitation_rate(t, E) if oa >= 0 else 0.0
+    if oa >= 0:
+        zh, zhd, zhdd = _excitation3(t, E)
+    else:
+        zh, zhd = excitation(t, E)
+        zhdd = 0.0
     for e in range(m):
         d = int(S[od + e])
         force[e] = _element_force(y[d], y[n + d], closed[e], S, op + e * N_JP, mode)
@@ -602,13 +636,11 @@ def _solve(J, hd, W, piv, r, x2, n, L, sparse):
         _solve_w(J, hd, W, piv, r, x2, n)
 
 
-@numba.njit(cache=True)
-def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W, piv,
-                     Tv, tmp, force, x2, L):
-    """One ode23s step from ``(t, y)``; fills k1, k2, ynew, F2; returns the error vector in k3."""
-    N = y.shape[0]
-    n = N // 2
-    # dF/dt through the base motion only: M^-1 (b dz_H/dt + b_v d2z_H/dt2) on the accelerations
+@numba.njit(cache=True, inline="always")
+def _time_derivative(t, S, E, Tv, n):
+    """``Tv = dF/dt`` at ``t``: through the base motion only (the joint forces do not
+    depend on ``t``), ``M^-1 (b dz_H/dt + b_v d2z_H/dt2 + b_a d3z_H/dt3)`` on the
+    accelerations."""
     zh, zhd = excitation(t, E)
     ob = 2 + 2 * n * n
     ov = ob + n
@@ -630,6 +662,15 @@ def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F
         w = E[2] if E[0] == EXC_HARMONIC else 2.0 * math.pi * E[4] * math.exp(E[5] * t)
         for i in range(n):
             Tv[n + i] -= S[oa + i] * w * w * zhd
+
+
+@numba.njit(cache=True)
+def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W, piv,
+                     Tv, tmp, force, x2, L):
+    """One ode23s step from ``(t, y)``; fills k1, k2, ynew, F2; returns the error vector in k3."""
+    N = y.shape[0]
+    n = N // 2
+    _time_derivative(t, S, E, Tv, n)
     hd = h * _D
     sparse = _factor(J, hd, W, piv, n, L)
     for i in range(N):
@@ -652,6 +693,97 @@ def _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F
         k3[i] = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i])
 
 
+# RODAS4 (Hairer & Wanner, Solving ODEs II, 2nd ed., Sec. IV.7, Table 7.2's method in the
+# transformed variables u_i = sum_j gamma_ij k_j of their Eq. (7.25)):
+#   (I / (h gamma) - J) u_i = f(t + alpha_i h, y + sum_j a_ij u_j) + sum_j c_ij u_j / h
+#                             + gamma_i h df/dt,
+#   y1 = y + sum_j m_j u_j. Stiffly accurate: m_j = a_6j (j < 6) + [j = 6], so y1 = Y_6 + u_6,
+# and u_6 = y1 - Y_6 is the error of the embedded third-order solution Y_6.
+_R_GAMMA = 0.25
+_R_ALPHA = np.array([0.0, 0.386, 0.21, 0.63, 1.0, 1.0])
+_R_GAMMAS = np.array([0.25, -0.1043, 0.1035, -0.0362, 0.0, 0.0])
+_R_A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [1.544, 0.0, 0.0, 0.0, 0.0],
+    [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0],
+    [3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0],
+    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0.0],
+    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0]])
+_R_C = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [-5.6688, 0.0, 0.0, 0.0, 0.0],
+    [-2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0],
+    [-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0],
+    [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0.0],
+    [8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136,
+     -6.058818238834054]])
+#: the schemes' error exponents: the embedded estimates are of order 2 (ode23s: the
+#: error of its second-order solution, ~h^3) and 3 (RODAS4: ~h^4)
+_ERR_EXP = (1.0 / 3.0, 1.0 / 4.0)
+
+
+@numba.njit(cache=True)
+def _rodas_step(t, y, h, F0, J, S, closed, mode, E, U, ynew, F1, F2, W, piv, Tv, tmp,
+                force, x2, L, err):
+    """One RODAS4 step from ``(t, y)``: one factorisation, six solves, five new right-hand
+    sides; fills ``ynew``, ``F2 = f(t + h, ynew)`` and the error vector ``err``."""
+    N = y.shape[0]
+    n = N // 2
+    _time_derivative(t, S, E, Tv, n)
+    hd = h * _R_GAMMA
+    sparse = _factor(J, hd, W, piv, n, L)
+    for st in range(6):
+        if st == 0:
+            for i in range(N):
+                F1[i] = F0[i]
+        else:
+            for i in range(N):
+                tmp[i] = y[i]
+            for j in range(st):  # (rows of U: contiguous)
+                a = _R_A[st, j]
+                if a != 0.0:
+                    for i in range(N):
+                        tmp[i] += a * U[j, i]
+            state_derivative(t + _R_ALPHA[st] * h, tmp, S, closed, mode, E, force, F1)
+        # (I - hd J) u = hd (f + gamma_i h df/dt) + gamma sum_j c_ij u_j
+        ht = h * _R_GAMMAS[st]
+        for i in range(N):
+            U[st, i] = hd * (F1[i] + ht * Tv[i])
+        for j in range(st):
+            c = _R_GAMMA * _R_C[st, j]
+            for i in range(N):
+                U[st, i] += c * U[j, i]
+        _solve(J, hd, W, piv, U[st], x2, n, L, sparse)
+    for i in range(N):  # tmp holds Y_6
+        ynew[i] = tmp[i] + U[5, i]
+        err[i] = U[5, i]
+    state_derivative(t + h, ynew, S, closed, mode, E, force, F2)
+
+
+@numba.njit(cache=True, inline="always")
+def _step(scheme, t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W, piv,
+          Tv, tmp, force, x2, L, U):
+    """One step of the scheme (0 ode23s, 1 RODAS4): ``ynew``, ``F2 = f(t + h, ynew)``
+    and the error vector in ``k3`` (ode23s: ``k1``, ``k2`` its dense output)."""
+    if scheme == 0:
+        _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W,
+                         piv, Tv, tmp, force, x2, L)
+    else:
+        _rodas_step(t, y, h, F0, J, S, closed, mode, E, U, ynew, F1, F2, W, piv, Tv, tmp,
+                    force, x2, L, k3)
+
+
+@numba.njit(cache=True, inline="always")
+def _hermite(y, y1, f0, f1, h, theta, out):
+    """Cubic Hermite interpolation of a step (RODAS4's dense output; error ``O(h^4)``)."""
+    a = (1.0 + 2.0 * theta) * (1.0 - theta) ** 2
+    b = theta * (1.0 - theta) ** 2 * h
+    c = theta * theta * (3.0 - 2.0 * theta)
+    d = theta * theta * (theta - 1.0) * h
+    for i in range(y.shape[0]):
+        out[i] = a * y[i] + b * f0[i] + c * y1[i] + d * f1[i]
+
+
 @numba.njit(cache=True, inline="always")
 def _dense(y, h, k1, k2, theta, out):
     """ode23s dense output at ``t + theta h``."""
@@ -662,14 +794,64 @@ def _dense(y, h, k1, k2, theta, out):
 
 
 @numba.njit(cache=True, inline="always")
+def illinois_update(x, g, a, ga, b, gb, side):
+    """One Illinois update of the bracket ``[a, b]`` (values ``ga``, ``gb`` of opposite
+    signs) by the new point ``x`` with value ``g``: the end on ``g``'s side moves to
+    ``x``, and the other end's value is halved when the same end moved the last time
+    (``side``). Returns ``(a, ga, b, gb, side)``."""
+    if (g > 0.0) == (gb > 0.0):
+        if side == -1:
+            ga *= 0.5
+        return a, ga, x, g, -1
+    if side == 1:
+        gb *= 0.5
+    return x, g, b, gb, 1
+
+
+@numba.njit(cache=True, inline="always")
+def _hermite_root(g0, f0, g1, f1, h):
+    """Where in ``(0, 1)`` the cubic Hermite interpolant of one component (values ``g0``,
+    ``g1`` of opposite signs, slopes ``f0``, ``f1``, step ``h``) vanishes (Illinois on
+    the cubic: no right-hand side)."""
+    ta, ga, tb, gb = 0.0, g0, 1.0, g1
+    th = 0.5
+    side = 0
+    for _it in range(40):
+        th = tb - gb * (tb - ta) / (gb - ga)
+        if th <= ta or th >= tb:
+            th = 0.5 * (ta + tb)
+        g = ((1.0 + 2.0 * th) * (1.0 - th) ** 2 * g0 + th * (1.0 - th) ** 2 * h * f0
+             + th * th * (3.0 - 2.0 * th) * g1 + th * th * (th - 1.0) * h * f1)
+        if g == 0.0 or tb - ta < 1e-14:
+            break
+        ta, ga, tb, gb, side = illinois_update(th, g, ta, ga, tb, gb, side)
+    return th
+
+
+@numba.njit(cache=True, inline="always")
 def _crosses(closed_e, u_new):
     """The element's contact state changes inside the step (closed: u <= 0; open: u > 0)."""
     return (closed_e and u_new > 0.0) or ((not closed_e) and u_new < 0.0)
 
 
+#: counters of :func:`integrate_scheme` (``stats``): accepted steps, rejected steps, steps
+#: taken by the root finder, located switches
+ST_ACCEPTED, ST_REJECTED, ST_ROOT_STEPS, ST_SWITCHES = 0, 1, 2, 3
+N_STATS = 4
+
+
 @numba.njit(cache=True)
 def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample_t0,
               sample_dt, samples, poincare, max_steps, max_switches):
+    """:func:`integrate_scheme` with the ode23s scheme, without counters."""
+    return integrate_scheme(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0,
+                            sample_t0, sample_dt, samples, poincare, max_steps, max_switches,
+                            0, np.zeros(N_STATS))
+
+
+@numba.njit(cache=True)
+def integrate_scheme(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample_t0,
+                     sample_dt, samples, poincare, max_steps, max_switches, scheme, stats):
     """Integrate the system ``S`` (:func:`kernel_system`) from ``t0`` to ``t_end``.
 
     ``y = (q, q')`` (2n); ``closed0`` (m,) the contact state of each joint element.
@@ -678,6 +860,8 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
     element's DOF through 0 inside a step, located by the Illinois method on
     the step length). ``samples`` (n_s, 2n) receives the state at
     ``sample_t0 + i sample_dt`` by dense output (``sample_dt <= 0``: none).
+    ``scheme``: 0 ode23s, 1 RODAS4 (:data:`SCHEMES`); ``stats`` (``N_STATS``,)
+    accumulates the counters ``ST_*``.
 
     Returns ``(status, t, y, closed, h, steps, switches, n_poincare)``.
     """
@@ -698,6 +882,8 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
     ynew = np.empty(N)
     tmp = np.empty(N)
     Tv = np.empty(N)
+    U = np.empty((6 if scheme == 1 else 1, N))  # RODAS4's stages
+    pexp = _ERR_EXP[scheme]
     W = np.empty((n, n))  # the factors of the Schur complement of I - hd J
     x2 = np.empty(n)
     J = np.empty((N, N))
@@ -745,8 +931,8 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
         if t + h >= t_b - TIME_TOL * period:
             h = t_b - t
             hit = True
-        _rosenbrock_step(t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W,
-                         piv, Tv, tmp, force, x2, L)
+        _step(scheme, t, y, h, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2, W, piv,
+              Tv, tmp, force, x2, L, U)
         steps += 1
         for i in range(N):
             sc[i] = atol * (1.0 if i < n else 1.0 / period) + rtol * max(abs(y[i]),
@@ -759,7 +945,8 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
         if not (err == err):  # NaN
             err = 1e10
         if err > 1.0:
-            h = h * max(SHRINK_MIN, SAFETY * err ** (-1.0 / 3.0))
+            stats[ST_REJECTED] += 1
+            h = h * max(SHRINK_MIN, SAFETY * err ** (-pexp))
             if h < hmin:
                 return STEP_UNDERFLOW, t, y, closed, h, steps, switches, npc
             continue
@@ -780,33 +967,33 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
             hb, gb = hs, ynew[d]
             side = 0
             for _it in range(ROOT_ITERATIONS):
-                hs = hb - gb * (hb - ha) / (gb - ga)
+                if _it == 0 and scheme == 1:
+                    # RODAS4: the first guess from the step's dense output (fourth order)
+                    hs = hb * _hermite_root(ga, F0[d], gb, F2[d], hb)
+                else:
+                    hs = hb - gb * (hb - ha) / (gb - ga)
                 if hs <= ha or hs >= hb:
                     hs = 0.5 * (ha + hb)
-                _rosenbrock_step(t, y, hs, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1,
-                                 F2, W, piv, Tv, tmp, force, x2, L)
+                _step(scheme, t, y, hs, F0, J, S, closed, mode, E, k1, k2, k3, ynew, F1, F2,
+                      W, piv, Tv, tmp, force, x2, L, U)
+                stats[ST_ROOT_STEPS] += 1
                 g = ynew[d]
                 if abs(g) <= ROOT_TOL * max(E[1], 1e-12) or (hb - ha) < END_TOL * period:
                     break
-                if (g > 0.0) == (gb > 0.0):
-                    hb, gb = hs, g
-                    if side == -1:
-                        ga *= 0.5
-                    side = -1
-                else:
-                    ha, ga = hs, g
-                    if side == 1:
-                        gb *= 0.5
-                    side = 1
+                ha, ga, hb, gb, side = illinois_update(hs, g, ha, ga, hb, gb, side)
             sw = ec
             hit = False
         cross = sw >= 0
+        stats[ST_ACCEPTED] += 1
         # samples inside (t, t + hs]
         while isamp < ns and sample_t0 + isamp * sample_dt <= t + hs + TIME_TOL * period:
             theta = (sample_t0 + isamp * sample_dt - t) / hs
             if theta < 0.0:
                 theta = 0.0
-            _dense(y, hs, k1, k2, theta, tmp)
+            if scheme == 0:
+                _dense(y, hs, k1, k2, theta, tmp)
+            else:
+                _hermite(y, ynew, F0, F2, hs, theta, tmp)
             for i in range(N):
                 samples[isamp, i] = tmp[i]
             isamp += 1
@@ -820,6 +1007,7 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
             y[int(S[od + sw])] = 0.0
             closed[sw] = not closed[sw]
             switches += 1
+            stats[ST_SWITCHES] += 1
             if switches > max_switches:
                 return MAX_SWITCHES, t, y, closed, h, steps, switches, npc
             state_derivative(t, y, S, closed, mode, E, force, F0)
@@ -835,7 +1023,7 @@ def integrate(S, mode, E, t0, y0, closed0, t_end, period, rtol, atol, h0, sample
             jb += 1
         state_jacobian(y, S, closed, mode, J, J0)
         if not cross:
-            h = hs * min(GROW_MAX, max(SHRINK_MIN, SAFETY * max(err, 1e-12) ** (-1.0 / 3.0)))
+            h = hs * min(GROW_MAX, max(SHRINK_MIN, SAFETY * max(err, 1e-12) ** (-pexp)))
         if h < hmin:
             h = hmin
     return OK, t, y, closed, h, steps, switches, npc
@@ -927,6 +1115,8 @@ class Integrator:
         self.steps = 0
         self.switches = 0
         self.periods = 0
+        self.scheme = SCHEMES.index(settings.get("scheme", "ode23s"))
+        self.stats = np.zeros(N_STATS)  # the counters of integrate_scheme
 
     def run(self, n_periods: int, samples: np.ndarray | None = None,
             max_steps: int | None = None):
@@ -942,11 +1132,11 @@ class Integrator:
         cap = STEPS_PER_PERIOD_CAP * n_periods
         if max_steps is not None:
             cap = max(min(cap, int(max_steps)), 0)
-        st, t, y, closed, h, steps, sw, npc = integrate(
+        st, t, y, closed, h, steps, sw, npc = integrate_scheme(
             self.plant.S, self.mode, self.E, self.t, self.y, self.closed,
             self.t + n_periods * self.period, self.period, self.s["rtol"],
             self.s["atol"] * self.plant.Z_H, self.h, self.t, dt, smp, poincare,
-            cap, self.s["max_switches_per_period"] * n_periods)
+            cap, self.s["max_switches_per_period"] * n_periods, self.scheme, self.stats)
         self.t, self.y, self.closed, self.h = t, y, closed, h
         self.steps += steps
         self.switches += sw
@@ -1151,7 +1341,9 @@ class TimeIntegrationSolver(SteadyStateSolver):
     integrated periods, ``extra["extrapolation_jumps"]`` the jumps kept);
     ``block_sparse`` (default True: the arrowhead factorisation of a system whose
     DOFs couple only through a few hub DOFs, see :func:`_sparse_layout`; False:
-    the dense kernels).
+    the dense kernels); ``scheme`` (:data:`SCHEMES`, default ``ode23s``; ``rodas4``
+    the fourth-order RODAS4, faster and more accurate where closing flanges ring,
+    see the module's docstring).
 
     :meth:`solve` returns a :class:`SteadyState`. Periodic: one response period.
     Not periodic within ``max_periods``: status NOT_PERIODIC, ``period_multiple``
@@ -1201,8 +1393,13 @@ def _steady_state(plant: Plant, frequency_hz: float, x0, s: dict) -> SteadyState
     status = OK
     budget = ""
     max_steps, max_wall = s["max_steps"], s["max_wall_s"]
-    compiled = bool(integrate.signatures)  # else the first chunk compiles: not counted
+    compiled = bool(integrate_scheme.signatures)  # else the first chunk compiles: not counted
     jumps = _Extrapolation() if s["extrapolate"] else None
+    # extrapolating (one period a run): every period is sampled, and the last kmax periods
+    # integrated since the history last changed are kept, so that the steady state's
+    # samples are those of the periods the return map passed on (no extra period)
+    sampled: list = []
+    spp = s["samples_per_period"]
     while integ.periods < s["max_periods"]:
         # budget checks between chunks (a chunk of 8 periods: ~0.1 s at baseline)
         if time.perf_counter() - t_start > max_wall:
@@ -1210,7 +1407,8 @@ def _steady_state(plant: Plant, frequency_hz: float, x0, s: dict) -> SteadyState
             break
         # extrapolating: the return map is tested (and a jump tried) after every period
         switches = integ.switches
-        st, pc = integ.run(1 if jumps is not None else s["chunk"],
+        smp = np.empty((spp, N)) if jumps is not None else None
+        st, pc = integ.run(1 if jumps is not None else s["chunk"], smp,
                            max_steps=max_steps - integ.steps)
         if not compiled:
             t_start, compiled = time.perf_counter(), True
@@ -1220,13 +1418,18 @@ def _steady_state(plant: Plant, frequency_hz: float, x0, s: dict) -> SteadyState
                 budget = "steps"
             status = st
             break
+        if jumps is not None:
+            sampled = (sampled + [smp])[-s["kmax"]:]
         if integ.periods >= s["min_periods"] and len(history) > s["min_periods"]:
             k = _return_map_period(np.array(history[-(2 * s["kmax"] + 1):]), scale, s["kmax"],
                                    s["tol"])
             if k:
                 break
         if jumps is not None:
+            y_before = integ.y
             jumps.after_period(integ, plant, history, scale, s["tol"], integ.switches - switches)
+            if integ.y is not y_before:  # a jump made or undone: the history is another
+                sampled = []
     transient = integ.t
     base = dict(frequency_hz=frequency_hz, transient_time=transient,
                 extra={"steps": integ.steps, "switches": integ.switches})
@@ -1250,17 +1453,25 @@ def _steady_state(plant: Plant, frequency_hz: float, x0, s: dict) -> SteadyState
     if not periodic:
         # still sample kmax periods: a diagnostic time history, not a steady state
         k = s["kmax"]
-    start = integ.y.copy()
     n = s["samples_per_period"] * k
-    samples = np.empty((n, N))
-    st, _ = integ.run(k, samples, max_steps=max_steps - integ.steps)
-    if st != OK:
-        if st == MAX_STEPS and integ.steps >= max_steps:
-            budget = "steps"
-        return failed(st, start)
+    if periodic and len(sampled) >= k:  # the last k periods, sampled as they were integrated
+        start = history[-k - 1].copy()
+        samples = np.concatenate(sampled[-k:])
+        transient = integ.t - k * integ.period
+        base["transient_time"] = transient
+    else:
+        start = integ.y.copy()
+        samples = np.empty((n, N))
+        st, _ = integ.run(k, samples, max_steps=max_steps - integ.steps)
+        if st != OK:
+            if st == MAX_STEPS and integ.steps >= max_steps:
+                budget = "steps"
+            return failed(st, start)
     t = np.arange(n) * (integ.period / s["samples_per_period"])
     base["extra"] = {"steps": integ.steps, "switches": integ.switches,
-                     "switches_per_period": integ.switches / max(integ.periods, 1)}
+                     "switches_per_period": integ.switches / max(integ.periods, 1),
+                     "rejected_steps": int(integ.stats[ST_REJECTED]),
+                     "root_steps": int(integ.stats[ST_ROOT_STEPS])}
     if jumps is not None:
         base["extra"]["extrapolation_jumps"] = jumps.jumps
     if not periodic:
@@ -1284,7 +1495,7 @@ def simulate(system, schedule, x0=None, samples_per_period: int = 64,
 
     ``schedule`` is a list of ``(frequency_hz, duration_s)``. Returns
     ``(t, x, f)``: sample times, states, and the excitation frequency at each sample.
-    ``settings`` as for :func:`steady_state` (``rtol``, ``atol``,
+    ``settings`` as for :func:`steady_state` (``rtol``, ``atol``, ``scheme``,
     ``max_switches_per_period``, ``mode`` and the budget ``max_steps``,
     ``max_wall_s`` of the whole call are used); ``mode`` overrides ``settings["mode"]``.
     ``system``: a DynamicSystem or a MechanicalSystem with the amplitude ``Z_H`` (m).
@@ -1313,7 +1524,7 @@ def simulate(system, schedule, x0=None, samples_per_period: int = 64,
                                    and math.isfinite(entry[0]) and math.isfinite(entry[1])):
             raise V.InputError(f"schedule entry {entry!r}: expected (f > 0 Hz, duration > 0 s)")
     t_start = time.perf_counter()
-    compiled = bool(integrate.signatures)  # else the first call compiles: not counted
+    compiled = bool(integrate_scheme.signatures)  # else the first call compiles: not counted
     closed = plant.closed(y)
     t0, phase, h = 0.0, 0.0, None
     steps = periods = 0
@@ -1339,10 +1550,11 @@ def simulate(system, schedule, x0=None, samples_per_period: int = 64,
                 tb = t_seg_end
             npc = int((tb - ta) * f) + 2
             cap = min(STEPS_PER_PERIOD_CAP * npc, s["max_steps"] - steps)
-            st, t, y, closed, h, nst, _sw, done = integrate(
+            st, t, y, closed, h, nst, _sw, done = integrate_scheme(
                 plant.S, s["mode"], E, ta, y, closed, tb, period, s["rtol"],
                 s["atol"] * plant.Z_H, h or period / 200, t0, dt, smp,
-                np.empty((npc, N)), max(cap, 0), s["max_switches_per_period"] * npc)
+                np.empty((npc, N)), max(cap, 0), s["max_switches_per_period"] * npc,
+                SCHEMES.index(s["scheme"]), np.zeros(N_STATS))
             steps += nst
             periods += done
             if not compiled:
