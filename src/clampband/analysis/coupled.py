@@ -172,7 +172,7 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     method : a solver that takes assembled systems
     """
     from ..progress import Progress
-    from ..solvers.time_integration import harmonic_excitation, kernel_system, state_derivative
+    from ..solvers.time_integration import harmonic_excitation, kernel_system
     from ..structures.coupling import coupled_system
 
     if direction not in DIRECTIONS:
@@ -216,14 +216,7 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
             k[i] = ss.period_multiple
             if ss.ok:
                 q = ss.x[:, :n]
-                E = harmonic_excitation(Z, float(fs[i]))
-                a = np.empty((q.shape[0], n))
-                out = np.empty(2 * n)
-                fe = np.empty(ms.n_joints)
-                for j, (t, y) in enumerate(zip(ss.t, ss.x)):
-                    closed = np.array([y[dd] <= 0.0 for dd in ms.joint_dofs])
-                    state_derivative(float(t), y, S, closed, 0, E, fe, out)
-                    a[j] = out[n:]
+                a = _accelerations(ms, S, ss, harmonic_excitation(Z, float(fs[i])))
                 disp[i] = 0.5 * np.ptp(q, axis=0)
                 acc[i] = 0.5 * np.ptp(a, axis=0)
                 odisp[i] = 0.5 * np.ptp(q @ R.T, axis=0)
