@@ -250,3 +250,26 @@ def test_exact_start_gives_the_time_starts_branch():
     assert len(a.value) == len(b.value) > 20
     assert np.allclose(a.value, b.value, rtol=1e-10)
     assert np.allclose(a.amplitude, b.amplitude, rtol=1e-10)
+
+
+def test_a_singular_tangent_ends_the_branch_with_a_reason():
+    """A tangent that cannot be solved is a failed step, never a NaN tangent or a traceback."""
+    from clampband.analysis.continuation import ContinuationSettings, Problem, continue_branch
+
+    class Line(Problem):  # R(y, lam) = y - lam; its tangent fails from the 3rd call on
+        n = 1
+        calls = 0
+
+        def evaluate(self, y, lam, jacobian=True):
+            R = y - lam
+            return R if not jacobian else (R, np.eye(1), -np.ones(1))
+
+        def tangent(self, Jy, Rl, t_prev):
+            self.calls += 1
+            if self.calls >= 3:
+                raise np.linalg.LinAlgError("singular")
+            return super().tangent(Jy, Rl, t_prev)
+
+    b = continue_branch(Line(), np.zeros(1), 0.0, (-1.0, 1.0), ContinuationSettings())
+    assert len(b.value) >= 2 and np.all(np.isfinite(b.value))
+    assert "tangent" in b.end_reason

@@ -252,6 +252,15 @@ def branch_tangent(Jy, Rl, t_prev):
     return t
 
 
+def _tangent(problem, Jy, Rl, t_prev):
+    """``problem.tangent``, or None where the bordered system is singular or not finite."""
+    try:
+        t = problem.tangent(Jy, Rl, t_prev)
+    except (np.linalg.LinAlgError, FloatingPointError, ArithmeticError):
+        return None
+    return t if np.all(np.isfinite(t)) else None
+
+
 def _corrector(problem, u_pred, t, s: ContinuationSettings):
     """Newton on the bordered system; returns (ok, u, Jy, Rl, iterations, message).
 
@@ -368,7 +377,10 @@ def continue_branch(problem: Problem, y0, lam0: float, lam_bounds: tuple[float, 
     if tangent is None:
         t0 = np.zeros(n + 1)
         t0[n] = float(direction)
-        t = problem.tangent(Jy, Rl, t0)
+        t = _tangent(problem, Jy, Rl, t0)
+        if t is None:
+            return _empty_branch(problem, "no tangent at the start point (singular bordered "
+                                 "system)", method, harmonics)
     else:
         t = np.asarray(tangent, float) / np.linalg.norm(tangent)
     pts_u = [u.copy()]
@@ -384,7 +396,10 @@ def continue_branch(problem: Problem, y0, lam0: float, lam_bounds: tuple[float, 
             u_pred = u + ds * t
             ok, u_new, Jy_n, Rl_n, its, msg = _corrector(problem, u_pred, t, s)
             if ok:
-                t_new = problem.tangent(Jy_n, Rl_n, t)
+                t_new = _tangent(problem, Jy_n, Rl_n, t)
+                if t_new is None:
+                    ok, msg = False, "no tangent (singular bordered system)"
+            if ok:
                 # orient by the direction of travel (the secant): at a corner of the
                 # piecewise-smooth branch the old tangent is no guide
                 if t_new @ (u_new - u) < 0:
@@ -486,8 +501,9 @@ def _step_over(problem, u, direction, s: ContinuationSettings):
         if ok:
             _, Jy, Rl = problem.evaluate(y, lam)
             un = np.concatenate([y, [lam]])
-            tn = problem.tangent(Jy, Rl, (un - u) / np.linalg.norm(un - u))
-            return un, Jy, Rl, tn
+            tn = _tangent(problem, Jy, Rl, (un - u) / np.linalg.norm(un - u))
+            if tn is not None:
+                return un, Jy, Rl, tn
     return None
 
 
@@ -532,7 +548,9 @@ def _detect(problem, u0, t0, ds, ta, tb, index, s: ContinuationSettings):
         ok, u, Jy, Rl, _, _ = _corrector(problem, u0 + sigma * t0, t0, s)
         if not ok:
             return None
-        tt = problem.tangent(Jy, Rl, t0)
+        tt = _tangent(problem, Jy, Rl, t0)
+        if tt is None:
+            return None
         info = problem.monitor(u[:n], u[n])
         return u, test_functions(info.get("multipliers"), tt[n]), info
 
