@@ -130,6 +130,12 @@ def test_period_doublings_by_the_exact_map():
     assert [b.extra["stability_method"] for b in bs.branches] == ["monodromy"] * 2
     pd = bs.period_doublings_hz
     assert len(pd) == 2
+    # within 0.5 Hz of the exact solver's own doublings (shooting on the exact map, here
+    # 213.08 / 301.60 Hz), and where they were measured when this method came (a
+    # regression pin: 212.85 / 301.95 Hz)
+    exact = frequency_response_branches(P0, 190.0, 320.0, "shooting").period_doublings_hz
+    assert len(exact) == 2
+    assert np.all(np.abs(np.array(pd) - np.array(exact)) < 0.5), (pd, exact)
     assert abs(pd[0] - 212.85) < 0.05 and abs(pd[1] - 301.95) < 0.05, pd
     main, k2 = bs.branches
     assert k2.period_multiple == 2 and k2.stable.mean() > 0.9

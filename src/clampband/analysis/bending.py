@@ -19,11 +19,17 @@ import numpy as np
 
 from ..errors import InputError
 from ..parameters import JointParameters
-from ..solvers.base import get_solver, solver_names
-from .stepping import SteppedSweep, SteppedSweeps, amplitude_solver, stepped_sine
+from .stepping import (
+    DIRECTIONS,
+    SteppedSweep,
+    SteppedSweeps,
+    amplitude_solver,
+    assembly_solver,
+    check_sweep,
+    stepped_sine,
+)
 
 G0 = 9.80665  # standard gravity (m/s^2), for accelerations given in g
-DIRECTIONS = {"up": ("up",), "down": ("down",), "both": ("up", "down")}
 
 
 @dataclass
@@ -156,14 +162,6 @@ class BendingResponse(SteppedSweeps):
         return finish(plot_theta_time(self.maps[index], self.levels, ax=ax), path)
 
 
-def _solver_class(method: str):
-    cls = get_solver(method)
-    if not cls.takes_assemblies:
-        raise InputError(f"method = '{method}' does not take the sector model yet; allowed: "
-                         f"{', '.join(solver_names('takes_assemblies'))}")
-    return cls
-
-
 def check_acceleration(acceleration_g) -> float | None:
     """``acceleration_g`` (g) as a float > 0, or None; an InputError otherwise."""
     if acceleration_g is None:
@@ -216,14 +214,9 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
     from ..model.bending import bending_system
     from ..progress import Progress
 
-    if direction not in DIRECTIONS:
-        raise InputError(f"direction = {direction!r}; allowed: {', '.join(DIRECTIONS)}")
-    freqs = np.asarray(freqs, float)
-    if freqs.ndim != 1 or freqs.size == 0 or not np.all(np.isfinite(freqs)) \
-            or np.any(freqs <= 0) or np.any(np.diff(freqs) <= 0):
-        raise InputError("frequencies: expected ascending finite values > 0 (Hz)")
+    freqs = check_sweep(direction, freqs)
     model = bending_system(params, sectors, input_axes, direction_deg)
-    cls = _solver_class(method)
+    cls = assembly_solver(method, "the sector model")
     cls.check_options(options)
     if "extrapolate" in cls.OPTIONS:  # the rocking decays slowly: extrapolate the return map
         options = {"extrapolate": True, **(options or {})}

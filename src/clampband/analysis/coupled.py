@@ -27,11 +27,17 @@ import numpy as np
 
 from ..errors import InputError
 from ..parameters import JointParameters
-from ..solvers.base import Status, get_solver, solver_names
+from ..solvers.base import Status
 from .bending import BendingResponse, BendingSweep, ThetaTimeMap
-from .stepping import SteppedSweep, SteppedSweeps, amplitude_solver, stepped_sine
-
-DIRECTIONS = {"up": ("up",), "down": ("down",), "both": ("up", "down")}
+from .stepping import (
+    DIRECTIONS,
+    SteppedSweep,
+    SteppedSweeps,
+    amplitude_solver,
+    assembly_solver,
+    check_sweep,
+    stepped_sine,
+)
 
 
 @dataclass
@@ -143,15 +149,6 @@ def output_matrix(model, outputs, label: str = "output"
     return outs, np.array([rows[o] for o in outs])
 
 
-def _assembly_solver(method: str):
-    """The solver class ``method``, refused unless it takes assembled systems."""
-    cls = get_solver(method)
-    if not cls.takes_assemblies:
-        raise InputError(f"method = '{method}' does not take coupled structures; allowed: "
-                         f"{', '.join(solver_names('takes_assemblies'))}")
-    return cls
-
-
 def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
                   outputs=(), direction: str = "up", method: str = "time", options=None,
                   amplitude_m: float | None = None, contact=None,
@@ -175,17 +172,12 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     from ..solvers.time_integration import harmonic_excitation, kernel_system
     from ..structures.coupling import coupled_system
 
-    if direction not in DIRECTIONS:
-        raise InputError(f"direction = {direction!r}; allowed: {', '.join(DIRECTIONS)}")
-    freqs = np.asarray(freqs, float)
-    if freqs.ndim != 1 or freqs.size == 0 or not np.all(np.isfinite(freqs)) \
-            or np.any(freqs <= 0) or np.any(np.diff(freqs) <= 0):
-        raise InputError("frequencies: expected ascending finite values > 0 (Hz)")
+    freqs = check_sweep(direction, freqs)
     cm = coupled_system(params, payload, adapter, contact)
     ms = cm.system
     names = ms.dof_names
     outs, R = output_matrix(cm, outputs)
-    cls = _assembly_solver(method)
+    cls = assembly_solver(method, "coupled structures")
     amps = np.broadcast_to(np.asarray(params.Z_H if amplitude_m is None else amplitude_m,
                                       float), freqs.shape).copy()
     if not np.all(np.isfinite(amps)) or np.any(amps <= 0):
@@ -305,10 +297,7 @@ def coupled_steady_state(params: JointParameters, frequency_hz: float, payload=N
         if o not in rows:
             raise InputError(f"output {o!r}: no DOF of that name; allowed: "
                              + ", ".join(list(rows)[:12]))
-    cls = get_solver(method)
-    if not cls.takes_assemblies:
-        raise InputError(f"method = '{method}' does not take coupled structures; allowed: "
-                         f"{', '.join(solver_names('takes_assemblies'))}")
+    cls = assembly_solver(method, "coupled structures")
     Z = float(params.Z_H if amplitude_m is None else amplitude_m)
     ss = cls(cm.system, Z, **(options or {})).solve(f)
     n = cm.system.n_dofs
@@ -445,17 +434,12 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
     from .bending import _amplitudes
 
     Sweep, Response = CoupledBendingSweep, CoupledBendingResponse
-    if direction not in DIRECTIONS:
-        raise InputError(f"direction = {direction!r}; allowed: {', '.join(DIRECTIONS)}")
-    freqs = np.asarray(freqs, float)
-    if freqs.ndim != 1 or freqs.size == 0 or not np.all(np.isfinite(freqs)) \
-            or np.any(freqs <= 0) or np.any(np.diff(freqs) <= 0):
-        raise InputError("frequencies: expected ascending finite values > 0 (Hz)")
+    freqs = check_sweep(direction, freqs)
     model = coupled_bending_system(params, payload, adapter, sectors, input_axes,
                                    direction_deg, None, payload_dofs, adapter_dofs)
     ms = model.system
     outs, R = output_matrix(model, outputs)
-    cls = _assembly_solver(method)
+    cls = assembly_solver(method, "coupled structures")
     cls.check_options(options)
     if amplitude_m is None and acceleration_g is None:
         amplitude_m = params.Z_H

@@ -12,7 +12,33 @@ from collections.abc import Iterable, Iterator
 
 import numpy as np
 
-from ..solvers.base import Status, SteadyState, SteadyStateSolver
+from ..errors import InputError
+from ..solvers.base import Status, SteadyState, SteadyStateSolver, get_solver, solver_names
+
+#: the directions of a stepped sweep and the passes each makes
+DIRECTIONS = {"up": ("up",), "down": ("down",), "both": ("up", "down")}
+
+
+def check_sweep(direction: str, freqs) -> np.ndarray:
+    """``freqs`` as ascending finite frequencies > 0 (Hz), ``direction`` one of
+    :data:`DIRECTIONS`; an InputError (one line) otherwise."""
+    if direction not in DIRECTIONS:
+        raise InputError(f"direction = {direction!r}; allowed: {', '.join(DIRECTIONS)}")
+    freqs = np.asarray(freqs, float)
+    if freqs.ndim != 1 or freqs.size == 0 or not np.all(np.isfinite(freqs)) \
+            or np.any(freqs <= 0) or np.any(np.diff(freqs) <= 0):
+        raise InputError("frequencies: expected ascending finite values > 0 (Hz)")
+    return freqs
+
+
+def assembly_solver(method: str, what: str):
+    """The solver class ``method``, refused unless it takes assembled systems (``what``:
+    the system in the message, e.g. ``"coupled structures"``)."""
+    cls = get_solver(method)
+    if not cls.takes_assemblies:
+        raise InputError(f"method = '{method}' does not take {what}; allowed: "
+                         f"{', '.join(solver_names('takes_assemblies'))}")
+    return cls
 
 
 def carried_state(ss: SteadyState) -> np.ndarray | None:

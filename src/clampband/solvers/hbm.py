@@ -93,9 +93,10 @@ from ._hbm_kernels import (
     hbm_residual_kernel,
     orbit_summary_kernel,
 )
+from .base import check_stability
 from .blas import OneBlasThread
 from .exact import KernelError
-from .hbm_stability import ExactMonodromy, check_stability, exact_law
+from .hbm_stability import ExactMonodromy, exact_law
 
 #: HBM and shooting solve many small dense systems (n ~ 20..400), for which OpenBLAS
 #: threads cost more than they give: the continuation runs on one (see :mod:`.blas`)

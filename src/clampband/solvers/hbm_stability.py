@@ -29,9 +29,9 @@ What moves: the located period doublings. They are where the exact flow around t
 balanced orbit doubles, not where the balance's own period-2 solution branches off (its
 Jacobian's subharmonic block turns singular), which is what Hill's method on the same
 Jacobian finds. On Eq. (22), paper damping, ``mu = 0``, H = 10 (190-320 Hz): Hill
-213.03 / 301.35 Hz, this method 212.85 / 301.95 Hz, the exact solver's own orbits
-213.70 / 302.45 Hz. The period-2 branch is still followed from the balance's own
-branch point (213.03 Hz).
+213.03 / 301.35 Hz, this method 212.85 / 301.95 Hz, shooting on the exact map 213.08 /
+301.60 Hz (so neither is closer on both). The period-2 branch is still followed from
+the balance's own branch point (213.03 Hz).
 """
 
 from __future__ import annotations
@@ -45,7 +45,6 @@ from ..contact import SIGN
 from ..dynamics import I_ZH, DynamicSystem
 from ..model.joint import J_MU
 from . import _exact_kernels as K
-from .base import STABILITY_METHODS, check_stability  # noqa: F401 - re-exported
 from .exact import ExactModel, KernelError, _kernel_error, _limits, _new_stats, check_exact_settings
 
 
@@ -54,12 +53,20 @@ def exact_law(joint_rows: np.ndarray, mode: int) -> bool:
     return int(mode) == SIGN or bool(np.all(np.asarray(joint_rows)[:, J_MU] == 0.0))
 
 
-def phase_zero_state(Q: np.ndarray, n_dofs: int, H: int, w_base: float) -> np.ndarray:
-    """``(q(0), q'(0))`` (2n) of the Fourier coefficients ``Q`` (n x (2H+1), DOF by DOF)."""
-    Qm = np.asarray(Q, dtype=float).reshape(n_dofs, 2 * H + 1)
-    j = np.arange(1, H + 1)
-    return np.concatenate([Qm[:, 0] + Qm[:, 1::2].sum(axis=1),
-                           w_base * (Qm[:, 2::2] @ j)])
+@numba.njit(cache=True)
+def phase_zero_state(Q, n, H, w_base, x0):
+    """``x0 = (q(0), q'(0))`` (2n) of the Fourier coefficients ``Q`` (n (2H+1), DOF by DOF,
+    ``c0, a1, b1, ...``) in the base frequency ``w_base`` (rad/s)."""
+    nh = 2 * H + 1
+    for d in range(n):
+        u = Q[d * nh]
+        v = 0.0
+        for j in range(1, H + 1):
+            u += Q[d * nh + 2 * j - 1]
+            v += j * Q[d * nh + 2 * j]
+        x0[d] = u
+        x0[n + d] = w_base * v
+    return x0
 
 
 @numba.njit(cache=True)
@@ -71,15 +78,7 @@ def _eq22_multipliers(D, omega, w_base, Q, H, k, stats, max_sw, t_tol, h_floor, 
     monodromy ``phi``, whose eigenvalues go to ``mult`` (complex, 4). Returns the map's
     error code (``mult`` untouched unless OK).
     """
-    nh = 2 * H + 1
-    for d in range(2):
-        u = Q[d * nh]
-        v = 0.0
-        for j in range(1, H + 1):
-            u += Q[d * nh + 2 * j - 1]
-            v += j * Q[d * nh + 2 * j]
-        x0[d] = u
-        x0[2 + d] = w_base * v
+    phase_zero_state(Q, 2, H, w_base, x0)
     F = K.freq_data(D, omega)
     code = K.map_k(D, F, x0, k, 2.0 * math.pi / omega, stats, max_sw, t_tol, h_floor,
                    max_steps, xe, phi, err)
@@ -139,7 +138,7 @@ class ExactMonodromy:
         H = (Q.size // n - 1) // 2
         w_base = 2.0 * math.pi * f / int(k)
         if self._general is not None:
-            x0 = phase_zero_state(Q, n, H, w_base)
+            x0 = phase_zero_state(Q, n, H, w_base, np.empty(2 * n))
             _xe, phi = self._general.map(x0, int(k), f)
             if not np.all(np.isfinite(phi)):
                 raise KernelError(f"monodromy matrix not finite at {f:g} Hz")
