@@ -58,6 +58,7 @@ from clampband import JointParameters  # noqa: E402
 from clampband.analysis.stepping import stepped_sine  # noqa: E402
 from clampband.dynamics import DynamicSystem  # noqa: E402
 from clampband.model import LinearStructure, MechanicalSystem, paper_system  # noqa: E402
+from clampband.model.excitation import PAPER_AMPLITUDE_M  # noqa: E402
 from clampband.solvers.base import get_solver  # noqa: E402
 
 FREQS = np.arange(20.0, 601.0, 1.0)
@@ -184,11 +185,12 @@ def main():
     # --- Eq. (22): the two paths, one core ------------------------------------------
     ds = DynamicSystem.from_params(p)
     ps = paper_system(p)
-    for make in (lambda: E(ds), lambda: E(ps, excitation=p.Z_H)):
+    for make in (lambda: E(ds), lambda: E(ps, excitation=PAPER_AMPLITUDE_M)):
         sweep(make(), freqs[:3])  # compile, build the states
     res = {}
     for label, make in (("Eq. (22) kernels (DynamicSystem)", lambda: E(ds)),
-                        ("general path (paper_system)", lambda: E(ps, excitation=p.Z_H))):
+                        ("general path (paper_system)",
+                         lambda: E(ps, excitation=PAPER_AMPLITUDE_M))):
         times, cpu = [], []
         for _ in range(reps):
             t0 = time.perf_counter()
@@ -217,7 +219,7 @@ def main():
           f"{fn[2]:.1f} ... {fn[-1]:.0f} Hz")
 
     def make_chain():
-        return E(ms, excitation=p.Z_H)
+        return E(ms, excitation=PAPER_AMPLITUDE_M)
 
     up_down_threads(make_chain, freqs[:3])  # compile, build the states
     times, cpu = [], []
@@ -232,7 +234,7 @@ def main():
     print(f"{2 * len(freqs)} points (up and down in two threads): {_stats(times, cpu)}; "
           f"{n_ok} periodic (k in {ks}); goal < 10 s wall: {goal} (load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
-    parts, ss = point_parts(ms, p.Z_H)
+    parts, ss = point_parts(ms, PAPER_AMPLITUDE_M)
     print(f"one point at 300 Hz ({ss.extra['switches_per_period']:.0f} switches per period, "
           f"{len(ss.extra['multipliers'])} multipliers), ms:")
     for k, v in parts.items():

@@ -108,7 +108,7 @@ def rk4_point(system_eps, f, x_start, k, amp_ref, max_periods=300, dt=2e-8):
     spp = int(math.ceil(1.0 / f / dt))
     x = x_start.copy()
     S = TI.Plant(system_eps).S
-    E = TI.harmonic_excitation(system_eps.params.Z_H, f)
+    E = TI.harmonic_excitation(system_eps.amplitude_m, f)
     mm = np.empty((1, 2))
     hist = []
     for p in range(max_periods):
@@ -129,7 +129,7 @@ def lsoda_point(system_eps, f, x_start, k, amp_ref, max_periods=200):
     from scipy.integrate import solve_ivp
 
     S = TI.Plant(system_eps).S
-    E = TI.harmonic_excitation(system_eps.params.Z_H, f)
+    E = TI.harmonic_excitation(system_eps.amplitude_m, f)
     w = 2 * math.pi * f
     out = np.empty(4)
 

@@ -84,13 +84,13 @@ def bench_branch(repeat: int) -> None:
 def bench_points(repeat: int) -> None:
     from clampband import JointParameters
     from clampband.dynamics import DynamicSystem
-    from clampband.model.excitation import HarmonicBase
+    from clampband.model.excitation import PAPER_EXCITATION
     from clampband.solvers.base import get_solver
     from clampband.solvers.hbm import HarmonicBalance, single_thread_blas
 
     p = JointParameters()
     cases = [("Eq. (22), DynamicSystem", DynamicSystem.from_params(p), None),
-             ("50-DOF chain", chain_system(p), HarmonicBase(p.Z_H))]
+             ("50-DOF chain", chain_system(p), PAPER_EXCITATION)]
     with single_thread_blas():
         for label, system, exc in cases:
             freqs = 150.0 + 0.5 * np.arange(21)
@@ -124,12 +124,12 @@ def bench_chain_branch(condense_only: bool) -> None:
     from clampband import JointParameters
     from clampband.analysis.branches import HBMProblem, default_settings, hbm_start
     from clampband.analysis.continuation import continue_branch
-    from clampband.model.excitation import HarmonicBase
+    from clampband.model.excitation import PAPER_EXCITATION
     from clampband.solvers.base import get_solver
     from clampband.solvers.hbm import single_thread_blas
 
     p = JointParameters()
-    system, exc = chain_system(p), HarmonicBase(p.Z_H)
+    system, exc = chain_system(p), PAPER_EXCITATION
     with single_thread_blas():
         ss = get_solver("time")(system, exc).solve(20.0)
         for condense in (True,) if condense_only else (True, False):
@@ -149,12 +149,12 @@ def bench_chain_response(hill_modes: int) -> None:
     """The whole HBM frequency response of the 50-DOF chain (condensed, reduced Hill)."""
     from clampband import JointParameters
     from clampband.analysis.branches import frequency_response_branches
-    from clampband.model.excitation import HarmonicBase
+    from clampband.model.excitation import PAPER_EXCITATION
 
     p = JointParameters()
     t0 = time.perf_counter()
     bs = frequency_response_branches(None, 20.0, 600.0, "hbm", 10, system=chain_system(p),
-                                     excitation=HarmonicBase(p.Z_H), condense=True,
+                                     excitation=PAPER_EXCITATION, condense=True,
                                      hill_modes=hill_modes)
     wall = time.perf_counter() - t0
     print(f"50-DOF chain response 20-600 Hz, H=10, condensed, Hill on {hill_modes} modes: "

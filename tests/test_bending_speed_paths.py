@@ -16,6 +16,7 @@ import pytest
 
 from clampband.analysis.bending import G0, bending_sweep
 from clampband.model.bending import bending_system
+from clampband.model.excitation import PAPER_AMPLITUDE_M
 from clampband.model.paper import paper_system
 from clampband.parameters import JointParameters
 from clampband.solvers import time_integration as TI
@@ -185,7 +186,7 @@ def test_one_sector_sweep_is_eq22_with_and_without_extrapolation():
     freqs = np.array([140.0, 150.0])
     ref = []
     x = None
-    solver = get_solver("time")(paper_system(P), P.Z_H)
+    solver = get_solver("time")(paper_system(P), PAPER_AMPLITUDE_M)
     for fq in freqs:
         ss = solver.solve(fq, x)
         x = ss.x0

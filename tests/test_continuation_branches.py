@@ -53,10 +53,11 @@ def test_hbm_shooting_and_time_agree_on_stable_parts():
 
 
 def test_continuation_in_ZH_grows_from_the_linear_response():
-    p = JointParameters(Z_H=1e-5)
+    """Z_H is the excitation's (not the joint's): continuation in it from 10 um to 1 mm."""
+    p = JointParameters()
     f = 122.0
-    ss = start_from_time(p, f)
-    prob = ShootingProblem(p, parameter="Z_H", frequency_hz=f)
+    ss = start_from_time(p, f, excitation=1e-5)
+    prob = ShootingProblem(p, parameter="Z_H", frequency_hz=f, excitation=1e-5)
     br = continue_branch(prob, ss.x0 / prob.scale, 1.0, (1.0, 100.0),
                          ContinuationSettings(ds=0.05, ds_max=2.0, max_steps=400))
     assert br.value[-1] >= 1e-3 * 0.99

@@ -17,6 +17,7 @@ from clampband import JointParameters
 from clampband.dynamics import DynamicSystem
 from clampband.errors import InputError
 from clampband.model import paper_system
+from clampband.model.excitation import PAPER_AMPLITUDE_M
 from clampband.parameters import DAMPING_MODELS, damping_code
 from clampband.sine.spec import G0_M_S2
 from clampband.sine.stepped import point_response
@@ -39,8 +40,8 @@ def _closed_amplitude(system: DynamicSystem, f: float) -> float:
 @pytest.mark.parametrize("method, rtol", [("exact", 1e-7), ("hbm", 1e-7), ("time", 2e-4)])
 def test_joint_closed_transmissibility_in_closed_form(model, method, rtol):
     # a 1 um base motion leaves the preloaded joint closed: the system is linear
-    p = JointParameters(damping_model=MODELS[model], Z_H=1e-6)
-    system = DynamicSystem.from_params(p)
+    p = JointParameters(damping_model=MODELS[model])
+    system = DynamicSystem.from_params(p, excitation=1e-6)
     solver = get_solver(method)(system)
     for f in (40.0, 171.0, 450.0):
         ss = solver.solve(f)
@@ -104,7 +105,7 @@ def test_relative_damping_takes_the_damping_force_out_of_the_interface_load():
     ratios = {}
     for model in ("paper", "relative"):
         p = JointParameters(damping_model=MODELS[model])
-        r = point_response(DynamicSystem.from_params(p), 5.0, p.Z_H)
+        r = point_response(DynamicSystem.from_params(p), 5.0, PAPER_AMPLITUDE_M)
         assert r.status == "periodic" and r.zr_max_m < 0.0
         inertia = p.M * r.payload_g * G0_M_S2 * p.R0 / (0.5 * (p.R1 + p.R2))
         ratios[model] = r.interface_force_N / inertia

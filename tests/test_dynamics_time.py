@@ -10,6 +10,7 @@ from clampband.analysis.harmonics import summarise
 from clampband.analysis.response import steady_response
 from clampband.dynamics import DynamicSystem, linear_reference_amplitude
 from clampband.errors import InputError
+from clampband.model.excitation import PAPER_AMPLITUDE_M
 from clampband.solvers.base import SolverError, Status
 from clampband.solvers.time_integration import (
     Plant,
@@ -34,12 +35,11 @@ def transmissibility(system, f, closed):
 @pytest.mark.parametrize("f", [40.0, 150.0, 171.0, 400.0])
 def test_small_amplitude_equals_closed_linear_2dof(f):
     """Baseline rests closed; with Z_H = 1 nm the joint never opens."""
-    p = JointParameters(Z_H=1e-9)
-    system = DynamicSystem.from_params(p)
+    system = DynamicSystem.from_params(JointParameters(), excitation=1e-9)
     ss = steady_state(system, f)
     assert ss.ok and ss.period_multiple == 1
     assert ss.x[:, 1].max() < 0.0  # stayed closed
-    assert amplitude(ss) == pytest.approx(p.Z_H * transmissibility(system, f, True), rel=5e-3)
+    assert amplitude(ss) == pytest.approx(1e-9 * transmissibility(system, f, True), rel=5e-3)
 
 
 def test_closed_eigenfrequencies_are_the_roots_of_the_2dof_determinant():
@@ -61,8 +61,10 @@ def test_linear_reference_closed_form():
     c = derive(p)
     f = np.array([10.0, c.linear_resonance_hz, 1000.0])
     a = linear_reference_amplitude(p, f)
-    assert a[1] == pytest.approx(p.Z_H / (2 * p.xi), rel=1e-3)  # peak ~ 1/(2 xi)
-    assert a[0] == pytest.approx(p.Z_H, rel=0.01)
+    assert a[1] == pytest.approx(PAPER_AMPLITUDE_M / (2 * p.xi), rel=1e-3)  # peak ~ 1/(2 xi)
+    assert a[0] == pytest.approx(PAPER_AMPLITUDE_M, rel=0.01)
+    b = linear_reference_amplitude(p, f, excitation=2e-3)  # linear in the excitation
+    np.testing.assert_allclose(b, 2.0 * a, rtol=1e-14)
 
 
 def symmetric_energy(system, y, fv_const):

@@ -17,7 +17,7 @@ from clampband import JointParameters
 from clampband.dynamics import DynamicSystem
 from clampband.errors import InputError
 from clampband.model import LinearStructure, MechanicalSystem, paper_system
-from clampband.model.excitation import HarmonicBase
+from clampband.model.excitation import PAPER_AMPLITUDE_M, HarmonicBase
 from clampband.solvers.base import get_solver
 
 P0 = JointParameters()
@@ -56,7 +56,7 @@ def test_exact_takes_assemblies():
 @pytest.mark.parametrize("f", FREQS)
 def test_eq22_assembly_equals_the_eq22_kernels(eq22, f):
     ref = eq22[f]
-    ss = EXACT(paper_system(P0), excitation=HarmonicBase(P0.Z_H)).solve(f)
+    ss = EXACT(paper_system(P0), excitation=HarmonicBase(PAPER_AMPLITUDE_M)).solve(f)
     assert ref.ok and ss.ok, ss.message
     assert ss.period_multiple == ref.period_multiple
     assert _amp(ss) == pytest.approx(_amp(ref), rel=1e-10)
@@ -79,7 +79,7 @@ def test_three_sectors_move_as_eq22(eq22, f):
     payload amplitude, which this test sees.
     """
     ref = eq22[f]
-    ss = EXACT(paper_system(P0, sectors=3), excitation=P0.Z_H).solve(f)
+    ss = EXACT(paper_system(P0, sectors=3), excitation=PAPER_AMPLITUDE_M).solve(f)
     assert ss.ok and ss.period_multiple == ref.period_multiple
     assert _amp(ss) == pytest.approx(_amp(ref), rel=1e-10)
     codes = ss.extra["state_codes"]
@@ -98,7 +98,7 @@ def test_five_sectors_large_system_path(f):
     """Five sectors (12 states: the BLAS products, the large-system Newton, four equal
     antisymmetric modes) converged tighter than the default on both sides."""
     ref = EXACT(DynamicSystem.from_params(P0), newton_tol=1e-12).solve(f)
-    ss = EXACT(paper_system(P0, sectors=5), excitation=P0.Z_H, newton_tol=1e-12).solve(f)
+    ss = EXACT(paper_system(P0, sectors=5), excitation=PAPER_AMPLITUDE_M, newton_tol=1e-12).solve(f)
     assert ss.ok and ss.period_multiple == ref.period_multiple
     assert _amp(ss) == pytest.approx(_amp(ref), rel=1e-10)
     for i in range(5):
@@ -110,7 +110,7 @@ def test_five_sectors_large_system_path(f):
 def test_shoot_and_simulate_on_the_assembly(eq22):
     ref = eq22[300.0]
     ds = DynamicSystem.from_params(P0)
-    gen = EXACT(paper_system(P0), excitation=P0.Z_H)
+    gen = EXACT(paper_system(P0), excitation=PAPER_AMPLITUDE_M)
     ok, x, mu, amp = gen.shoot(300.0, ref.x0, 2)
     ok2, x2, mu2, amp2 = EXACT(ds).shoot(300.0, ref.x0, 2)
     assert ok and ok2
@@ -171,14 +171,14 @@ def payload_chain(p: JointParameters, relative: bool, masses: int = 1, share: fl
                                        (4, 300.0)])
 def test_base_velocity_and_acceleration_inputs(masses, f):
     """Relative coordinates q - z_H (b, b_v and b_a all nonzero) give the same motion."""
-    a = EXACT(payload_chain(P0, False, masses), excitation=P0.Z_H).solve(f)
-    b = EXACT(payload_chain(P0, True, masses), excitation=P0.Z_H).solve(f)
+    a = EXACT(payload_chain(P0, False, masses), excitation=PAPER_AMPLITUDE_M).solve(f)
+    b = EXACT(payload_chain(P0, True, masses), excitation=PAPER_AMPLITUDE_M).solve(f)
     assert a.ok and b.ok and a.period_multiple == b.period_multiple
     n = 2 + masses
     w = 2.0 * math.pi * f
     x = b.x.copy()
-    x[:, 2:n] += P0.Z_H * np.sin(w * b.t)[:, None]
-    x[:, n + 2:] += P0.Z_H * w * np.cos(w * b.t)[:, None]
+    x[:, 2:n] += PAPER_AMPLITUDE_M * np.sin(w * b.t)[:, None]
+    x[:, n + 2:] += PAPER_AMPLITUDE_M * w * np.cos(w * b.t)[:, None]
     assert np.all(np.abs(x - a.x) <= 1e-8 * np.abs(a.x).max(axis=0))
     assert b.floquet_max_abs == pytest.approx(a.floquet_max_abs, abs=1e-8)
 
@@ -187,9 +187,9 @@ def test_base_velocity_and_acceleration_inputs(masses, f):
 def test_payload_chain_agrees_with_the_time_integrator(masses, f):
     """As for Eq. (22) (tests/test_exact_shooting.py): the smoothed law with eps = 1e-5
     within 0.5 % of the exact one, same period multiple."""
-    ex = EXACT(payload_chain(P0, True, masses), excitation=P0.Z_H).solve(f)
+    ex = EXACT(payload_chain(P0, True, masses), excitation=PAPER_AMPLITUDE_M).solve(f)
     ti = get_solver("time")(payload_chain(JointParameters(eps=1e-5), True, masses),
-                            excitation=P0.Z_H).solve(f)
+                            excitation=PAPER_AMPLITUDE_M).solve(f)
     assert ex.ok and ti.ok, (ex.message, ti.message)
     assert ti.period_multiple == ex.period_multiple
     for dof in (0, 1, 2 + masses - 1):
@@ -220,10 +220,10 @@ def unequal_sectors(p: JointParameters) -> MechanicalSystem:
 def test_unequal_coupled_sectors_agree_with_the_time_integrator(f):
     """The sectors' states differ at times (mixed combined states), and the exact and the
     smoothed solutions agree on every DOF."""
-    solver = EXACT(unequal_sectors(P0), excitation=P0.Z_H)
+    solver = EXACT(unequal_sectors(P0), excitation=PAPER_AMPLITUDE_M)
     ex = solver.solve(f)
     ti = get_solver("time")(unequal_sectors(JointParameters(eps=1e-5)),
-                            excitation=P0.Z_H).solve(f)
+                            excitation=PAPER_AMPLITUDE_M).solve(f)
     assert ex.ok and ti.ok, (ex.message, ti.message)
     assert ti.period_multiple == ex.period_multiple
     # the sectors do move differently
@@ -246,7 +246,7 @@ def test_two_threads_share_the_table():
     freqs = np.arange(110.0, 135.0, 2.0)
 
     def run(system, fr, out):
-        out.extend(_amp(ss) for ss in stepped_sine(EXACT(system, excitation=P0.Z_H), fr))
+        out.extend(_amp(ss) for ss in stepped_sine(EXACT(system, excitation=PAPER_AMPLITUDE_M), fr))
 
     seq_up, seq_down = [], []
     run(paper_system(P0, sectors=2), freqs, seq_up)
@@ -264,12 +264,13 @@ def test_two_threads_share_the_table():
 
 @pytest.mark.parametrize("make, match", [
     (lambda: EXACT(paper_system(P0)), "excitation: a MechanicalSystem needs"),
-    (lambda: EXACT(paper_system(P0), excitation=P0.Z_H, rtol=1e-6), "rtol"),
-    (lambda: EXACT(paper_system(P0), excitation=P0.Z_H, kmax=0), "kmax"),
+    (lambda: EXACT(paper_system(P0), excitation=PAPER_AMPLITUDE_M, rtol=1e-6), "rtol"),
+    (lambda: EXACT(paper_system(P0), excitation=PAPER_AMPLITUDE_M, kmax=0), "kmax"),
     (lambda: EXACT(paper_system(P0), excitation=-1.0), r"amplitude_m = -1.0; allowed"),
-    (lambda: EXACT(paper_system(P0), excitation=P0.Z_H).solve(100.0, [0.0, 0.0, 0.0, 0.0, 0.0]),
+    (lambda: EXACT(paper_system(P0), excitation=PAPER_AMPLITUDE_M).solve(
+        100.0, [0.0, 0.0, 0.0, 0.0, 0.0]),
      "x0 = .*expected 4 finite numbers"),
-    (lambda: EXACT(paper_system(P0), excitation=P0.Z_H).solve(-5.0), "frequency_hz"),
+    (lambda: EXACT(paper_system(P0), excitation=PAPER_AMPLITUDE_M).solve(-5.0), "frequency_hz"),
 ])
 def test_bad_input(make, match):
     with pytest.raises(InputError, match=match):

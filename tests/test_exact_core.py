@@ -69,7 +69,7 @@ def _closed_response(system, f_hz):
 @pytest.mark.parametrize("f_hz", [50.0, 171.0, 400.0])
 def test_small_amplitude_linear_limit(f_hz):
     """Z_H = 1e-9 m: stays closed; amplitude = closed-form 2-DOF transmissibility."""
-    system = DynamicSystem.from_params(JointParameters(Z_H=1e-9))
+    system = DynamicSystem.from_params(JointParameters(), excitation=1e-9)
     ss = E.steady_state(system, f_hz)
     assert ss.ok and ss.period_multiple == 1 and ss.stable
     assert np.all(ss.extra["state_codes"] == K.ST_C)
@@ -134,11 +134,11 @@ def test_zeno_bound_stops_with_message(baseline):
 def test_grazing_contact_completes():
     """An orbit whose z_r just touches 0 (tangency of the closed state's switch)."""
     f = 150.0
-    base = DynamicSystem.from_params(JointParameters(Z_H=1e-9))
+    base = DynamicSystem.from_params(JointParameters(), excitation=1e-9)
     zr_rest = abs(base.static_state()[1])
     zh_graze = zr_rest / abs(_closed_response(base, f)[1])
     for factor in (1.0 - 1e-7, 1.0, 1.0 + 1e-6, 1.0 + 1e-3):
-        system = DynamicSystem.from_params(JointParameters(Z_H=zh_graze * factor))
+        system = base.with_amplitude(zh_graze * factor)
         ss = E.steady_state(system, f)
         assert ss.ok, ss.message
         assert np.all(np.isfinite(ss.x))

@@ -8,6 +8,7 @@ import pytest
 from clampband import JointParameters
 from clampband.analysis.bifurcations import locate_bifurcations
 from clampband.dynamics import DynamicSystem
+from clampband.model.excitation import PAPER_AMPLITUDE_M
 from clampband.solvers import _exact_kernels as K
 from clampband.solvers import exact as E
 from clampband.solvers.base import get_solver
@@ -117,7 +118,7 @@ def test_bifurcations_of_an_assembly_equal_eq22s(baseline):
     found = []
     for solver in (E.ExactSolver(baseline),
                    E.ExactSolver(paper_system(baseline.params),
-                                 excitation=baseline.params.Z_H)):
+                                 excitation=baseline.excitation)):
         x0, sweep = None, []
         for f in freqs:
             ss = solver.solve(f, x0)
@@ -138,7 +139,7 @@ def test_shooting_branches_of_an_assembly_equal_eq22s():
     p = JointParameters()
     a = frequency_response_branches(p, 190.0, 320.0, "shooting")
     b = frequency_response_branches(None, 190.0, 320.0, "shooting", system=paper_system(p),
-                                    excitation=p.Z_H)
+                                    excitation=PAPER_AMPLITUDE_M)
     assert len(a.period_doublings_hz) == 2
     np.testing.assert_allclose(b.period_doublings_hz, a.period_doublings_hz, rtol=1e-8)
     assert [len(x.value) for x in b.branches] == [len(x.value) for x in a.branches]

@@ -15,7 +15,7 @@ from clampband import JointParameters
 from clampband.dynamics import DynamicSystem
 from clampband.errors import InputError
 from clampband.model import LinearStructure, MechanicalSystem, paper_system
-from clampband.model.excitation import HarmonicBase
+from clampband.model.excitation import PAPER_AMPLITUDE_M, HarmonicBase
 from clampband.solvers.base import get_solver
 from clampband.solvers.hbm import HarmonicBalance, single_thread_blas
 
@@ -121,7 +121,7 @@ def test_paper_assembly_and_sectors_equal_eq22(eq22):
         Qr = np.asarray(ref.extra["coefficients"])
         for sectors in (1, 3):
             ms = paper_system(P0, sectors=sectors)
-            ss = get_solver("hbm")(ms, P0.Z_H, harmonics=10, tol=1e-11).solve(f)
+            ss = get_solver("hbm")(ms, PAPER_AMPLITUDE_M, harmonics=10, tol=1e-11).solve(f)
             assert ss.ok, ss.message
             Q = np.asarray(ss.extra["coefficients"])
             assert Q.shape == (1 + sectors, 21)
@@ -145,7 +145,7 @@ def test_two_mass_payload_converges_to_the_rigid_payload(eq22):
         a_ref = 0.5 * np.ptp(ref.x[:, 0])
         err = []
         for factor in (1e2, 1e3, 1e4):
-            ss = get_solver("hbm")(_chain(P0, 1, factor), HarmonicBase(P0.Z_H),
+            ss = get_solver("hbm")(_chain(P0, 1, factor), HarmonicBase(PAPER_AMPLITUDE_M),
                                    harmonics=10).solve(f)
             assert ss.ok, ss.message
             assert ss.x.shape[1] == 6  # z, z_r, m1 and their velocities
@@ -164,7 +164,7 @@ def test_base_velocity_and_acceleration_inputs_against_the_time_integrator(f):
     ba = np.zeros(3)
     ba[2] = -0.3 * s.M[0, 0] / 2  # the chain's mass driven by the base acceleration
     system = _chain(P0, 1, 10.0, velocity=bv, acceleration=ba)
-    exc = HarmonicBase(P0.Z_H)
+    exc = HarmonicBase(PAPER_AMPLITUDE_M)
     ts = get_solver("time")(system, exc).solve(f)
     assert ts.ok and ts.period_multiple == 1, ts.message
     hb = HarmonicBalance(system, 20, excitation=exc)
@@ -190,8 +190,8 @@ def test_base_velocity_and_acceleration_inputs_against_the_time_integrator(f):
 def test_condensed_equals_uncondensed(eq22, case, f):
     system = eq22 if case == "eq22" else _chain(P0, 6, 1e2)
     with single_thread_blas():
-        full = get_solver("hbm")(system, P0.Z_H, harmonics=10, tol=1e-11)
-        cond = get_solver("hbm")(system, P0.Z_H, harmonics=10, tol=1e-11, condense=True)
+        full = get_solver("hbm")(system, PAPER_AMPLITUDE_M, harmonics=10, tol=1e-11)
+        cond = get_solver("hbm")(system, PAPER_AMPLITUDE_M, harmonics=10, tol=1e-11, condense=True)
         a, b = full.solve(f), cond.solve(f)
     assert a.ok and b.ok, (a.message, b.message)
     assert cond.hb.n_unknowns == 21 and full.hb.n_unknowns == 21 * system_dofs(system)
@@ -206,7 +206,7 @@ def system_dofs(system):
 
 def test_condensed_jacobian_and_frequency_derivative_match_differences():
     system = _chain(P0, 3, 1e2)
-    hb = HarmonicBalance(system, 6, excitation=P0.Z_H, condense=True)
+    hb = HarmonicBalance(system, 6, excitation=PAPER_AMPLITUDE_M, condense=True)
     f = 100.0
     with single_thread_blas():
         sol = hb.solve(hb.linear_guess(f), f)
@@ -258,7 +258,7 @@ def test_continuation_of_an_assembly_finds_eq22s_period_doublings():
     from clampband.analysis.branches import frequency_response_branches
 
     bs = frequency_response_branches(None, 200.0, 312.0, "hbm", 10, system=paper_system(P0),
-                                     excitation=P0.Z_H, condense=True)
+                                     excitation=PAPER_AMPLITUDE_M, condense=True)
     pds = bs.period_doublings_hz
     assert len(pds) == 2 and abs(pds[0] - 214.658) < 0.05 and abs(pds[1] - 301.99) < 0.05, pds
     k2 = [b for b in bs.branches if b.period_multiple == 2]
@@ -271,13 +271,13 @@ def test_continuation_of_an_assembly_in_a_parameter_is_refused():
 
     with pytest.raises(InputError, match="frequency_hz"):
         HBMProblem(None, 10, parameter="mu", frequency_hz=100.0, system=paper_system(P0),
-                   excitation=P0.Z_H)
+                   excitation=PAPER_AMPLITUDE_M)
     from clampband.analysis.branches import make_problem
 
     # shooting takes an assembly in the frequency only, too
     with pytest.raises(InputError, match="parameter = 'mu' with a given system"):
         make_problem("shooting", None, 1, parameter="mu",
-                     model=(paper_system(P0), P0.Z_H, False, None))
+                     model=(paper_system(P0), PAPER_AMPLITUDE_M, False, None))
 
 
 def test_hill_on_a_craig_bampton_reduction():
@@ -286,12 +286,13 @@ def test_hill_on_a_craig_bampton_reduction():
     system = _chain(P0, 6, 1e2)
     f = 150.0
     with single_thread_blas():
-        ss = get_solver("hbm")(system, P0.Z_H, harmonics=10, condense=True,
+        ss = get_solver("hbm")(system, PAPER_AMPLITUDE_M, harmonics=10, condense=True,
                                stability=False).solve(f)
         assert ss.ok, ss.message
         Q = np.asarray(ss.extra["coefficients"])
-        full = np.abs(HarmonicBalance(system, 10, excitation=P0.Z_H).hill_multipliers(Q, f))
-        red = {r: np.abs(HarmonicBalance(system, 10, excitation=P0.Z_H, condense=True,
+        full = np.abs(HarmonicBalance(system, 10, excitation=PAPER_AMPLITUDE_M)
+                      .hill_multipliers(Q, f))
+        red = {r: np.abs(HarmonicBalance(system, 10, excitation=PAPER_AMPLITUDE_M, condense=True,
                                          hill_modes=r).hill_multipliers(Q, f))
                for r in (1, 3, 7)}
     assert len(full) == 16 and len(red[1]) == 4 and len(red[3]) == 8
@@ -308,6 +309,6 @@ def test_hill_on_a_craig_bampton_reduction():
     d3 = np.min(np.abs(full - red[3][np.argmin(np.abs(red[3] - top))]))
     assert d3 < 0.5 * d1
     with pytest.raises(InputError, match="hill_modes"):
-        HarmonicBalance(system, 10, excitation=P0.Z_H, hill_modes=8)
+        HarmonicBalance(system, 10, excitation=PAPER_AMPLITUDE_M, hill_modes=8)
     with pytest.raises(InputError, match="hill_modes"):
-        get_solver("hbm")(system, P0.Z_H, hill_modes=-1)
+        get_solver("hbm")(system, PAPER_AMPLITUDE_M, hill_modes=-1)

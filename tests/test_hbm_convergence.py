@@ -75,8 +75,7 @@ def test_analytic_jacobian_matches_differences(system, resonance):
 
 def test_hill_multipliers_of_a_linear_state_are_exact(system):
     """Small Z_H: the joint stays closed, Eq. (22) is linear: multipliers exp(lambda_i T)."""
-    p = JointParameters(Z_H=1e-9)
-    s = DynamicSystem.from_params(p)
+    s = DynamicSystem.from_params(JointParameters(), excitation=1e-9)
     hb = HarmonicBalance(s, 6)
     Q = np.zeros(hb.n_unknowns)
     Q[hb.nh] = -1e-7  # closed rest state as the guess

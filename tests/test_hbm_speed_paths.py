@@ -19,6 +19,7 @@ import pytest
 from clampband import JointParameters
 from clampband.dynamics import DynamicSystem
 from clampband.model import LinearStructure, MechanicalSystem, paper_system
+from clampband.model.excitation import PAPER_AMPLITUDE_M
 from clampband.solvers._hbm_kernels import _fourier_pairs, _product_matrix
 from clampband.solvers.hbm import HarmonicBalance
 
@@ -69,8 +70,8 @@ CASES = {
     "eq22": lambda: (DynamicSystem.from_params(P0), None, 10, 1),
     "eq22 frictionless": lambda: (DynamicSystem.from_params(P0.replace(mu=0.0)), None, 10, 1),
     "period 2": lambda: (DynamicSystem.from_params(P0), None, 20, 2),
-    "three sectors": lambda: (paper_system(P0, sectors=3), P0.Z_H, 6, 1),
-    "base inputs": lambda: (_with_base_inputs(), P0.Z_H, 8, 1),
+    "three sectors": lambda: (paper_system(P0, sectors=3), PAPER_AMPLITUDE_M, 6, 1),
+    "base inputs": lambda: (_with_base_inputs(), PAPER_AMPLITUDE_M, 8, 1),
 }
 
 

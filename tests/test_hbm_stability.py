@@ -14,6 +14,7 @@ from clampband import JointParameters
 from clampband.contact import SIGN
 from clampband.dynamics import DynamicSystem
 from clampband.errors import InputError
+from clampband.model.excitation import PAPER_AMPLITUDE_M
 from clampband.solvers.hbm import HarmonicBalance
 
 P0 = JointParameters().replace(mu=0.0)
@@ -112,7 +113,7 @@ def test_the_assembly_gives_eq22s_multipliers():
 
     sys0 = DynamicSystem.from_params(P0)
     hb = HarmonicBalance(sys0, 10)
-    hba = HarmonicBalance(paper_system(P0), 10, excitation=P0.Z_H)
+    hba = HarmonicBalance(paper_system(P0), 10, excitation=PAPER_AMPLITUDE_M)
     assert hba.stability_method == "monodromy"
     for f in (100.0, 300.0):
         Q = _orbit(hb, f)
@@ -247,7 +248,7 @@ def test_exact_start_gives_the_time_starts_branch():
     new = BR.frequency_response_branches(P0, 20.0, 80.0, "hbm", 10, follow_subharmonics=False)
     old_start = BR.start_state
     try:
-        BR.start_state = lambda p, f, m: BR.start_from_time(p, f)
+        BR.start_state = lambda p, f, m, e=None: BR.start_from_time(p, f, excitation=e)
         ref = BR.frequency_response_branches(P0, 20.0, 80.0, "hbm", 10,
                                              follow_subharmonics=False)
     finally:

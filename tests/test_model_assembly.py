@@ -14,7 +14,7 @@ from clampband import JointParameters
 from clampband.dynamics import DynamicSystem
 from clampband.errors import InputError
 from clampband.model import ClampBandJoint, LinearStructure, MechanicalSystem, paper_system
-from clampband.model.excitation import HarmonicBase
+from clampband.model.excitation import PAPER_AMPLITUDE_M, HarmonicBase
 from clampband.model.joint import CLOSED, CLOSING, OPENING
 from clampband.solvers.base import SteadyStateSolver, get_solver, resolve_problem
 from clampband.solvers.time_integration import simulate
@@ -61,13 +61,14 @@ def test_time_solver_regression_on_eq22(f):
 
 def test_assembly_and_dynamic_system_give_the_same_answer():
     a = get_solver("time")(SYSTEM).solve(122.0)
-    b = get_solver("time")(paper_system(P0), excitation=HarmonicBase(P0.Z_H)).solve(122.0)
+    b = get_solver("time")(paper_system(P0),
+                           excitation=HarmonicBase(PAPER_AMPLITUDE_M)).solve(122.0)
     # the same kernel; the rest states differ by rounding (1e-22 m: Eq. (23) against a solve)
     assert np.all(np.abs(a.x - b.x).max(axis=0) <= 1e-8 * np.abs(a.x).max(axis=0))
     assert a.period_multiple == b.period_multiple
     # the excitation is the solver's: another amplitude, another response
-    c = get_solver("time")(paper_system(P0), excitation=0.5 * P0.Z_H).solve(122.0)
-    d = get_solver("time")(SYSTEM, excitation=0.5 * P0.Z_H).solve(122.0)
+    c = get_solver("time")(paper_system(P0), excitation=0.5 * PAPER_AMPLITUDE_M).solve(122.0)
+    d = get_solver("time")(SYSTEM, excitation=0.5 * PAPER_AMPLITUDE_M).solve(122.0)
     assert np.all(np.abs(c.x - d.x).max(axis=0) <= 1e-8 * np.abs(c.x).max(axis=0))
     assert _amp(c) < 0.9 * _amp(a)
 
@@ -76,7 +77,7 @@ def test_assembly_and_dynamic_system_give_the_same_answer():
 def test_sectors_under_axial_load_move_alike_and_equal_eq22(sectors):
     ms = paper_system(P0, sectors=sectors)
     assert ms.n_dofs == 1 + sectors and ms.n_joints == sectors
-    ss = get_solver("time")(ms, excitation=P0.Z_H).solve(122.0)
+    ss = get_solver("time")(ms, excitation=PAPER_AMPLITUDE_M).solve(122.0)
     ref = get_solver("time")(SYSTEM).solve(122.0)
     assert ss.ok and ss.period_multiple == ref.period_multiple
     zr = ss.x[:, 1:1 + sectors]
@@ -111,7 +112,7 @@ def test_a_stiff_two_mass_payload_converges_to_the_rigid_one():
     errs = []
     for factor in (30.0, 300.0, 3000.0):
         ms = _two_mass_payload(factor * SYSTEM.P[2])
-        ss = get_solver("time")(ms, excitation=P0.Z_H).solve(100.0)
+        ss = get_solver("time")(ms, excitation=PAPER_AMPLITUDE_M).solve(100.0)
         assert ss.ok and ss.x.shape[1] == 6
         errs.append(abs(_amp(ss, 1) / ref - 1.0))
     # the split payload's internal mode moves up as sqrt(k_c): the error falls ~1/k_c
@@ -120,7 +121,7 @@ def test_a_stiff_two_mass_payload_converges_to_the_rigid_one():
 
 def test_simulate_an_assembly():
     ms = paper_system(P0, sectors=3)
-    t, x, f = simulate(ms, [(100.0, 0.02), (120.0, 0.01)], Z_H=P0.Z_H)
+    t, x, f = simulate(ms, [(100.0, 0.02), (120.0, 0.01)], Z_H=PAPER_AMPLITUDE_M)
     assert x.shape == (len(t), 8) and np.all(np.isfinite(x))
     t2, x2, _ = simulate(SYSTEM, [(100.0, 0.02), (120.0, 0.01)])
     np.testing.assert_allclose(x[:, 0], x2[:, 0], rtol=0, atol=1e-8 * np.abs(x2[:, 0]).max())

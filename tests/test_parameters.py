@@ -14,8 +14,7 @@ def test_every_field_has_metadata():
         assert f.unit and f.description and f.source, name
 
 
-@pytest.mark.parametrize("name", ["M", "rho", "R1", "R0", "l_s", "t_s", "t0", "S", "E", "Z_H",
-                                  "eps"])
+@pytest.mark.parametrize("name", ["M", "rho", "R1", "R0", "l_s", "t_s", "t0", "S", "E", "eps"])
 @pytest.mark.parametrize("value", [0.0, -1.0])
 def test_non_positive_refused(name, value):
     with pytest.raises(ParameterError, match=name):

@@ -59,7 +59,7 @@ def _params(params) -> JointParameters:
 
 
 def steady_state(params, frequency_hz: float, method: str = "exact", x0=None,
-                 settings: dict | None = None, contact=None):
+                 settings: dict | None = None, contact=None, excitation=None):
     """The steady state of Eq. (22) at one frequency, from rest (or from ``x0``).
 
     Parameters
@@ -73,6 +73,8 @@ def steady_state(params, frequency_hz: float, method: str = "exact", x0=None,
     x0 : state ``(z, z_r, dz/dt, dz_r/dt)`` at phase 0 (default: rest)
     settings : solver settings (see ``docs/exact_solver.md``; unknown keys are refused)
     contact : an identified contact law (``clampband fe identify``)
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m), optional
+        The base excitation (default the paper's 1 mm, Sec. 5.1)
 
     Returns
     -------
@@ -82,19 +84,21 @@ def steady_state(params, frequency_hz: float, method: str = "exact", x0=None,
     from .analysis.response import steady_response
 
     V.choice("method", method, SOLVER_METHODS)
-    return steady_response(_params(params), frequency_hz, method, settings, x0, contact)
+    return steady_response(_params(params), frequency_hz, method, settings, x0, contact,
+                           excitation)
 
 
 def sweep(params, freqs, direction: str = "both", method: str = "exact",
           settings: dict | None = None, start_state=None, progress: bool = False,
-          contact=None, *, parallel: bool = True):
+          contact=None, *, parallel: bool = True, excitation=None):
     """Stepped-sine sweep(s) over ``freqs`` (Hz): the frequency response (Fig. 13).
 
     Each steady state starts from the previous one (from rest, or ``start_state``, at
     the first frequency of each direction). Jumps are confirmed by re-stepping, folds
     and period doublings located from the Floquet data (method ``exact``).
     ``parallel``: run the up and down sweeps side by side (threads or two processes);
-    False keeps them in this process.
+    False keeps them in this process. ``excitation``: the base's, a HarmonicBase or an
+    amplitude ``Z_H`` in m (default the paper's 1 mm, Sec. 5.1).
 
     Returns
     -------
@@ -105,13 +109,13 @@ def sweep(params, freqs, direction: str = "both", method: str = "exact",
     V.choice("method", method, SOLVER_METHODS)
     return frequency_sweep(_params(params), freqs, direction, method, settings,
                            progress=progress, contact=contact, start_state=start_state,
-                           parallel=V.flag("parallel", parallel))
+                           parallel=V.flag("parallel", parallel), excitation=excitation)
 
 
 def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "shooting",
              harmonics: int | None = None, follow_subharmonics: bool = True,
              payload=None, adapter=None, hill_modes: int | None = 4,
-             stability: str = "auto"):
+             stability: str = "auto", excitation=None):
     """Continued branches of periodic solutions over ``[f_from, f_to]`` Hz, stable and
     unstable, with folds and period doublings (``shooting``: exact return map; ``hbm``:
     harmonic balance, its stability by ``stability``: ``auto``, the exact one-period map
@@ -122,7 +126,8 @@ def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "s
     :func:`coupled_sweep`): ``hbm`` with the linear DOFs condensed, Hill's stability on a
     Craig-Bampton reduction to the joint and ``hill_modes`` modes (None: the full
     system); ``shooting`` on the exact solver's general path (its monodromy gives the
-    stability); the amplitude that of the payload's interface.
+    stability); the amplitude that of the payload's interface. ``excitation``: the base's,
+    a HarmonicBase or an amplitude ``Z_H`` in m (default the paper's 1 mm).
 
     Returns
     -------
@@ -135,11 +140,13 @@ def branches(params, f_from: float = 20.0, f_to: float = 600.0, method: str = "s
     if payload is None and adapter is None:
         return frequency_response_branches(p, f_from, f_to, method, harmonics,
                                            follow_subharmonics=follow_subharmonics,
-                                           stability_method=check_stability(stability))
+                                           stability_method=check_stability(stability),
+                                           excitation=excitation)
     from .analysis.coupled import coupled_branches
 
     return coupled_branches(p, f_from, f_to, method, harmonics, follow_subharmonics,
-                            payload, adapter, hill_modes, check_stability(stability))
+                            payload, adapter, hill_modes, check_stability(stability),
+                            excitation=excitation)
 
 
 @dataclass
@@ -162,6 +169,7 @@ class TimeHistory:
     method: str
     contact_state: np.ndarray | None = None
     params: JointParameters | None = field(default=None, repr=False)
+    amplitude_m: float | None = None  # the base excitation's Z_H (m)
 
     def to_xarray(self):
         import xarray as xr
@@ -179,6 +187,8 @@ class TimeHistory:
                                       "flag_meanings": "closed open_opening open_closing "
                                                        "stick"})
         attrs = {"method": self.method}
+        if self.amplitude_m is not None:
+            attrs["excitation_Z_H_m"] = self.amplitude_m
         if self.params is not None:
             attrs.update({f"param_{k}": v for k, v in self.params.to_dict().items()})
         return xr.Dataset(data, coords={"time": ("time", self.t, {"units": "s"})}, attrs=attrs)
@@ -197,7 +207,7 @@ class TimeHistory:
 
 def simulate(params, frequency_hz, duration_s: float | None = None, x0=None,
              method: str = "exact", samples_per_period: int = 64,
-             settings: dict | None = None) -> TimeHistory:
+             settings: dict | None = None, excitation=None) -> TimeHistory:
     """A time history from ``x0`` (default rest).
 
     Parameters
@@ -209,6 +219,8 @@ def simulate(params, frequency_hz, duration_s: float | None = None, x0=None,
     x0 : initial state (default rest)
     method : ``exact`` (piecewise-exact) or ``time`` (smoothed law, time integration)
     samples_per_period : output samples per period of the first frequency
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m), optional
+        The base excitation (default the paper's 1 mm, Sec. 5.1)
 
     Returns
     -------
@@ -240,16 +252,20 @@ def simulate(params, frequency_hz, duration_s: float | None = None, x0=None,
     x0 = None if x0 is None else V.state("x0", x0)
     from .solvers.base import get_solver
 
-    solver = get_solver(method)(DynamicSystem.from_params(p), **(settings or {}))
+    system = DynamicSystem.from_params(p, excitation=excitation)
+    solver = get_solver(method)(system, **(settings or {}))
     t, x, f, codes = solver.simulate(schedule, x0, spp)
-    return TimeHistory(t=t, x=x, frequency_hz=f, method=method, contact_state=codes, params=p)
+    return TimeHistory(t=t, x=x, frequency_hz=f, method=method, contact_state=codes, params=p,
+                       amplitude_m=system.amplitude_m)
 
 
 def find_attractors(params, frequency_hz: float, samples: int = 256, kmax: int = 6,
-                    seed: int | None = 0, box_factor: float = 5.0, **search_options):
+                    seed: int | None = 0, box_factor: float = 5.0, excitation=None,
+                    **search_options):
     """Every stable steady state at one frequency with its basin share (see
     ``docs/attractors.md``). ``params`` may also be an
-    :class:`~clampband.attractors.model.OrbitModel` (e.g. a reference oscillator).
+    :class:`~clampband.attractors.model.OrbitModel` (e.g. a reference oscillator);
+    ``excitation``: the base's for Eq. (22) (default the paper's 1 mm).
 
     Returns
     -------
@@ -258,13 +274,15 @@ def find_attractors(params, frequency_hz: float, samples: int = 256, kmax: int =
     """
     from .attractors import search
 
-    return search.find_attractors(_model(params, box_factor), frequency_hz, samples, kmax,
-                                  seed, **search_options)
+    return search.find_attractors(_model(params, box_factor, excitation), frequency_hz,
+                                  samples, kmax, seed, **search_options)
 
 
 def attractor_map(params, freqs, samples: int = 64, kmax: int = 6, seed: int | None = 0,
-                  continue_branches: bool = True, box_factor: float = 5.0, **search_options):
-    """Attractors on a frequency grid and every branch through them, continued.
+                  continue_branches: bool = True, box_factor: float = 5.0, excitation=None,
+                  **search_options):
+    """Attractors on a frequency grid and every branch through them, continued
+    (``excitation``: as :func:`find_attractors`).
 
     Returns
     -------
@@ -274,16 +292,18 @@ def attractor_map(params, freqs, samples: int = 64, kmax: int = 6, seed: int | N
     """
     from .attractors.diagram import attractor_diagram
 
-    return attractor_diagram(_model(params, box_factor), freqs, samples, kmax, seed,
+    return attractor_diagram(_model(params, box_factor, excitation), freqs, samples, kmax, seed,
                              continue_branches, **search_options)
 
 
-def _model(params, box_factor):
+def _model(params, box_factor, excitation=None):
     from .attractors.model import JointModel, OrbitModel
 
     if isinstance(params, OrbitModel):
+        if excitation is not None:
+            raise InputError("excitation: give it to the model (an OrbitModel carries its own)")
         return params
-    return JointModel(_params(params), box_factor=box_factor)
+    return JointModel(_params(params), box_factor=box_factor, excitation=excitation)
 
 
 # --- front-door helpers for the CLI and the report (issue 14, items 3 and 7) -------------
@@ -343,7 +363,7 @@ def parse_frequencies(text: str) -> np.ndarray:
     return parse(text)
 
 
-def linear_reference(params, freqs, shell_factor: float = 0.5) -> np.ndarray:
+def linear_reference(params, freqs, shell_factor: float = 0.5, excitation=None) -> np.ndarray:
     """The payload amplitude of the rings-fixed linear system, Eq. (24), in closed form.
 
     Parameters
@@ -353,6 +373,8 @@ def linear_reference(params, freqs, shell_factor: float = 0.5) -> np.ndarray:
     shell_factor : float
         Shell stiffness as a fraction of ``k_s`` (0.5 as printed; 1.0 gives the
         paper's 242 Hz, see ``docs/errata.md``), > 0.
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m), optional
+        The base excitation (default the paper's 1 mm, Sec. 5.1)
 
     Returns
     -------
@@ -363,11 +385,11 @@ def linear_reference(params, freqs, shell_factor: float = 0.5) -> np.ndarray:
 
     f = V.frequencies("freqs", freqs)
     return linear_reference_amplitude(_params(params), f,
-                                      V.number("shell_factor", shell_factor, 0.0))
+                                      V.number("shell_factor", shell_factor, 0.0), excitation)
 
 
 def jump(params, f1: float, f2: float, hold_s: float = 0.2, x0=None, settle: bool = True,
-         settings: dict | None = None, samples_per_period: int = 32):
+         settings: dict | None = None, samples_per_period: int = 32, excitation=None):
     """A time simulation whose frequency steps ``f1 -> f2 -> f1``, ``hold_s`` each (Fig. 14).
 
     Parameters
@@ -386,6 +408,8 @@ def jump(params, f1: float, f2: float, hold_s: float = 0.2, x0=None, settle: boo
         Time-solver settings (unknown keys are refused).
     samples_per_period : int
         Output samples per excitation period, >= 2.
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m), optional
+        The base excitation (default the paper's 1 mm, Sec. 5.1)
 
     Returns
     -------
@@ -396,7 +420,8 @@ def jump(params, f1: float, f2: float, hold_s: float = 0.2, x0=None, settle: boo
     from .analysis.response import jump_in_time
 
     return jump_in_time(_params(params), f1, f2, hold_s, x0=x0, settle=V.flag("settle", settle),
-                        settings=settings, samples_per_period=samples_per_period)
+                        settings=settings, samples_per_period=samples_per_period,
+                        excitation=excitation)
 
 
 def check_harmonics(harmonics: int) -> int:
@@ -451,7 +476,7 @@ def parse_basin_grid(grid) -> tuple[int, int]:
     return parse_grid(grid)
 
 
-def joint_model(params, box_factor: float = 5.0):
+def joint_model(params, box_factor: float = 5.0, excitation=None):
     """The joint as the attractor analyses see it: Eq. (22) with the exact solver.
 
     Parameters
@@ -459,6 +484,8 @@ def joint_model(params, box_factor: float = 5.0):
     params : JointParameters or preset name
     box_factor : float
         Half-widths of the box of initial states in units of the response scale, > 0.
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m), optional
+        The base excitation (default the paper's 1 mm, Sec. 5.1)
 
     Returns
     -------
@@ -469,11 +496,12 @@ def joint_model(params, box_factor: float = 5.0):
     """
     from .attractors.model import JointModel
 
-    return JointModel(_params(params), box_factor=box_factor)
+    return JointModel(_params(params), box_factor=box_factor, excitation=excitation)
 
 
 def basin_map(params, frequency_hz: float, axes=("z", "z_r"), grid=None, samples: int = 64,
-              kmax: int = 6, seed: int | None = 0, box_factor: float = 5.0, **search_options):
+              kmax: int = 6, seed: int | None = 0, box_factor: float = 5.0, excitation=None,
+              **search_options):
     """Basins of attraction of every attractor on a 2-D slice of initial states.
 
     Parameters
@@ -488,7 +516,7 @@ def basin_map(params, frequency_hz: float, axes=("z", "z_r"), grid=None, samples
         Default 60 x 60.
     samples, kmax, seed : as :func:`find_attractors`, for the preliminary search
         whose attractors seed the map
-    box_factor : float
+    box_factor, excitation
         As :func:`find_attractors` (ignored for an OrbitModel).
     **search_options
         Further keywords of :func:`clampband.attractors.basins.basin_map`.
@@ -502,7 +530,7 @@ def basin_map(params, frequency_hz: float, axes=("z", "z_r"), grid=None, samples
 
     if grid is not None:
         search_options["grid"] = parse_basin_grid(grid)
-    return basins.basin_map(_model(params, box_factor), frequency_hz, axes, kmax=kmax,
+    return basins.basin_map(_model(params, box_factor, excitation), frequency_hz, axes, kmax=kmax,
                             samples=samples, seed=seed, **search_options)
 
 
@@ -572,7 +600,7 @@ def stable_ends(branches) -> list[dict]:
 
 
 def harmonic_balance(params, frequency_hz: float, samples, harmonics: int = 10,
-                     period_multiple: int = 1) -> float:
+                     period_multiple: int = 1, excitation=None) -> float:
     """The payload amplitude of the harmonic-balance solution started from ``samples``.
 
     Newton on the AFT residual of Eq. (22) with ``harmonics`` harmonics of
@@ -591,6 +619,8 @@ def harmonic_balance(params, frequency_hz: float, samples, harmonics: int = 10,
         Harmonics of the base frequency ``f / k``.
     period_multiple : int
         ``k``.
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m), optional
+        The base excitation (default the paper's 1 mm, Sec. 5.1)
 
     Returns
     -------
@@ -611,7 +641,8 @@ def harmonic_balance(params, frequency_hz: float, samples, harmonics: int = 10,
     x = np.asarray(samples, float)
     if x.ndim != 2 or x.shape[0] < 4 or x.shape[1] < 2:
         raise InputError(f"samples: shape {x.shape}; expected (n >= 4, 4) states over a period")
-    hb = HarmonicBalance(DynamicSystem.from_params(_params(params)), harmonics,
+    hb = HarmonicBalance(DynamicSystem.from_params(_params(params), excitation=excitation),
+                         harmonics,
                          period_multiple)
     with single_thread_blas():
         sol = hb.solve(hb.guess_from_samples(x), f)
@@ -622,7 +653,8 @@ def harmonic_balance(params, frequency_hz: float, samples, harmonics: int = 10,
 
 
 def wedge_study(params, alphas, method: str = "auto", settings: dict | None = None,
-                analysis: str = "sweep", backend="serial", cache=False, progress: bool = False):
+                analysis: str = "sweep", backend="serial", cache=False, progress: bool = False,
+                excitation=None):
     """Fig. 15: the primary resonance (frequency, amplitude) against the wedge angle.
 
     Parameters
@@ -637,6 +669,8 @@ def wedge_study(params, alphas, method: str = "auto", settings: dict | None = No
     analysis : ``sweep`` (stepped sweeps, refined at the peak) or ``branch`` (continuation)
     backend, cache, progress
         As :func:`clampband.studies.runner.run_study` (default: in this process, no cache).
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m), optional
+        The base excitation (default the paper's 1 mm, Sec. 5.1)
 
     Returns
     -------
@@ -647,12 +681,12 @@ def wedge_study(params, alphas, method: str = "auto", settings: dict | None = No
     from .studies.runner import run_study
 
     V.choice("analysis", analysis, ("sweep", "branch"))
-    return run_study(study(alphas, _params(params), settings, method, analysis),
+    return run_study(study(alphas, _params(params), settings, method, analysis, excitation),
                      backend=backend, cache=cache, progress=progress)
 
 
 def preload_study(params, S_values, freqs=None, method: str = "auto",
-                  backend="serial", cache=False, progress: bool = False):
+                  backend="serial", cache=False, progress: bool = False, excitation=None):
     """Fig. 16: the steady-state payload amplitude against the preload ``S`` at ``freqs``.
 
     Parameters
@@ -661,7 +695,7 @@ def preload_study(params, S_values, freqs=None, method: str = "auto",
         The base set; ``S`` is varied.
     S_values : preloads (N)
     freqs : excitation frequencies (Hz); default those of Fig. 12 (60, 120, 300, 500)
-    method, backend, cache, progress : as :func:`wedge_study`
+    method, backend, cache, progress, excitation : as :func:`wedge_study`
 
     Returns
     -------
@@ -673,7 +707,7 @@ def preload_study(params, S_values, freqs=None, method: str = "auto",
     from .studies.runner import run_study
 
     f = V.frequencies("freqs", PRELOAD_FREQS if freqs is None else freqs).tolist()
-    return run_study(study(S_values, f, _params(params), method), backend=backend,
+    return run_study(study(S_values, f, _params(params), method, excitation), backend=backend,
                      cache=cache, progress=progress)
 
 
@@ -871,7 +905,7 @@ def damping_comparison(params, freqs=None):
 # The command line's `study` and `calibrate` go through these; a study is first defined
 # (so that its size and method can be announced), then run.
 
-def define_study(kind: str, params, method: str = "auto", **spec):
+def define_study(kind: str, params, method: str = "auto", excitation=None, **spec):
     """A study, defined but not run: the cases, the analysis and its settings.
 
     Parameters
@@ -882,6 +916,8 @@ def define_study(kind: str, params, method: str = "auto", **spec):
         ``settings``, ``sobol``)
     params : JointParameters or preset name (the base set)
     method : ``auto``, ``time`` or ``exact``
+    excitation : the base excitation of every case (a HarmonicBase or an amplitude ``Z_H``
+        in m; default the paper's 1 mm); a ``grid`` over ``Z_H`` varies it
 
     Returns
     -------
@@ -894,20 +930,21 @@ def define_study(kind: str, params, method: str = "auto", **spec):
         from .studies.paper_studies import wedge_study as study
 
         return study(spec["alphas"], p, spec.get("settings"), method,
-                     spec.get("analysis", "sweep"))
+                     spec.get("analysis", "sweep"), excitation)
     if kind == "preload":
         from .studies.paper_studies import preload_study as study
 
-        return study(spec["S_values"], spec["freqs"], p, method)
+        return study(spec["S_values"], spec["freqs"], p, method, excitation)
     if kind == "grid":
         from .studies.runner import Study
 
         return Study.grid_study(spec["grid"], spec.get("analysis", "sweep"),
-                                spec.get("settings"), p, method, name=spec.get("name", "grid"))
+                                spec.get("settings"), p, method, name=spec.get("name", "grid"),
+                                excitation=excitation)
     from .studies.uq import uq_study
 
     return uq_study(spec["dists"], spec["samples"], spec["seed"], p, spec.get("settings"),
-                    method, spec.get("sobol"))
+                    method, spec.get("sobol"), excitation)
 
 
 def run_defined_study(study, backend=None, cache=None, progress: bool = False):
@@ -1263,11 +1300,13 @@ def bending_swept_sine(params, spec, sectors: int = 16, axis: str = "lateral",
 
 
 def sector_model(params, sectors: int, input_axes: str = "lateral",
-                 accel_g: float | None = None, box_factor: float = 5.0):
+                 accel_g: float | None = None, box_factor: float = 5.0,
+                 amplitude_m: float | None = None):
     """The sector model as an orbit model for the attractor search
     (:class:`clampband.attractors.sectors.SectorModel`; :func:`find_attractors` and the
-    basin maps take it)."""
+    basin maps take it); the base amplitude ``amplitude_m`` (m, default the paper's 1 mm)
+    or a constant acceleration ``accel_g`` (g)."""
     from .attractors.sectors import SectorModel
 
-    return SectorModel(_params(params), sectors, input_axes, accel_g=accel_g,
-                       box_factor=box_factor)
+    return SectorModel(_params(params), sectors, input_axes, amplitude_m=amplitude_m,
+                       accel_g=accel_g, box_factor=box_factor)

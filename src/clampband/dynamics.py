@@ -9,7 +9,9 @@ relative displacement at the shell mid-surface (m, m/s). Eq. (22):
 
 with ``k_p`` of Eq. (15), ``f_v`` of Eq. (18), ``c, c_r`` of Eq. (21)
 (``c_r`` of the current contact state, ERRATA), ``R_f = R_f0`` and
-``r_c = 0`` (Sec. 3.2), and base motion ``z_H = Z_H sin(2 pi f t)``.
+``r_c = 0`` (Sec. 3.2), and base motion ``z_H = Z_H sin(2 pi f t)``: the system's
+:attr:`~DynamicSystem.excitation`, stored once (default the paper's 1 mm, Sec. 5.1),
+not a joint parameter.
 
 The first equation is a force per unit length, the second a moment per unit
 length; multiplying the first by ``r0/2`` makes mass, damping and stiffness
@@ -17,8 +19,10 @@ matrices symmetric (used for the energy invariant and modal analysis).
 
 :class:`DynamicSystem` packs the coefficients into a float array ``P`` read
 by the exact and harmonic-balance kernels (the index names ``I_*`` are the
-contract with them); its :attr:`~DynamicSystem.assembly` is the same Eq. (22)
-as a :class:`~clampband.model.system.MechanicalSystem`, whose equation of
+contract with them; ``P[I_ZH]`` is the excitation's amplitude, written from
+:attr:`~DynamicSystem.excitation` by :meth:`~DynamicSystem.from_params` and
+:meth:`~DynamicSystem.with_amplitude` only); its :attr:`~DynamicSystem.assembly` is
+the same Eq. (22) as a :class:`~clampband.model.system.MechanicalSystem`, whose equation of
 motion is compiled once for every assembly
 (:func:`clampband.solvers.time_integration.state_derivative`).
 """
@@ -33,6 +37,7 @@ import numpy as np
 from .coefficients import derive
 from .contact import REGULARISATIONS
 from .errors import InputError
+from .model.excitation import HarmonicBase, harmonic
 from .parameters import JointParameters
 
 # --- layout of the packed coefficient array P ---------------------------------
@@ -45,18 +50,31 @@ N_P = 20
 
 @dataclass(frozen=True)
 class DynamicSystem:
-    """Coefficients of Eq. (22) for one parameter set (SI, per unit circumference)."""
+    """Coefficients of Eq. (22) for one parameter set (SI, per unit circumference), under
+    one harmonic base excitation.
+
+    Build it with :meth:`from_params`; ``P[I_ZH]`` mirrors ``excitation`` for the
+    compiled kernels and is written nowhere else.
+    """
 
     params: JointParameters
     P: np.ndarray  # packed coefficients, see the I_* indices
     rest: np.ndarray  # rest state with z_H = 0 (frictionless, as after preloading)
     contact: object = field(default=None, repr=False, compare=False)  # identified law
+    excitation: HarmonicBase = field(default_factory=harmonic)  # z_H = Z_H sin(2 pi f t)
+
+    @property
+    def amplitude_m(self) -> float:
+        """The base displacement amplitude ``Z_H`` (m) of :attr:`excitation`."""
+        return self.excitation.amplitude_m
 
     @classmethod
-    def from_params(cls, p: JointParameters, contact=None) -> DynamicSystem:
+    def from_params(cls, p: JointParameters, contact=None, excitation=None) -> DynamicSystem:
         """Pack Eq. (22) for ``p`` (coefficients: :func:`clampband.model.paper.eq22_coefficients`).
 
-        ``contact``: optional identified contact law (see ``eq22_coefficients``).
+        ``contact``: optional identified contact law (see ``eq22_coefficients``);
+        ``excitation``: a :class:`~clampband.model.excitation.HarmonicBase` or an amplitude
+        ``Z_H`` in m (default the paper's 1 mm, Sec. 5.1).
         """
         from .model.paper import eq22_coefficients
 
@@ -78,7 +96,8 @@ class DynamicSystem:
         P[I_SA] = math.sin(e.alpha_rad)
         P[I_MU] = e.mu
         P[I_EPS] = e.eps
-        P[I_ZH] = p.Z_H
+        exc = harmonic(excitation)
+        P[I_ZH] = exc.amplitude_m
         P[I_CB] = e.c_base
         P[I_CPR] = e.c_pr
         P[I_CRP] = e.c_rp
@@ -88,15 +107,17 @@ class DynamicSystem:
         zr = zero_load_state(p, derive(p)) / 2.0
         rest = np.array([2.0 * zr, zr, 0.0, 0.0])
         rest.setflags(write=False)
-        return cls(params=p, P=P, rest=rest, contact=contact)
+        return cls(params=p, P=P, rest=rest, contact=contact, excitation=exc)
 
-    def with_amplitude(self, displacement_m: float) -> DynamicSystem:
-        """The system with base displacement amplitude ``Z_H`` (cheap: no re-derivation)."""
+    def with_amplitude(self, displacement_m) -> DynamicSystem:
+        """The system under base displacement amplitude ``Z_H`` (m) (cheap: no re-derivation;
+        a :class:`~clampband.model.excitation.HarmonicBase` is taken as it is)."""
+        exc = harmonic(displacement_m)
         P = self.P.copy()
-        P[I_ZH] = displacement_m
+        P[I_ZH] = exc.amplitude_m
         P.setflags(write=False)
-        return DynamicSystem(params=self.params.replace(Z_H=displacement_m), P=P,
-                             rest=self.rest, contact=self.contact)
+        return DynamicSystem(params=self.params, P=P, rest=self.rest, contact=self.contact,
+                             excitation=exc)
 
     @property
     def assembly(self):
@@ -147,17 +168,19 @@ class DynamicSystem:
         return self.rest.copy()
 
 
-def linear_reference_amplitude(p: JointParameters, freq_hz, shell_factor: float = 0.5):
+def linear_reference_amplitude(p: JointParameters, freq_hz, shell_factor: float = 0.5,
+                               excitation=None):
     """Payload amplitude of the rings-fixed linear system, Eq. (24), in closed form (m).
 
     ``m z'' + c z' + (k_s/2) z = (k_s/2) z_H``: ``|z| = Z_H k / |k - m w^2 + i c w|``
     with ``k = shell_factor * k_s`` (0.5 as printed; 1.0 reproduces the paper's
-    242 Hz, see ERRATA).
+    242 Hz, see ERRATA) and ``Z_H`` the amplitude of ``excitation`` (default the
+    paper's 1 mm).
     """
     c = derive(p)
     w = 2.0 * math.pi * np.asarray(freq_hz, dtype=float)
     k = shell_factor * c.k_s
-    return p.Z_H * k / np.abs(k - c.m * w**2 + 1j * c.c * w)
+    return harmonic(excitation).amplitude_m * k / np.abs(k - c.m * w**2 + 1j * c.c * w)
 
 
 def regularisation_mode(name: str) -> int:

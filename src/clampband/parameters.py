@@ -123,11 +123,9 @@ class JointParameters:
                    "assumed: 20 mm, 2.5 t_s, typical of Marman interface rings of this size")
     S: float = _f(25e3, "N", "belt tension (preload)", 0.0, INF,
                   "Sec. 3.3 (S = 25 kN); Fig. 16 spans 10..40 kN")
-    # --- dynamic model and excitation ---------------------------------------
+    # --- dynamic model (the excitation, Z_H, is not the joint's: model.excitation) ----
     xi: float = _f(0.05, "-", "damping ratio of Eq. (21)", 0.0, 1.0, "Sec. 3.4",
                    low_inclusive=True)
-    Z_H: float = _f(1e-3, "m", "amplitude of the base displacement excitation", 0.0, INF,
-                    "Sec. 5.1")
     eps: float = _f(1e-4, "m/s", "velocity scale of the arc-tangent friction smoothing", 0.0,
                     INF, "assumed: Sec. 3.3 smooths sgn() without a value; 1e-4 m/s changes "
                     "the payload amplitude by at most 0.016 % against 1e-5 m/s (120 and 300 "
@@ -222,8 +220,16 @@ _REPLACING: ContextVar[tuple[tuple[str, ...], dict[str, float]] | None] = Contex
 TOML_TABLES = ("parameters", "provenance")
 
 
+#: symbols that are not the joint's, and where they live
+NOT_JOINT = {"Z_H": "Z_H (m) is the base excitation's amplitude, not a joint parameter: give "
+                    "it to the analysis (excitation=HarmonicBase(Z_H), or an amplitude in m), "
+                    "or --set Z_H=... on the command line"}
+
+
 def unknown_symbol_message(name: str) -> str:
     """One-line message for an unknown parameter symbol, with the closest name."""
+    if name in NOT_JOINT:
+        return NOT_JOINT[name]
     close = difflib.get_close_matches(str(name), list(FIELDS), n=1, cutoff=0.0)
     hint = f"; did you mean '{close[0]}'?" if close else ""
     return f"unknown parameter {_short(str(name))}{hint} (known: {', '.join(FIELDS)})"
@@ -512,21 +518,29 @@ def from_mapping(values: Mapping[str, Any],
     return base.replace(**dict(values))
 
 
-def parse_assignment(text: str) -> tuple[str, float]:
-    """Parse ``SYM=VALUE`` (as given to ``--set``); the range is checked by ``replace``."""
+def parse_assignment(text: str, extra: Mapping[str, FieldInfo] | None = None
+                     ) -> tuple[str, float]:
+    """Parse ``SYM=VALUE`` (as given to ``--set``); the range is checked by ``replace``.
+
+    ``extra``: symbols accepted besides the joint's (the excitation's ``Z_H``), by symbol.
+    """
+    extra = extra or {}
     if not isinstance(text, str) or "=" not in text:
         raise ParameterError(f"--set expects SYMBOL=VALUE, got {_short(text)}")
     name, _, value = text.partition("=")
     name = name.strip()
     if not name:
         raise ParameterError(f"--set expects SYMBOL=VALUE, got {_short(text)} (no symbol)")
-    if name not in FIELDS:
+    if name not in FIELDS and name not in extra:
         raise ParameterError(unknown_symbol_message(name))
     try:
         return name, float(value.strip())
     except ValueError:
+        info = extra.get(name)
+        allowed = (_allowed(name) if info is None else
+                   f"allowed {info.range_text()} {info.unit} ({info.description})")
         raise ParameterError(f"parameter {name} = {_short(value.strip())} is not a number; "
-                             f"{_allowed(name)}") from None
+                             f"{allowed}") from None
 
 
 def _toml_kind(value: Any) -> str:

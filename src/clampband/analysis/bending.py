@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..model.excitation import PAPER_AMPLITUDE_M
 from ..parameters import JointParameters
 from .stepping import (
     DIRECTIONS,
@@ -200,7 +201,7 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
     sectors : N (1: axisymmetric, axial input only; else >= 3)
     input_axes : ``lateral``, ``axial`` or ``both`` (see :func:`bending_system`)
     amplitude_m : the base's displacement amplitude (m), one or one per frequency (a sine
-        spec's); default ``params.Z_H``
+        spec's); default the paper's ``Z_H`` = 1 mm (Sec. 5.1)
     acceleration_g : instead, a constant base acceleration amplitude (g): the displacement
         amplitude ``a / (2 pi f)^2`` at each frequency
     direction : ``up``, ``down`` or ``both``
@@ -226,7 +227,7 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
         # gives Eq. (22) bit for bit)
         options = {"scheme": "rodas4", **options}
     if amplitude_m is None and acceleration_g is None:
-        amplitude_m = params.Z_H
+        amplitude_m = PAPER_AMPLITUDE_M
     amps = _amplitudes(freqs, amplitude_m, acceleration_g)
     levels = JointStatics(params).levels.as_dict()
     axial = 0.0 if input_axes == "lateral" else 1.0

@@ -9,8 +9,8 @@ Two discretisations share the continuation core of
   (``clampband.solvers.exact.periodic_map``: no truncation, set-valued
   friction, monodromy from state-transition and saltation matrices).
 
-Both continue in the excitation frequency or in any other parameter of
-:class:`~clampband.parameters.JointParameters` (``alpha``, ``S``, ``Z_H``,
+Both continue in the excitation frequency, in the excitation's amplitude ``Z_H``, or in
+any parameter of :class:`~clampband.parameters.JointParameters` (``alpha``, ``S``,
 ``mu``, ...). :func:`frequency_response_branches` computes the whole
 frequency response: the period-1 branch over a range, and at every period
 doubling a switch to the period-2 (1/2 subharmonic) branch, followed until it
@@ -28,6 +28,7 @@ import numpy as np
 from .. import validation as V
 from ..dynamics import DynamicSystem
 from ..errors import InputError
+from ..model.excitation import EXCITATION_FIELDS, HarmonicBase, harmonic
 from ..parameters import JointParameters
 from ..solvers.hbm import (
     DEFAULT_HARMONICS,
@@ -54,23 +55,31 @@ def _param_scale(name: str, value: float) -> float:
 
 
 class _ParamMixin:
-    """Continuation parameter: the frequency, or a field of JointParameters."""
+    """Continuation parameter: the frequency, the excitation's amplitude ``Z_H``, or a
+    field of JointParameters."""
 
-    def _setup_param(self, params: JointParameters, parameter: str, frequency_hz):
+    def _setup_param(self, params: JointParameters, parameter: str, frequency_hz,
+                     excitation=None):
         self.params = params
         self.parameter = parameter
+        self.base_excitation = harmonic(excitation)
         if parameter == "frequency_hz":
             self.frequency_hz = None
             self.p_scale = F_SCALE
         else:
-            if parameter not in params.to_dict():
-                raise InputError(f"parameter = '{parameter}' is not a field of JointParameters; "
-                                 f"allowed: frequency_hz or a field name")
+            if parameter in EXCITATION_FIELDS:
+                value = self.base_excitation.amplitude_m
+            elif params is not None and parameter in params.to_dict():
+                value = float(getattr(params, parameter))
+            else:
+                raise InputError(f"parameter = '{parameter}' is neither the excitation's Z_H "
+                                 f"nor a field of JointParameters; allowed: frequency_hz, "
+                                 f"Z_H or a field name")
             if frequency_hz is None:
                 raise InputError(f"continuation in {parameter} needs a fixed frequency "
                                  f"(frequency_hz = None; allowed: a frequency > 0)")
             self.frequency_hz = float(frequency_hz)
-            self.p_scale = _param_scale(parameter, float(getattr(params, parameter)))
+            self.p_scale = _param_scale(parameter, value)
         self._systems: dict[float, DynamicSystem] = {}
 
     def physical(self, lam: float) -> float:
@@ -87,7 +96,11 @@ class _ParamMixin:
         if sys_ is None:
             if len(self._systems) > 64:
                 self._systems.clear()
-            sys_ = DynamicSystem.from_params(self.params.replace(**{self.parameter: v}))
+            if self.parameter in EXCITATION_FIELDS:  # the experiment's, not the joint's
+                sys_ = self.base_system.with_amplitude(v)
+            else:
+                sys_ = DynamicSystem.from_params(self.params.replace(**{self.parameter: v}),
+                                                 excitation=self.base_excitation)
             self._systems[v] = sys_
         return sys_
 
@@ -120,8 +133,10 @@ class HBMProblem(_ParamMixin, Problem):
         if system is not None and parameter != "frequency_hz":
             raise InputError(f"parameter = '{parameter}': a given system is continued in "
                              "the frequency only; allowed: frequency_hz")
-        self._setup_param(params, parameter, frequency_hz)
-        self.base_system = DynamicSystem.from_params(params) if system is None else system
+        self._setup_param(params, parameter, frequency_hz,
+                          excitation if system is None else None)
+        self.base_system = (DynamicSystem.from_params(params, excitation=self.base_excitation)
+                            if system is None else system)
         self.hb = HarmonicBalance(self.base_system, harmonics, period_multiple, n_time,
                                   excitation=excitation, condense=condense,
                                   hill_modes=hill_modes, stability=stability_method)
@@ -246,13 +261,14 @@ class ShootingProblem(_ParamMixin, Problem):
 
     def __init__(self, params: JointParameters, period_multiple: int = 1,
                  parameter: str = "frequency_hz", frequency_hz: float | None = None,
-                 settings: dict | None = None, samples_per_period: int = 256):
-        self._setup_param(params, parameter, frequency_hz)
-        self.base_system = DynamicSystem.from_params(params)
+                 settings: dict | None = None, samples_per_period: int = 256,
+                 excitation=None):
+        self._setup_param(params, parameter, frequency_hz, excitation)
+        self.base_system = DynamicSystem.from_params(params, excitation=self.base_excitation)
         check_hbm_arguments(1, period_multiple)
         self.period_multiple = int(period_multiple)
         self.n = 4
-        ZH = params.Z_H if params.Z_H > 0 else 1e-3
+        ZH = self.base_system.amplitude_m or 1e-3  # the state's scale (free vibration: 1 mm)
         self.scale = np.array([ZH, ZH, ZH * 2 * math.pi * F_SCALE, ZH * 2 * math.pi * F_SCALE])
         self.settings = settings
         from ..solvers.exact import periodic_map
@@ -351,16 +367,19 @@ class AssemblyShootingProblem(ReturnMapProblem):
 
 # --- starting points ------------------------------------------------------------
 
-def start_from_time(params: JointParameters, frequency_hz: float, x0=None, settings=None):
+def start_from_time(params: JointParameters, frequency_hz: float, x0=None, settings=None,
+                    excitation=None):
     """A stable steady state by the time solver (guess for HBM and shooting)."""
     from ..solvers.time_integration import steady_state
 
-    ss = steady_state(DynamicSystem.from_params(params), frequency_hz, x0, settings)
+    ss = steady_state(DynamicSystem.from_params(params, excitation=excitation), frequency_hz,
+                      x0, settings)
     ss.raise_for_status()
     return ss
 
 
-def start_state(params: JointParameters, frequency_hz: float, method: str):
+def start_state(params: JointParameters, frequency_hz: float, method: str,
+                excitation=None):
     """The stable steady state a branch of Eq. (22) starts from (its guess).
 
     The exact solver's where its law is the branch's: shooting (the exact map itself),
@@ -376,12 +395,13 @@ def start_state(params: JointParameters, frequency_hz: float, method: str):
 
     if method == "shooting" or params.mu == 0.0:
         try:
-            ss = exact_steady_state(DynamicSystem.from_params(params), frequency_hz)
+            ss = exact_steady_state(DynamicSystem.from_params(params, excitation=excitation),
+                                    frequency_hz)
             if ss.ok and ss.stable:
                 return ss
         except SolverError:
             pass
-    return start_from_time(params, frequency_hz)
+    return start_from_time(params, frequency_hz, excitation=excitation)
 
 
 def hbm_start(problem: HBMProblem, ss) -> np.ndarray:
@@ -410,10 +430,12 @@ class BranchSet:
     neimark_sacker_hz: list[float] = field(default_factory=list)
     wall_time_s: float = 0.0
     notes: list[str] = field(default_factory=list)
+    excitation: HarmonicBase = field(default_factory=harmonic)  # the base's, stored once
 
     def to_json(self) -> dict:
         return {
             "method": self.method, "harmonics": self.harmonics,
+            "Z_H_m": self.excitation.amplitude_m,
             "range_hz": list(self.f_range),
             "branches": [{"period_multiple": b.period_multiple,
                           "frequency_hz": b.value.tolist(),
@@ -453,6 +475,7 @@ class BranchSet:
                    else self.harmonics, "folds_hz": np.array(self.folds_hz, float),
                    "period_doublings_hz": np.array(self.period_doublings_hz, float),
                    "wall_time_s": self.wall_time_s,
+                   "excitation_Z_H_m": self.excitation.amplitude_m,
                    "stability_method": ", ".join(sorted({str(b.extra.get("stability_method",
                                                                          self.method))
                                                          for b in self.branches})),
@@ -481,13 +504,15 @@ def default_settings(method: str) -> ContinuationSettings:
 
 
 def make_problem(method, params, k, harmonics=None, parameter="frequency_hz",
-                 frequency_hz=None, settings=None, model=None, stability_method="auto"):
-    """The continuation problem of ``method``; ``model``: None (Eq. (22) of ``params``) or
-    ``(system, excitation, condense, hill_modes)`` of a MechanicalSystem (shooting: in the
-    frequency; ``condense`` and ``hill_modes`` are HBM's). ``stability_method``: HBM's
-    (see :class:`~clampband.solvers.hbm.HarmonicBalance`)."""
+                 frequency_hz=None, settings=None, model=None, stability_method="auto",
+                 excitation=None):
+    """The continuation problem of ``method``; ``model``: None (Eq. (22) of ``params``
+    under ``excitation``, default the paper's) or ``(system, excitation, condense,
+    hill_modes)`` of a MechanicalSystem (shooting: in the frequency; ``condense`` and
+    ``hill_modes`` are HBM's). ``stability_method``: HBM's (see
+    :class:`~clampband.solvers.hbm.HarmonicBalance`)."""
     if method == "hbm":
-        system, excitation, condense, hill_modes = model or (None, None, False, None)
+        system, excitation, condense, hill_modes = model or (None, excitation, False, None)
         return HBMProblem(params, k * (harmonics or DEFAULT_HARMONICS), k, parameter,
                           frequency_hz, system=system, excitation=excitation,
                           condense=condense, hill_modes=hill_modes,
@@ -498,13 +523,14 @@ def make_problem(method, params, k, harmonics=None, parameter="frequency_hz",
                 raise InputError(f"parameter = '{parameter}' with a given system; allowed: "
                                  "frequency_hz")
             return AssemblyShootingProblem(model[0], model[1], k, settings)
-        return ShootingProblem(params, k, parameter, frequency_hz, settings)
+        return ShootingProblem(params, k, parameter, frequency_hz, settings,
+                               excitation=excitation)
     raise InputError(f"method = '{method}'; allowed: hbm, shooting")
 
 
 def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None,
                               solver_settings=None, delta=0.05, model=None,
-                              stability_method="auto"):
+                              stability_method="auto", excitation=None):
     """Start of the period-2 branch at a period doubling ``sp`` of a period-k branch.
 
     Returns ``(problem, y, lam, tangent)`` on the period-``2k`` branch, or None.
@@ -517,11 +543,11 @@ def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None
     """
     k2 = 2 * branch.period_multiple
     prob = make_problem(method, params, k2, harmonics, settings=solver_settings, model=model,
-                        stability_method=stability_method)
+                        stability_method=stability_method, excitation=excitation)
     lam = sp.value / prob.p_scale
     if method == "shooting":
         old = make_problem(method, params, branch.period_multiple,
-                           settings=solver_settings, model=model)
+                           settings=solver_settings, model=model, excitation=excitation)
         y_star = sp.y * old.scale / prob.scale
         M = old.monitor(sp.y, sp.lam)["monodromy"]
         mu, V = np.linalg.eig(M)
@@ -529,7 +555,7 @@ def switch_at_period_doubling(method, params, branch: Branch, sp, harmonics=None
         v = np.real(V[:, i]) / prob.scale
     else:
         old_hb = make_problem(method, params, branch.period_multiple, harmonics,
-                              model=model).hb
+                              model=model, excitation=excitation).hb
         y_star = prob.hb.embed(sp.y, old_hb.H, old_hb.k)
         _, J, _ = prob.evaluate(y_star, lam)
         H = prob.hb.H
@@ -596,7 +622,8 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
     system, excitation : a :class:`~clampband.model.system.MechanicalSystem` and its
         excitation (amplitude ``Z_H``) in place of Eq. (22) of ``params`` (``params``
         then None or unused; ``method`` hbm, or shooting on the exact solver's general
-        path; the start point by the time solver)
+        path; the start point by the time solver). Without ``system``, ``excitation``
+        is Eq. (22)'s (a HarmonicBase or an amplitude in m; default the paper's 1 mm).
     condense, hill_modes : HBM with the linear DOFs condensed, Hill's method on a
         Craig-Bampton reduction (see :class:`~clampband.solvers.hbm.HarmonicBalance`)
     stability_method : HBM's stability: ``auto`` (default: the exact one-period map where
@@ -625,13 +652,14 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
     branches, notes = [], []
     with single_thread_blas():
         if model is None:
-            ss = start_state(params, f_from, method)
+            ss = start_state(params, f_from, method, excitation)
         else:
             from ..solvers.time_integration import TimeIntegrationSolver
 
             ss = TimeIntegrationSolver(system, excitation).solve(f_from).raise_for_status()
         prob = make_problem(method, params, 1, H, settings=solver_settings, model=model,
-                            stability_method=stability_method)
+                            stability_method=stability_method,
+                            excitation=excitation if model is None else None)
         y0 = hbm_start(prob, ss) if method == "hbm" else ss.x0 / prob.scale
         bounds = (f_from / prob.p_scale, f_to / prob.p_scale)
         main = continue_branch(prob, y0, f_from / prob.p_scale, bounds, cs, +1,
@@ -651,7 +679,9 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                     continue
                 start = switch_at_period_doubling(method, params, b, sp, H, solver_settings,
                                                   model=model,
-                                                  stability_method=stability_method)
+                                                  stability_method=stability_method,
+                                                  excitation=excitation
+                                                  if model is None else None)
                 if start is None:
                     notes.append(f"branch switching at {sp.value:.4g} Hz failed")
                     continue
@@ -674,7 +704,7 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                 branches.append(nb)
                 queue.append(nb)
     fset = BranchSet(params=params, method=method, harmonics=H, f_range=(f_from, f_to),
-                     branches=branches, notes=notes)
+                     branches=branches, notes=notes, excitation=harmonic(excitation))
     fset.folds_hz = sorted(p.value for b in branches for p in b.special if p.kind == "fold")
     fset.period_doublings_hz = sorted(
         p.value for b in branches for p in b.special if p.kind == "period_doubling")

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..model.excitation import PAPER_AMPLITUDE_M, amplitude_of, harmonic
 from ..parameters import JointParameters
 from ..solvers.base import Status
 from .bending import BendingResponse, BendingSweep, ThetaTimeMap
@@ -157,12 +158,12 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
 
     Parameters
     ----------
-    params : the joint (``Z_H`` the default base amplitude)
+    params : the joint
     freqs : ascending frequencies (Hz)
     payload, adapter : structures (:class:`~clampband.structures.model.StructureModel`,
         file paths or built-in example names); see :func:`coupled_system`
     amplitude_m : the base's displacement amplitude (m), one or one per frequency (a sine
-        spec's); default ``params.Z_H``
+        spec's); default the paper's ``Z_H`` = 1 mm (Sec. 5.1)
     outputs : DOF names to report (``payload.<name>``; for a Craig-Bampton payload any
         recovered physical DOF too); default the payload's interface and its last physical DOF
     direction : ``up``, ``down`` or ``both``
@@ -178,8 +179,8 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     names = ms.dof_names
     outs, R = output_matrix(cm, outputs)
     cls = assembly_solver(method, "coupled structures")
-    amps = np.broadcast_to(np.asarray(params.Z_H if amplitude_m is None else amplitude_m,
-                                      float), freqs.shape).copy()
+    amps = np.broadcast_to(np.asarray(PAPER_AMPLITUDE_M if amplitude_m is None
+                                      else amplitude_m, float), freqs.shape).copy()
     if not np.all(np.isfinite(amps)) or np.any(amps <= 0):
         raise InputError(f"amplitude = {amplitude_m!r} m; allowed: (0, inf) at every "
                          "frequency")
@@ -298,7 +299,7 @@ def coupled_steady_state(params: JointParameters, frequency_hz: float, payload=N
             raise InputError(f"output {o!r}: no DOF of that name; allowed: "
                              + ", ".join(list(rows)[:12]))
     cls = assembly_solver(method, "coupled structures")
-    Z = float(params.Z_H if amplitude_m is None else amplitude_m)
+    Z = amplitude_of(amplitude_m)
     ss = cls(cm.system, Z, **(options or {})).solve(f)
     n = cm.system.n_dofs
     q = ss.x[:, :n] if ss.ok else np.zeros((0, n))
@@ -423,7 +424,7 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
         payload, which gives :func:`~clampband.analysis.bending.bending_sweep`)
     sectors, input_axes, direction_deg : see :func:`coupled_bending_system`
     amplitude_m : the base sine's displacement amplitude (m), one or one per frequency;
-        default ``params.Z_H``; or ``acceleration_g``, a constant acceleration (g)
+        default the paper's ``Z_H`` = 1 mm; or ``acceleration_g``, a constant acceleration (g)
     direction : ``up``, ``down`` or ``both``
     method : a solver that takes assembled systems
     """
@@ -442,7 +443,7 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
     cls = assembly_solver(method, "coupled structures")
     cls.check_options(options)
     if amplitude_m is None and acceleration_g is None:
-        amplitude_m = params.Z_H
+        amplitude_m = PAPER_AMPLITUDE_M
     amps = _amplitudes(freqs, amplitude_m, acceleration_g)
     levels = JointStatics(params).levels.as_dict()
     axial = 0.0 if input_axes == "lateral" else 1.0
@@ -503,7 +504,7 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
 def coupled_branches(params: JointParameters, f_from: float, f_to: float, method: str = "hbm",
                      harmonics: int | None = None, follow_subharmonics: bool = True,
                      payload=None, adapter=None, hill_modes: int | None = 4,
-                     stability: str = "auto"):
+                     stability: str = "auto", excitation=None):
     """Continued branches of the joint between ``payload`` and ``adapter`` structures.
 
     ``hbm``: harmonic balance with the linear DOFs condensed, Hill's stability on a
@@ -511,7 +512,8 @@ def coupled_branches(params: JointParameters, f_from: float, f_to: float, method
     linear DOFs: the full system), or with ``stability="monodromy"`` the exact one-period
     map of the whole system (``hill_modes`` then unused); ``shooting``: the exact return
     map of the coupled system (its monodromy gives the stability). The amplitude is the
-    payload's interface.
+    payload's interface; ``excitation`` the base's (a HarmonicBase or an amplitude in m,
+    default the paper's 1 mm).
     """
     from ..structures.coupling import coupled_system
     from .branches import frequency_response_branches
@@ -522,12 +524,12 @@ def coupled_branches(params: JointParameters, f_from: float, f_to: float, method
     if method == "shooting":
         return frequency_response_branches(None, f_from, f_to, "shooting",
                                            follow_subharmonics=follow_subharmonics,
-                                           system=cm.system, excitation=params.Z_H)
+                                           system=cm.system, excitation=harmonic(excitation))
     n_lin = cm.system.n_dofs - cm.system.n_joints
     if (hill_modes is not None and hill_modes >= n_lin) or stability == "monodromy":
         hill_modes = None  # as many modes as linear DOFs: Hill on the full system
     return frequency_response_branches(None, f_from, f_to, "hbm", harmonics,
                                        follow_subharmonics=follow_subharmonics,
-                                       system=cm.system, excitation=params.Z_H,
+                                       system=cm.system, excitation=harmonic(excitation),
                                        condense=True, hill_modes=hill_modes,
                                        stability_method=stability)

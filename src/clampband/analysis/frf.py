@@ -21,6 +21,7 @@ import numpy as np
 from .. import validation as V
 from ..dynamics import DynamicSystem, linear_reference_amplitude
 from ..errors import InputError
+from ..model.excitation import HarmonicBase, harmonic
 from ..parameters import JointParameters
 from ..progress import Progress
 from ..solvers.base import Status, get_solver
@@ -150,8 +151,8 @@ class SweepResult:
 
 
 def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
-               keep_states=False, contact=None, start_state=None):
-    system = DynamicSystem.from_params(P_params, contact)
+               keep_states=False, contact=None, start_state=None, excitation=None):
+    system = DynamicSystem.from_params(P_params, contact, excitation)
     solver = get_solver(method)(system, **(settings or {}))
     # the first point starts from start_state (e.g. an attractor's phase-0 state), else rest
     x0 = None if start_state is None else np.array(start_state, dtype=float)
@@ -173,8 +174,9 @@ def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
 
 
 def _worker(args):
-    params, freqs, method, settings, keep, contact, start_state = args
-    return _sweep_one(params, freqs, method, settings, _COUNTER, keep, contact, start_state)
+    params, freqs, method, settings, keep, contact, start_state, excitation = args
+    return _sweep_one(params, freqs, method, settings, _COUNTER, keep, contact, start_state,
+                      excitation)
 
 
 _COUNTER = None
@@ -202,6 +204,7 @@ class FrequencyResponse:
     period_changes_hz: list[float] = field(default_factory=list)
     bifurcations: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
+    excitation: HarmonicBase = field(default_factory=harmonic)  # the base's, stored once
 
     # --- views ---------------------------------------------------------------
     def ascending(self, direction: str, name: str) -> np.ndarray:
@@ -235,7 +238,8 @@ class FrequencyResponse:
         return sum(len(sw.points) for sw in self.sweeps())
 
     def to_json(self) -> dict:
-        out = {"frequency_hz": self.frequency_hz.tolist(), "method": self.method}
+        out = {"frequency_hz": self.frequency_hz.tolist(), "method": self.method,
+               "Z_H_m": self.excitation.amplitude_m}
         for d in ("up", "down"):
             if getattr(self, d) is None:
                 continue
@@ -304,6 +308,7 @@ class FrequencyResponse:
         attrs = {"method": self.method, "jumps_hz": np.array(self.jumps_hz, float),
                  "points": self.n_points, "failed_points": len(self.failed_points()),
                  "wall_time_s": self.wall_time_s,
+                 "excitation_Z_H_m": self.excitation.amplitude_m,
                  **{f"param_{k}": v for k, v in self.params.to_dict().items()},
                  **{f"setting_{k}": v for k, v in self.settings.items()
                     if isinstance(v, int | float)}}
@@ -485,12 +490,12 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
                     progress: bool = False, parallel: bool = True,
                     keep_states: bool | None = None, contact=None,
                     confirm_jumps: bool | None = None,
-                    start_state=None) -> FrequencyResponse:
+                    start_state=None, excitation=None) -> FrequencyResponse:
     """Stepped-sine sweep(s) over ``freqs`` (Hz) with solver ``method``.
 
     Parameters
     ----------
-    params : parameter set (or a DynamicSystem, whose parameters are used)
+    params : parameter set (or a DynamicSystem, whose parameters and excitation are used)
     freqs : frequencies (any order; sorted ascending here)
     direction : ``up``, ``down`` or ``both``
     method : a registered steady-state solver (``time``, ``exact``, ...)
@@ -511,9 +516,13 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         lowest for ``up``, the highest for ``down``), e.g. the phase-0 point of an
         attractor (:func:`clampband.attractors.find_attractors`) so that the sweep
         starts on that branch. Default: rest, as a test from rest.
+    excitation : a :class:`~clampband.model.excitation.HarmonicBase` or an amplitude
+        ``Z_H`` (m); default the DynamicSystem's, else the paper's 1 mm (Sec. 5.1)
     """
     if isinstance(params, DynamicSystem):
+        excitation = params.excitation if excitation is None else excitation
         params = params.params
+    excitation = harmonic(excitation)
     V.joint_parameters("params", params)
     V.choice("direction", direction, ("up", "down", "both"))
     solver_cls = get_solver(method)  # fail early on an unknown method
@@ -552,7 +561,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         with _bar(len(freqs) * len(jobs), progress) as bar, \
                 ThreadPoolExecutor(len(jobs)) as pool:
             futures = {name: pool.submit(_sweep_one, params, fr, method, settings,
-                                         _StoppableTick(bar), keep, contact, start_state)
+                                         _StoppableTick(bar), keep, contact, start_state,
+                                         excitation)
                        for name, fr in jobs}
             try:
                 for name, fr in jobs:
@@ -563,7 +573,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
                 raise
     elif use_pool:
         # compile once here: the forked workers inherit it
-        solver_cls(DynamicSystem.from_params(params, contact), **settings).warm_up(
+        solver_cls(DynamicSystem.from_params(params, contact, excitation),
+                   **settings).warm_up(
             float(freqs[0]))
         ctx = mp.get_context("fork") if sys.platform.startswith("linux") else mp.get_context()
         counter = ctx.Value("i", 0)
@@ -584,7 +595,8 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         with pool:
             async_res = {name: pool.apply_async(_worker, ((params, fr, method, settings,
                                                                    keep, contact,
-                                                                   start_state),))
+                                                                   start_state,
+                                                                   excitation),))
                          for name, fr in jobs}
             _wait_with_progress(async_res, counter, len(freqs) * len(jobs), progress)
             for name, fr in jobs:
@@ -595,11 +607,11 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
             for name, fr in jobs:
                 pts, wall, states, carried = _sweep_one(params, fr, method, settings,
                                                         _Tick(bar), keep, contact,
-                                                        start_state)
+                                                        start_state, excitation)
                 results[name] = SweepResult(name, fr, pts, wall, states, carried)
     wall = time.perf_counter() - t0
     up, down = results.get("up"), results.get("down")
-    system = DynamicSystem.from_params(params, contact)
+    system = DynamicSystem.from_params(params, contact, excitation)
     solver = solver_cls(system, **settings)
     jumps: list[float] = []
     changes: list[float] = []
@@ -623,9 +635,10 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
     return FrequencyResponse(
         params=params, method=method, settings=settings, frequency_hz=freqs, up=up, down=down,
         bifurcations=bifurcations,
-        linear_amplitude=linear_reference_amplitude(params, freqs, 0.5),
-        linear_amplitude_paper=linear_reference_amplitude(params, freqs, 1.0),
+        linear_amplitude=linear_reference_amplitude(params, freqs, 0.5, excitation),
+        linear_amplitude_paper=linear_reference_amplitude(params, freqs, 1.0, excitation),
         jumps_hz=jumps, hysteresis_hz=hyst, period_changes_hz=changes, wall_time_s=wall,
+        excitation=excitation,
     )
 
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import validation as V
 from ..dynamics import DynamicSystem
+from ..model.excitation import HarmonicBase, harmonic
 from ..parameters import JointParameters
 from ..solvers.base import Status, SteadyState, get_solver
 from .harmonics import ResponseSummary, summarise
@@ -23,10 +24,12 @@ class SteadyResponse:
     settings: dict
     steady: SteadyState
     summary: ResponseSummary
+    excitation: HarmonicBase = field(default_factory=harmonic)
 
     def to_json(self) -> dict:
         out = self.summary.to_json()
         out["method"] = self.method
+        out["Z_H_m"] = self.excitation.amplitude_m
         out["periods_used"] = self.steady.periods_used
         out["extra"] = {k: v for k, v in self.steady.extra.items()
                         if isinstance(v, int | float | bool | str)}
@@ -45,6 +48,7 @@ class SteadyResponse:
             attrs={"frequency_hz": ss.frequency_hz, "period_multiple": ss.period_multiple,
                    "status": ss.status.value, "method": self.method,
                    "amplitude_m": self.summary.amplitude, "mean_m": self.summary.mean,
+                   "excitation_Z_H_m": self.excitation.amplitude_m,
                    **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
         return ds
 
@@ -65,25 +69,28 @@ class SteadyResponse:
 
 
 def steady_response(params: JointParameters, frequency_hz: float, method: str = "time",
-                    settings: dict | None = None, x0=None, contact=None) -> SteadyResponse:
+                    settings: dict | None = None, x0=None, contact=None,
+                    excitation=None) -> SteadyResponse:
     """Steady state of Eq. (22) at one frequency, started from rest (or ``x0``).
 
     Raises :class:`~clampband.errors.SolverError` if the solver fails
     (divergence, no convergence, budget exhausted); a response that is not
     periodic within the bound is returned flagged by its status, with its
     time history and no steady-state numbers (NaN in the summary).
-    ``contact``: an identified contact law (see ``DynamicSystem.from_params``).
+    ``contact``: an identified contact law (see ``DynamicSystem.from_params``);
+    ``excitation``: a HarmonicBase or an amplitude ``Z_H`` (m), default the paper's 1 mm.
     """
     V.joint_parameters("params", params)
     f = V.frequency("frequency_hz", frequency_hz)
     if x0 is not None:
         x0 = _initial_state(x0)
     settings = V.options(f"{method} solver", settings, None)
-    system = DynamicSystem.from_params(params, contact)
+    system = DynamicSystem.from_params(params, contact, excitation)
     ss = get_solver(method)(system, **(settings or {})).solve(f, x0)
     if not ss.ok and ss.status is not Status.NOT_PERIODIC:
         ss.raise_for_status()
-    return SteadyResponse(params, method, dict(settings), ss, summarise(ss))
+    return SteadyResponse(params, method, dict(settings), ss, summarise(ss),
+                          system.excitation)
 
 
 def _initial_state(x0) -> np.ndarray:
@@ -105,6 +112,7 @@ class JumpSimulation:
     f: np.ndarray
     period_t: np.ndarray  # start time of each excitation period
     period_amplitude: np.ndarray  # half peak-to-peak of z over 4 periods from period_t
+    excitation: HarmonicBase = field(default_factory=harmonic)  # its amplitude Z_H
 
     def _segment(self, i: int, last: float = 0.1):
         """Envelope samples in the last fraction ``last`` of schedule segment ``i``."""
@@ -142,6 +150,7 @@ class JumpSimulation:
         seg = self.segment_amplitudes()
         return {
             "schedule": [{"frequency_hz": f, "duration_s": d} for f, d in self.schedule],
+            "Z_H_m": self.excitation.amplitude_m,
             "segment_end_amplitude_m": seg,
             "hysteresis": self.verdict()[0],
             "verdict": self.verdict()[1],
@@ -165,6 +174,7 @@ class JumpSimulation:
                    "schedule_duration_s": np.array([d for _, d in self.schedule], float),
                    "segment_end_amplitude_m": np.array(seg, float),
                    "hysteresis": int(hysteresis), "verdict": verdict,
+                   "excitation_Z_H_m": self.excitation.amplitude_m,
                    **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
 
     def plot(self, ax=None, path=None):
@@ -181,12 +191,13 @@ class JumpSimulation:
 
 def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 0.2,
                  x0=None, settle: bool = True, settings: dict | None = None,
-                 samples_per_period: int = 32) -> JumpSimulation:
+                 samples_per_period: int = 32, excitation=None) -> JumpSimulation:
     """Simulate ``f1`` for ``hold_s``, then ``f2``, then ``f1`` again, each for ``hold_s``.
 
     With ``settle`` the run starts on the steady state at ``f1`` reached by a
     stepped-sine sweep up to ``f1`` from 0.9 f1 (so it starts on the branch an
-    upward sweep would be on, as in Fig. 14).
+    upward sweep would be on, as in Fig. 14). ``excitation``: a HarmonicBase or an
+    amplitude ``Z_H`` (m), default the paper's 1 mm.
     """
     from ..model.excitation import FrequencySchedule
     from ..solvers.time_integration import simulate
@@ -199,7 +210,7 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
     if x0 is not None:
         x0 = _initial_state(x0)
     settings = V.options("time solver", settings, None) or None
-    system = DynamicSystem.from_params(params)
+    system = DynamicSystem.from_params(params, excitation=excitation)
     if settle and x0 is None:
         x = None
         for ss in stepped_sine(get_solver("time")(system, **(settings or {})),
@@ -222,4 +233,4 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
                 amps.append(0.5 * float(np.ptp(x[sel, 0])))
         t_seg += dur
     return JumpSimulation(params, list(schedule.segments), t, x, f, np.array(starts),
-                          np.array(amps))
+                          np.array(amps), system.excitation)

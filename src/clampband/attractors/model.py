@@ -113,19 +113,22 @@ class JointModel(OrbitModel):
         is set by the search.
     box_factor : float
         Size of the box of initial states in units of the response scale (see :meth:`box`).
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m), optional
+        The base's (default the paper's 1 mm, Sec. 5.1).
     """
 
     state_names = ("z", "z_r", "dz", "dz_r")
     state_units = ("m", "m", "m/s", "m/s")
     response = 0
 
-    def __init__(self, params, settings: dict | None = None, box_factor: float = 5.0):
+    def __init__(self, params, settings: dict | None = None, box_factor: float = 5.0,
+                 excitation=None):
         from .. import validation as V
         from ..dynamics import DynamicSystem
         from ..solvers import exact
 
         self.params = V.joint_parameters("params", params)
-        self.system = DynamicSystem.from_params(params)
+        self.system = DynamicSystem.from_params(params, excitation=excitation)
         self.settings = exact.check_exact_settings(settings or {})
         self._given = dict(settings or {})
         self.model = exact.ExactModel.of(self.system)
@@ -180,7 +183,8 @@ class JointModel(OrbitModel):
         w = 2.0 * math.pi * f
         rest = self.rest_state()
         z_c = float(rest[0])
-        a_z = max(float(linear_reference_amplitude(self.params, f)), abs(self.params.Z_H))
+        Z_H = self.system.amplitude_m
+        a_z = max(float(linear_reference_amplitude(self.params, f, excitation=Z_H)), Z_H)
         zr_lo, zr_hi = min(float(rest[1]), 0.0), 0.0
         if hint is not None and hint.ok:
             xs = hint.x

@@ -31,6 +31,7 @@ import numpy as np
 from .. import validation as V
 from ..analysis.continuation import ReturnMapProblem
 from ..errors import InputError, SolverError
+from ..model.excitation import PAPER_AMPLITUDE_M
 from ..solvers.base import SteadyState
 from .model import OrbitModel
 
@@ -46,7 +47,7 @@ class SectorModel(OrbitModel):
     sectors : N (1: axisymmetric, axial input only; else 3..31, the exact solver's limit)
     input_axes : ``lateral``, ``axial`` or ``both`` (see
         :func:`clampband.model.bending.bending_system`)
-    amplitude_m : the base's displacement amplitude (m); default ``params.Z_H``
+    amplitude_m : the base's displacement amplitude (m); default the paper's ``Z_H`` = 1 mm
     accel_g : instead, a constant base acceleration amplitude (g): the displacement
         amplitude ``a / (2 pi f)^2`` at each frequency
     direction_deg : the plane of bending from sector 1 (deg)
@@ -77,7 +78,7 @@ class SectorModel(OrbitModel):
         if self.accel_g is not None and amplitude_m is not None:
             raise InputError("give the base amplitude or the acceleration, not both")
         if self.accel_g is None:
-            a = self.params.Z_H if amplitude_m is None else amplitude_m
+            a = PAPER_AMPLITUDE_M if amplitude_m is None else amplitude_m
             self.amplitude_m = V.number("amplitude_m", a, 0.0, unit="m")
         else:
             self.amplitude_m = None
@@ -166,7 +167,7 @@ class SectorModel(OrbitModel):
         if self.input_axes == "lateral":
             a_z = A
         else:
-            a_z = max(float(linear_reference_amplitude(self.params.replace(Z_H=A), f)), A)
+            a_z = max(float(linear_reference_amplitude(self.params, f, excitation=A)), A)
         lo = np.minimum(rest[:n], 0.0)
         hi = np.zeros(n)
         amp = np.zeros(n)

@@ -107,7 +107,7 @@ class WorstCase:
 
 
 def worst_case_response(params, freqs, samples: int = 32, kmax: int = 6, seed: int | None = 0,
-                        progress=None, **search) -> WorstCase:
+                        progress=None, excitation=None, **search) -> WorstCase:
     """The largest stable response at each frequency of ``freqs`` (see the module doc).
 
     Parameters
@@ -118,6 +118,7 @@ def worst_case_response(params, freqs, samples: int = 32, kmax: int = 6, seed: i
     kmax : largest period multiple looked for (>= 1)
     seed : seed of the designs (same seed, same result)
     progress : object with ``update(n)`` (one per frequency), optional
+    excitation : HarmonicBase or an amplitude ``Z_H`` (m); default the paper's 1 mm
     **search : further keywords of :func:`~clampband.attractors.search.find_attractors`
 
     Returns
@@ -128,7 +129,7 @@ def worst_case_response(params, freqs, samples: int = 32, kmax: int = 6, seed: i
     from .model import JointModel
 
     t0 = time.perf_counter()
-    d = attractor_diagram(JointModel(params), freqs, samples, kmax, seed,
+    d = attractor_diagram(JointModel(params, excitation=excitation), freqs, samples, kmax, seed,
                           continue_branches=False, progress=progress, **search)
     k = np.array([s.attractors[0].period_multiple if s.attractors else 0 for s in d.sets])
     return WorstCase(

@@ -62,7 +62,7 @@ def _fmt_attractor(i, a, zr=True) -> str:
 @sector_options("3..31 the sector model (exact solver), needed for --input lateral|both.")
 def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed, box_factor,
                        do_continue, basin_grid, basin_axes, plot_path, out_path, input_axes,
-                       sectors, accel_g):
+                       sectors, accel_g, excitation):
     """Every stable steady state at a frequency (basin shares), or over a frequency range.
 
     Measured here (benchmarks/attractors.py, 2 cores, warm kernels): one frequency with
@@ -94,7 +94,9 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
     if sector:
         api.check_bending(params, sectors, input_axes, accel_g)
         model = api.sector_model(params, sectors, input_axes, accel_g=accel_g,
-                                 box_factor=box_factor)
+                                 box_factor=box_factor,
+                                 amplitude_m=None if accel_g is not None
+                                 else excitation.amplitude_m)
         names = model.state_names
         default_axes = "phi,z_r1" if "phi" in names else "z,z_r1"
     else:
@@ -109,7 +111,7 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
         api.parse_basin_grid(basin_grid)
     check_outputs(out_path, plot_path)
     if model is None:
-        model = api.joint_model(params, box_factor=box_factor)
+        model = api.joint_model(params, box_factor=box_factor, excitation=excitation)
     announce_kernels(quiet, "exact-assembled" if sector else "exact")
     if freq is not None:
         _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path,
@@ -200,7 +202,8 @@ def _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, a
     sweep = None
     if plot_path and not sector:
         info(quiet, "from-rest stepped sine (exact) for the plot ...")
-        sweep = api.sweep(model.params, grid, "both", "exact", parallel=False)
+        sweep = api.sweep(model.params, grid, "both", "exact", parallel=False,
+                          excitation=model.system.excitation)
     result = d.to_json(model)
     if sector:
         result = {**_sector_header(model), **result}

@@ -47,7 +47,8 @@ from .options import (
               help="Write the branches as data (.nc, .csv or .json).")
 @structure_options(outputs=False)
 def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, stability,
-                   no_subharmonics, sweep_step, plot_path, out_path, payload, adapter):
+                   no_subharmonics, sweep_step, plot_path, out_path, payload, adapter,
+                   excitation):
     """Branches of periodic solutions over a frequency range, with folds and doublings."""
     from .. import api
 
@@ -77,7 +78,7 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, stab
     announce_kernels(quiet, "exact" if method == "shooting" else "hbm")
     bs = api.branches(params, f_from, f_to, method, harmonics,
                       follow_subharmonics=not no_subharmonics, payload=payload,
-                      adapter=adapter, stability=stability)
+                      adapter=adapter, stability=stability, excitation=excitation)
     sweep = None
     if (plot_path or sweep_step) and not coupled:
         import numpy as np
@@ -85,7 +86,7 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, stab
         step = sweep_step or 5.0
         grid = f_from + step * np.arange(int(math.floor((f_to - f_from) / step + 1e-9)) + 1)
         info(quiet, f"stepped-sine sweep, {len(grid)} points each way ...")
-        sweep = api.sweep(params, grid, "both", "time", parallel=False)
+        sweep = api.sweep(params, grid, "both", "time", parallel=False, excitation=excitation)
     if out_path:
         from ..io import save_dataset
 

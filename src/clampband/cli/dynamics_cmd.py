@@ -150,7 +150,7 @@ def _start_kmax(start_k):
     return max(START_KMAX, start_k or 0)
 
 
-def _find_start(params, start_k, start_attractor, start_freq, samples, quiet):
+def _find_start(params, start_k, start_attractor, start_freq, samples, quiet, excitation):
     """The attractor chosen by --start-k / --start-attractor at --start-freq (one line if none).
 
     The search is that of ``clampband attractors --freq F --samples N`` (seed 0), so
@@ -159,7 +159,7 @@ def _find_start(params, start_k, start_attractor, start_freq, samples, quiet):
     kmax = _start_kmax(start_k)
     info(quiet, f"searching attractors at {start_freq:g} Hz: {samples} samples, "
                 f"k <= {kmax} ...")
-    res = api.find_attractors(params, start_freq, samples, kmax, 0)
+    res = api.find_attractors(params, start_freq, samples, kmax, 0, excitation=excitation)
     found = ", ".join(f"#{i} k = {a.period_multiple} ({a.amplitude * 1e3:.4g} mm)"
                       for i, a in enumerate(res.attractors)) or "none"
     if start_attractor is not None:
@@ -210,7 +210,7 @@ def _matplotlib():
               help="Write the steady period as data (.nc, .csv or .json).")
 @structure_options()
 def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, contact_path,
-                     plot_path, out_path, payload, adapter, outputs):
+                     plot_path, out_path, payload, adapter, outputs, excitation):
     """Steady-state time response at one frequency, its period and harmonic content."""
     from ..io import save_dataset
 
@@ -225,7 +225,7 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
         api.check_coupled(params, payload, adapter, outputs)
         announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
         res = api.coupled_steady_state(params, freq, payload, adapter, outputs, method,
-                                       settings)
+                                       settings, amplitude_m=excitation.amplitude_m)
         if out_path:
             save_dataset(res.to_xarray(), out_path)
         if plot_path and res.ok:
@@ -245,7 +245,8 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
         return
     contact = _load_contact(contact_path)
     announce_kernels(quiet, method)
-    resp = api.steady_state(params, freq, method, settings=settings, contact=contact)
+    resp = api.steady_state(params, freq, method, settings=settings, contact=contact,
+                            excitation=excitation)
     if out_path:
         save_dataset(resp.to_xarray(), out_path)
     if plot_path:
@@ -293,7 +294,7 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
 def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, budget,
                 contact_path, serial, out_path, plot_path, linear_scale, start_k,
                 start_attractor, start_freq, start_samples, input_axes, sectors, accel_g,
-                payload, adapter, outputs):
+                payload, adapter, outputs, excitation):
     """Stepped-sine frequency response, up and/or down, with jumps and the linear reference.
 
     With --start-k K (or --start-attractor I) and --start-freq F both sweeps start on
@@ -318,20 +319,20 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
                                          "(--sectors 1 --input axial)")
             _frf_coupled_bending(params, grid, direction, method, settings, input_axes,
                                  sectors, accel_g, payload, adapter, outputs, out_path,
-                                 plot_path, as_json, quiet)
+                                 plot_path, as_json, quiet, excitation)
             return
         if accel_g is not None:
             raise click.BadParameter("--accel applies to the sector model (--sectors N, "
                                      "--input lateral|both)")
         _frf_coupled(params, grid, direction, method, settings, payload, adapter, outputs,
-                     contact_path, out_path, plot_path, as_json, quiet)
+                     contact_path, out_path, plot_path, as_json, quiet, excitation)
         return
     if input_axes != "axial" or sectors != 1 or accel_g is not None:
         if start_k is not None or start_attractor is not None or contact_path:
             raise click.BadParameter("--start-k, --start-attractor and --contact apply to the "
                                      "axisymmetric model only (--sectors 1 --input axial)")
         _frf_bending(params, grid, direction, method, settings, input_axes, sectors, accel_g,
-                     out_path, plot_path, as_json, quiet)
+                     out_path, plot_path, as_json, quiet, excitation)
         return
     if _check_start(start_k, start_attractor, start_freq, start_samples):
         on = np.nonzero(np.abs(grid - start_freq) <= 1e-9 * start_freq)[0]
@@ -342,15 +343,17 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
                                      f"{freqs} ({grid[0]:g}..{grid[-1]:g} Hz; nearest point "
                                      f"{near:g} Hz)")
         announce_kernels(quiet, "exact", method)
-        start = _find_start(params, start_k, start_attractor, start_freq, start_samples, quiet)
+        start = _find_start(params, start_k, start_attractor, start_freq, start_samples, quiet,
+                            excitation)
         _frf_from_attractor(params, grid, int(on[0]), start, method,
                             settings, serial, contact_path,
-                            out_path, plot_path, linear_scale, as_json, quiet)
+                            out_path, plot_path, linear_scale, as_json, quiet, excitation)
         return
     contact = _load_contact(contact_path)
     announce_kernels(quiet, method)
     frf = api.sweep(params, grid, direction, method, settings,
-                    progress=show_progress(quiet), contact=contact, parallel=not serial)
+                    progress=show_progress(quiet), contact=contact, parallel=not serial,
+                    excitation=excitation)
     failed = frf.failed_points()
     for d, pt in failed[:10]:
         info(quiet, f"note: {d} sweep at {pt.frequency_hz:g} Hz: {pt.status}"
@@ -369,6 +372,11 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     exit_if_failed(len(failed), frf.n_points, "steady states")
 
 
+def _amplitude(excitation, accel_g):
+    """The base amplitude (m) for the sector and coupled sweeps: None with ``--accel``."""
+    return None if accel_g is not None else excitation.amplitude_m
+
+
 def _write_result(resp, out_path, plot_path, quiet) -> list:
     """Notes on the failed points, then the data and the figure; returns the failed points."""
     from ..io import save_dataset
@@ -385,13 +393,14 @@ def _write_result(resp, out_path, plot_path, quiet) -> list:
 
 
 def _frf_coupled(params, grid, direction, method, settings, payload, adapter, outputs,
-                 contact_path, out_path, plot_path, as_json, quiet):
+                 contact_path, out_path, plot_path, as_json, quiet, excitation):
     """``frf --payload/--adapter``: the joint between structures, outputs at named DOFs."""
     api.check_coupled(params, payload, adapter, outputs)
     contact = _load_contact(contact_path)
     announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
     resp = api.coupled_sweep(params, grid, payload, adapter, outputs, direction, method,
-                             settings, contact=contact, progress=show_progress(quiet))
+                             settings, contact=contact, progress=show_progress(quiet),
+                             amplitude_m=excitation.amplitude_m)
     failed = _write_result(resp, out_path, plot_path, quiet)
     if as_json:
         emit_json(resp.to_json())
@@ -410,7 +419,7 @@ def _frf_coupled(params, grid, direction, method, settings, payload, adapter, ou
 
 def _frf_coupled_bending(params, grid, direction, method, settings, input_axes, sectors,
                          accel_g, payload, adapter, outputs, out_path, plot_path, as_json,
-                         quiet):
+                         quiet, excitation):
     """``frf --sectors N --input ... --payload/--adapter``: the sector model between
     structures (axial and rocking motion of the interfaces), outputs at named DOFs."""
     from .. import api
@@ -419,7 +428,9 @@ def _frf_coupled_bending(params, grid, direction, method, settings, input_axes, 
     api.check_coupled_bending(params, payload, adapter, sectors, input_axes, outputs, accel_g)
     announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
     resp = api.coupled_bending_sweep(params, grid, payload, adapter, sectors, input_axes,
-                                     outputs, acceleration_g=accel_g, direction=direction,
+                                     outputs, acceleration_g=accel_g,
+                                     amplitude_m=_amplitude(excitation, accel_g),
+                                     direction=direction,
                                      method=method, options=settings,
                                      progress=show_progress(quiet))
     failed = _write_result(resp, out_path, plot_path, quiet)
@@ -446,12 +457,13 @@ def _frf_coupled_bending(params, grid, direction, method, settings, input_axes, 
 
 
 def _frf_bending(params, grid, direction, method, settings, input_axes, sectors, accel_g,
-                 out_path, plot_path, as_json, quiet):
+                 out_path, plot_path, as_json, quiet, excitation):
     """``frf`` of the sector model: rocking, line loads and margins per frequency."""
     api.check_bending(params, sectors, input_axes, accel_g)
     announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
     bar = show_progress(quiet)
-    resp = api.bending_sweep(params, grid, sectors, input_axes, accel_g=accel_g,
+    resp = api.bending_sweep(params, grid, sectors, input_axes,
+                             amplitude_m=_amplitude(excitation, accel_g), accel_g=accel_g,
                              direction=direction, method=method, options=settings,
                              progress=bar)
     failed = _write_result(resp, out_path, plot_path, quiet)
@@ -485,7 +497,7 @@ START_SETTLE_PERIODS = 10
 
 
 def _frf_from_attractor(params, grid, i0, start, method, settings, serial, contact_path,
-                        out_path, plot_path, linear_scale, as_json, quiet):
+                        out_path, plot_path, linear_scale, as_json, quiet, excitation):
     """``frf`` started on an attractor: up over ``grid[i0:]``, down over ``grid[:i0 + 1]``.
 
     Each half is a complete single-direction sweep over its own grid (its own
@@ -505,7 +517,7 @@ def _frf_from_attractor(params, grid, i0, start, method, settings, serial, conta
     for d, g in (("up", grid[i0:]), ("down", grid[:i0 + 1])):
         halves[d] = api.sweep(params, g, d, method, settings, start_state=a.points[0],
                               progress=show_progress(quiet), contact=contact,
-                              parallel=not serial)
+                              parallel=not serial, excitation=excitation)
     failed = [(d, pt) for d, fr in halves.items() for d2, pt in fr.failed_points()]
     n_points = sum(fr.n_points for fr in halves.values())
     for d, pt in failed[:10]:
@@ -528,7 +540,7 @@ def _frf_from_attractor(params, grid, i0, start, method, settings, serial, conta
         _matplotlib()
         from ..plotting.frf import plot_started_sweeps
 
-        ref = (grid, api.linear_reference(halves["up"].params, grid, 0.5))
+        ref = (grid, api.linear_reference(halves["up"].params, grid, 0.5, excitation))
         ax = plot_started_sweeps(halves, res.frequency_hz, a.amplitude, a.period_multiple, ref,
                                  log=not linear_scale)
         save_figure(ax.figure, plot_path)
@@ -638,7 +650,7 @@ def _print_frf(frf, grid, direction, method, failed) -> None:
               help="Write the time history (.nc, .csv or .json).")
 @_start_options
 def jump_command(params, as_json, quiet, f1, f2, hold, rtol, tol, budget, plot_path,
-                 out_path, start_k, start_attractor, start_freq, start_samples):
+                 out_path, start_k, start_attractor, start_freq, start_samples, excitation):
     """Time simulation stepping the frequency f1 -> f2 -> f1 across a jump (Fig. 14).
 
     By default the run starts on the steady state an up sweep reaches at f1. With
@@ -662,11 +674,11 @@ def jump_command(params, as_json, quiet, f1, f2, hold, rtol, tol, budget, plot_p
                                      f"--f1 {f1:g} Hz; give --start-freq {f1:g}")
         announce_kernels(quiet, "exact")
         start = _find_start(params, start_k, start_attractor, start_freq, start_samples,
-                            quiet)
+                            quiet, excitation)
     info(quiet, f"simulating {f1:g} -> {f2:g} -> {f1:g} Hz, {hold:g} s each ...")
     announce_kernels(quiet, "time")
     x0 = None if start is None else start[1].points[0]
-    sim = api.jump(params, f1, f2, hold, x0=x0, settings=settings)
+    sim = api.jump(params, f1, f2, hold, x0=x0, settings=settings, excitation=excitation)
     if out_path:
         save_dataset(sim.to_xarray(), out_path)
     if plot_path:

@@ -3,22 +3,34 @@
 from __future__ import annotations
 
 import functools
+import inspect
 import sys
 
 import click
 
 from .. import presets
+from ..errors import InputError
 from ..io import dumps
+from ..model.excitation import (
+    EXCITATION_FIELDS,
+    PAPER_EXCITATION,
+    HarmonicBase,
+    excitation_from,
+    split_symbols,
+)
 from ..parameters import DAMPING_MODELS, JointParameters, damping_code, load_toml, parse_assignment
 
 SET_HELP = ("Override a parameter by its symbol, e.g. --set t0=0.02 --set S=25e3 "
-            "--set alpha=15 (SI units; alpha in degrees). Repeatable. "
-            "See 'clampband params' for symbols.")
+            "--set alpha=15 (SI units; alpha in degrees); --set Z_H=2e-3 sets the base "
+            "excitation's amplitude (m, default 1 mm, Sec. 5.1), not a joint parameter. "
+            "Repeatable. See 'clampband params' for symbols.")
 
 
 def parameter_options(fn):
     """Add ``--preset``, ``--config``, ``--set``, ``--damping``, ``--json``, ``--quiet``; pass
-    ``params``."""
+    ``params``, and ``excitation`` to a command that takes one (``--set Z_H=...`` to one that
+    does not is refused in one line)."""
+    takes_excitation = "excitation" in inspect.signature(fn).parameters
 
     @click.option("--preset", default="baseline", show_default=True,
                   help=f"Named parameter set ({', '.join(presets.names())}), or the path of "
@@ -38,21 +50,30 @@ def parameter_options(fn):
     @click.option("--quiet", is_flag=True, help="No progress output.")
     @functools.wraps(fn)
     def wrapper(*args, preset, config, sets, damping, as_json, quiet, **kwargs):
-        params = resolve_parameters(preset, config, sets)
+        params, excitation = resolve_setup(preset, config, sets)
         if damping is not None:
             params = params.replace(damping_model=damping_code(damping))
+        if takes_excitation:
+            kwargs["excitation"] = excitation
+        elif excitation != PAPER_EXCITATION:
+            name = click.get_current_context().command_path
+            raise InputError(f"--set Z_H={excitation.amplitude_m:g}: '{name}' has no base "
+                             "excitation to set (Z_H is the base sine's amplitude: simulate, "
+                             "frf, jump, branch, attractors and the dynamic studies take it)")
         return fn(*args, params=params, as_json=as_json, quiet=quiet, **kwargs)
 
     return wrapper
 
 
-def resolve_parameters(preset: str, config: str | None, sets) -> JointParameters:
-    """Preset, then TOML file, then ``--set`` overrides (validated once at the end)."""
+def resolve_setup(preset: str, config: str | None, sets) -> tuple[JointParameters,
+                                                                   HarmonicBase]:
+    """Preset, then TOML file, then ``--set`` overrides (validated once at the end): the
+    joint's parameters and the base excitation (``--set Z_H=...``; default the paper's)."""
     base = presets.get(preset)
     if config:
         base = load_toml(config, base)
-    changes = dict(parse_assignment(s) for s in sets)
-    return base.replace(**changes) if changes else base
+    joint, moved = split_symbols(dict(parse_assignment(s, EXCITATION_FIELDS) for s in sets))
+    return (base.replace(**joint) if joint else base), excitation_from(moved)
 
 
 def emit_json(obj) -> None:

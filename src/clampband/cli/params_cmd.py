@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from ..coefficients import derive
+from ..model.excitation import EXCITATION_FIELDS, PAPER_EXCITATION
 from ..parameters import FIELDS
 from .options import emit_json, parameter_options
 
@@ -15,11 +16,14 @@ DERIVED_UNITS = {"A": "m^2", "I_r": "m^4", "I_p": "m^4", "beta": "1/m", "m": "kg
                  "t_f": "m", "c": "N s/m^2", "c_r_open": "N s/m", "c_r_closed": "N s/m"}
 
 
-def summary(params) -> dict:
+def summary(params, excitation=PAPER_EXCITATION) -> dict:
     c = derive(params)
     d = c.to_dict()
+    info = EXCITATION_FIELDS["Z_H"]
     return {
         "parameters": params.to_dict(),
+        "excitation": {"Z_H": excitation.amplitude_m, "unit": info.unit,
+                       "description": info.description, "source": info.source},
         "units": {k: f.unit for k, f in FIELDS.items()},
         "sources": {k: f.source for k, f in FIELDS.items()},
         "derived": {k: d[k] for k in DERIVED_KEYS},
@@ -34,9 +38,10 @@ def summary(params) -> dict:
 
 @click.command("params")
 @parameter_options
-def params_command(params, as_json, quiet):
-    """Print the parameters (units, sources) and the derived coefficients."""
-    s = summary(params)
+def params_command(params, as_json, quiet, excitation):
+    """Print the parameters (units, sources), the base excitation and the derived
+    coefficients."""
+    s = summary(params, excitation)
     if as_json:
         emit_json(s)
         return
@@ -44,6 +49,9 @@ def params_command(params, as_json, quiet):
     for k, v in s["parameters"].items():
         f = FIELDS[k]
         click.echo(f"  {k:<5} = {v:<12.6g} {f.unit:<7} {f.description}  [{f.source}]")
+    e = s["excitation"]
+    click.echo("Base excitation z_H = Z_H sin(2 pi f t) (not a joint parameter; --set Z_H=...)")
+    click.echo(f"  Z_H   = {e['Z_H']:<12.6g} {e['unit']:<7} {e['description']}  [{e['source']}]")
     click.echo("Derived coefficients (per unit circumference)")
     for k, v in s["derived"].items():
         click.echo(f"  {k:<10} = {v:.6g} {DERIVED_UNITS[k]}")

@@ -143,7 +143,8 @@ def study_group():
               show_default=True, help="Resonance from stepped sweeps or from continuation "
               "(branch: harmonic balance over the --band range, default 60-200 Hz).")
 @_execution_options
-def wedge_command(params, as_json, quiet, alpha_text, band, refine, analysis, ex):
+def wedge_command(params, as_json, quiet, alpha_text, band, refine, analysis, ex,
+                  excitation):
     """Primary resonance frequency and amplitude against the wedge angle (Fig. 15)."""
     from .. import api
 
@@ -151,10 +152,10 @@ def wedge_command(params, as_json, quiet, alpha_text, band, refine, analysis, ex
     if analysis == "branch":
         bs = {k: v for k, v in _band(band).items() if k != "step"} \
             if band != "20:600:5" else {}
-        st = api.define_study("wedge", params, ex["method"], alphas=alphas, settings=bs,
-                              analysis="branch")
+        st = api.define_study("wedge", params, ex["method"], excitation, alphas=alphas,
+                              settings=bs, analysis="branch")
     else:
-        st = api.define_study("wedge", params, ex["method"], alphas=alphas,
+        st = api.define_study("wedge", params, ex["method"], excitation, alphas=alphas,
                               settings={**_band(band), "refine_step": refine})
     res = _run(st, ex, quiet)
     ds = res.dataset
@@ -193,12 +194,12 @@ def _band(text):
 @click.option("--freqs", default="60,120,300,500", show_default=True,
               help="Excitation frequencies (Hz): F1,F2,... or START:STOP:STEP.")
 @_execution_options
-def preload_command(params, as_json, quiet, S_text, freqs, ex):
+def preload_command(params, as_json, quiet, S_text, freqs, ex, excitation):
     """Payload amplitude against the preload at several frequencies (Fig. 16)."""
     from .. import api
 
     S = _values("S", S_text)
-    st = api.define_study("preload", params, ex["method"], S_values=S,
+    st = api.define_study("preload", params, ex["method"], excitation, S_values=S,
                           freqs=api.parse_frequencies(freqs).tolist())
     ds = _run(st, ex, quiet).dataset
     if ex["plot_path"]:
@@ -231,7 +232,8 @@ def preload_command(params, as_json, quiet, S_text, freqs, ex):
               help="Sweep grid F_MIN:F_MAX:STEP (Hz).")
 @click.option("--no-sobol", is_flag=True, help="Plain Monte Carlo, no Sobol indices.")
 @_execution_options
-def uq_command(params, as_json, quiet, samples, inputs_path, seed, band, no_sobol, ex):
+def uq_command(params, as_json, quiet, samples, inputs_path, seed, band, no_sobol, ex,
+               excitation):
     """Feature distributions and Sobol sensitivity indices for uncertain inputs."""
     from .. import api
     from ..io import save_dataset
@@ -245,7 +247,7 @@ def uq_command(params, as_json, quiet, samples, inputs_path, seed, band, no_sobo
     if not no_sobol and not sobol:
         info(quiet, "note: SALib is not installed (pip install 'clampband[uq]'): plain Monte "
                     "Carlo, no Sobol indices")
-    st = api.define_study("uq", params, ex["method"], dists=dists, samples=samples,
+    st = api.define_study("uq", params, ex["method"], excitation, dists=dists, samples=samples,
                           seed=file_seed if seed is None else seed, settings=_band(band),
                           sobol=sobol)
     out_path, ex = ex["out_path"], {**ex, "out_path": None}
@@ -286,7 +288,8 @@ def uq_command(params, as_json, quiet, samples, inputs_path, seed, band, no_sobo
 @click.option("--load-max", type=float, default=100e3, show_default=True,
               help="static: maximum axial load of the cycle (N).")
 @_execution_options
-def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs, load_max, ex):
+def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs, load_max, ex,
+                excitation):
     """A generic grid study: any parameters, one analysis, features in one Dataset."""
     from .. import api
     from ..io import to_jsonable
@@ -302,7 +305,8 @@ def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs,
                 "static": lambda: {"load_max": load_max},
                 "branch": lambda: {k: v for k, v in _band(band).items() if k != "step"}
                 }[analysis]()
-    st = api.define_study("grid", params, ex["method"], grid=grid, analysis=analysis,
+    st = api.define_study("grid", params, ex["method"], excitation, grid=grid,
+                          analysis=analysis,
                           settings=settings, name="run")
     res = _run(st, ex, quiet)
     if ex["plot_path"]:

@@ -1,9 +1,16 @@
 """The excitation, apart from the model: what the base does.
 
 A :class:`MechanicalSystem` says how the structure and its joints respond; an
-excitation says how the base moves. The solvers take both (for the paper's
-:class:`~clampband.dynamics.DynamicSystem`, the excitation defaults to its
-parameter ``Z_H``).
+excitation says how the base moves. :class:`~clampband.parameters.JointParameters`
+describes the joint only; the base motion is stored once, here: a
+:class:`HarmonicBase` (amplitude ``Z_H``), a :class:`LogSweep` (the swept sine's
+clock) or a :class:`FrequencySchedule` (a dwell sequence, Fig. 14's jump). The
+paper's test is :data:`PAPER_EXCITATION` (``Z_H = 1 mm``, Sec. 5.1), the default
+of every analysis that is not given one.
+
+On the command line, in studies and in continuation the amplitude keeps its paper
+symbol ``Z_H`` (:data:`EXCITATION_FIELDS`): ``--set Z_H=2e-3`` or a study grid over
+``Z_H`` changes the excitation, not the joint.
 """
 
 from __future__ import annotations
@@ -12,6 +19,8 @@ import math
 from dataclasses import dataclass
 
 from ..errors import InputError
+from ..parameters import FieldInfo, ParameterError
+from ..validation import is_number
 
 
 @dataclass(frozen=True)
@@ -33,14 +42,64 @@ class HarmonicBase:
         object.__setattr__(self, "amplitude_m", float(a))
 
 
-def harmonic(excitation) -> HarmonicBase:
-    """``excitation`` as a :class:`HarmonicBase` (a number is its amplitude in m)."""
+#: ``Z_H`` of the paper's test (m): 1 mm, Sec. 5.1
+PAPER_AMPLITUDE_M = 1e-3
+#: the paper's base excitation, ``z_H = Z_H sin(2 pi f t)`` with ``Z_H = 1 mm`` (Sec. 5.1)
+PAPER_EXCITATION = HarmonicBase(PAPER_AMPLITUDE_M)
+
+#: the excitation's symbols, as ``--set``, studies and continuation name them
+EXCITATION_FIELDS: dict[str, FieldInfo] = {
+    "Z_H": FieldInfo("Z_H", "m", "amplitude of the base displacement excitation", 0.0,
+                     math.inf, "Sec. 5.1 (Z_H = 1 mm)"),
+}
+
+
+def harmonic(excitation=None) -> HarmonicBase:
+    """``excitation`` as a :class:`HarmonicBase` (a number is its amplitude in m; None the
+    paper's, :data:`PAPER_EXCITATION`)."""
+    if excitation is None:
+        return PAPER_EXCITATION
     if isinstance(excitation, HarmonicBase):
         return excitation
     if isinstance(excitation, int | float) and not isinstance(excitation, bool):
         return HarmonicBase(float(excitation))
     raise InputError(f"excitation = {excitation!r}: expected a HarmonicBase or an amplitude "
                      "Z_H in m")
+
+
+def amplitude_of(excitation=None) -> float:
+    """The base displacement amplitude ``Z_H`` (m) of ``excitation`` (None: the paper's)."""
+    return harmonic(excitation).amplitude_m
+
+
+def check_amplitude(value, name: str = "Z_H") -> float:
+    """``Z_H`` (m) as given on the command line or in a study: a finite number in (0, inf).
+
+    One-line :class:`~clampband.parameters.ParameterError` otherwise.
+    """
+    info = EXCITATION_FIELDS["Z_H"]
+    if not is_number(value):
+        raise ParameterError(f"parameter {name} = {value!r} is not a number; allowed "
+                             f"{info.range_text()} {info.unit} ({info.description})")
+    v = float(value)
+    if not math.isfinite(v) or v <= info.low:
+        raise ParameterError(f"parameter {name} = {v:.10g} {info.unit} is outside the allowed "
+                             f"range {info.range_text()} {info.unit} ({info.description})")
+    return v
+
+
+def split_symbols(values: dict) -> tuple[dict, dict]:
+    """``{symbol: value}`` as ``(joint parameters, excitation symbols)``."""
+    joint = {k: v for k, v in values.items() if k not in EXCITATION_FIELDS}
+    return joint, {k: v for k, v in values.items() if k in EXCITATION_FIELDS}
+
+
+def excitation_from(values: dict, base=None) -> HarmonicBase:
+    """``base`` (default the paper's) with the excitation symbols of ``values`` applied."""
+    exc = harmonic(base)
+    if "Z_H" in values:
+        exc = HarmonicBase(check_amplitude(values["Z_H"]))
+    return exc
 
 
 def _positive(name: str, value, unit: str) -> float:

@@ -124,7 +124,7 @@ def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> Mechanic
     sectors'). The sectors are independent around the circumference (discrete
     V-segments): under axial load alone they move alike and the system is
     Eq. (22) exactly. The excitation ``z_H = Z_H sin(2 pi f t)`` is not part of
-    it (``p.Z_H`` is the solver's). ``contact``: see :func:`eq22_coefficients`.
+    it (the solver's ``excitation``). ``contact``: see :func:`eq22_coefficients`.
     """
     if isinstance(sectors, bool) or not isinstance(sectors, int) or not 1 <= sectors <= 4096:
         raise InputError(f"sectors = {sectors!r}; allowed: an integer in 1..4096")

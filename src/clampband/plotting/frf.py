@@ -42,7 +42,7 @@ def plot_frf(frf, ax=None, log: bool = True):
         ax.set_yscale("log")
     ax.set_xlabel("excitation frequency f (Hz)")
     ax.set_ylabel("payload amplitude (mm)")
-    ax.set_title(f"Z_H = {frf.params.Z_H * 1e3:g} mm, method: {frf.method}", fontsize=9)
+    ax.set_title(f"Z_H = {frf.excitation.amplitude_m * 1e3:g} mm, method: {frf.method}", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     return ax

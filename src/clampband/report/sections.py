@@ -42,8 +42,13 @@ def table1(ctx: ReportContext) -> Section:
 
     p = ctx.params
     c = derive(p)
+    from ..model.excitation import EXCITATION_FIELDS, PAPER_EXCITATION
+
     rows = [(k, f"{getattr(p, k):.6g}", f.unit, f.description, f.source)
             for k, f in FIELDS.items()]
+    zh = EXCITATION_FIELDS["Z_H"]  # the experiment's, not the joint's: one row apart
+    rows.append(("Z_H", f"{PAPER_EXCITATION.amplitude_m:.6g}", zh.unit,
+                 f"{zh.description} (the excitation, not a joint parameter)", zh.source))
     save_toml(p, ctx.out / "parameters.toml", provenance=f"preset {ctx.preset}")
     d = c.to_dict()
     units = {"A": "m^2", "I_r": "m^4", "I_p": "m^4", "Rbar": "m", "dR": "m", "beta": "1/m",

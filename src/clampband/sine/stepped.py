@@ -475,7 +475,8 @@ def worst_case_sine(params: JointParameters | DynamicSystem, spec: SineSpec, fre
                     seeds.append(r.states_x0[j])
             seeds = np.concatenate(seeds) if seeds else prev
             seeds = seeds[np.all(np.isfinite(seeds), axis=1)]
-            res = find_attractors(JointModel(sysz.params), float(fi), samples, kmax, seed,
+            model = JointModel(sysz.params, excitation=sysz.excitation)
+            res = find_attractors(model, float(fi), samples, kmax, seed,
                                   seed_states=seeds if len(seeds) else None)
             best = res.largest()
             if best is None:

@@ -129,7 +129,8 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
     Parameters
     ----------
     params : JointParameters or DynamicSystem
-        The joint (``Z_H`` is set to the spec's largest displacement over the sweep).
+        The joint (its excitation's ``Z_H`` is set to the spec's largest displacement
+        over the sweep).
     spec : SineSpec
     rate_oct_per_min : float
         Sweep rate (octaves per minute), > 0.
@@ -163,9 +164,7 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
     sweep = _spec_sweep(spec, rate_oct_per_min, direction, f_lo_hz, f_hi_hz)
     base = params if isinstance(params, DynamicSystem) else DynamicSystem.from_params(params)
     zmax = spec.max_displacement_m(sweep.f_lo_hz, sweep.f_hi_hz)
-    p = base.params.replace(Z_H=zmax)
-    system = DynamicSystem(params=p, P=_with_zh(base.P, zmax), rest=base.rest,
-                           contact=base.contact)
+    system = base.with_amplitude(zmax)
     f0, r, n_total, duration = sweep.start_hz, sweep.rate_per_s, sweep.cycles, sweep.duration_s
     E = spec_sweep_descriptor(spec, f0, r, zmax)
     if x0 is None or (isinstance(x0, str) and x0 == "steady"):
@@ -195,7 +194,7 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
                         attrs={"rate_oct_per_min": float(rate_oct_per_min),
                                "duration_s": float(duration), "cycles": int(n_total),
                                "steps": int(steps), "switches": int(switches),
-                               "spec": spec.name, "eps_m_s": float(p.eps),
+                               "spec": spec.name, "eps_m_s": float(system.params.eps),
                                "rtol": float(s["rtol"]), "atol": float(s["atol"])},
                         wall_time_s=wall)
 
@@ -264,15 +263,6 @@ def _steady_start(system: DynamicSystem, spec: SineSpec, f0: float) -> np.ndarra
 
     pt = point_response(system, f0, float(spec.displacement_m(f0)))
     return pt.x0 if np.all(np.isfinite(pt.x0)) else system.static_state()
-
-
-def _with_zh(P, zh):
-    from ..dynamics import I_ZH
-
-    P = P.copy()
-    P[I_ZH] = zh
-    P.setflags(write=False)
-    return P
 
 
 # --- the sector model (beyond the paper) ----------------------------------------------

@@ -192,7 +192,8 @@ class SteadyStateSolver:
     ----------
     system : DynamicSystem (Eq. (22)) or MechanicalSystem
     excitation : HarmonicBase or an amplitude ``Z_H`` (m); default the
-        DynamicSystem's ``Z_H`` (required with a MechanicalSystem)
+        DynamicSystem's own :attr:`~clampband.dynamics.DynamicSystem.excitation`
+        (required with a MechanicalSystem)
     **options : the solver's options (``OPTIONS``)
     """
 
@@ -241,8 +242,8 @@ class SteadyStateSolver:
 def resolve_problem(cls, system, excitation):
     """``(system, excitation)`` for a solver class: checked, with the defaults filled in.
 
-    A DynamicSystem given another amplitude becomes that system with ``Z_H`` replaced
-    (cheap: no re-derivation). A MechanicalSystem needs a solver that takes assemblies
+    A DynamicSystem given another excitation becomes that system under it (cheap: no
+    re-derivation). A MechanicalSystem needs a solver that takes assemblies
     and an excitation.
     """
     from ..dynamics import DynamicSystem
@@ -251,10 +252,10 @@ def resolve_problem(cls, system, excitation):
 
     if isinstance(system, DynamicSystem):
         if excitation is None:
-            return system, harmonic(float(system.params.Z_H))
+            return system, system.excitation
         exc = harmonic(excitation)
-        if exc.amplitude_m != system.params.Z_H:
-            system = system.with_amplitude(exc.amplitude_m)
+        if exc != system.excitation:
+            system = system.with_amplitude(exc)
         return system, exc
     if isinstance(system, MechanicalSystem):
         if not cls.takes_assemblies:

@@ -322,7 +322,7 @@ def periodic_map(system: DynamicSystem, frequency_hz: float, x0: np.ndarray, k: 
     --------
     >>> from clampband import JointParameters
     >>> from clampband.dynamics import DynamicSystem
-    >>> sys_ = DynamicSystem.from_params(JointParameters(Z_H=1e-9))
+    >>> sys_ = DynamicSystem.from_params(JointParameters(), excitation=1e-9)
     >>> x, M = periodic_map(sys_, 100.0, sys_.static_state(), 1)
     >>> M.shape
     (4, 4)

@@ -85,7 +85,7 @@ import scipy.linalg as sla
 
 from .. import validation as V
 from ..contact import ATAN, SIGN
-from ..dynamics import I_KS, I_R0, I_ZH, DynamicSystem
+from ..dynamics import I_KS, I_R0, DynamicSystem
 from ._hbm_kernels import (
     _fourier_pairs,
     _product_matrix,
@@ -146,7 +146,7 @@ def resolve_system(system, excitation=None):
     from ..model.system import MechanicalSystem
 
     if isinstance(system, DynamicSystem):
-        Z_H = float(system.P[I_ZH]) if excitation is None else harmonic(excitation).amplitude_m
+        Z_H = system.amplitude_m if excitation is None else harmonic(excitation).amplitude_m
         return system.assembly, Z_H
     if isinstance(system, MechanicalSystem):
         if excitation is None:

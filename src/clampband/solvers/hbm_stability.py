@@ -42,7 +42,7 @@ import numba
 import numpy as np
 
 from ..contact import SIGN
-from ..dynamics import I_ZH, DynamicSystem
+from ..dynamics import DynamicSystem
 from ..model.joint import J_MU
 from . import _exact_kernels as K
 from .exact import ExactModel, KernelError, _kernel_error, _limits, _new_stats, check_exact_settings
@@ -111,7 +111,7 @@ class ExactMonodromy:
         self.n_dofs = system.n_dofs if not isinstance(system, DynamicSystem) else 2
         self._limits = _limits(self.options)
         if isinstance(system, DynamicSystem):
-            if float(system.P[I_ZH]) != float(amplitude_m):
+            if system.amplitude_m != float(amplitude_m):
                 system = system.with_amplitude(float(amplitude_m))
             self._eq22 = ExactModel.of(system)
             self._general = None

@@ -1039,7 +1039,7 @@ def harmonic_excitation(Z_H: float, frequency_hz: float, phase: float = 0.0) -> 
 class Plant:
     """What the integrator needs of a system: its kernel data, rest state and amplitude.
 
-    ``system``: a DynamicSystem (Eq. (22); ``Z_H`` default its parameter) or a
+    ``system``: a DynamicSystem (Eq. (22); ``Z_H`` default its excitation's) or a
     MechanicalSystem (``Z_H`` required), ``Z_H`` the base displacement amplitude (m).
     The kernel data of a DynamicSystem are cached on its coefficients. ``block_sparse``
     False drops the block-sparse layout (:func:`_sparse_layout`): the dense kernels.
@@ -1056,7 +1056,7 @@ class Plant:
                     self._cache.clear()
                 hit = self._cache[key] = (kernel_system(system), system.static_state())
             self.S, rest = hit
-            self.Z_H = float(system.params.Z_H if Z_H is None else Z_H)
+            self.Z_H = float(system.amplitude_m if Z_H is None else Z_H)
         else:
             if Z_H is None:
                 raise V.InputError("excitation: a MechanicalSystem needs the amplitude Z_H (m)")

@@ -75,10 +75,12 @@ def damping_comparison(params: JointParameters, freqs=None, models=DAMPING_MODEL
                        ) -> DampingComparison:
     """The paper's numbers under each damping model (see the module docstring).
 
-    ``freqs``: the up sweep's grid (default 20-600 Hz every 2 Hz).
+    ``freqs``: the up sweep's grid (default 20-600 Hz every 2 Hz). The excitation is the
+    paper's (``Z_H`` = 1 mm, Sec. 5.1).
     """
     from ..analysis.frf import frequency_sweep
     from ..dynamics import DynamicSystem
+    from ..model.excitation import PAPER_AMPLITUDE_M
     from ..parameters import damping_code
     from ..sine.spec import G0_M_S2
     from ..sine.stepped import point_response
@@ -98,7 +100,7 @@ def damping_comparison(params: JointParameters, freqs=None, models=DAMPING_MODEL
         sub = f[(k > 1) & fr.up.converged]
         if sub.size:
             out["sub_lo"][i], out["sub_hi"][i] = sub.min(), sub.max()
-        r = point_response(DynamicSystem.from_params(p), 5.0, p.Z_H)
+        r = point_response(DynamicSystem.from_params(p), 5.0, PAPER_AMPLITUDE_M)
         if r.status == "periodic":
             out["T5"][i] = r.interface_force_N
             out["I5"][i] = p.M * r.payload_g * G0_M_S2 * p.R0 / (0.5 * (p.R1 + p.R2))

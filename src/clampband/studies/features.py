@@ -57,6 +57,7 @@ from ..analysis.stepping import carried_state, stepped_sine
 from ..coefficients import derive, linear_resonance_hz
 from ..dynamics import DynamicSystem
 from ..errors import InputError
+from ..model.excitation import harmonic
 from ..parameters import JointParameters
 from ..solvers.base import get_solver
 
@@ -320,7 +321,7 @@ def nan_features(analysis: str, s: dict) -> dict:
 
 
 # --- helpers -----------------------------------------------------------------------
-def _tension_max(ss, p: JointParameters, k_s: float) -> float:
+def _tension_max(ss, p: JointParameters, k_s: float, Z_H: float) -> float:
     """Largest ``T(t) = 2 pi R0 ((k_s/2)(z - u) - k_s z_r)`` of a steady state (N).
 
     ``u`` is ``z_H``, or the adapter's interface: the fifth column of a coupled system's
@@ -329,7 +330,7 @@ def _tension_max(ss, p: JointParameters, k_s: float) -> float:
     """
     if not ss.ok or len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
         return float("nan")
-    zh = p.Z_H * np.sin(2.0 * math.pi * ss.frequency_hz * np.asarray(ss.t))
+    zh = Z_H * np.sin(2.0 * math.pi * ss.frequency_hz * np.asarray(ss.t))
     u = ss.x[:, 4] if ss.x.shape[1] > 4 else zh
     pt = 0.5 * k_s * (ss.x[:, 0] - u) - k_s * ss.x[:, 1]
     return float(2.0 * math.pi * p.R0 * pt.max())
@@ -386,18 +387,19 @@ def _coupled_view(cm):
     return view
 
 
-def _solver_of(p: JointParameters, method: str, options: dict, structures):
+def _solver_of(p: JointParameters, method: str, options: dict, structures, excitation):
     """``(solver, view, state_size)`` for Eq. (22) of ``p`` or, with ``structures``
-    (``{"payload": ..., "adapter": ...}``), the coupled system."""
+    (``{"payload": ..., "adapter": ...}``), the coupled system, under ``excitation``."""
     if not structures:
-        return get_solver(method)(DynamicSystem.from_params(p), **options), None, 4
+        return (get_solver(method)(DynamicSystem.from_params(p, excitation=excitation),
+                                   **options), None, 4)
     from ..structures.coupling import coupled_system
 
     cm = coupled_system(p, structures.get("payload"), structures.get("adapter"))
     cls = get_solver(method)
     if not cls.takes_assemblies:
         raise StudyError(f"method '{method}' does not take structures (--payload/--adapter)")
-    return cls(cm.system, p.Z_H, **options), _coupled_view(cm), 2 * cm.system.n_dofs
+    return cls(cm.system, excitation, **options), _coupled_view(cm), 2 * cm.system.n_dofs
 
 
 def _step(ctx: _Context, freqs, x0):
@@ -501,16 +503,19 @@ def _refine_jumps(ctx: _Context, sweep, max_jumps):
 
 
 # --- analyses ----------------------------------------------------------------------
-def sweep_features(p: JointParameters, method: str, s: dict, structures=None) -> dict:
+def sweep_features(p: JointParameters, method: str, s: dict, structures=None,
+                   excitation=None) -> dict:
     """Features of a coarse sweep with local refinement (see the module docstring);
-    ``structures``: ``{"payload": ..., "adapter": ...}`` on the joint, or None."""
+    ``structures``: ``{"payload": ..., "adapter": ...}`` on the joint, or None;
+    ``excitation``: the base's (default the paper's 1 mm)."""
+    excitation = harmonic(excitation)
     s = normalise_settings("sweep", s)
     if structures and s.get("worst_case"):
         raise StudyError("sweep setting worst_case searches the paper's model only; not with "
                          "structures (--payload/--adapter)")
     c = derive(p)
     freqs = sweep_grid(s)
-    solver, view, size = _solver_of(p, method, dict(s["solver"]), structures)
+    solver, view, size = _solver_of(p, method, dict(s["solver"]), structures, excitation)
     ctx = _Context(solver, s["refine_step"], view, size)
     up = _coarse_sweep(ctx, "up", freqs)
     down = _coarse_sweep(ctx, "down", freqs[::-1]) if s["direction"] == "both" else None
@@ -556,7 +561,8 @@ def sweep_features(p: JointParameters, method: str, s: dict, structures=None) ->
     sweeps = [sw for sw in (up, down) if sw is not None]
     zr = np.concatenate([sw.array("zr_max") for sw in sweeps])
     out["gap_max_m"] = float(2.0 * np.nanmax(zr)) if np.any(np.isfinite(zr)) else nan
-    tens = [_tension_max(ss, p, c.k_s) for sw in sweeps for ss in sw.steady_states]
+    tens = [_tension_max(ss, p, c.k_s, excitation.amplitude_m) for sw in sweeps
+            for ss in sw.steady_states]
     tmax = float(np.nanmax(tens)) if np.any(np.isfinite(tens)) else nan
     out["tension_max_N"] = tmax
     out["slip_capacity_N"] = c.slip_capacity_N
@@ -571,7 +577,7 @@ def sweep_features(p: JointParameters, method: str, s: dict, structures=None) ->
         from ..attractors.worst_case import worst_case_response
 
         wc = worst_case_response(p, worst_case_grid(s), s["worst_case_samples"],
-                                 s["worst_case_kmax"], 0)
+                                 s["worst_case_kmax"], 0, excitation=excitation)
         amp, f_wc, k_wc = wc.worst()
         out["worst_case_amplitude_m"], out["worst_case_hz"] = amp, f_wc
         out["worst_case_k"] = float(k_wc) if k_wc else nan
@@ -579,8 +585,10 @@ def sweep_features(p: JointParameters, method: str, s: dict, structures=None) ->
             for k, v in out.items()}
 
 
-def static_features(p: JointParameters, method: str, s: dict, structures=None) -> dict:
-    """Features of the Eq. (23) load cycle to ``load_max`` (``method`` is not used)."""
+def static_features(p: JointParameters, method: str, s: dict, structures=None,
+                    excitation=None) -> dict:
+    """Features of the Eq. (23) load cycle to ``load_max`` (``method`` and ``excitation``
+    are not used)."""
     from ..static import load_cycle
 
     if structures:
@@ -600,11 +608,13 @@ def static_features(p: JointParameters, method: str, s: dict, structures=None) -
     }
 
 
-def steady_features(p: JointParameters, method: str, s: dict, structures=None) -> dict:
+def steady_features(p: JointParameters, method: str, s: dict, structures=None,
+                    excitation=None) -> dict:
     """Steady states from rest at each frequency of ``s["freqs"]`` (Fig. 16)."""
     s = normalise_settings("steady", s)
+    excitation = harmonic(excitation)
     c = derive(p)
-    solver, view, _ = _solver_of(p, method, dict(s["solver"]), structures)
+    solver, view, _ = _solver_of(p, method, dict(s["solver"]), structures, excitation)
     if view is not None:
         solver = _Context(solver, 0.0, view)
     cols = {k: [] for k in ("amplitude_m", "mean_m", "period_multiple", "gap_max_m",
@@ -615,7 +625,7 @@ def steady_features(p: JointParameters, method: str, s: dict, structures=None) -
         sm = summarise(ss)
         ok = sm.converged
         failed += 0 if ok else 1
-        t = _tension_max(ss, p, c.k_s)
+        t = _tension_max(ss, p, c.k_s, excitation.amplitude_m)
         cols["amplitude_m"].append(sm.amplitude if ok else float("nan"))
         cols["mean_m"].append(sm.mean if ok else float("nan"))
         cols["period_multiple"].append(float(sm.period_multiple) if ok else float("nan"))
@@ -629,7 +639,8 @@ def steady_features(p: JointParameters, method: str, s: dict, structures=None) -
     return out
 
 
-def branch_features(p: JointParameters, method: str, s: dict, structures=None) -> dict:
+def branch_features(p: JointParameters, method: str, s: dict, structures=None,
+                    excitation=None) -> dict:
     """Primary resonance and bifurcations from continuation (``analysis.branches``).
 
     ``method`` (the steady-state solver) is not used: the branch is continued by
@@ -646,14 +657,15 @@ def branch_features(p: JointParameters, method: str, s: dict, structures=None) -
     if not structures:
         bs = frequency_response_branches(p, s["f_min"], s["f_max"], method=s["continuation"],
                                          harmonics=s["harmonics"] or None,
-                                         follow_subharmonics=s["follow_subharmonics"])
+                                         follow_subharmonics=s["follow_subharmonics"],
+                                         excitation=excitation)
     else:
         from ..analysis.coupled import coupled_branches
 
         bs = coupled_branches(p, s["f_min"], s["f_max"], s["continuation"],
                               s["harmonics"] or None, s["follow_subharmonics"],
                               structures.get("payload"), structures.get("adapter"),
-                              BRANCH_HILL_MODES)
+                              BRANCH_HILL_MODES, excitation=excitation)
     nan = float("nan")
     out = {"resonance_hz": nan, "resonance_amplitude_m": nan, "resonance_stable": nan}
     best = None
@@ -684,9 +696,9 @@ ANALYSIS_FUNCTIONS = {"sweep": sweep_features, "static": static_features,
 
 
 def evaluate(p: JointParameters, analysis: str, method: str, settings: dict,
-             structures=None) -> dict:
+             structures=None, excitation=None) -> dict:
     """Run ``analysis`` on ``p`` and return its features (see :func:`feature_schema`);
-    ``structures``: ``{"payload": ..., "adapter": ...}`` on the joint (beyond the paper)."""
-    if structures:
-        return ANALYSIS_FUNCTIONS[analysis](p, method, settings, structures)
-    return ANALYSIS_FUNCTIONS[analysis](p, method, settings)
+    ``structures``: ``{"payload": ..., "adapter": ...}`` on the joint (beyond the paper);
+    ``excitation``: the base's (a HarmonicBase or an amplitude in m; default the paper's)."""
+    return ANALYSIS_FUNCTIONS[analysis](p, method, settings, structures or None,
+                                        excitation=excitation)

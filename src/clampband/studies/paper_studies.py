@@ -26,7 +26,7 @@ PRELOAD_FREQS = (60.0, 120.0, 300.0, 500.0)
 
 
 def wedge_study(alphas, base: JointParameters | None = None, settings: dict | None = None,
-                method: str = "auto", analysis: str = "sweep") -> Study:
+                method: str = "auto", analysis: str = "sweep", excitation=None) -> Study:
     """Fig. 15: a ``sweep`` (or ``branch``: continuation) study over ``alpha`` (degrees)."""
     if analysis == "branch":
         s = {k: v for k, v in (settings or {}).items() if k in ("f_min", "f_max")}
@@ -34,14 +34,14 @@ def wedge_study(alphas, base: JointParameters | None = None, settings: dict | No
     else:
         s = {**WEDGE_SETTINGS, **(settings or {})}
     return Study.grid_study({"alpha": alphas}, analysis, s, base=base, method=method,
-                            name="wedge")
+                            name="wedge", excitation=excitation)
 
 
 def preload_study(S_values, freqs=PRELOAD_FREQS, base: JointParameters | None = None,
-                  method: str = "auto") -> Study:
+                  method: str = "auto", excitation=None) -> Study:
     """Fig. 16: a ``steady`` study over ``S`` (N) at the excitation frequencies ``freqs``."""
     return Study.grid_study({"S": S_values}, "steady", {"freqs": list(freqs)}, base=base,
-                            method=method, name="preload")
+                            method=method, name="preload", excitation=excitation)
 
 
 def wedge_json(ds) -> dict:

@@ -1,8 +1,9 @@
 """The study runner: many parameter sets, one analysis each, one Dataset of features.
 
-A :class:`Study` is a base parameter set, either a **grid** (the outer
-product of values of any symbols of :data:`~clampband.parameters.FIELDS`) or
-a **sample** (N parameter sets, as UQ draws them), an analysis (``sweep``,
+A :class:`Study` is a base parameter set and a base excitation, either a **grid**
+(the outer product of values of any symbols of :data:`~clampband.parameters.FIELDS`,
+or of the excitation's ``Z_H``, :data:`~clampband.model.excitation.EXCITATION_FIELDS`)
+or a **sample** (N parameter sets, as UQ draws them), an analysis (``sweep``,
 ``static``, ``steady``; see :mod:`clampband.studies.features`) with its
 settings, and a solver method. :func:`run_study` evaluates every case on a
 backend (:mod:`clampband.studies.backends`), caches each result on disk
@@ -33,6 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.excitation import (
+    EXCITATION_FIELDS,
+    HarmonicBase,
+    check_amplitude,
+    excitation_from,
+    harmonic,
+    split_symbols,
+)
 from ..parameters import (
     FIELDS,
     JointParameters,
@@ -92,7 +101,10 @@ def parse_values(symbol: str, text: str) -> np.ndarray:
         if not np.all(np.isfinite(vals)):
             raise StudyError(f"{where}: values must be finite")
     for v in (vals.min(), vals.max()):  # the range is an interval: its ends suffice
-        check_value(symbol, float(v))
+        if symbol in EXCITATION_FIELDS:
+            check_amplitude(float(v), symbol)
+        else:
+            check_value(symbol, float(v))
     return vals
 
 
@@ -106,7 +118,8 @@ def parse_grid_option(text: str) -> tuple[str, np.ndarray]:
 
 
 def check_symbol(symbol: str) -> None:
-    if symbol not in FIELDS:
+    """A joint parameter's symbol or the excitation's (``Z_H``), else one line."""
+    if symbol not in FIELDS and symbol not in EXCITATION_FIELDS:
         raise ParameterError(unknown_symbol_message(symbol))
 
 
@@ -178,6 +191,8 @@ class Study:
     structures : ``{"payload": StructureModel | None, "adapter": ...}`` on the joint of
         every case, or None (the paper's rigid payload and base); see
         :func:`with_structures`
+    excitation : the base excitation the cases modify (a grid or sample over ``Z_H``
+        changes it; default the paper's 1 mm)
     """
 
     base: JointParameters
@@ -189,11 +204,12 @@ class Study:
     name: str = "study"
     attrs: dict = field(default_factory=dict)
     structures: dict | None = None
+    excitation: HarmonicBase = field(default_factory=harmonic)
 
     @classmethod
     def grid_study(cls, grid: dict, analysis: str = "sweep", settings: dict | None = None,
                    base: JointParameters | None = None, method: str = "auto",
-                   name: str = "grid") -> Study:
+                   name: str = "grid", excitation=None) -> Study:
         """The outer product of ``grid`` values (``{symbol: values}``)."""
         if not grid:
             raise StudyError("a grid study needs at least one parameter to vary")
@@ -210,14 +226,14 @@ class Study:
         if n > MAX_CASES:
             raise StudyError(f"the grid has {n} cases; at most {MAX_CASES}")
         st = cls(base or JointParameters(), analysis, normalise_settings(analysis, settings),
-                 resolve_method(method), grid=g, name=name)
+                 resolve_method(method), grid=g, name=name, excitation=harmonic(excitation))
         st.parameter_sets()  # refuse invalid combinations now, with a one-line message
         return st
 
     @classmethod
     def sample_study(cls, samples: dict, analysis: str = "sweep",
                      settings: dict | None = None, base: JointParameters | None = None,
-                     method: str = "auto", name: str = "sample") -> Study:
+                     method: str = "auto", name: str = "sample", excitation=None) -> Study:
         """N parameter sets given column-wise (``{symbol: N values}``), dimension ``sample``."""
         if not samples:
             raise StudyError("a sample study needs at least one parameter")
@@ -229,7 +245,8 @@ class Study:
         if len(sizes) != 1 or 0 in sizes:
             raise StudyError("sample columns must all have the same, non-zero length")
         st = cls(base or JointParameters(), analysis, normalise_settings(analysis, settings),
-                 resolve_method(method), samples=cols, name=name)
+                 resolve_method(method), samples=cols, name=name,
+                 excitation=harmonic(excitation))
         st.parameter_sets()
         return st
 
@@ -255,15 +272,21 @@ class Study:
         n = self.shape[0]
         return [{s: float(v[i]) for s, v in self.samples.items()} for i in range(n)]
 
-    def parameter_sets(self) -> list[JointParameters]:
+    def cases(self) -> list[tuple[JointParameters, HarmonicBase]]:
+        """``(parameter set, excitation)`` of every case, in C order of :attr:`shape`."""
         out = []
         for ov in self.overrides():
+            joint, moved = split_symbols(ov)
             try:
-                out.append(self.base.replace(**ov))
+                out.append((self.base.replace(**joint), excitation_from(moved, self.excitation)))
             except ParameterError as exc:
                 where = ", ".join(f"{k}={v:g}" for k, v in ov.items())
                 raise ParameterError(f"case {where}: {exc}") from None
         return out
+
+    def parameter_sets(self) -> list[JointParameters]:
+        """The parameter set of every case (its excitation: :meth:`cases`)."""
+        return [p for p, _ in self.cases()]
 
     def descriptions(self) -> list[dict]:
         """What decides each case's result (hashed into its cache key): with structures,
@@ -272,10 +295,10 @@ class Study:
         if self.structures:
             extra["structures"] = {role: structure_record(s)
                                    for role, s in self.structures.items() if s is not None}
-        return [{"params": p.to_dict(), "analysis": self.analysis,
-                 "settings": self.settings, "method": self.method,
+        return [{"params": p.to_dict(), "excitation": {"Z_H": e.amplitude_m},
+                 "analysis": self.analysis, "settings": self.settings, "method": self.method,
                  "features_version": FEATURES_VERSION, **extra}
-                for p in self.parameter_sets()]
+                for p, e in self.cases()]
 
     def __len__(self) -> int:
         return int(np.prod(self.shape))
@@ -309,7 +332,9 @@ def evaluate_case(description: dict) -> dict:
         p = JointParameters(**description["params"])
         structures = {role: structure_from_record(r)
                       for role, r in description.get("structures", {}).items()}
-        feats = evaluate(p, analysis, description["method"], settings, structures or None)
+        exc = HarmonicBase(description["excitation"]["Z_H"])
+        feats = evaluate(p, analysis, description["method"], settings, structures or None,
+                         excitation=exc)
         status = case_status(feats)
     except (SolverError, InputError, FloatingPointError, np.linalg.LinAlgError) as exc:
         # InputError (ParameterError among them): a case's parameter set that the
@@ -554,17 +579,18 @@ def assemble(study: Study, results: list[dict]):
             coords[dname] = (dname, np.asarray(dvals), dattrs)
     if study.grid is not None:
         for sym, vals in study.grid.items():
-            info = FIELDS[sym]
+            info = FIELDS.get(sym) or EXCITATION_FIELDS[sym]
             coords[sym] = (sym, vals, {"units": info.unit, "long_name": info.description})
     else:
         coords["sample"] = ("sample", np.arange(shape[0]))
         for sym, vals in study.samples.items():
-            info = FIELDS[sym]
+            info = FIELDS.get(sym) or EXCITATION_FIELDS[sym]
             coords[sym] = ("sample", vals, {"units": info.unit, "long_name": info.description})
     attrs = {"study": study.name, "analysis": study.analysis, "method": study.method,
              "settings": json.dumps(study.settings, sort_keys=True),
              "features_version": FEATURES_VERSION,
              "varied": ",".join(study.grid or study.samples),
              **{f"param_{k}": v for k, v in study.base.to_dict().items()},
+             "excitation_Z_H_m": study.excitation.amplitude_m,
              **{k: _attr(v) for k, v in study.attrs.items()}}
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.excitation import EXCITATION_FIELDS, check_amplitude
 from ..parameters import FIELDS, JointParameters, ParameterError
 from .features import StudyError
 from .runner import Study, check_symbol
@@ -168,12 +169,16 @@ def parse_inputs(source: str | Path | None = None, base: JointParameters | None 
         d = Distribution(sym, kind, a, b)
         for v in d.support():
             try:
-                base.replace(**{sym: v})
+                if sym in EXCITATION_FIELDS:  # the excitation's amplitude, not the joint's
+                    check_amplitude(v, sym)
+                else:
+                    base.replace(**{sym: v})
             except ParameterError as exc:
                 lo, hi = d.support()
+                unit = (FIELDS.get(sym) or EXCITATION_FIELDS[sym]).unit
                 raise StudyError(
                     f"{where}: inputs.{sym} ({kind}, support checked {lo:g}..{hi:g} "
-                    f"{FIELDS[sym].unit}) leaves the valid range: {exc}") from None
+                    f"{unit}) leaves the valid range: {exc}") from None
         out.append(d)
     return out, seed
 
@@ -215,12 +220,12 @@ def draw(dists: list[Distribution], n: int, seed: int = 1, sobol: bool | None = 
 
 def uq_study(dists: list[Distribution], n: int, seed: int = 1,
              base: JointParameters | None = None, settings: dict | None = None,
-             method: str = "auto", sobol: bool | None = None) -> Study:
+             method: str = "auto", sobol: bool | None = None, excitation=None) -> Study:
     """A ``sweep`` sample study over the drawn inputs (attribute ``sobol_design``)."""
     X, is_sobol = draw(dists, n, seed, sobol)
     st = Study.sample_study({d.symbol: X[:, j] for j, d in enumerate(dists)}, "sweep",
                             {**UQ_SETTINGS, **(settings or {})}, base=base, method=method,
-                            name="uq")
+                            name="uq", excitation=excitation)
     st.attrs.update({"sobol_design": int(is_sobol), "base_samples": int(n), "seed": int(seed),
                      "inputs": ";".join(f"{d.symbol}:{d.kind}({d.a:g},{d.b:g})"
                                         for d in dists)})
