@@ -140,7 +140,6 @@ class HBMProblem(_ParamMixin, Problem):
         self.hb = HarmonicBalance(self.base_system, harmonics, period_multiple, n_time,
                                   excitation=excitation, condense=condense,
                                   hill_modes=hill_modes, stability=stability_method)
-        self.excitation = excitation
         self.condense = self.hb.condense
         self.period_multiple = self.hb.k
         self.n = self.hb.n_unknowns
