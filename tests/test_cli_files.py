@@ -190,6 +190,25 @@ def test_ctrl_c_frf(extra, tmp_path):
     assert elapsed < 15, f"{elapsed:.1f} s from Ctrl-C to exit"
 
 
+def test_ctrl_c_while_numba_compiles_exits_at_once():
+    """A Ctrl-C that lands while numba holds its compiler lock (a cold kernel compiling)
+    leaves with "interrupted" and 130 there, raising nothing inside the compiler (which
+    made the process die of SIGSEGV, or of SIGINT after "interrupted", at exit)."""
+    code = ("import os, signal, time\n"
+            "from numba.core.compiler_lock import global_compiler_lock\n"
+            "from clampband.cli import _Sigint\n"
+            "with _Sigint():\n"
+            "    with global_compiler_lock:\n"
+            "        os.kill(os.getpid(), signal.SIGINT)\n"
+            "        time.sleep(10)\n"
+            "print('not reached')\n")
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 130 and r.stderr == "interrupted\n", (r.returncode, r.stderr)
+    assert "not reached" not in r.stdout and time.perf_counter() - t0 < 9.0
+
+
 def test_ctrl_c_study_serial_leaves_whole_cache_entries(tmp_path):
     cache = tmp_path / "cache"
     rc, lines, _ = _interrupt(["study", "run", "--grid", "alpha=10:17:1", "--band",

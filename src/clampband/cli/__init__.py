@@ -60,6 +60,13 @@ def _register() -> None:
 _register()
 
 
+def _compiling() -> bool:
+    """Is numba compiling (or loading a cached kernel) in this thread? (numba not imported:
+    no.)"""
+    lock = sys.modules.get("numba.core.compiler_lock")
+    return lock is not None and lock.global_compiler_lock.is_locked()
+
+
 class _Sigint:
     """While active, Ctrl-C raises KeyboardInterrupt and is remembered.
 
@@ -73,6 +80,14 @@ class _Sigint:
 
     def _handler(self, signum, frame):
         self.hit = True
+        if _compiling():
+            # a KeyboardInterrupt raised inside numba's compiler can leave LLVM in a state
+            # that kills the process at exit (seen: SIGSEGV, or SIGINT after "interrupted").
+            # Nothing is being written while a kernel compiles (outputs come after the
+            # computing, each atomically; numba writes its cache by rename): leave now.
+            sys.stderr.write("interrupted\n")
+            sys.stderr.flush()
+            os._exit(130)
         raise KeyboardInterrupt
 
     def __enter__(self):
