@@ -15,6 +15,7 @@ import pytest
 from clampband import JointParameters
 from clampband.cli import main
 from clampband.dynamics import I_ZH, DynamicSystem
+from clampband.errors import InputError
 from clampband.model.excitation import (
     EXCITATION_FIELDS,
     PAPER_AMPLITUDE_M,
@@ -54,6 +55,14 @@ def test_the_system_carries_its_excitation_and_P_mirrors_it():
     np.testing.assert_array_equal(np.delete(t.P, I_ZH), np.delete(s.P, I_ZH))
     u = DynamicSystem.from_params(P0, excitation=HarmonicBase(2e-3))
     np.testing.assert_array_equal(u.P, t.P)
+
+
+def test_a_system_whose_P_disagrees_with_its_excitation_is_refused():
+    s = DynamicSystem.from_params(P0)
+    P = s.P.copy()
+    P[I_ZH] = 2e-3
+    with pytest.raises(InputError, match="differs from its excitation"):
+        DynamicSystem(params=s.params, P=P, rest=s.rest)  # excitation: the paper's 1 mm
 
 
 def test_a_solver_given_an_excitation_runs_the_system_under_it():

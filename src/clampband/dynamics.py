@@ -63,6 +63,14 @@ class DynamicSystem:
     contact: object = field(default=None, repr=False, compare=False)  # identified law
     excitation: HarmonicBase = field(default_factory=harmonic)  # z_H = Z_H sin(2 pi f t)
 
+    def __post_init__(self):
+        # P[I_ZH] is derived from the excitation: a system built by hand that disagrees
+        # would run one amplitude in the kernels and report another
+        if self.P[I_ZH] != self.excitation.amplitude_m:
+            raise InputError(f"DynamicSystem: P[I_ZH] = {self.P[I_ZH]!r} m differs from its "
+                             f"excitation's Z_H = {self.excitation.amplitude_m!r} m; build it "
+                             "with from_params or with_amplitude")
+
     @property
     def amplitude_m(self) -> float:
         """The base displacement amplitude ``Z_H`` (m) of :attr:`excitation`."""

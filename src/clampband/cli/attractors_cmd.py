@@ -6,6 +6,7 @@ import click
 
 from .options import (
     announce_kernels,
+    base_amplitude,
     check_outputs,
     check_suffix,
     emit_json,
@@ -95,8 +96,7 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
         api.check_bending(params, sectors, input_axes, accel_g)
         model = api.sector_model(params, sectors, input_axes, accel_g=accel_g,
                                  box_factor=box_factor,
-                                 amplitude_m=None if accel_g is not None
-                                 else excitation.amplitude_m)
+                                 amplitude_m=base_amplitude(excitation, accel_g))
         names = model.state_names
         default_axes = "phi,z_r1" if "phi" in names else "z,z_r1"
     else:

@@ -10,6 +10,7 @@ import numpy as np
 from .. import api
 from .options import (
     announce_kernels,
+    base_amplitude,
     check_outputs,
     emit_json,
     exit_if_failed,
@@ -372,11 +373,6 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     exit_if_failed(len(failed), frf.n_points, "steady states")
 
 
-def _amplitude(excitation, accel_g):
-    """The base amplitude (m) for the sector and coupled sweeps: None with ``--accel``."""
-    return None if accel_g is not None else excitation.amplitude_m
-
-
 def _write_result(resp, out_path, plot_path, quiet) -> list:
     """Notes on the failed points, then the data and the figure; returns the failed points."""
     from ..io import save_dataset
@@ -429,7 +425,7 @@ def _frf_coupled_bending(params, grid, direction, method, settings, input_axes, 
     announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
     resp = api.coupled_bending_sweep(params, grid, payload, adapter, sectors, input_axes,
                                      outputs, acceleration_g=accel_g,
-                                     amplitude_m=_amplitude(excitation, accel_g),
+                                     amplitude_m=base_amplitude(excitation, accel_g),
                                      direction=direction,
                                      method=method, options=settings,
                                      progress=show_progress(quiet))
@@ -463,7 +459,7 @@ def _frf_bending(params, grid, direction, method, settings, input_axes, sectors,
     announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
     bar = show_progress(quiet)
     resp = api.bending_sweep(params, grid, sectors, input_axes,
-                             amplitude_m=_amplitude(excitation, accel_g), accel_g=accel_g,
+                             amplitude_m=base_amplitude(excitation, accel_g), accel_g=accel_g,
                              direction=direction, method=method, options=settings,
                              progress=bar)
     failed = _write_result(resp, out_path, plot_path, quiet)

@@ -76,6 +76,12 @@ def resolve_setup(preset: str, config: str | None, sets) -> tuple[JointParameter
     return (base.replace(**joint) if joint else base), excitation_from(moved)
 
 
+def base_amplitude(excitation: HarmonicBase, accel_g) -> float | None:
+    """The base displacement amplitude (m) of the sector and coupled models: None when
+    ``--accel`` gives a constant acceleration instead."""
+    return None if accel_g is not None else excitation.amplitude_m
+
+
 def emit_json(obj) -> None:
     """The one JSON object a ``--json`` command prints on stdout."""
     sys.stdout.write(dumps(obj) + "\n")

@@ -121,11 +121,6 @@ def interface_force(system: DynamicSystem, x, zh) -> np.ndarray:
     return 2.0 * math.pi * system.params.R0 * P[I_KS] * (0.5 * (x[:, 0] - zh) - x[:, 1])
 
 
-def with_amplitude(system: DynamicSystem, displacement_m: float) -> DynamicSystem:
-    """The system with base displacement amplitude ``Z_H`` (cheap: no re-derivation)."""
-    return system.with_amplitude(displacement_m)
-
-
 @dataclass
 class PointResponse:
     """Response quantities of one steady state (SI, accelerations in g)."""
@@ -161,7 +156,7 @@ def point_response(system: DynamicSystem, frequency_hz: float, displacement_m: f
     A point that did not converge keeps its status and message, NaN for every
     response quantity, and the state to carry on from (``x0``, NaN if none).
     """
-    sysz = with_amplitude(system, displacement_m)
+    sysz = system.with_amplitude(displacement_m)
     ss = get_solver(method)(sysz, **(settings or {})).solve(float(frequency_hz), x0)
     return response_of(sysz, frequency_hz, displacement_m, ss)
 
@@ -418,13 +413,13 @@ def stepped_sine(params: JointParameters | DynamicSystem, spec: SineSpec, freqs=
     cls = get_solver(method)
 
     def solver_at(fi):  # the spec's amplitude at each frequency: a solver per frequency
-        return cls(with_amplitude(system, Z[fi]), **(settings or {}))
+        return cls(system.with_amplitude(Z[fi]), **(settings or {}))
 
     pts = []
     with Progress(f.size, f"stepped sine {direction}", enabled=progress) as bar:
         # the one stepped-sine loop (analysis.stepping): each point from the last one's state
         for fi, ss in zip(f.tolist(), stepping.stepped_sine(solver_at, f)):
-            pts.append(response_of(with_amplitude(system, Z[fi]), fi, Z[fi], ss))
+            pts.append(response_of(system.with_amplitude(Z[fi]), fi, Z[fi], ss))
             bar.update(1)
     freqs_asc, data, status, messages = _finish(f, pts, direction)
     caps = joint_capacities(system)
@@ -467,7 +462,7 @@ def worst_case_sine(params: JointParameters | DynamicSystem, spec: SineSpec, fre
     prev = np.empty((0, 4))
     with Progress(f.size, "worst case (attractor search)", enabled=progress) as bar:
         for fi, zi in zip(f, Z):
-            sysz = with_amplitude(system, float(zi))
+            sysz = system.with_amplitude(float(zi))
             seeds = [prev]
             for r in seed_responses:
                 if r.states_x0 is not None:

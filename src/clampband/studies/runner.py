@@ -117,6 +117,13 @@ def parse_grid_option(text: str) -> tuple[str, np.ndarray]:
     return sym, parse_values(sym, vals)
 
 
+def symbol_info(symbol: str):
+    """The :class:`~clampband.parameters.FieldInfo` of a joint parameter or of the
+    excitation's ``Z_H``."""
+    check_symbol(symbol)
+    return FIELDS.get(symbol) or EXCITATION_FIELDS[symbol]
+
+
 def check_symbol(symbol: str) -> None:
     """A joint parameter's symbol or the excitation's (``Z_H``), else one line."""
     if symbol not in FIELDS and symbol not in EXCITATION_FIELDS:
@@ -579,12 +586,12 @@ def assemble(study: Study, results: list[dict]):
             coords[dname] = (dname, np.asarray(dvals), dattrs)
     if study.grid is not None:
         for sym, vals in study.grid.items():
-            info = FIELDS.get(sym) or EXCITATION_FIELDS[sym]
+            info = symbol_info(sym)
             coords[sym] = (sym, vals, {"units": info.unit, "long_name": info.description})
     else:
         coords["sample"] = ("sample", np.arange(shape[0]))
         for sym, vals in study.samples.items():
-            info = FIELDS.get(sym) or EXCITATION_FIELDS[sym]
+            info = symbol_info(sym)
             coords[sym] = ("sample", vals, {"units": info.unit, "long_name": info.description})
     attrs = {"study": study.name, "analysis": study.analysis, "method": study.method,
              "settings": json.dumps(study.settings, sort_keys=True),

@@ -37,9 +37,9 @@ from pathlib import Path
 import numpy as np
 
 from ..model.excitation import EXCITATION_FIELDS, check_amplitude
-from ..parameters import FIELDS, JointParameters, ParameterError
+from ..parameters import JointParameters, ParameterError
 from .features import StudyError
-from .runner import Study, check_symbol
+from .runner import Study, check_symbol, symbol_info
 
 KINDS = {"normal": ("mean", "std"), "uniform": ("low", "high"),
          "lognormal": ("median", "sigma")}
@@ -175,7 +175,7 @@ def parse_inputs(source: str | Path | None = None, base: JointParameters | None 
                     base.replace(**{sym: v})
             except ParameterError as exc:
                 lo, hi = d.support()
-                unit = (FIELDS.get(sym) or EXCITATION_FIELDS[sym]).unit
+                unit = symbol_info(sym).unit
                 raise StudyError(
                     f"{where}: inputs.{sym} ({kind}, support checked {lo:g}..{hi:g} "
                     f"{unit}) leaves the valid range: {exc}") from None
