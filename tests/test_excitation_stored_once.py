@@ -114,5 +114,7 @@ def test_cli_Z_H_on_a_command_without_excitation_is_one_line(capsys):
     assert main(["static", "--set", "Z_H=2e-3"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "has no base excitation" in err
+    assert main(["static", "--set", "Z_H=1e-3"]) == 2  # even at the paper's value
+    assert "has no base excitation" in capsys.readouterr().err
     assert main(["simulate", "--freq", "100", "--set", "Z_H=abc"]) == 2
     assert "Z_H" in capsys.readouterr().err

@@ -54,8 +54,8 @@ def parameter_options(fn):
         if damping is not None:
             params = params.replace(damping_model=damping_code(damping))
         if takes_excitation:
-            kwargs["excitation"] = excitation
-        elif excitation != PAPER_EXCITATION:
+            kwargs["excitation"] = excitation or PAPER_EXCITATION
+        elif excitation is not None:  # given, even at the paper's value: nothing takes it
             name = click.get_current_context().command_path
             raise InputError(f"--set Z_H={excitation.amplitude_m:g}: '{name}' has no base "
                              "excitation to set (Z_H is the base sine's amplitude: simulate, "
@@ -66,14 +66,15 @@ def parameter_options(fn):
 
 
 def resolve_setup(preset: str, config: str | None, sets) -> tuple[JointParameters,
-                                                                   HarmonicBase]:
+                                                                   HarmonicBase | None]:
     """Preset, then TOML file, then ``--set`` overrides (validated once at the end): the
-    joint's parameters and the base excitation (``--set Z_H=...``; default the paper's)."""
+    joint's parameters and the base excitation (``--set Z_H=...``; None when not given)."""
     base = presets.get(preset)
     if config:
         base = load_toml(config, base)
     joint, moved = split_symbols(dict(parse_assignment(s, EXCITATION_FIELDS) for s in sets))
-    return (base.replace(**joint) if joint else base), excitation_from(moved)
+    return (base.replace(**joint) if joint else base), (excitation_from(moved) if moved
+                                                        else None)
 
 
 def base_amplitude(excitation: HarmonicBase, accel_g) -> float | None:
