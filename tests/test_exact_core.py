@@ -23,6 +23,7 @@ from clampband.dynamics import (
     I_ZH,
     DynamicSystem,
 )
+from clampband.model.excitation import HarmonicBase
 from clampband.solvers import _exact_kernels as K
 from clampband.solvers import exact as E
 from clampband.solvers.base import Status, get_solver
@@ -97,7 +98,7 @@ def _bilinear_system(baseline):
     P[I_M] = 1.0
     P[I_ZH] = 0.0
     P.setflags(write=False)
-    return dataclasses.replace(baseline, P=P)
+    return dataclasses.replace(baseline, P=P, excitation=HarmonicBase(0.0))  # free
 
 
 def test_bilinear_frequency(baseline):
