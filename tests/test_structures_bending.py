@@ -130,9 +130,18 @@ def test_one_sector_is_the_coupled_axisymmetric_model():
 
 def test_stiff_beam_payload_converges_to_the_rigid_payload():
     """A planar beam carrying M, I_cg at h_cg: as it stiffens, the coupled rocking
-    frequency (joint closed) converges to the rigid payload's, error ~ 1 / stiffness."""
+    frequency (joint closed) converges to the rigid payload's, error ~ 1 / stiffness.
+
+    The lowest frequency comes from the flexibility form ``M v = (1/w^2) K v`` (its
+    largest eigenvalue): the beam's nodes are nearly massless, so ``M`` is nearly
+    singular and ``eigh(K, M)`` resolves its lowest eigenvalue only to about
+    ``eps lambda_max / lambda_min`` (3.6e-4 instead of 1.6e-4 at 1e4 on some CPUs' BLAS
+    kernels), while ``K`` is well conditioned (cond 4e5 at the stiffest)."""
+    def lowest_hz(M, K):
+        return 1.0 / np.sqrt(eigh(M, K, eigvals_only=True)[-1]) / (2 * math.pi)
+
     M, C, K, _ = bending_system(P, 8, "lateral").system.all_closed()
-    f_rigid = np.sqrt(eigh(K, M, eigvals_only=True)[0]) / (2 * math.pi)
+    f_rigid = lowest_hz(M, K)
     errors = []
     for scale in (10.0, 1e2, 1e3, 1e4):
         spec = dict(motion="planar", length_m=P.h_cg, elements=2, E_Pa=70e9 * scale,
@@ -140,8 +149,7 @@ def test_stiff_beam_payload_converges_to_the_rigid_payload():
                     mass=[dict(z_m=P.h_cg, mass_kg=P.M, I_kg_m2=P.I_cg)])
         cm = coupled_bending_system(P, beam_structure(spec, "stiff beam"), None, 8, "lateral")
         M, C, K, _ = cm.system.all_closed()
-        f = np.sqrt(eigh(K, M, eigvals_only=True)[0]) / (2 * math.pi)
-        errors.append(abs(f - f_rigid) / f_rigid)
+        errors.append(abs(lowest_hz(M, K) - f_rigid) / f_rigid)
     assert all(b < 0.2 * a for a, b in zip(errors, errors[1:]))
     assert errors[-1] < 2e-4 and errors[0] > 1e-2  # flexible at first: the test can fail
 
