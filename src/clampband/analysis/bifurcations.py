@@ -8,7 +8,9 @@ neighbouring points of a sweep this module recognises
   of Fig. 13 happen): the period multiple stays, the amplitude jumps, or the
   period multiple changes by other than a factor 2;
 * a **period doubling** (a multiplier crossing -1, where the 1/2 subharmonic
-  is born or dies): the period multiple doubles or halves;
+  is born or dies): the period multiple doubles or halves, and the ending branch
+  flips (its multiplier near -1) or, a period-2 branch, merges into its half-period
+  orbit at that orbit's flip (a period-2 branch that ends at +1 elsewhere folds);
 
 and refines each by bisection in frequency: at the midpoint the orbit of
 the branch that ends is continued by Newton shooting on the exact ``k T``
@@ -47,24 +49,54 @@ def _march(solver, fa, fb, x, k, amp_ref, tol_hz, jump_rel, max_step):
 
     Steps of at most ``max_step`` Hz; a step whose orbit fails to converge, is
     unstable or moves the amplitude by more than ``jump_rel`` is halved, down
-    to ``tol_hz``. Returns ``(f_reached, x, amp, reached)``: the last frequency
-    where the branch was still found and whether that is ``fb``.
+    to ``tol_hz``. Returns ``(f_reached, x, amp, reached, last)``: the end (half the
+    last failed step past the last frequency where the branch was still found), the
+    branch's orbit there, whether that is ``fb``, and ``(f, multipliers)`` of the last
+    orbit shot (None if none was).
     """
     sign = 1.0 if fb > fa else -1.0
     f, h = fa, min(max_step, abs(fb - fa))
+    last = None
     while abs(fb - f) > 1e-12:
         h = min(h, abs(fb - f))
         fm = f + sign * h
         ok, xm, mult, amp = solver.shoot(fm, x, k)
         if ok and float(np.max(np.abs(mult))) < 1.0 \
                 and abs(amp - amp_ref) <= jump_rel * max(amp, amp_ref):
-            f, x, amp_ref = fm, xm, amp
+            f, x, amp_ref, last = fm, xm, amp, (fm, mult)
             h = min(2.0 * h, max_step)
             continue
         if h <= tol_hz:
-            return f + sign * 0.5 * h, x, amp_ref, False
+            return f + sign * 0.5 * h, x, amp_ref, False, last
         h *= 0.5
-    return f, x, amp_ref, True
+    return f, x, amp_ref, True, last
+
+
+def _kind(solver, x_end, last, ka, kb):
+    """Fold or period doubling where the period-``ka`` branch ends (the next point has
+    period ``kb``), from the ending orbit's critical multiplier.
+
+    Near -1 the branch flips: a doubling. Near +1 (``mu2``) it is a fold, unless it is
+    a period-2 branch merging into its half-period orbit, the doubling seen from the
+    period-2 side. Then, by the flip's normal form, the half-period orbit's multiplier
+    ``m1`` is as near -1 as ``|1 - |m1|| ~ (1 - mu2) / 4``; beside a fold of the period-2
+    branch (past a subcritical doubling) the half-period orbit is stable and farther
+    from its flip. The test: merging when ``|1 - |m1|| <= 1 - mu2``.
+    """
+    if ka != 2 * kb and kb != 2 * ka:
+        return "fold"
+    if last is None:
+        return "period_doubling"  # not one step along the branch: read from the k change
+    f, mult = last
+    crit = mult[int(np.argmax(np.abs(mult)))]
+    if crit.real < 0.0:
+        return "period_doubling"
+    if ka == 2 * kb:
+        # both multipliers at the branch's last orbit (its frequency, from its state)
+        ok, _x, m1, _amp = solver.shoot(f, x_end, kb)
+        if ok and abs(1.0 - float(np.max(np.abs(m1)))) <= 1.0 - abs(crit):
+            return "period_doubling"
+    return "fold"
 
 
 def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
@@ -107,8 +139,9 @@ def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
     Returns
     -------
     dict
-        ``folds_hz`` and ``period_doublings_hz`` (sorted lists of floats),
-        and ``events`` (one dict per detection: kind, bracket, k, direction).
+        ``folds_hz`` and ``period_doublings_hz`` (sorted lists of floats, one per
+        bifurcation: an up and a down detection of one point are merged), and
+        ``events`` (one dict per detection: kind, bracket, k, direction).
     """
     from ..solvers.base import SteadyStateSolver, get_solver
 
@@ -131,16 +164,33 @@ def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
             if ka == kb and abs(amp_b - amp_a) <= jump_rel * max(amp_a, amp_b):
                 continue
             fa, fb = freqs[ia], freqs[ib]
-            f_end, _x, _amp_end, reached = _march(solver, fa, fb, a.x0.copy(), ka, amp_a,
-                                                  tol_hz, jump_rel, max_step_hz)
+            f_end, x_end, _amp_end, reached, last = _march(solver, fa, fb, a.x0.copy(), ka,
+                                                           amp_a, tol_hz, jump_rel,
+                                                           max_step_hz)
             if reached:
                 continue  # the branch of a goes on to fb: no bifurcation in between
-            kind = "period_doubling" if (kb == 2 * ka or ka == 2 * kb) else "fold"
+            kind = _kind(solver, x_end, last, ka, kb)
             (pds if kind == "period_doubling" else folds).append(float(f_end))
             events.append(dict(kind=kind, frequency_hz=float(f_end), bracket_hz=(float(fa),
                                float(fb)), k=(int(ka), int(kb)),
                                direction="up" if fb > fa else "down"))
-    return dict(folds_hz=sorted(folds), period_doublings_hz=sorted(pds), events=events)
+    return dict(folds_hz=merged_bifurcations(folds, tol_hz),
+                period_doublings_hz=merged_bifurcations(pds, tol_hz), events=events)
 
 
-__all__ = ["locate_bifurcations"]
+def merged_bifurcations(located, tol_hz: float = 0.01) -> list[float]:
+    """One frequency per bifurcation: detections within ``2 tol_hz`` of each other (the up
+    and the down sweep each locate a doubling or fold they both cross, each to
+    ``tol_hz``, from its own side) are one point, at their mean. Sorted."""
+    out, group = [], []
+    for f in sorted(located):
+        if group and f - group[-1] > 2.0 * tol_hz:
+            out.append(float(np.mean(group)))
+            group = []
+        group.append(f)
+    if group:
+        out.append(float(np.mean(group)))
+    return out
+
+
+__all__ = ["locate_bifurcations", "merged_bifurcations"]

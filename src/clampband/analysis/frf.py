@@ -644,16 +644,18 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
 
 def _bifurcations(solver, sweeps) -> dict:
     """Folds and period doublings located by shooting from the sweeps' Floquet data."""
-    from .bifurcations import locate_bifurcations
+    from .bifurcations import locate_bifurcations, merged_bifurcations
 
-    folds, pds = set(), set()
+    folds, pds = [], []
     for sw in sweeps:
         if sw is None or not sw.steady_states:
             continue
         res = locate_bifurcations(solver, sw.frequency_hz, sw.steady_states)
-        folds.update(round(f, 4) for f in res.get("folds_hz", []))
-        pds.update(round(f, 4) for f in res.get("period_doublings_hz", []))
-    return {"folds_hz": sorted(folds), "period_doublings_hz": sorted(pds)}
+        folds += res.get("folds_hz", [])
+        pds += res.get("period_doublings_hz", [])
+    # one value per bifurcation (the up and the down sweep may both locate it)
+    return {"folds_hz": [round(f, 4) for f in merged_bifurcations(folds)],
+            "period_doublings_hz": [round(f, 4) for f in merged_bifurcations(pds)]}
 
 
 def _bar(total, progress) -> Progress:

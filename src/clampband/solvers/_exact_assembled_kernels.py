@@ -45,6 +45,7 @@ from numba.np.linalg import _LAPACK, _dummy_liveness_func, ensure_lapack
 
 from ._exact_kernels import (  # the shared allocation helpers and constants
     APPROACH_REL,
+    CREEP_REL,
     DECAYED_EXPONENT,
     E_CODE,
     E_TA,
@@ -729,6 +730,12 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
     nphi = _vec(N)
     ns = ts.shape[0]
     nsw = 0
+    # per element: its slip's return event disarmed (a slip begun from rest, see
+    # _exact_kernels.CREEP_REL), and per active event the band's half-width
+    creep = np.zeros(m, np.bool_)
+    thr = _vec(NE)
+    cs_old = _ivec(m)
+    at_start = True
     s = lookup(D.HK, D.HS, state_key(cs), F.XH.shape[0])
     if s < 0:
         need[0] = state_key(cs)
@@ -763,6 +770,20 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
                 g1 += EVL[s, ev, c] * fx[c]
             off[ia, 0] = g - g0
             off[ia, 1] = gp - g1
+            # a slip's return to q_d' = 0 waits for the speed to leave the rounding band
+            thr[ia] = 0.0
+            e = ev // 2
+            if ev % 2 == 0 and (cs[e] == OPENING or cs[e] == CLOSING):
+                band = HABS[s, ev]
+                for i in range(N):
+                    band += acoabs[ia, i]
+                band *= CREEP_REL
+                if at_start and abs(g0) < band:
+                    creep[e] = True  # a call that starts inside the band
+                if creep[e]:
+                    thr[ia] = band
+                    off[ia, 0] += band
+        at_start = False
         tau = 0.0
         iev = _NO_EVENT
         t_ev = t_stop
@@ -786,16 +807,27 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
                 ev = ACT[s, ia]
                 g, gp, L1, L2 = _g_from(s, ev, ia, aco, acoabs, Ev, Em, cw, sw, omega, LAM,
                                         LABS, LABS2, G0c, HG, HABS, tau, off)
+                crossed = False
                 if first:
                     # exact value from the state, so the switch just made reads 0
                     H = HZ[s, ev]
                     g = EVC[s, ev] + H.real * sw + H.imag * cw
                     for c in range(N):
                         g += EVL[s, ev, c] * x[c]
+                    crossed = g == 0.0
+                    g -= thr[ia]
+                if thr[ia] > 0.0 and g < -2.0 * thr[ia]:
+                    # the slip speed is out of the band: the return event is armed
+                    off[ia, 0] -= thr[ia]
+                    g += thr[ia]
+                    thr[ia] = 0.0
+                    creep[ev // 2] = False
                 d = -g
                 if d < 0.0:
                     d = 0.0
-                if gp > APPROACH_REL * L1 and d <= gp * t_tol:
+                # the surface just crossed is left to the bounded steps (see
+                # _exact_kernels: no zero-time return onto it)
+                if not crossed and gp > APPROACH_REL * L1 and d <= gp * t_tol:
                     tr = d / gp
                     trans = gp / L1 if L1 > 0.0 else 1.0
                     if trans < stats[S_MINTRANS]:
@@ -910,9 +942,19 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
             return j, OK, t
         ev = ACT[s, iev]
         sticks = _count_sticks(cs)
+        for e in range(m):
+            cs_old[e] = cs[e]
         s_new = _transition(D, T, F, cs, ev // 2, ev % 2, x, t, need)
         if s_new < 0:
             return j, ERR_NEED_STATE, t
+        for e in range(m):
+            # a slip that starts from rest: a stick's end, or q_d' = 0 met beyond the limit
+            slip = cs[e] == OPENING or cs[e] == CLOSING
+            if slip and (cs_old[e] == STICK or (e == ev // 2 and ev % 2 == 0
+                                                and cs_old[e] != CLOSED)):
+                creep[e] = True
+            elif cs[e] != cs_old[e]:
+                creep[e] = False
         if want_phi and T.CODES[s, ev // 2] != STICK:
             _saltation(s, s_new, ev, x, t, omega, ZH, T, phi, fm, fp, nphi)
         if _count_sticks(cs) > sticks:

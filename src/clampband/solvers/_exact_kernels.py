@@ -77,6 +77,7 @@ _FALSE = np.bool_(False)
 _ONE = np.int64(1)
 _NO_EVENT = np.int64(-1)
 _NONE = np.int64(0)  # first sample index; length of the unused sample arrays
+_ZERO = np.int64(0)  # event 0 (the slip states' return to z_r' = 0)
 # array sizes for the allocation helpers (a literal 4 would be a separate specialisation)
 _N2, _N4, _N5 = np.int64(2), np.int64(4), np.int64(5)
 
@@ -97,6 +98,9 @@ MODE_ORDER_WEIGHT = 1e3  # mode ordering: by |lambda| first, then the sign of Im
 DECAYED_EXPONENT = -60.0  # a mode decayed below e^-60 is dropped without calling exp
 ROOT_ITERATIONS = 200  # safeguarded Newton-bisection iterations locating a switch
 APPROACH_REL = 1e-9  # an approach rate above this times L1 is transversal (Newton stop)
+# after a stick ends, the slip speed grows like t^2 from 0: below this times the scale of
+# its modal sum it is rounding, so the return to stick waits for |v| to clear the band
+CREEP_REL = 1e-10
 SCALE_DISPLACEMENT = 1e-3  # payload scale floor, times Z_H (velocities: times w)
 SCALE_OPENING = 1e-6  # flange-opening scale floor, times Z_H (or |z_r| at rest)
 K_RESIDUAL_FLOOR = 1e-6  # period-k candidates within 10 x the best or below this
@@ -646,9 +650,15 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
     A, b, B = D.A, D.b, D.B
     LAM, W, V, VI, XC = D.LAM, D.W, D.V, D.VI, D.XC
     EVL, EVC, EVZ, NEV, LV = D.EVL, D.EVC, D.EVZ, D.NEV, D.LV
-    LABS, LABS2, G0c = D.LABS, D.LABS2, D.G0c
+    LABS, LABS2, G0c0 = D.LABS, D.LABS2, D.G0c
     lf, FR, PM = D.lf, D.FR, D.PM
     XH, HG, HABS = F.XH, F.HG, F.HABS
+    # the switching functions' constants, with the creep band of a just-ended stick
+    G0c = _mat(_N4, _N2)
+    _copy_mat(G0c, G0c0)
+    creep = _NO_EVENT  # the slip's return event while it is disarmed (see CREEP_REL)
+    thr = 0.0
+    at_start = True
     q = _cvec(_N4)
     Ev = _cvec(_N4)
     Em = _vec(_N4)
@@ -674,6 +684,17 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
                 a = LV[st, e, i] * q[i]
                 aco[e, i] = a
                 acoabs[e, i] = abs(a)
+        if creep >= 0 or (at_start and (st == ST_U or st == ST_D)):
+            # the return waits for the slip speed to leave the rounding band (+- thr)
+            thr = HABS[st, 0]
+            for i in range(4):
+                thr += acoabs[0, i]
+            thr *= CREEP_REL
+            if at_start and abs(x[3]) < thr:
+                creep = _ZERO  # a call that starts inside the band: as if the slip began
+            if creep >= 0:
+                G0c[st, creep] = G0c0[st, creep] - thr
+        at_start = False
         tau = 0.0
         ev = _NO_EVENT
         t_ev = t_stop
@@ -697,17 +718,27 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
             for e in range(nev):
                 g, gp, L1, L2 = _g_from(st, e, aco, acoabs, Ev, Em, cw, sw, omega, LAM, LABS,
                                         LABS2, G0c, HG, HABS)
+                crossed = False
                 if first:
                     # exact value from the state, so the switch just made reads 0
                     g = EVC[st, e] + EVZ[st, e] * ZH * sw
                     for c in range(4):
                         g += EVL[st, e, c] * x[c]
+                    crossed = g == 0.0
+                    if e == creep:
+                        g -= thr
+                if e == creep and g < -2.0 * thr:
+                    # the slip speed is out of the band: the return event is armed
+                    G0c[st, e] = G0c0[st, e]
+                    g += thr
+                    creep = _NO_EVENT
                 d = -g
                 if d < 0.0:
                     d = 0.0
                 # accept a transversal crossing only: at a just-made switch a rate
-                # of rounding size (|g'| << L1) must not trigger a zero-time switch
-                if gp > APPROACH_REL * L1 and d <= gp * t_tol:
+                # of rounding size (|g'| << L1) must not trigger a zero-time switch;
+                # nor may the surface just crossed (see _zero_time_return)
+                if (not crossed and gp > APPROACH_REL * L1 and d <= gp * t_tol):
                     tr = d / gp
                     trans = gp / L1 if L1 > 0.0 else 1.0
                     if trans < stats[S_MINTRANS]:
@@ -818,6 +849,11 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
             _saltation(st, st_new, x, t, omega, ZH, A, b, B, EVL, ev, phi, fm, fp, nphi)
         if st_new == ST_S:
             stats[S_STICKS] += 1
+        if creep >= 0:
+            G0c[st, creep] = G0c0[st, creep]
+        # a slip that starts from rest (a stick's end, or z_r' = 0 met where the wedge
+        # force is beyond its slip limit): its return to z_r' = 0 waits out the band
+        creep = _ZERO if (st_new != ST_S and st_new != ST_C and x[3] == 0.0) else _NO_EVENT
         st = st_new
         nsw += 1
         stats[S_SWITCHES] += 1

@@ -462,9 +462,14 @@ def _orbit_extra(mult, st0, xs, codes, k) -> dict:
 
 #: bounded steps the flip search may take in all (a converged point takes ~1e4 to 5e4)
 FLIP_STEP_BUDGET = 400_000
+#: sizes of the push off the unstable orbit along its flip eigenvector (in units of the
+#: state's scale): past a subcritical doubling the stable period-2k orbit lies far from
+#: the period-k one (0.63 of the scale at alpha = 10 deg, 218.75 Hz), where the
+#: trajectory would take ~600 periods to get to (the multiplier is -1.0095)
+FLIP_PUSHES = (1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0)
 
 
-def _flip_orbit(model, x, f, s, periods, deltas=(1e-3, 1e-2, 3e-2, 0.1, 0.3)):
+def _flip_orbit(model, x, f, s, periods, deltas=FLIP_PUSHES):
     """The stable period-2k orbit beside an unstable period-k orbit that lost stability by a flip.
 
     Past a period doubling the stepped-sine trajectory leaves the unstable
@@ -554,6 +559,25 @@ def _shoot_stable(model, y, k, f, s, scale, avoid, periods, stats):
                        extra=extra)
 
 
+
+
+def minimal_period(xs, k: int, scale, s) -> int:
+    """The smallest ``d`` dividing ``k`` after which the sampled period-``k`` orbit ``xs``
+    (``samples_per_period`` uniform samples per excitation period) repeats itself.
+
+    Newton on the ``k T`` map also converges to an orbit of a shorter period run
+    ``k/d`` times (past a period doubling, the period-2 branch's guess falls onto the
+    period-1 orbit): such an orbit is not on the period-``k`` branch. The tolerance is
+    the kernel's (:data:`_exact_kernels.MINIMAL_PERIOD_FACTOR` times ``newton_tol``, at
+    least :data:`~_exact_kernels.MINIMAL_PERIOD_FLOOR`, in scaled units).
+    """
+    xs = np.asarray(xs, float)
+    spp = xs.shape[0] // k
+    tol = max(K.MINIMAL_PERIOD_FACTOR * float(s["newton_tol"]), K.MINIMAL_PERIOD_FLOOR)
+    for d in range(1, k):
+        if k % d == 0 and np.max(np.abs(xs[d * spp] - xs[0]) / scale) < tol:
+            return d
+    return k
 
 
 def _check_x0(x0, model) -> np.ndarray:
@@ -681,7 +705,7 @@ class ExactSolver(SteadyStateSolver):
                 conv = res < 1e3 * float(s["newton_tol"])
         except KernelError:
             return False, x, None, None
-        if not conv:
+        if not conv or minimal_period(sample[1], k, scale, s) < k:
             return False, x, None, None
         z = sample[1][:, 0]
         return True, xk, np.linalg.eigvals(sample[4]), 0.5 * float(z.max() - z.min())

@@ -538,9 +538,9 @@ class AssembledExact:
                            extra=dict(state_codes=self._codes_out(codes),
                                       steps=int(stats[K.S_STEPS]), diagnostic_samples=True))
 
-    def _flip_orbit(self, x, f, periods, deltas=(1e-3, 1e-2, 3e-2, 0.1, 0.3)):
+    def _flip_orbit(self, x, f, periods):
         """The stable period-2k orbit beside an unstable period-k one (see exact._flip_orbit)."""
-        from .exact import FLIP_STEP_BUDGET, KernelError
+        from .exact import FLIP_PUSHES, FLIP_STEP_BUDGET, KernelError
 
         s = self.s
         kmax = int(s["kmax"])
@@ -562,7 +562,7 @@ class AssembledExact:
                 continue
             v = np.real(vecs[:, i])
             v = v / np.max(np.abs(v) / scale)
-            for delta in deltas:
+            for delta in FLIP_PUSHES:
                 for sign in (1.0, -1.0):
                     ss = self._shoot_stable(x1 + sign * delta * v, 2 * k, f, scale, x1, periods,
                                             stats)
@@ -613,7 +613,7 @@ class AssembledExact:
             return self._shoot(frequency_hz, x, k)
 
     def _shoot(self, frequency_hz, x, k):
-        from .exact import KernelError
+        from .exact import KernelError, minimal_period
 
         f = float(frequency_hz)
         x = np.asarray(x, float)
@@ -628,7 +628,7 @@ class AssembledExact:
                 conv = res < 1e3 * float(self.s["newton_tol"])
         except KernelError:
             return False, x, None, None
-        if not conv:
+        if not conv or minimal_period(sample[1], k, scale, self.s) < k:
             return False, x, None, None
         z = sample[1][:, 0]
         return True, xk, np.linalg.eigvals(sample[4]), 0.5 * float(z.max() - z.min())
