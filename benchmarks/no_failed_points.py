@@ -2,10 +2,10 @@
 
 Run by hand: ``python benchmarks/no_failed_points.py [--cases presets,studies,...]``.
 
-Per case it prints the points computed and how many ended in each status other than
-``periodic`` (a failed point names its reason: not periodic within the bound, too many
-contact/friction switches, no convergence), and the wall time. The goal is 0 failed
-everywhere.
+Per case it prints the points computed, how many failed (each names its reason: not
+periodic within the bound, too many contact/friction switches, no convergence), how many
+were named not periodic by their evidence (quasi-periodic, still transient at the bound:
+not failures), and the wall time. The goal is 0 failed everywhere.
 
 Cases (``--cases``, comma-separated; default ``presets,studies``):
 
@@ -18,8 +18,8 @@ Cases (``--cases``, comma-separated; default ``presets,studies``):
 * ``structures``: the shipped axial structure examples as payloads, one on the adapter
   example (20-600 Hz every 5 Hz, up).
 
-Quasi-periodic and chaotic responses are not classified yet: such a point counts as
-failed (``not periodic``) here.
+Chaos is not named yet (``solvers/nonperiodic.py`` says why): a chaotic response counts
+as failed (``not periodic within the bound``) here.
 """
 
 from __future__ import annotations
@@ -36,17 +36,21 @@ from clampband.analysis.stepping import stepped_sine
 from clampband.api import _params
 from clampband.dynamics import DynamicSystem
 from clampband.model.excitation import HarmonicBase
-from clampband.solvers.base import get_solver
+from clampband.solvers.base import CLASSIFIED, get_solver
 
 EXACT = get_solver("exact")
 G = 9.80665
 
 
+NAMED = {st.value for st in CLASSIFIED}
+
+
 def _row(name, statuses, seconds):
-    bad = collections.Counter(s for s in statuses if s != "periodic")
-    detail = ", ".join(f"{n} {s}" for s, n in sorted(bad.items())) or "-"
+    bad = collections.Counter(s for s in statuses if s != "periodic" and s not in NAMED)
+    named = collections.Counter(s for s in statuses if s in NAMED)
+    detail = ", ".join(f"{n} {s}" for s, n in sorted((bad + named).items())) or "-"
     print(f"{name:<46s} {len(statuses):6d} points  {sum(bad.values()):4d} failed  "
-          f"{seconds:7.1f} s   {detail}", flush=True)
+          f"{sum(named.values()):4d} named  {seconds:7.1f} s   {detail}", flush=True)
     return sum(bad.values())
 
 

@@ -24,7 +24,7 @@ from ..errors import InputError
 from ..model.excitation import HarmonicBase, harmonic
 from ..parameters import JointParameters
 from ..progress import Progress
-from ..solvers.base import Status, get_solver
+from ..solvers.base import CLASSIFIED, Status, get_solver
 from .harmonics import ResponseSummary, summarise
 from .stepping import carried_state, stepped_sine
 
@@ -146,8 +146,14 @@ class SweepResult:
         return np.array([pt.converged for pt in self.points], dtype=bool)
 
     def failed(self) -> list[ResponseSummary]:
-        """The points that did not converge, in sweep order."""
-        return [pt for pt in self.points if not pt.converged]
+        """The points that failed numerically, in sweep order (a response classified as
+        not periodic, :data:`~clampband.solvers.base.CLASSIFIED`, is not a failure)."""
+        return [pt for pt in self.points if Status(pt.status).failed]
+
+    def not_periodic(self) -> list[ResponseSummary]:
+        """The points whose response was named not periodic (quasi-periodic, still
+        transient), in sweep order: no steady-state value is read from them."""
+        return [pt for pt in self.points if Status(pt.status) in CLASSIFIED]
 
 
 def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
@@ -229,8 +235,24 @@ class FrequencyResponse:
         return [sw for sw in (self.up, self.down) if sw is not None]
 
     def failed_points(self) -> list[tuple[str, ResponseSummary]]:
-        """``(direction, point)`` of every point that did not converge."""
+        """``(direction, point)`` of every point that failed numerically."""
         return [(sw.direction, pt) for sw in self.sweeps() for pt in sw.failed()]
+
+    def not_periodic_points(self) -> list[tuple[str, ResponseSummary]]:
+        """``(direction, point)`` of every point named quasi-periodic or still transient."""
+        return [(sw.direction, pt) for sw in self.sweeps() for pt in sw.not_periodic()]
+
+    def not_periodic_text(self) -> str:
+        """``"2 quasi-periodic, 1 still transient at the bound"``: the not-periodic points in
+        words ('' if none)."""
+        counts = self.not_periodic_counts()
+        return ", ".join(f"{counts[st.name.lower()]} {st.value}" for st in CLASSIFIED
+                         if counts[st.name.lower()])
+
+    def not_periodic_counts(self) -> dict[str, int]:
+        """How many points of each not-periodic kind (every kind, zeros included)."""
+        kinds = [Status(pt.status) for _d, pt in self.not_periodic_points()]
+        return {st.name.lower(): kinds.count(st) for st in CLASSIFIED}
 
     @property
     def n_points(self) -> int:
@@ -265,6 +287,7 @@ class FrequencyResponse:
         out["failed_points"] = len(failed)
         out["failed"] = [{"direction": d, "frequency_hz": pt.frequency_hz, "status": pt.status,
                           "message": pt.message} for d, pt in failed]
+        out["not_periodic_points"] = self.not_periodic_counts()
         out["jumps_hz"] = list(self.jumps_hz)
         out["hysteresis_hz"] = [list(h) for h in self.hysteresis_hz]
         out["period_changes_hz"] = list(self.period_changes_hz)
@@ -307,6 +330,7 @@ class FrequencyResponse:
                                            "(the paper's 242 Hz convention)"})
         attrs = {"method": self.method, "jumps_hz": np.array(self.jumps_hz, float),
                  "points": self.n_points, "failed_points": len(self.failed_points()),
+                 **{f"{k}_points": v for k, v in self.not_periodic_counts().items()},
                  "wall_time_s": self.wall_time_s,
                  "excitation_Z_H_m": self.excitation.amplitude_m,
                  **{f"param_{k}": v for k, v in self.params.to_dict().items()},

@@ -111,6 +111,7 @@ class SteppedSweeps:
     """Mixin of a result holding stepped sweeps (``sweeps``, each a :class:`SteppedSweep`)."""
 
     def failed_points(self) -> list[tuple[str, float, str]]:
-        """``(direction, frequency_hz, status)`` of every point that did not converge."""
+        """``(direction, frequency_hz, status)`` of every point that failed numerically
+        (a response named quasi-periodic or still transient is not a failure)."""
         return [(sw.direction, float(f), s) for sw in self.sweeps
-                for f, s in zip(sw.freqs, sw.status) if s != Status.PERIODIC.value]
+                for f, s in zip(sw.freqs, sw.status) if Status(s).failed]

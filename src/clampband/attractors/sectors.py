@@ -119,7 +119,9 @@ class SectorModel(OrbitModel):
         if hit is None:
             if len(self._solvers) > 64:
                 self._solvers.clear()
-            options = ExactSolver.check_options({**self._given, "kmax": int(kmax)})
+            # the search sorts what is not periodic itself: no extra periods to name it
+            options = ExactSolver.check_options({"classify": False, **self._given,
+                                                 "kmax": int(kmax)})
             hit = self._solvers[key] = AssembledExact(self.system, HarmonicBase(key[0]),
                                                       options)
         return hit

@@ -361,6 +361,8 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
                     + (f" ({pt.message})" if pt.message else ""))
     if len(failed) > 10:
         info(quiet, f"note: ... and {len(failed) - 10} more points that did not converge")
+    for d, pt in frf.not_periodic_points()[:10]:
+        info(quiet, f"note: {d} sweep at {pt.frequency_hz:g} Hz: {pt.message}")
     if out_path:
         save_dataset(frf.to_xarray(), out_path)
     if plot_path:
@@ -617,6 +619,10 @@ def _print_frf(frf, grid, direction, method, failed) -> None:
     if failed:
         click.echo(f"  {len(failed)} of {frf.n_points} points did not converge: left out of "
                    "everything below (status and message in --json / --out)")
+    named = frf.not_periodic_text()
+    if named:
+        click.echo(f"  not periodic: {named} (named by their evidence; left out of the "
+                   "features below)")
     f_res, a_res = frf.primary_resonance("up" if frf.up is not None else "down")
     if math.isfinite(f_res):
         click.echo(f"  primary resonance {f_res:g} Hz, amplitude {a_res:.4g} m")

@@ -28,11 +28,26 @@ class Status(enum.Enum):
     """Outcome of a steady-state computation."""
 
     PERIODIC = "periodic"
-    NOT_PERIODIC = "not periodic within the bound"  # quasi-periodic or chaotic
+    NOT_PERIODIC = "not periodic within the bound"  # and not classified (nonperiodic.py)
     DIVERGED = "diverged (state not finite)"
     NO_CONVERGENCE = "no convergence"
     TOO_MANY_SWITCHES = "too many contact/friction switches"
     BUDGET_EXHAUSTED = "computation budget exhausted"  # steps or wall time (settings)
+    # responses that are not periodic, named by their evidence (solvers.nonperiodic);
+    # last, so that the earlier members keep their codes in saved files
+    QUASI_PERIODIC = "quasi-periodic"
+    TRANSIENT = "still transient at the bound"
+
+    @property
+    def failed(self) -> bool:
+        """True for a numerical failure; False for a periodic steady state and for a
+        response classified as not periodic (quasi-periodic, still transient)."""
+        return self not in _NOT_FAILED
+
+
+_NOT_FAILED = frozenset({Status.PERIODIC, Status.QUASI_PERIODIC, Status.TRANSIENT})
+#: the statuses of responses classified as not periodic (their values are not steady states)
+CLASSIFIED = (Status.QUASI_PERIODIC, Status.TRANSIENT)
 
 
 @dataclass

@@ -96,6 +96,10 @@ flip_search : True
     an unstable period-k orbit that lost stability by a flip (multiplier below
     -1, just past a period doubling), which the trajectory leaves too slowly to
     be settled; see :func:`_flip_orbit`.
+classify : True
+    When still no stable orbit is found, follow the trajectory further and name the
+    response by its evidence (:mod:`clampband.solvers.nonperiodic`): quasi-periodic,
+    or still transient, each a :class:`Status` that is not a failure.
 
 Unknown keys and values out of range are refused (:class:`~clampband.errors.InputError`).
 """
@@ -127,7 +131,7 @@ DEFAULTS = dict(kmax=4, newton_tol=1e-9, max_newton=30, max_switches_per_period=
                 samples_per_period=256, settle_periods=2, detect_tol=1e-2, retry_periods=30,
                 max_retries=3,
                 t_tol=1e-13, h_floor=1e-9, max_steps_per_period=200_000,
-                max_steps=MAX_STEPS_DEFAULT, flip_search=True)
+                max_steps=MAX_STEPS_DEFAULT, flip_search=True, classify=True)
 
 #: kinds and open ranges of the settings (checked by :func:`check_exact_settings`)
 SETTINGS = dict(kmax=("int", 1, 64), newton_tol=("float", 0.0, 1.0),
@@ -136,7 +140,7 @@ SETTINGS = dict(kmax=("int", 1, 64), newton_tol=("float", 0.0, 1.0),
                 detect_tol=("float", 0.0, None), retry_periods=("int", 1, 10**6),
                 max_retries=("int", 0, 10**4), t_tol=("float", 0.0, 1.0),
                 h_floor=("float", 0.0, 1.0), max_steps_per_period=("int", 1, 10**12),
-                max_steps=("int", 1, 10**15), flip_search=("bool",))
+                max_steps=("int", 1, 10**15), flip_search=("bool",), classify=("bool",))
 
 __all__ = ["DEFAULTS", "ExactModel", "periodic_map", "simulate", "steady_state",
            "ExactSolver", "STATE_NAMES"]
@@ -561,6 +565,23 @@ def _shoot_stable(model, y, k, f, s, scale, avoid, periods, stats):
 
 
 
+def classified(one_period, x, scale, T: float, status, message: str, extra: dict):
+    """``(status, message)`` of a point with no stable periodic orbit, named by its
+    evidence where :func:`clampband.solvers.nonperiodic.classify` settles it (the
+    evidence goes into ``extra``); the given ones otherwise, or on a numerical failure
+    while following the trajectory."""
+    from .nonperiodic import classify
+
+    try:
+        kind, text, evidence = classify(one_period, x, scale, T)
+    except KernelError:
+        return status, message
+    if kind is None:
+        return status, message
+    extra.update(evidence)
+    return kind, text
+
+
 def minimal_period(xs, k: int, scale, s) -> int:
     """The smallest ``d`` dividing ``k`` after which the sampled period-``k`` orbit ``xs``
     (``samples_per_period`` uniform samples per excitation period) repeats itself.
@@ -761,9 +782,19 @@ class ExactSolver(SteadyStateSolver):
         # flagged failure (SteadyState contract): period 0, no stability; t/x one period of
         # the trajectory from its last state, a diagnostic time history, not a steady state
         xk = np.asarray(xk, float)
+        extra = dict(state_codes=codes, steps=int(stats[K.S_STEPS]), diagnostic_samples=True)
+        if outcome != K.PT_KERNEL_ERROR and s["classify"] and np.all(np.isfinite(xk)):
+            fd = model.freq(f)
+            st = _new_stats(s["max_steps"])
+            try:
+                xe, _M = _map(model, xk, 1, fd, T, s, st)
+                status, message = classified(lambda y: _map(model, y, 1, fd, T, s, st), xk,
+                                             _scales(np.vstack([xk, xe]), model, fd[0]), T,
+                                             status, message, extra)
+            except KernelError:
+                pass  # the trajectory fails beyond: the point stays as it is
         return SteadyState(frequency_hz=f, period_multiple=0, t=ts, x=xs,
                            x0=xk.copy() if np.all(np.isfinite(xk)) else np.empty(0),
                            status=status, message=message, transient_time=periods * T,
                            periods_used=periods, stable=None, floquet_max_abs=None,
-                           extra=dict(state_codes=codes, steps=int(stats[K.S_STEPS]),
-                                      diagnostic_samples=True))
+                           extra=extra)

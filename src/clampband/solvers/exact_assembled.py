@@ -531,12 +531,24 @@ class AssembledExact:
             if found is not None:
                 return found
         xk = np.asarray(xk, float)
+        extra = dict(state_codes=self._codes_out(codes), steps=int(stats[K.S_STEPS]),
+                     diagnostic_samples=True)
+        if outcome != K.PT_KERNEL_ERROR and s["classify"] and np.all(np.isfinite(xk)):
+            from .exact import KernelError, classified
+
+            st = _new_stats(s["max_steps"])
+            try:
+                xe, _M = self.map(xk, 1, f, st)
+                status, message = classified(lambda y: self.map(y, 1, f, st), xk,
+                                             self.scales(np.vstack([xk, xe]), f), T, status,
+                                             message, extra)
+            except KernelError:
+                pass  # the trajectory fails beyond: the point stays as it is
         return SteadyState(frequency_hz=f, period_multiple=0, t=ts, x=xs,
                            x0=xk.copy() if np.all(np.isfinite(xk)) else np.empty(0),
                            status=status, message=message, transient_time=periods * T,
                            periods_used=periods, stable=None, floquet_max_abs=None,
-                           extra=dict(state_codes=self._codes_out(codes),
-                                      steps=int(stats[K.S_STEPS]), diagnostic_samples=True))
+                           extra=extra)
 
     def _flip_orbit(self, x, f, periods):
         """The stable period-2k orbit beside an unstable period-k one (see exact._flip_orbit)."""

@@ -358,7 +358,7 @@ class _Context:
     def solve(self, frequency_hz, x0=None):
         ss = self.solver.solve(frequency_hz, x0)
         self.points += 1
-        self.failed += 0 if ss.ok else 1
+        self.failed += 1 if ss.status.failed else 0
         return ss if self.view is None else self.view(ss)
 
 

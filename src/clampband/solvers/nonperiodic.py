@@ -1,0 +1,147 @@
+"""What a response that is not periodic is: quasi-periodic, or still transient.
+
+Where the exact solver finds no stable periodic orbit (``k <= kmax``, after its
+retries and the flip search), the trajectory is followed further on its one-period
+(Poincaré) map ``x_{n+1} = P(x_n)``, whose exact Jacobian ``M_n`` (segment transition
+and saltation matrices) the solver gives with each period. The evidence:
+
+* **recurrence**: Poincaré points that repeat after ``p <= 64`` periods are a periodic
+  orbit the solver did not converge on: no verdict (the failure stands);
+* the **largest Lyapunov exponent**, by Benettin's method on the exact variational
+  equations: a tangent vector ``v`` is carried by ``v <- M_n v`` and renormalised each
+  period, ``lambda = sum log |M_n v_n| / (N T)`` (1/s), in the state's scaled units, with
+  the estimates of the run's four quarters;
+* the **Poincaré points** ``x_n``: on an invariant closed curve (a torus of the flow,
+  born at a Neimark-Sacker bifurcation) they circle their centroid in one sense, at a
+  mean rotation number ``rho`` (turns per period), in the plane of their two leading
+  principal directions.
+
+The verdicts: **quasi-periodic** where ``|lambda T|`` is below :data:`NEUTRAL_PER_PERIOD`
+over the run and four times that in each quarter (a zero exponent: the tangent along the
+curve neither grows nor decays, its log-stretch sum stays bounded) and the points circle
+a hole; **still transient** where every quarter's
+exponent is clearly negative (the trajectory still converges to something the solver
+did not reach). Anything else stays unclassified (not periodic within the bound), and
+so does a positive exponent: over this run a chaotic transient that settles onto a
+long-period orbit after 1000-2000 periods (Shaw and Holmes's piecewise-linear oscillator,
+beta = 30, zeta = 0.02, near w = 2.7) looks like chaos, so chaos is not named yet.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .base import Status
+
+#: periods followed before the evidence is taken (the trajectory settles onto the torus)
+SETTLE_PERIODS = 100
+#: periods of evidence (Poincaré points and Lyapunov sums)
+EVIDENCE_PERIODS = 400
+#: ``|lambda T|`` below this: neutral (quasi-periodic, with circling points). The finite-time
+#: estimate of a zero exponent is ``O(1/N)``: the tangent's stretch along the curve is bounded
+NEUTRAL_PER_PERIOD = 0.01
+#: the fraction of Poincaré steps that must turn the majority way round the centroid
+CIRCLING_FRACTION = 0.95
+#: Poincaré points that repeat after p <= RECURRENCE_MAX periods within RECURRENCE_TOL (scaled)
+#: are a periodic orbit: the solver's failure to converge on it is numerical, not named here
+RECURRENCE_MAX = 64
+RECURRENCE_TOL = 1e-6
+
+
+def lyapunov(matrices, scale, T: float) -> tuple[float, np.ndarray]:
+    """Largest Lyapunov exponent (1/s) of a sequence of one-period Jacobians, and the
+    estimates of the run's four quarters (1/s).
+
+    ``matrices`` are ``M_n`` in the state's units, ``scale`` the state's scale (the
+    tangent is carried in ``x / scale``), ``T`` the period (s).
+    """
+    s = np.asarray(scale, float)
+    v = np.ones(len(s)) / math.sqrt(len(s))
+    logs = []
+    for M in matrices:
+        v = (np.asarray(M, float) * s[None, :] / s[:, None]) @ v  # S^-1 M S
+        n = float(np.linalg.norm(v))
+        if not (n > 0.0 and math.isfinite(n)):
+            return float("nan"), np.full(4, np.nan)
+        logs.append(math.log(n))
+        v /= n
+    logs = np.asarray(logs)
+    quarters = np.array([q.mean() for q in np.array_split(logs, 4)]) / T
+    return float(logs.mean()) / T, quarters
+
+
+def rotation(points, scale) -> tuple[float, float, float]:
+    """``(rho, circling, hole)`` of Poincaré points about their centroid.
+
+    In the plane of their two leading principal directions (scaled state): ``rho`` the
+    mean turn per period (in turns, signed), ``circling`` the fraction of steps that
+    turn the majority way, ``hole`` the smallest radius over the largest (0 where the
+    points pass through the centroid, as a point cloud does).
+    """
+    p = np.asarray(points, float) / np.asarray(scale, float)
+    p = p - p.mean(axis=0)
+    _u, _s, vt = np.linalg.svd(p, full_matrices=False)
+    xy = p @ vt[:2].T
+    th = np.arctan2(xy[:, 1], xy[:, 0])
+    d = np.angle(np.exp(1j * np.diff(th)))
+    sign = 1.0 if np.sum(d > 0) >= np.sum(d < 0) else -1.0
+    circling = float(np.mean(sign * d > 0))
+    r = np.hypot(xy[:, 0], xy[:, 1])
+    hole = float(r.min() / r.max()) if r.max() > 0 else 0.0
+    return float(d.mean() / (2.0 * math.pi)), circling, hole
+
+
+def classify(one_period, x, scale, T: float):
+    """The kind of a non-periodic response from state ``x`` at phase 0.
+
+    Parameters
+    ----------
+    one_period : callable ``x -> (P(x), M)``, the exact one-period map and its Jacobian
+        (raises the solver's KernelError on a numerical failure)
+    x : the trajectory's last state at phase 0
+    scale : the state's scale (per component)
+    T : the excitation period (s)
+
+    Returns
+    -------
+    ``(status, message, evidence)``: a :class:`Status` (QUASI_PERIODIC or TRANSIENT, or
+    None when the evidence does not settle it), a one-line message, and
+    a dict (``lyapunov_per_s``, ``lyapunov_spread_per_s``, ``rotation_number``,
+    ``circling``, ``poincare_points``, ``periods``).
+    """
+    x = np.array(x, float)
+    for _ in range(SETTLE_PERIODS):
+        x, _M = one_period(x)
+    points, mats = [x.copy()], []
+    for _ in range(EVIDENCE_PERIODS):
+        x, M = one_period(x)
+        points.append(x.copy())
+        mats.append(M)
+    points = np.asarray(points)
+    scaled = points / np.asarray(scale, float)
+    for p in range(1, RECURRENCE_MAX + 1):
+        if np.max(np.abs(scaled[-p:] - scaled[-2 * p:-p])) < RECURRENCE_TOL:
+            return None, f"periodic with period {p} T (not converged by the solver)", {}
+    lam, quarters = lyapunov(mats, scale, T)
+    rho, circling, hole = rotation(points, scale)
+    spread = float(np.ptp(quarters))
+    ev = dict(lyapunov_per_s=lam, lyapunov_spread_per_s=spread, rotation_number=rho,
+              circling=circling, poincare_points=points,
+              periods=SETTLE_PERIODS + EVIDENCE_PERIODS)
+    lt, qt = lam * T, quarters * T
+    if not math.isfinite(lt):
+        return None, "", ev
+    # a zero exponent: the log-stretch sum stays bounded, so a quarter's estimate may be
+    # up to four times the whole run's
+    if abs(lt) < NEUTRAL_PER_PERIOD and np.all(np.abs(qt) < 4.0 * NEUTRAL_PER_PERIOD) \
+            and circling >= CIRCLING_FRACTION and hole > 0.05:
+        return (Status.QUASI_PERIODIC, f"quasi-periodic (a torus): Poincaré points circle "
+                f"a closed curve, rotation number {abs(rho):.4f} per period, largest "
+                f"Lyapunov exponent {lam:.3g} 1/s ({lt:.2g} per period)", ev)
+    if np.all(qt < -NEUTRAL_PER_PERIOD):
+        return (Status.TRANSIENT, f"still transient at the bound: the trajectory converges "
+                f"(largest Lyapunov exponent {lam:.3g} 1/s, {lt:.2g} per period) but no "
+                "periodic orbit was reached", ev)
+    return None, "", ev
