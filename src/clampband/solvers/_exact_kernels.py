@@ -737,8 +737,9 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
                     d = 0.0
                 # accept a transversal crossing only: at a just-made switch a rate
                 # of rounding size (|g'| << L1) must not trigger a zero-time switch;
-                # nor may the surface just crossed (see _zero_time_return)
-                if (not crossed and gp > APPROACH_REL * L1 and d <= gp * t_tol):
+                # nor may the surface just crossed: the new state was chosen by the
+                # Filippov rule, so a return there is the root location's error
+                if not crossed and gp > APPROACH_REL * L1 and d <= gp * t_tol:
                     tr = d / gp
                     trans = gp / L1 if L1 > 0.0 else 1.0
                     if trans < stats[S_MINTRANS]:
