@@ -1,4 +1,4 @@
-"""Speed of the attractor analysis (issue 13 goals), against references of the same run.
+"""Speed of the attractor analysis against its goals and references of the same run.
 
 Run by hand: ``python benchmarks/attractors.py [--preset paper-calibrated] [--skip-map]``.
 

@@ -1,4 +1,4 @@
-"""Speed of the joint-under-bending model (issue 15's performance goals).
+"""Speed of the joint-under-bending model, against its performance goals.
 
 Run by hand: ``python benchmarks/bending.py [--sectors 16] [--points 200]``.
 

@@ -1,4 +1,4 @@
-"""Speed of the exact solver's general path (any MechanicalSystem), issue 16's goal.
+"""Speed of the exact solver's general path (any MechanicalSystem), against its goal.
 
 Run by hand: ``python benchmarks/exact_assembled.py [--quick] [--blas-threads N]``.
 
@@ -12,7 +12,7 @@ Two measurements, after a warm-up (numba compile, and the combined states built)
   (:func:`chain_system`: springs for a first payload mode near 70 Hz on a rigid base,
   stiffness proportional damping, 2 % at 150 Hz), the same 1162-point stepped sine up and
   down, the two directions in two threads (the exact solver releases the GIL, as
-  ``frequency_sweep`` runs them). Goal (issue 16): under 10 s.
+  ``frequency_sweep`` runs them). Goal: under 10 s.
 
 Each is repeated ``--repeat`` times (default 3); the best and the median wall time
 are printed (the machine is shared: the best is the method's figure), and the

@@ -4,7 +4,7 @@ Run by hand: ``python benchmarks/frf_speed.py [--quick]``.
 
 Methods, all in this process on one core, after a warm-up (numba compile):
 
-* ``exact``: event-driven exact piecewise-linear solver + shooting (issue 4),
+* ``exact``: event-driven exact piecewise-linear solver + shooting,
   the whole sweep, through the solver directly (stepped sine, state carried),
   repeated ``--repeat`` times (default 7): best, median and spread of the wall
   time and the process CPU time are printed (the machine is shared, so the
@@ -14,7 +14,8 @@ Methods, all in this process on one core, after a warm-up (numba compile):
   on a subset (every 10th frequency) when the whole sweep would take more
   than 60 s, extrapolated per point (stated in the output).
 * ``rk4``: a plain fixed-step RK4 in numba on the arctan-smoothed law
-  (eps = 1e-5), the reference of the previous issue, on a few points,
+  (eps = 1e-5), the reference that the compiled integrators were first measured
+  against, on a few points,
   extrapolated.
 * ``lsoda``: scipy ``solve_ivp(method="LSODA")`` on the smoothed law, on a
   few points, extrapolated.
@@ -315,7 +316,7 @@ def main():
           f"{np.median(walls):.3f} s: lsoda / exact = {t_lsoda / np.median(walls):.0f})")
     if t_time is not None:
         print(f"  rk4   / time  = {t_rk4 / t_time:10.1f}   (the compiled Rosenbrock integrator "
-              f"of issue 3 against the plain fixed-step RK4 reference)")
+              f"against the plain fixed-step RK4 reference)")
     print(f"  exact sweep wall {t_exact:.3f} s on one core, {t_threads:.3f} s with the library's "
           f"two-thread sweep (goal < 0.5 s in-process); "
           f"{1e3 * t_exact / n_pts:.3f} ms/point vs ~3-5 ms/point for pyHarm HBM")

@@ -1,7 +1,7 @@
 """Wall time of the swept-sine simulation: 5-100 Hz at 2 oct/min (129.7 s simulated).
 
 Run by hand: ``python benchmarks/sine_sweep.py [--quick]`` (one core, after a
-warm-up that loads the compiled kernels). Target (issue 9): under 30 s.
+warm-up that loads the compiled kernels). Target: under 30 s.
 
 Reported per case: wall time, integrator steps (total and per excitation
 cycle), contact switches, and the peak payload acceleration, for

@@ -1,4 +1,4 @@
-"""Known-answer cases of the attractor analysis (issue 13), on the reference oscillators.
+"""Known-answer cases of the attractor analysis, on the reference oscillators.
 
 The reference numbers were found with :mod:`clampband.attractors.ode_model` itself
 (RK4, 256 steps per period, converged to < 1e-7 relative, tests/test_ode_model.py)
@@ -127,7 +127,7 @@ def test_reference_d_isola_is_bounded_by_two_folds():
     assert (~br.stable).any() and br.stable[-1]
 
 
-# --- the issue's tests: search and diagram ---------------------------------------------
+# --- search and diagram ------------------------------------------------------------------
 
 def test_duffing_both_stable_responses_and_shares():
     from clampband.attractors.search import find_attractors

@@ -1,4 +1,4 @@
-"""Using the attractor analysis (issue 13, items 3 and 5): sweeps and jumps started on a
+"""Using the attractor analysis: sweeps and jumps started on a
 chosen response, the worst-case feature of studies, sine margins from the worst case.
 
 All on the paper-calibrated preset, whose 1/3 subharmonic (k = 3) coexists with the
@@ -28,7 +28,7 @@ def params():
     return presets.get("paper-calibrated")
 
 
-# --- item 3: frf started on an attractor ------------------------------------------------
+# --- frf started on an attractor -------------------------------------------------------
 def test_frf_started_on_k3_leaves_the_branch_at_the_fold(capsys, tmp_path):
     png = tmp_path / "started.png"
     code, out, err = run(capsys, "frf", *P, "--freqs", "455:465:0.5", "--method", "exact",
@@ -73,7 +73,7 @@ def test_frequency_sweep_start_state(params):
         frequency_sweep(params, g, "up", "exact", start_state=[0.0, 1.0])
 
 
-# --- item 3: jump started on an attractor (Fig. 14) -----------------------------------
+# --- jump started on an attractor (Fig. 14) --------------------------------------------
 def test_jump_started_on_k3_drops_and_stays_on_the_lower_branch(capsys):
     sched = ["--f1", "461", "--f2", "461.3", "--hold", "0.5", "--samples", "16"]
     code, out, err = run(capsys, "jump", *P, *sched, "--start-k", "3", "--start-freq", "461",
@@ -123,7 +123,7 @@ def test_start_errors_one_line_exit_2(capsys, argv, says):
     assert says in err and out == ""
 
 
-# --- item 5: the worst case --------------------------------------------------------------
+# --- the worst case ----------------------------------------------------------------------
 def test_worst_case_response_exceeds_from_rest_at_412(params):
     from clampband.attractors.worst_case import worst_case_response
 

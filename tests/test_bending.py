@@ -1,4 +1,4 @@
-"""The joint under bending (issue 15): the sector model, its capacity and its sine response."""
+"""The joint under bending: the sector model, its capacity and its sine response."""
 
 from __future__ import annotations
 

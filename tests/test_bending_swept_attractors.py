@@ -1,4 +1,4 @@
-"""Issue 15, point 3: the swept sine and the attractor search on the sector model."""
+"""The swept sine and the attractor search on the sector model."""
 
 from __future__ import annotations
 

@@ -47,7 +47,7 @@ def test_conflicting_targets_are_reported_not_forced():
     assert not res.unreachable
 
 
-# --- issue 12 item 13: calibrate writes only where --out says -------------------------
+# --- calibrate writes only where --out says ----------------------------------------------
 
 # the cheapest run the command allows: one unknown, one target, a 3-point grid, 1 fit step
 CHEAP_CLI = ["calibrate", "--unknown", "l_s", "--target", "linear_resonance=242",

@@ -1,4 +1,4 @@
-"""Output files (issue 12, items 3, 4 and 6): checked before computing, whole or absent
+"""Output files: checked before computing, whole or absent
 after Ctrl-C, stale temporary files cleaned, modes that follow the umask."""
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def run_cli(args, capsys):
     return rc, out, err
 
 
-# --- item 3: every output path is checked before any computation ----------------------
+# --- every output path is checked before any computation -----------------------------
 @pytest.fixture
 def blocked(tmp_path):
     """Paths that cannot be written, also as root: under a regular file, and in /proc."""
@@ -129,7 +129,7 @@ def test_write_error_after_computing_is_one_line_exit_1(tmp_path, capsys, monkey
     assert list(tmp_path.iterdir()) == []
 
 
-# --- item 4: Ctrl-C --------------------------------------------------------------------
+# --- Ctrl-C ---------------------------------------------------------------------------
 def _interrupt(args, cwd, delay=0.0, ready=None, timeout=180):
     """Start ``python -m clampband ARGS``, let it compute, Ctrl-C its process group.
 
@@ -232,7 +232,7 @@ def test_ctrl_c_study_on_the_local_dask_cluster(tmp_path):
     assert elapsed < 30
 
 
-# --- item 4: temporary files of a killed process ----------------------------------------
+# --- temporary files of a killed process -----------------------------------------------
 KILLED_WRITER = """
 import sys, time
 from clampband.io import atomic_write
@@ -275,7 +275,7 @@ def test_atomic_write_leaves_no_temp_file_on_error(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-# --- item 6: modes follow the umask; an overwritten file keeps its mode ------------------
+# --- modes follow the umask; an overwritten file keeps its mode -------------------------
 @pytest.fixture
 def umask():
     old = os.umask(0o022)

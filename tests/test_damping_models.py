@@ -1,4 +1,4 @@
-"""The damping models (issue 17): paper, constant and relative, with every solver.
+"""The damping models: paper, constant and relative, with every solver.
 
 Each model reduces, with the joint closed, to a linear 2-DOF system whose
 transmissibility has a closed form; every solver must reproduce it, agree with

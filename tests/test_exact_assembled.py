@@ -1,4 +1,4 @@
-"""The exact solver's general path: any MechanicalSystem (issue 14 item 1, issue 16).
+"""The exact solver's general path: any MechanicalSystem (sector models, structures).
 
 Eq. (22) as an assembly must give what the Eq. (22) kernels give (one sector and
 three alike), and an assembly with other base inputs and a two-mass payload must

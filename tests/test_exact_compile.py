@@ -1,4 +1,4 @@
-"""Cold-start cost of the exact solver's kernels (issue 12, item 11): static checks.
+"""Cold-start cost of the exact solver's kernels: static checks.
 
 A cold compile takes tens of seconds, too long for the suite; what it costs is
 measured by ``python benchmarks/compile_time.py --only frf-exact`` (its

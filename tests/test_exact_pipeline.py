@@ -96,7 +96,7 @@ def test_flip_search_finds_the_orbit_the_other_sweep_direction_finds(baseline, s
 def test_sweep_matches_previous_implementation(sweep):
     for ss, (f, k, status, amp, periods) in zip(sweep, REFERENCE):
         assert ss.frequency_hz == f
-        # a failed point has period 0 (issue 12: it was saved here with k = 1)
+        # a failed point has period 0 (it was once saved here with k = 1)
         k = k if status == "PERIODIC" else 0
         assert (ss.period_multiple, ss.status.name, ss.periods_used) == (k, status, periods), f
         assert 0.5 * np.ptp(ss.x[:, 0]) == pytest.approx(amp, rel=1e-9), f

@@ -220,7 +220,8 @@ def test_stick_exit_makes_no_zero_time_loop():
 
 
 def test_25_hz_in_a_sweep_agrees_with_the_time_method():
-    """The issue's case: within a stepped sine, against the smoothed law at eps = 1e-6."""
+    """Within a stepped sine (where the 25 Hz point once failed), against the smoothed law
+    at eps = 1e-6."""
     from clampband import sweep
 
     params = _params("paper-calibrated")

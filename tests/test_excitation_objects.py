@@ -1,4 +1,4 @@
-"""The excitation apart from the model (issue 14 item 4): the log sweep of the swept sine
+"""The excitation apart from the model: the log sweep of the swept sine
 and the frequency schedule of the jump simulation are objects of their own, checked once."""
 
 from __future__ import annotations

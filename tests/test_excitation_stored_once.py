@@ -1,4 +1,4 @@
-"""The base excitation is stored once, apart from the joint (issue 14, item 4).
+"""The base excitation is stored once, apart from the joint.
 
 ``JointParameters`` describes the joint; the amplitude ``Z_H`` is the excitation's
 (:class:`~clampband.model.excitation.HarmonicBase`), carried by a ``DynamicSystem``

@@ -179,7 +179,8 @@ def test_beyond_rigid_wedge_capacity_the_belt_stretches(tmp_path):
 
 
 def test_flush_flange_runs(tmp_path):
-    # issue 12: the flange's inner radius flush with the shell's inner surface
+    # an edge case of the geometry: the flange's inner radius flush with the shell's inner
+    # surface
     # (R3 = R0 - t_s/2) failed in the mesher ("boundary segment not found")
     p = JointParameters().replace(R2=0.600, R3=0.590, t0=0.020)
     # the joint face (the edge that failed) is in contact from the preload on

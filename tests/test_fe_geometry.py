@@ -1,6 +1,6 @@
 """Every joint geometry that parameter validation accepts meshes, or is refused in one line.
 
-Meshing only (gmsh, no CalculiX): the edge cases of issue 12 -- the shell's inner
+Meshing only (gmsh, no CalculiX): the edge cases -- the shell's inner
 or outer surface flush with the flange (``R3 = R0 - t_s/2``, ``R2 = R0 + t_s/2``),
 ``R2`` just inside ``Rf0``, a flange near its thinnest accepted ``t0``, large
 wedge angles, a tall flange and the specimen preset -- and a random sample of
@@ -31,8 +31,8 @@ NAMED = {"ring_joint_face", "ring_wedge_face", "ring_shell_end", "vseg_flank",
          "vseg_symmetry", "vseg_back", "belt_inner", "belt_symmetry", "block_face"}
 
 EDGE_CASES = {
-    # the issue's command: R2 = 0.600, R3 = 0.590 (= R0 - t_s/2), t0 = 0.020
-    "issue-R3-flush": dict(R2=0.600, R3=0.590, t0=0.020),
+    # the inner surfaces flush: R2 = 0.600, R3 = 0.590 (= R0 - t_s/2), t0 = 0.020
+    "R3-flush": dict(R2=0.600, R3=0.590, t0=0.020),
     "R2-flush": dict(R2=R_OUT),
     "both-flush": dict(R2=R_OUT, R3=R_IN),
     "R3-near-flush": dict(R3=R_IN - 2e-5),
@@ -89,7 +89,7 @@ def test_edge_case_geometry_meshes(name):
     check_mesh(P.replace(**EDGE_CASES[name]), 3e-3)
 
 
-@pytest.mark.parametrize("name", ["issue-R3-flush", "both-flush", "thin-flange"])
+@pytest.mark.parametrize("name", ["R3-flush", "both-flush", "thin-flange"])
 def test_edge_case_meshes_with_the_default_graded_mesh(name):
     from clampband.fe.identify import DEFAULT_GRADING, DEFAULT_MESH_SIZE
 

@@ -236,7 +236,7 @@ def test_identified_contact_roundtrip_and_effective(tmp_path):
 
 
 def test_cli_default_is_the_graded_one_cycle_run(monkeypatch):
-    # issue 12: the default (uniform 1 mm mesh, 1859 elements, 2 cycles) took 15 min; the
+    # the former default (uniform 1 mm mesh, 1859 elements, 2 cycles) took 15 min; the
     # default is now a graded mesh (H at the contact faces) and one load cycle
     import clampband.fe.identify as fi
     import clampband.fe.run as fr

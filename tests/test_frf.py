@@ -148,7 +148,7 @@ def test_cli_dynamic_bad_input(capsys, tmp_path, argv, needle):
 
 
 def test_identified_contact_changes_the_model(tmp_path, capsys):
-    """An identified law enters Eq. (22) through R_f, r_c and k_p (issue 7, item 4)."""
+    """An identified law enters Eq. (22) through R_f, r_c and k_p."""
     from clampband.dynamics import I_A, I_KP, I_R0, DynamicSystem
     from clampband.fe.identified import IdentifiedContact
 

@@ -1,4 +1,4 @@
-"""The CLI and the report compute through the front door (issue 14, items 3 and 7).
+"""The CLI and the report compute through the front door.
 
 Every import of ``clampband/cli/*.py`` and ``clampband/report/sections.py`` is read
 with :mod:`ast` (the lazy ones inside functions too, by the parser of

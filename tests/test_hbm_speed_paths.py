@@ -1,4 +1,4 @@
-"""The compiled harmonic balance residual (issue 17, speed) gives the numbers of the numpy one.
+"""The compiled harmonic balance residual gives the numbers of the numpy one.
 
 :meth:`HarmonicBalance._full_residual` is one compiled call
 (:func:`clampband.solvers._hbm_kernels.hbm_residual_kernel`): the linear operator

@@ -1,4 +1,4 @@
-"""Start-up (issue 17, item 3): a command imports only what it runs.
+"""Start-up: a command imports only what it runs.
 
 ``clampband params`` and every command's ``--help`` run no solver, so none of
 them may import numba (about 0.5 s) or scipy; checked in a fresh interpreter.

@@ -22,11 +22,11 @@ SRC = Path(clampband.__file__).parent
 # import them.
 TOP_LAYERS = {"report", "cli", "__main__"}
 
-# Arrows that close a cycle today, each to be removed by the issue 14 item named; the
+# Arrows that close a cycle today, each to be removed as its comment says; the
 # cycle check ignores exactly these directed arrows (importer -> imported), nothing else.
 KNOWN_BACK_ARROWS = {
     # validation.joint_parameters imports JointParameters for its isinstance check
-    # (issue 14, items 1 and 4: parameters apart from the excitation).
+    # (to go when the parameters are checked where they are defined).
     ("validation", "parameters"): "validation.joint_parameters imports parameters",
 }
 

@@ -1,4 +1,4 @@
-"""The model as an assembly (issue 14, item 1): structures, joint elements, systems.
+"""The model as an assembly: structures, joint elements, systems.
 
 Eq. (22) built as a MechanicalSystem must be the paper's system exactly, every
 solver that takes assemblies must give the same answers on it, and assemblies

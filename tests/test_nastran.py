@@ -1,4 +1,4 @@
-"""Nastran input (issue 16): OP4 matrices and small BDF models, through pyNastran.
+"""Nastran input: OP4 matrices and small BDF models, through pyNastran.
 
 Checked against the built-in structures they describe (same matrices), closed forms
 (cantilever and rod frequencies, the parallel-axis theorem, a rigid ring's inertia),

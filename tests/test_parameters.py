@@ -1,4 +1,4 @@
-"""Parameter validation: every bad input of issue 2 is refused with one line."""
+"""Parameter validation: every bad input is refused with one line naming it."""
 
 import math
 
@@ -96,7 +96,7 @@ def test_specimen_is_scaled():
     assert s.alpha == b.alpha and s.mu == b.mu
 
 
-# --- issue 12 item 8: numbers are numbers, bools and strings are not, messages name them --
+# --- numbers are numbers, bools and strings are not, messages name them ---------------
 
 @pytest.mark.parametrize("build", [
     lambda v: JointParameters().replace(S=v),
@@ -128,7 +128,7 @@ def test_numpy_scalars_are_numbers(value):
         assert p.S == 30000.0 and type(p.S) is float
 
 
-# --- issue 12 item 9: the changed parameter is blamed; alpha in radians is spotted ------
+# --- the changed parameter is blamed; alpha in radians is spotted ---------------------
 
 def test_geometry_blames_the_changed_parameter():
     with pytest.raises(ParameterError) as exc:
@@ -175,7 +175,7 @@ def test_every_constraint_message_names_the_blamed_parameter():
         assert "allowed" in msg and "\n" not in msg
 
 
-# --- issue 12 item 7: strict parameter TOML ------------------------------------------
+# --- strict parameter TOML --------------------------------------------------------------
 
 @pytest.mark.parametrize("text, needle", [
     ("S = true\n", "parameter S = true (a boolean) is not a number; allowed (0, inf) N"),

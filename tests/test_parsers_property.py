@@ -1,4 +1,4 @@
-"""Property tests of the input parsers (issue 12): any input gives a result or one
+"""Property tests of the input parsers: any input gives a result or one
 clear :class:`~clampband.errors.InputError` (a one-line message), never another
 exception.
 

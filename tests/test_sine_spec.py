@@ -45,7 +45,7 @@ def test_unit_conversions_round_trip():
     acc = displacement_to_acceleration(Z, f)
     np.testing.assert_allclose(acc, Z * (2 * np.pi * f) ** 2)
     np.testing.assert_allclose(acceleration_to_displacement(acc, f), Z, rtol=1e-14)
-    # the issue's example: 1 mm at 500 Hz is about 1000 g
+    # 1 mm at 500 Hz is about 1000 g: (2 pi 500)^2 1e-3 / 9.81 = 1006
     assert m_s2_to_g(displacement_to_acceleration(1e-3, 500.0)) == pytest.approx(1006.5, 1e-3)
     assert to_si(0.8, "g") == (0.8 * G0_M_S2, True)
     assert to_si(8.0, "m/s^2") == (8.0, True)
@@ -136,7 +136,7 @@ BAND = '[[band]]\nf_lo_hz = 5\nf_hi_hz = 10\nlevel = 1\nunit = "g"\n'
 
 
 @pytest.mark.parametrize("text,message", [
-    # issue 12 item 7: a mistyped key, a boolean level, a non-text name were accepted
+    # a mistyped key, a boolean level, a non-text name were once accepted
     ("nmae = 'x'\n" + BAND, "unknown key 'nmae'; did you mean 'name'?"),
     ("[band2]\nx = 1\n" + BAND, "unknown key 'band2'; did you mean 'band'?"),
     (BAND.replace("level = 1", "level = true"), "band 1: level = true is not a number"),

@@ -1,5 +1,4 @@
-"""Every solver call has a budget; a failed point carries no steady-state numbers
-(issue 12, items 1 and 2)."""
+"""Every solver call has a budget; a failed point carries no steady-state numbers."""
 
 import numpy as np
 import pytest

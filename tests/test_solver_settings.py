@@ -1,6 +1,6 @@
 """Solver settings are checked: unknown keys refused (naming the valid ones), values
-type- and range-checked with one-line messages, NumPy scalars accepted (issue 12, item 8).
-Also: ``import clampband`` and the contact laws do not import numba (issue 12, item 11)."""
+type- and range-checked with one-line messages, NumPy scalars accepted.
+Also: ``import clampband`` and the contact laws do not import numba (a fast start)."""
 
 import subprocess
 import sys
@@ -176,7 +176,7 @@ def test_compile_message_once_per_cold_cache(tmp_path, monkeypatch, capsys):
     assert capsys.readouterr().err == ""
 
 
-# --- the solver contract (issue 14, item 2) --------------------------------------------
+# --- the solver contract ----------------------------------------------------------------
 @pytest.mark.parametrize("method", ["exact", "time", "hbm"])
 def test_every_solver_follows_the_contract(method):
     from clampband.solvers.base import REGISTRY, SteadyState, SteadyStateSolver

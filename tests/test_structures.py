@@ -1,4 +1,4 @@
-"""Real structures on both sides of the joint (issue 16): files, Craig-Bampton, coupling."""
+"""Real structures on both sides of the joint: files, Craig-Bampton, coupling."""
 
 from __future__ import annotations
 

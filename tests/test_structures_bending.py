@@ -1,5 +1,5 @@
-"""Structures on the joint under bending (issue 16 point 2 with issue 15's sectors), and
-studies on the coupled system (issue 16 point 5, ``study --payload/--adapter``)."""
+"""Structures on the joint under bending (the sector model between structures), and
+studies on the coupled system (``study --payload/--adapter``)."""
 
 from __future__ import annotations
 

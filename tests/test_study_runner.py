@@ -116,7 +116,7 @@ def test_interrupted_study_resumes(tmp_path):
     assert 2 <= n_at_kill < 8, "the study was not interrupted part-way"
     out = subprocess.run(args, capture_output=True, text=True, timeout=300)
     resumed = json.loads(out.stdout)
-    # exit 1 when a case is partial (some steady states did not converge): issue 12
+    # exit 1 when a case is partial (some steady states did not converge)
     statuses = resumed["dataset"]["data_vars"]["status"]["data"]
     complete = all(st == "ok" for st in statuses)
     assert out.returncode == (0 if complete else 1), out.stderr
@@ -131,7 +131,7 @@ def test_interrupted_study_resumes(tmp_path):
         np.testing.assert_array_equal(got[name].values, fresh[name].values)
 
 
-# --- issue 12, item 5: a bad entry is recomputed, replaced, and its reason said ---------
+# --- a bad cache entry is recomputed, replaced, and its reason said ---------------------
 def _static_study():
     return Study.grid_study({"alpha": [12.0, 14.0, 16.0, 18.0, 20.0, 22.0]}, "static",
                             {"load_max": 50e3})

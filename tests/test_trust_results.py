@@ -1,4 +1,4 @@
-"""A number clampband prints is a number it computed and converged (issue: trust).
+"""A number clampband prints is a number it computed and converged.
 
 Points that did not converge are missing (NaN / null) and flagged with their
 status; summaries use converged points only; the CLI exits 1 after writing
@@ -157,7 +157,7 @@ def test_converged_points_have_numbers_failed_ones_none(f, xi, mu):
         assert np.isnan(sm.amplitude) and sm.harmonics_z == []
 
 
-# --- jumps and bifurcations on any grid (item 18) --------------------------------------
+# --- jumps and bifurcations on any grid ------------------------------------------------
 @pytest.fixture(scope="module")
 def grids():
     out = {}

@@ -306,7 +306,7 @@ def _model(params, box_factor, excitation=None):
     return JointModel(_params(params), box_factor=box_factor, excitation=excitation)
 
 
-# --- front-door helpers for the CLI and the report (issue 14, items 3 and 7) -------------
+# --- front-door helpers for the CLI and the report (they compute through these) ----------
 # Thin: each checks its input and hands over to the module that computes, imported when
 # called, so that ``import clampband`` (and ``clampband --help``) stays light.
 

@@ -114,7 +114,7 @@ def locate_bifurcations(system, freqs_hz, steady_states, tol_hz: float = 0.01,
     ``tol_hz``, and that is the fold (the period multiple stays, or changes
     by other than a factor 2) or the period doubling (it doubles or halves).
     The result therefore does not depend on the sweep's grid, provided the
-    grid resolves the branches (issue: jumps on any grid).
+    grid resolves the branches.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""``clampband study wedge|preload|uq|run`` and ``clampband calibrate`` (issue 6).
+"""``clampband study wedge|preload|uq|run`` and ``clampband calibrate``: parameter studies.
 
 Studies run on a local Dask cluster by default (all cores, processes),
 ``--scheduler tcp://HOST:PORT`` (or ``DASK_SCHEDULER_ADDRESS``) sends them to

@@ -483,7 +483,7 @@ def jump_in_time(ctx: ReportContext) -> Section:
                    verdict=j["verdict"])
 
 
-# --- coexisting responses (issue 13): every steady state, not only the one from rest ---
+# --- coexisting responses: every steady state, not only the one from rest ------------
 
 COEXIST_TITLE = "Coexisting responses: every stable steady state (beyond the paper)"
 #: the paper's jumps (Fig. 13), its Fig. 14 step and its Fig. 12b subharmonic frequency
@@ -552,7 +552,7 @@ def _step_across(model, diagram, end, kmax: int, df: float = 0.1):
 
 def coexisting(ctx: ReportContext) -> Section:
     """Every stable steady state 20-600 Hz, basins, the worst case; the paper's jumps,
-    Fig. 14 and Fig. 12b against every branch (issue 13)."""
+    Fig. 14 and Fig. 12b against every branch."""
     from .. import presets
     from ..plotting.attractors import plot_largest_vs_rest
     from . import verdicts as PA

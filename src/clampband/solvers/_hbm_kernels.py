@@ -29,8 +29,8 @@ order, discontinuous). The wedge law itself, Eq. (18), is
 Around that kernel: :func:`hbm_residual_kernel`, the whole uncondensed balance (linear
 operator, synthesis, kernel, analysis, Jacobian blocks) in one call, and
 :func:`bordered_newton_kernel`, the continuation's pseudo-arclength corrector around it
-(issue 17: the numpy balance cost some ten calls and an ``nh x 3N x nh`` product per
-evaluation, the Python corrector one round per Newton iteration).
+(compiled because the numpy balance cost some ten calls and an ``nh x 3N x nh`` product
+per evaluation, and the Python corrector one round per Newton iteration).
 """
 
 from __future__ import annotations

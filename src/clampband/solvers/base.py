@@ -91,7 +91,7 @@ class SteadyState:
 
     def __post_init__(self):
         if self.status is not Status.PERIODIC:
-            # a failed point carries no steady-state numbers (issue 12, item 1)
+            # a failed point carries no steady-state numbers (its trajectory is no steady state)
             self.period_multiple = 0
             self.stable = None
             self.floquet_max_abs = None

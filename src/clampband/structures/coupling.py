@@ -229,7 +229,7 @@ def coupled_system(p: JointParameters, payload=None, adapter=None, contact=None
                         interface=iz, payload=pay, adapter=ada)
 
 
-# --- the sector model between structures (issue 16 with issue 15's sectors) -------------
+# --- the sector model between structures ------------------------------------------------
 
 #: the lever of a structure's rotation DOF at sector ``i`` is ``ROTATION_SIGN R0 cos(theta_i -
 #: psi)``: the rotation DOFs of :mod:`clampband.structures.beams` are the slope ``dv/dz``
@@ -357,9 +357,10 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
                            ) -> CoupledBendingModel:
     """The joint in ``sectors`` circumferential sectors between a payload and an adapter.
 
-    Issue 15's sector model (:func:`clampband.model.bending.bending_system`) with the
-    rigid rocking payload replaced by a structure (and the rigid base by an optional
-    adapter). Sector ``i`` at ``theta_i`` carries the relative axial displacement
+    The sector model of the joint under bending
+    (:func:`clampband.model.bending.bending_system`) with the rigid rocking payload
+    replaced by a structure (and the rigid base by an optional adapter). Sector ``i`` at
+    ``theta_i`` carries the relative axial displacement
 
         s_i = (u_p - u_a) + R0 cos(theta_i - psi) (phi_p - phi_a)
 

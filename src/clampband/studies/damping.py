@@ -1,4 +1,4 @@
-"""How much the paper's numbers move between the damping models (issue 17).
+"""How much the paper's numbers move between the damping models.
 
 For each damping model (parameter ``damping_model``: paper, constant, relative, modal)
 the stepped-sine sweep up (exact solver) gives the primary resonance and the
