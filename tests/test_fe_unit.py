@@ -266,3 +266,34 @@ def test_cli_default_is_the_graded_one_cycle_run(monkeypatch):
     assert max(m.element_areas("ring").values()) > 4 * seen["mesh_size"] ** 2
     # the uniform mesh stays available
     assert mesh_section(s, seen["mesh_size"], grading=1.0).n_elements > 1.4 * m.n_elements
+
+
+def test_identify_out_never_replaces_a_ccx_folder_it_did_not_write(tmp_path, monkeypatch,
+                                                                  capsys):
+    """The finished run replaces DIR/ccx; a 'ccx' of the user's is refused before any work
+    (and the marked folder of an earlier run is the only one it replaces)."""
+    import clampband.fe.identify as fi
+    import clampband.fe.run as fr
+    from clampband.cli import main
+    from clampband.cli.fe_cmd import RUN_MARK
+    from clampband.errors import SolverError
+
+    calls = []
+
+    def fake_identify(*_a, **_k):
+        calls.append(1)
+        raise SolverError("stop here")
+
+    monkeypatch.setattr(fi, "identify", fake_identify)
+    monkeypatch.setattr(fr, "find_ccx", lambda: "ccx")
+    out = tmp_path / "out"
+    (out / "ccx").mkdir(parents=True)
+    (out / "ccx" / "my-deck.inp").write_text("keep")
+    assert main(["fe", "identify", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "not a run of clampband fe identify" in err and len(err.strip().splitlines()) == 1
+    assert calls == [] and (out / "ccx" / "my-deck.inp").read_text() == "keep"
+    # a marked earlier run is taken (the fake identify then fails: exit 1, run kept)
+    (out / "ccx" / RUN_MARK).write_text("")
+    assert main(["fe", "identify", "--out", str(out), "--quiet"]) == 1
+    assert calls == [1] and (out / "ccx" / "my-deck.inp").exists()

@@ -167,9 +167,12 @@ def test_bad_cache_entries_are_recomputed_replaced_and_explained(tmp_path):
     assert (fixed.n_computed, fixed.n_cached, fixed.n_corrupted) == (5, 1, 5)
     assert "1 is a folder" in describe_problems(found)
     xr.testing.assert_identical(first.dataset, fixed.dataset)
-    again = run_study(st, backend="serial", cache=tmp_path)  # every entry was replaced
-    assert (again.n_computed, again.n_cached, again.n_corrupted) == (0, 6, 0)
-    assert all(f.is_file() and not f.is_symlink() for f in files)
+    # every bad entry file was replaced; the folder was not the cache's: it is left as it
+    # is, with what is inside, and its case is computed again each time (not stored)
+    again = run_study(st, backend="serial", cache=tmp_path)
+    assert (again.n_computed, again.n_cached, again.n_corrupted) == (1, 5, 1)
+    assert files[0].is_dir() and (files[0] / "inside").read_text() == "x"
+    assert all(f.is_file() and not f.is_symlink() for f in files[1:])
 
 
 def test_cache_ignores_temp_files_and_a_file_in_place_of_its_folder(tmp_path):
@@ -182,8 +185,9 @@ def test_cache_ignores_temp_files_and_a_file_in_place_of_its_folder(tmp_path):
     key2 = "cd" + "0" * 62
     (tmp_path / "cd").write_text("not a folder")
     assert cache.load(key2) is None and cache.problems[key2] == "its folder is a file"
-    cache.store(key2, {"status": "ok", "features": {}})
-    assert cache.load(key2) == {"status": "ok", "features": {}}
+    # the file is not the cache's: kept, and the entry not stored
+    assert cache.store(key2, {"status": "ok", "features": {}}) is None
+    assert (tmp_path / "cd").read_text() == "not a folder" and cache.load(key2) is None
 
 
 def test_study_command_says_what_was_wrong_with_the_cache(tmp_path):
@@ -205,4 +209,4 @@ def test_study_command_says_what_was_wrong_with_the_cache(tmp_path):
     assert notes == ["note: cache entries ignored and recomputed: 1 is a folder, "
                      "1 not a cache entry"] or notes == [
         "note: cache entries ignored and recomputed: 1 not a cache entry, 1 is a folder"]
-    assert all(e.is_file() for e in entries)
+    assert entries[0].is_dir() and all(e.is_file() for e in entries[1:])  # folder kept

@@ -11,6 +11,21 @@ import click
 
 from .options import emit_json, info, parameter_options
 
+#: the file that marks ``DIR/ccx`` as a run this command wrote (the next run replaces it)
+RUN_MARK = ".clampband-fe-run"
+
+
+def _check_run_folder(out_dir) -> None:
+    """Refuse (one line, exit 2) an ``--out`` whose ``ccx`` folder this command did not write:
+    the finished run replaces ``DIR/ccx``, and only a run of its own may be replaced."""
+    if not out_dir:
+        return
+    run = Path(out_dir) / "ccx"
+    if (run.exists() or run.is_symlink()) and not (run.is_dir() and (run / RUN_MARK).is_file()):
+        raise click.BadParameter(f"{out_dir}: its 'ccx' is not a run of clampband fe identify "
+                                 f"(no {RUN_MARK}), and the run would replace it; move it or "
+                                 "choose another folder", param_hint="--out")
+
 
 @click.group("fe")
 def fe_group():
@@ -63,6 +78,7 @@ def identify_command(params, as_json, quiet, mesh_size, grading, out_dir, plot, 
     from .options import check_writable
 
     check_writable(out_dir, "--out", folder=True)
+    _check_run_folder(out_dir)
     if plot and not out_dir:
         check_writable("fe_identify.png", "--plot")
     find_ccx()  # fail early, one line, before meshing
@@ -78,6 +94,7 @@ def identify_command(params, as_json, quiet, mesh_size, grading, out_dir, plot, 
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         work = Path(tempfile.mkdtemp(prefix=".partial-", dir=out))
+        (work / RUN_MARK).write_text("a clampband fe identify run: replaced by the next one\n")
     else:
         work = None
     result = identify(params, mesh_size, grading=grading, program=prog, workdir=work,
@@ -86,8 +103,8 @@ def identify_command(params, as_json, quiet, mesh_size, grading, out_dir, plot, 
     summary = result.summary()
     law = result.identified()
     if out is not None:
-        # move the finished run in place of any previous one (the partial dir of a
-        # failed run stays, named in the error)
+        # move the finished run in place of a previous one (marked as ours: checked
+        # before the run); the partial dir of a failed run stays, named in the error
         final = out / "ccx"
         old = None
         if final.exists():

@@ -15,7 +15,10 @@ from .options import announce_kernels, emit_json, info, parameter_options
               help="Coarse grids: the same sections in a shorter run.")
 @click.option("--method", default="time", show_default=True,
               help="Steady-state solver for the sweeps (time or exact).")
-def reproduce_command(params, as_json, quiet, out_dir, quick, method):
+@click.option("--force", is_flag=True,
+              help="Write the report's files into an --out folder that is not a previous "
+                   "report (its other files are kept); without it such a folder is refused.")
+def reproduce_command(params, as_json, quiet, out_dir, quick, method, force):
     """Run every paper item and write DIR/index.html with figures, data and a summary.
 
     A section that needs a tool this machine lacks (CalculiX for the FE section) is
@@ -25,7 +28,7 @@ def reproduce_command(params, as_json, quiet, out_dir, quick, method):
     import matplotlib
 
     from .. import api
-    from ..report.reproduce import reproduce
+    from ..report.reproduce import check_report_folder, reproduce
 
     matplotlib.use("Agg")
     try:
@@ -39,6 +42,7 @@ def reproduce_command(params, as_json, quiet, out_dir, quick, method):
     check_writable(out_dir, "--out", folder=True)
     # the report is built beside DIR, then renamed to it
     check_writable(os.path.dirname(os.path.abspath(out_dir)), "--out", folder=True)
+    check_report_folder(out_dir, force)  # before any computing
     ctx = click.get_current_context()
     preset = ctx.params.get("preset", "baseline")
 
@@ -47,7 +51,7 @@ def reproduce_command(params, as_json, quiet, out_dir, quick, method):
 
     announce_kernels(quiet, "time", "exact", "hbm")
     result = reproduce(params, out_dir, preset=preset, quick=quick, method=method,
-                       progress=progress)
+                       progress=progress, force=force)
     failed = result.failed
     if as_json:
         emit_json({"index": str(result.index), "seconds": result.seconds,

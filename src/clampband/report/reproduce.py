@@ -1,7 +1,11 @@
 """``clampband reproduce``: run every paper item and write a static HTML report.
 
-The report folder is built in a temporary sibling folder and renamed into
-place at the end, so a crashed run leaves no half report. A section that
+The report folder is built in a temporary sibling folder and moved into place at
+the end, so a crashed run leaves no half report. It lists the files it wrote in
+:data:`MANIFEST`; a later report into the same folder replaces those files only, and
+never touches anything else there. A folder that is neither empty nor a previous report
+is refused before any computing (``force`` writes the report's files into it, keeping the
+rest). A section that
 fails is shown as failed, with its error, and the run exits non-zero after
 writing the rest. A section that cannot run on this machine (CalculiX not
 installed) is marked "not run" with the reason and the install command; it
@@ -11,6 +15,8 @@ summary table.
 
 from __future__ import annotations
 
+import json
+import os
 import shutil
 import tempfile
 import time
@@ -18,8 +24,12 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import InputError
 from ..parameters import JointParameters
 from .context import ReportContext, Section, SectionSkipped
+
+#: the list of the files a report wrote, inside its folder (relative paths, JSON)
+MANIFEST = ".clampband-report.json"
 
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1100px;
@@ -77,18 +87,81 @@ def _render(ctx: ReportContext, sections: list[Section], seconds: float) -> str:
                   findings=ctx.findings, paper_rows=paper_rows())
 
 
+def check_report_folder(out: str | Path, force: bool = False) -> None:
+    """Refuse (one line) a report folder that exists, is not empty and is no previous report.
+
+    A previous report is one with its :data:`MANIFEST`; its files are the ones a new
+    report replaces. With ``force`` any folder is taken: the report's files are written
+    into it and nothing else there is touched.
+    """
+    p = Path(out)
+    if force or not p.is_dir() or (p / MANIFEST).is_file() or not any(p.iterdir()):
+        return
+    raise InputError(f"--out {out}: the folder holds files that no clampband report wrote "
+                     f"(no {MANIFEST}); allowed: a new or empty folder or a previous report, "
+                     "or --force to write the report's files into it and keep the rest")
+
+
+def _written(root: Path) -> list[str]:
+    """Relative paths of the files under ``root`` (links not followed), sorted."""
+    out = []
+    for dirpath, _dirs, files in os.walk(root):
+        for name in files:
+            out.append(str((Path(dirpath) / name).relative_to(root)))
+    return sorted(out)
+
+
+def _previous_files(out: Path) -> list[Path]:
+    """The files a previous report in ``out`` listed, that are still files inside it."""
+    try:
+        listed = json.loads((out / MANIFEST).read_text())["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return []
+    root = out.resolve()
+    found = []
+    for rel in listed if isinstance(listed, list) else []:
+        p = out / str(rel)
+        inside = p.parent.resolve() == root or root in p.parent.resolve().parents
+        if inside and (p.is_file() or p.is_symlink()) and not p.is_dir():
+            found.append(p)
+    return found
+
+
+def _install(tmp: Path, out: Path) -> None:
+    """Move the finished report ``tmp`` into ``out``, replacing a previous report's files
+    only (its :data:`MANIFEST`); a folder of the previous report left empty is removed."""
+    if not out.exists():
+        tmp.rename(out)
+        return
+    for p in _previous_files(out):
+        p.unlink()
+        d = p.parent
+        while d != out and d.is_dir() and not any(d.iterdir()):
+            d.rmdir()  # a subfolder that only the old report's files filled
+            d = d.parent
+    for rel in _written(tmp):
+        dest = out / rel
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(tmp / rel, dest)
+    shutil.rmtree(tmp)  # our own temporary folder, emptied above
+
+
 def reproduce(params: JointParameters, out: str | Path = "report", preset: str = "baseline",
               quick: bool = False, method: str = "time", sections=None,
-              progress=None) -> ReportResult:
+              progress=None, force: bool = False) -> ReportResult:
     """Run the report's sections and write ``out/index.html`` atomically.
 
     ``progress(i, n, title)`` is called before each section when given.
     """
     from .sections import SECTIONS
 
+    check_report_folder(out, force)
     out = Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes 0700: the folder follows the umask
     t0 = time.perf_counter()
     ctx = ReportContext(params=params, preset=preset, out=tmp, quick=quick, method=method)
     done: list[Section] = []
@@ -112,9 +185,8 @@ def reproduce(params: JointParameters, out: str | Path = "report", preset: str =
             done.append(sec)
         seconds = time.perf_counter() - t0
         (tmp / "index.html").write_text(_render(ctx, done, seconds))
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
+        (tmp / MANIFEST).write_text(json.dumps({"files": _written(tmp) + [MANIFEST]}))
+        _install(tmp, out)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)

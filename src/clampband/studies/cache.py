@@ -9,8 +9,10 @@ only, so it resumes where it stopped, and a repeated study costs nothing.
 
 Every entry stores the SHA-256 of its own result; an entry that is a folder,
 cannot be read, does not parse, belongs to another key or fails that check is
-ignored with its reason (:attr:`CaseCache.problems`, :func:`collect_problems`),
-recomputed and replaced. Temporary files of interrupted writes are never read
+ignored with its reason (:attr:`CaseCache.problems`, :func:`collect_problems`) and
+recomputed. A bad entry file is replaced; but a folder where an entry file goes, or a
+file where an entry's folder goes, was not written by the cache: it is left as it is,
+and that case is not stored. Temporary files of interrupted writes are never read
 as entries (and are removed by the next write of their entry).
 """
 
@@ -20,7 +22,6 @@ import contextlib
 import hashlib
 import json
 import os
-import shutil
 from pathlib import Path
 
 from ..io import atomic_write, is_temp_name
@@ -126,23 +127,26 @@ class CaseCache:
             return self._bad(key, "checksum mismatch")
         return result
 
-    def _make_room(self, path: Path) -> None:
-        """Remove what stands where an entry goes: a file in place of its folder, a folder
-        or a link in place of the entry (all inside the cache)."""
+    @staticmethod
+    def _in_the_way(path: Path) -> bool:
+        """True when what stands at ``path`` is not the cache's to remove: a folder in place
+        of the entry file, or a file (or a broken link) in place of its folder."""
         parent = path.parent
         if not parent.is_dir() and (parent.exists() or parent.is_symlink()):
-            parent.unlink()
-        if path.is_symlink():
-            path.unlink()
-        elif path.is_dir():
-            shutil.rmtree(path)
+            return True
+        return path.is_dir() and not path.is_symlink()
 
-    def store(self, key: str, result: dict, description: dict | None = None) -> Path:
-        """Write ``result`` for ``key`` atomically (with its checksum and description)."""
+    def store(self, key: str, result: dict, description: dict | None = None) -> Path | None:
+        """Write ``result`` for ``key`` atomically (with its checksum and description).
+
+        A bad entry file (or a link) of the key's own name is replaced; a folder or file
+        that stands in the entry's way is left as it is, and None is returned (not stored).
+        """
         entry = {"key": key, "sha256": hashlib.sha256(canonical(result).encode()).hexdigest(),
                  "result": result, "case": description}
         path = self.path(key)
-        self._make_room(path)
+        if self._in_the_way(path):
+            return None
         return atomic_write(path, lambda tmp: tmp.write_text(canonical(entry)))
 
     def __len__(self) -> int:
