@@ -730,12 +730,8 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
     nphi = _vec(N)
     ns = ts.shape[0]
     nsw = 0
-    # per element: its slip's return event disarmed (a slip begun from rest, see
-    # _exact_kernels.CREEP_REL), and per active event the band's half-width
-    creep = np.zeros(m, np.bool_)
+    # per active event: the half-width of the band a slip's return waits out (0: armed)
     thr = _vec(NE)
-    cs_old = _ivec(m)
-    at_start = True
     s = lookup(D.HK, D.HS, state_key(cs), F.XH.shape[0])
     if s < 0:
         need[0] = state_key(cs)
@@ -770,7 +766,8 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
                 g1 += EVL[s, ev, c] * fx[c]
             off[ia, 0] = g - g0
             off[ia, 1] = gp - g1
-            # a slip's return to q_d' = 0 waits for the speed to leave the rounding band
+            # a slip that starts with its speed inside the rounding band starts from rest
+            # (see _exact_kernels.CREEP_REL): its return to q_d' = 0 waits out the band
             thr[ia] = 0.0
             e = ev // 2
             if ev % 2 == 0 and (cs[e] == OPENING or cs[e] == CLOSING):
@@ -778,12 +775,9 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
                 for i in range(N):
                     band += acoabs[ia, i]
                 band *= CREEP_REL
-                if at_start and abs(g0) < band:
-                    creep[e] = True  # a call that starts inside the band
-                if creep[e]:
+                if abs(g0) < band:
                     thr[ia] = band
                     off[ia, 0] += band
-        at_start = False
         tau = 0.0
         iev = _NO_EVENT
         t_ev = t_stop
@@ -821,7 +815,6 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
                     off[ia, 0] -= thr[ia]
                     g += thr[ia]
                     thr[ia] = 0.0
-                    creep[ev // 2] = False
                 d = -g
                 if d < 0.0:
                     d = 0.0
@@ -942,19 +935,9 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
             return j, OK, t
         ev = ACT[s, iev]
         sticks = _count_sticks(cs)
-        for e in range(m):
-            cs_old[e] = cs[e]
         s_new = _transition(D, T, F, cs, ev // 2, ev % 2, x, t, need)
         if s_new < 0:
             return j, ERR_NEED_STATE, t
-        for e in range(m):
-            # a slip that starts from rest: a stick's end, or q_d' = 0 met beyond the limit
-            slip = cs[e] == OPENING or cs[e] == CLOSING
-            if slip and (cs_old[e] == STICK or (e == ev // 2 and ev % 2 == 0
-                                                and cs_old[e] != CLOSED)):
-                creep[e] = True
-            elif cs[e] != cs_old[e]:
-                creep[e] = False
         if want_phi and T.CODES[s, ev // 2] != STICK:
             _saltation(s, s_new, ev, x, t, omega, ZH, T, phi, fm, fp, nphi)
         if _count_sticks(cs) > sticks:

@@ -658,7 +658,6 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
     _copy_mat(G0c, G0c0)
     creep = _NO_EVENT  # the slip's return event while it is disarmed (see CREEP_REL)
     thr = 0.0
-    at_start = True
     q = _cvec(_N4)
     Ev = _cvec(_N4)
     Em = _vec(_N4)
@@ -684,17 +683,18 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
                 a = LV[st, e, i] * q[i]
                 aco[e, i] = a
                 acoabs[e, i] = abs(a)
-        if creep >= 0 or (at_start and (st == ST_U or st == ST_D)):
-            # the return waits for the slip speed to leave the rounding band (+- thr)
+        creep = _NO_EVENT
+        if st == ST_U or st == ST_D:
+            # a slip that starts with its speed inside the rounding band (+- thr) starts
+            # from rest (a stick's end, z_r' = 0 met beyond the slip limit, or a call
+            # made there): its return to z_r' = 0 waits for the speed to leave the band
             thr = HABS[st, 0]
             for i in range(4):
                 thr += acoabs[0, i]
             thr *= CREEP_REL
-            if at_start and abs(x[3]) < thr:
-                creep = _ZERO  # a call that starts inside the band: as if the slip began
-            if creep >= 0:
-                G0c[st, creep] = G0c0[st, creep] - thr
-        at_start = False
+            if abs(x[3]) < thr:
+                creep = _ZERO
+                G0c[st, 0] = G0c0[st, 0] - thr
         tau = 0.0
         ev = _NO_EVENT
         t_ev = t_stop
@@ -852,9 +852,6 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
             stats[S_STICKS] += 1
         if creep >= 0:
             G0c[st, creep] = G0c0[st, creep]
-        # a slip that starts from rest (a stick's end, or z_r' = 0 met where the wedge
-        # force is beyond its slip limit): its return to z_r' = 0 waits out the band
-        creep = _ZERO if (st_new != ST_S and st_new != ST_C and x[3] == 0.0) else _NO_EVENT
         st = st_new
         nsw += 1
         stats[S_SWITCHES] += 1

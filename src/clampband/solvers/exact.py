@@ -565,40 +565,37 @@ def _shoot_stable(model, y, k, f, s, scale, avoid, periods, stats):
 
 
 
-def classified(one_period, x, scale, T: float, status, message: str, extra: dict):
-    """``(status, message)`` of a point with no stable periodic orbit, named by its
-    evidence where :func:`clampband.solvers.nonperiodic.classify` settles it (the
-    evidence goes into ``extra``); the given ones otherwise, or on a numerical failure
-    while following the trajectory."""
+def classified(one_period, scales, x, T: float, status, message: str, extra: dict):
+    """``(status, message)`` of a point with no stable periodic orbit from ``x``.
+
+    Named by its evidence where :func:`clampband.solvers.nonperiodic.classify` settles
+    it (the evidence goes into ``extra``); else the given ones, with what the evidence
+    found (a recurrence) added to the message, or unchanged on a numerical failure while
+    following the trajectory. ``one_period(x) -> (P(x), M)``, ``scales(starts)`` the
+    state's scale over some period starts.
+    """
     from .nonperiodic import classify
 
     try:
+        scale = scales(np.vstack([x, one_period(x)[0]]))
         kind, text, evidence = classify(one_period, x, scale, T)
     except KernelError:
         return status, message
     if kind is None:
-        return status, message
+        return status, message + (f"; {text}" if text else "")
     extra.update(evidence)
     return kind, text
 
 
-def minimal_period(xs, k: int, scale, s) -> int:
-    """The smallest ``d`` dividing ``k`` after which the sampled period-``k`` orbit ``xs``
-    (``samples_per_period`` uniform samples per excitation period) repeats itself.
+def repeat_tolerance(s) -> float:
+    """The scaled distance below which a sampled orbit repeats itself: the kernels' own
+    test of a minimal period (``_minimal_period``), for ``shoot``'s check.
 
-    Newton on the ``k T`` map also converges to an orbit of a shorter period run
-    ``k/d`` times (past a period doubling, the period-2 branch's guess falls onto the
-    period-1 orbit): such an orbit is not on the period-``k`` branch. The tolerance is
-    the kernel's (:data:`_exact_kernels.MINIMAL_PERIOD_FACTOR` times ``newton_tol``, at
-    least :data:`~_exact_kernels.MINIMAL_PERIOD_FLOOR`, in scaled units).
+    Newton on the ``k T`` map also converges to an orbit of a shorter period run ``k/d``
+    times (past a period doubling, the period-2 branch's guess falls onto the period-1
+    orbit): such an orbit is not on the period-``k`` branch.
     """
-    xs = np.asarray(xs, float)
-    spp = xs.shape[0] // k
-    tol = max(K.MINIMAL_PERIOD_FACTOR * float(s["newton_tol"]), K.MINIMAL_PERIOD_FLOOR)
-    for d in range(1, k):
-        if k % d == 0 and np.max(np.abs(xs[d * spp] - xs[0]) / scale) < tol:
-            return d
-    return k
+    return max(K.MINIMAL_PERIOD_FACTOR * float(s["newton_tol"]), K.MINIMAL_PERIOD_FLOOR)
 
 
 def _check_x0(x0, model) -> np.ndarray:
@@ -726,7 +723,8 @@ class ExactSolver(SteadyStateSolver):
                 conv = res < 1e3 * float(s["newton_tol"])
         except KernelError:
             return False, x, None, None
-        if not conv or minimal_period(sample[1], k, scale, s) < k:
+        if not conv or K._minimal_period(sample[1], int(s["samples_per_period"]), int(k),
+                                         scale, repeat_tolerance(s)) < k:
             return False, x, None, None
         z = sample[1][:, 0]
         return True, xk, np.linalg.eigvals(sample[4]), 0.5 * float(z.max() - z.min())
@@ -786,13 +784,9 @@ class ExactSolver(SteadyStateSolver):
         if outcome != K.PT_KERNEL_ERROR and s["classify"] and np.all(np.isfinite(xk)):
             fd = model.freq(f)
             st = _new_stats(s["max_steps"])
-            try:
-                xe, _M = _map(model, xk, 1, fd, T, s, st)
-                status, message = classified(lambda y: _map(model, y, 1, fd, T, s, st), xk,
-                                             _scales(np.vstack([xk, xe]), model, fd[0]), T,
-                                             status, message, extra)
-            except KernelError:
-                pass  # the trajectory fails beyond: the point stays as it is
+            status, message = classified(lambda y: _map(model, y, 1, fd, T, s, st),
+                                         lambda starts: _scales(starts, model, fd[0]), xk, T,
+                                         status, message, extra)
         return SteadyState(frequency_hz=f, period_multiple=0, t=ts, x=xs,
                            x0=xk.copy() if np.all(np.isfinite(xk)) else np.empty(0),
                            status=status, message=message, transient_time=periods * T,

@@ -534,16 +534,12 @@ class AssembledExact:
         extra = dict(state_codes=self._codes_out(codes), steps=int(stats[K.S_STEPS]),
                      diagnostic_samples=True)
         if outcome != K.PT_KERNEL_ERROR and s["classify"] and np.all(np.isfinite(xk)):
-            from .exact import KernelError, classified
+            from .exact import classified
 
             st = _new_stats(s["max_steps"])
-            try:
-                xe, _M = self.map(xk, 1, f, st)
-                status, message = classified(lambda y: self.map(y, 1, f, st), xk,
-                                             self.scales(np.vstack([xk, xe]), f), T, status,
-                                             message, extra)
-            except KernelError:
-                pass  # the trajectory fails beyond: the point stays as it is
+            status, message = classified(lambda y: self.map(y, 1, f, st),
+                                         lambda starts: self.scales(starts, f), xk, T, status,
+                                         message, extra)
         return SteadyState(frequency_hz=f, period_multiple=0, t=ts, x=xs,
                            x0=xk.copy() if np.all(np.isfinite(xk)) else np.empty(0),
                            status=status, message=message, transient_time=periods * T,
@@ -625,7 +621,7 @@ class AssembledExact:
             return self._shoot(frequency_hz, x, k)
 
     def _shoot(self, frequency_hz, x, k):
-        from .exact import KernelError, minimal_period
+        from .exact import KernelError, repeat_tolerance
 
         f = float(frequency_hz)
         x = np.asarray(x, float)
@@ -640,7 +636,8 @@ class AssembledExact:
                 conv = res < 1e3 * float(self.s["newton_tol"])
         except KernelError:
             return False, x, None, None
-        if not conv or minimal_period(sample[1], k, scale, self.s) < k:
+        if not conv or G._minimal_period(sample[1], int(self.s["samples_per_period"]), int(k),
+                                         scale, repeat_tolerance(self.s)) < k:
             return False, x, None, None
         z = sample[1][:, 0]
         return True, xk, np.linalg.eigvals(sample[4]), 0.5 * float(z.max() - z.min())

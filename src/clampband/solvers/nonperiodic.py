@@ -44,6 +44,9 @@ EVIDENCE_PERIODS = 400
 NEUTRAL_PER_PERIOD = 0.01
 #: the fraction of Poincaré steps that must turn the majority way round the centroid
 CIRCLING_FRACTION = 0.95
+#: the points' smallest radius over their largest, at least: a curve round a hole (a cloud
+#: through its centroid has none)
+HOLE_MIN = 0.05
 #: Poincaré points that repeat after p <= RECURRENCE_MAX periods within RECURRENCE_TOL (scaled)
 #: are a periodic orbit: the solver's failure to converge on it is numerical, not named here
 RECURRENCE_MAX = 64
@@ -123,7 +126,8 @@ def classify(one_period, x, scale, T: float):
     scaled = points / np.asarray(scale, float)
     for p in range(1, RECURRENCE_MAX + 1):
         if np.max(np.abs(scaled[-p:] - scaled[-2 * p:-p])) < RECURRENCE_TOL:
-            return None, f"periodic with period {p} T (not converged by the solver)", {}
+            return None, (f"the trajectory repeats after {p} periods (a periodic orbit "
+                          "Newton did not close)"), {}
     lam, quarters = lyapunov(mats, scale, T)
     rho, circling, hole = rotation(points, scale)
     spread = float(np.ptp(quarters))
@@ -136,7 +140,7 @@ def classify(one_period, x, scale, T: float):
     # a zero exponent: the log-stretch sum stays bounded, so a quarter's estimate may be
     # up to four times the whole run's
     if abs(lt) < NEUTRAL_PER_PERIOD and np.all(np.abs(qt) < 4.0 * NEUTRAL_PER_PERIOD) \
-            and circling >= CIRCLING_FRACTION and hole > 0.05:
+            and circling >= CIRCLING_FRACTION and hole > HOLE_MIN:
         return (Status.QUASI_PERIODIC, f"quasi-periodic (a torus): Poincaré points circle "
                 f"a closed curve, rotation number {abs(rho):.4f} per period, largest "
                 f"Lyapunov exponent {lam:.3g} 1/s ({lt:.2g} per period)", ev)
