@@ -42,10 +42,9 @@ class Status(enum.Enum):
     def failed(self) -> bool:
         """True for a numerical failure; False for a periodic steady state and for a
         response classified as not periodic (quasi-periodic, still transient)."""
-        return self not in _NOT_FAILED
+        return self is not Status.PERIODIC and self not in CLASSIFIED
 
 
-_NOT_FAILED = frozenset({Status.PERIODIC, Status.QUASI_PERIODIC, Status.TRANSIENT})
 #: the statuses of responses classified as not periodic (their values are not steady states)
 CLASSIFIED = (Status.QUASI_PERIODIC, Status.TRANSIENT)
 

@@ -252,8 +252,8 @@ def feature_schema(analysis: str, s: dict) -> dict[str, dict]:
             "linear_resonance_paper_hz": f("Hz", "Eq. (24) with k_s, sqrt(k_s/m)/(2 pi): the "
                                                  "paper's 242 Hz convention (NaN with "
                                                  "structures)"),
-            "n_not_periodic": f("1", "coarse sweep points that did not converge (not "
-                                     "periodic, or a solver failure)"),
+            "n_not_periodic": f("1", "coarse sweep points without a periodic steady state "
+                                     "(named not periodic, or a solver failure)"),
             "n_points": f("1", "steady states computed (coarse and refined)"),
             "n_failed_points": f("1", "steady states that did not converge (coarse and "
                                       "refined); every feature is read from the others"),
@@ -570,7 +570,7 @@ def sweep_features(p: JointParameters, method: str, s: dict, structures=None,
     if not structures:  # Eq. (24) is the rigid payload's: NaN with structures
         out["linear_resonance_hz"] = linear_resonance_hz(p, 0.5)
         out["linear_resonance_paper_hz"] = linear_resonance_hz(p, 1.0)
-    out["n_not_periodic"] = float(sum(len(sw.failed()) for sw in sweeps))
+    out["n_not_periodic"] = float(sum(not pt.converged for sw in sweeps for pt in sw.points))
     out["n_points"] = float(ctx.points)
     out["n_failed_points"] = float(ctx.failed)
     if s.get("worst_case"):
