@@ -148,7 +148,7 @@ def test_box_respects_contact(calibrated):
     (["--freq", "400", "--samples", "0"], "samples"),
     (["--freq", "-5"], "--freq"),
     (["--freq", "400", "--basin-axes", "z,q"], "--basin-axes"),
-    (["--freq", "400", "--basin-grid", "1x1"], "basin grid"),
+    (["--freq", "400", "--basin-grid", "1x1"], "--basin-grid"),
     (["--freqs", "400:300:10"], ""),
     (["--freq", "400", "--continue"], "--continue"),
     ([], "exactly one"),

@@ -98,18 +98,18 @@ def test_the_solvers_agree_for_each_model_where_the_joint_opens(model):
 def test_relative_damping_takes_the_damping_force_out_of_the_interface_load():
     """At 5 Hz (joint closed) the interface load is the payload's inertia force alone.
 
-    ``interface_force`` is ``T = 2 pi R0 p_t`` (the line load at the shell radius R0),
-    the payload equation is per unit length of the mean flange circle (``m = M / (2 pi
-    Rbar)``), so without damping force ``T = (R0 / Rbar) M z''``.
+    ``interface_force`` is the total force ``T = 2 pi Rbar p`` of the payload equation
+    (per unit length of the mean flange circle, ``m = M / (2 pi Rbar)``): without
+    damping force ``T = M z''``.
     """
     ratios = {}
     for model in ("paper", "relative"):
         p = JointParameters(damping_model=MODELS[model])
         r = point_response(DynamicSystem.from_params(p), 5.0, PAPER_AMPLITUDE_M)
         assert r.status == "periodic" and r.zr_max_m < 0.0
-        inertia = p.M * r.payload_g * G0_M_S2 * p.R0 / (0.5 * (p.R1 + p.R2))
+        inertia = p.M * r.payload_g * G0_M_S2
         ratios[model] = r.interface_force_N / inertia
-    assert ratios["relative"] == pytest.approx(1.0, abs=0.01)
+    assert ratios["relative"] == pytest.approx(1.0, abs=2e-3)
     assert ratios["paper"] > 2.0  # the paper's model: mostly damping force (docs/sine.md)
 
 

@@ -49,7 +49,8 @@ def test_linear_system_matches_closed_form_transmissibility():
 
 
 def test_interface_force_balances_payload_inertia_and_damping():
-    """p_t = -(m z'' + c z') from the payload row of Eq. (22) (absolute damping)."""
+    """T = -2 pi Rbar (m z'' + c z') from the payload row of Eq. (22) (absolute damping):
+    the payload's inertia and damping force (one circumference convention)."""
     from clampband.coefficients import derive
 
     spec = SineSpec.from_bands([(30, 60, 0.3, "g")])
@@ -58,7 +59,7 @@ def test_interface_force_balances_payload_inertia_and_damping():
     w = 2 * math.pi * 40.0
     a = r["payload_fundamental_g"][0] * G0_M_S2
     # harmonic z: |m z'' + c z'| = |a| sqrt(m^2 + (c/w)^2)
-    want = 2 * math.pi * P.R0 * a * math.hypot(c.m, c.c / w)
+    want = P.M / c.m * a * math.hypot(c.m, c.c / w)  # M / m = 2 pi Rbar
     assert r["interface_force_N"][0] == pytest.approx(want, rel=2e-3)
 
 

@@ -33,7 +33,8 @@ def test_static_features_follow_eq23():
 
 
 def test_joint_load_is_the_shell_force_of_eq22():
-    # T(t) = 2 pi R0 p_t with p_t = -(m z'' + c z') by the payload row of Eq. (22)
+    # T(t) = 2 pi Rbar p with p = -(m z'' + c z') by the payload row of Eq. (22): the
+    # payload's inertia and damping force (M / m = 2 pi Rbar)
     from clampband.coefficients import derive
     from clampband.dynamics import DynamicSystem
     from clampband.solvers.base import get_solver
@@ -47,7 +48,7 @@ def test_joint_load_is_the_shell_force_of_eq22():
         v = ss.x[:, 2]
         dt = ss.t[1] - ss.t[0]
         acc = (np.roll(v, -1) - np.roll(v, 1)) / (2 * dt)
-        T = -2 * np.pi * p.R0 * (c.m * acc + c.c * v)
+        T = -p.M / c.m * (c.m * acc + c.c * v)
         assert abs(feats["tension_max_N"][0] - T.max()) < 0.01 * T.max()
         assert feats["slip_margin_N"][0] == feats["slip_capacity_N"] - feats["tension_max_N"][0]
 

@@ -274,6 +274,8 @@ def find_attractors(params, frequency_hz: float, samples: int = 256, kmax: int =
     """
     from .attractors import search
 
+    V.options("attractor search", search_options,
+              search.SEARCH_OPTIONS + ("box_factor", "excitation"))
     return search.find_attractors(_model(params, box_factor, excitation), frequency_hz,
                                   samples, kmax, seed, **search_options)
 
@@ -438,15 +440,26 @@ def check_harmonics(harmonics: int) -> int:
     return int(harmonics)
 
 
-def check_attractor_search(samples: int, kmax: int) -> tuple[int, int]:
-    """Check the size of an attractor search before running one.
+def check_attractor_search(samples: int, kmax: int, seed: int | None = 0,
+                           frequencies: int = 1, dim: int = 4,
+                           names: dict | None = None) -> tuple[int, int]:
+    """Check the size and the seed of an attractor search before running one.
 
     Parameters
     ----------
     samples : int
-        Initial states per frequency, >= 1.
+        Initial states per frequency, >= 1, that fit in the available memory.
     kmax : int
         Largest period multiple looked for, 1..64.
+    seed : int or None
+        Seed of the design: an integer >= 0, or None.
+    frequencies : int
+        Frequencies searched (a diagram keeps each one's states), for the memory estimate.
+    dim : int
+        Components of the state (4 for Eq. (22)), for the memory estimate.
+    names : dict, optional
+        How messages name ``samples``, ``kmax`` and ``seed`` (the command line's options:
+        ``{"samples": "--samples", ...}``).
 
     Returns
     -------
@@ -456,24 +469,29 @@ def check_attractor_search(samples: int, kmax: int) -> tuple[int, int]:
     Raises
     ------
     InputError
-        Either out of range.
+        Out of range, not a seed, or more samples than the memory holds (the estimate
+        and the available memory in the message).
     """
     from .attractors.search import check_search_arguments
 
-    return check_search_arguments(samples, kmax)[:2]
+    return check_search_arguments(samples, kmax, seed=seed, dim=dim,
+                                  frequencies=frequencies, names=names)[:2]
 
 
-def parse_basin_grid(grid) -> tuple[int, int]:
+def parse_basin_grid(grid, name: str = "basin grid", dim: int = 4) -> tuple[int, int]:
     """A basin grid ``"NxM"`` (or a pair of ints) as ``(columns, rows)``, each 2..2000.
+
+    ``name`` names the grid in messages (``--basin-grid``); ``dim``, the components of
+    the state, enters the memory estimate.
 
     Raises
     ------
     InputError
-        Not of that form, or out of range.
+        Not of that form, out of range, or more initial states than the memory holds.
     """
     from .attractors.basins import parse_grid
 
-    return parse_grid(grid)
+    return parse_grid(grid, name, dim)
 
 
 def joint_model(params, box_factor: float = 5.0, excitation=None):

@@ -26,6 +26,27 @@ def mean_flange_radius(p: JointParameters) -> float:
     return 0.5 * (p.R1 + p.R2)
 
 
+def dynamic_circumference(p: JointParameters) -> float:
+    """``2 pi Rbar`` (m): the length over which Eq. (22) spreads the payload
+    (``m = M / (2 pi Rbar)``, Sec. 2.3).
+
+    The one circumference convention of clampband's dynamic results: a force per unit
+    length of Eq. (22) (the shell's tension ``k_s ((z - z_H)/2 - z_r)``, equal to
+    ``-(m z'' + c z')`` by the payload's own equation) times this length is the total
+    interface force (N), ``-(M z'' + c 2 pi Rbar z')``. A line load compared with the
+    static levels (gap onset, slip onset, slip-out, per unit length of ``2 pi R0``,
+    Eq. (5)'s ``p_t = T / (2 pi R0)``) is that total force over ``2 pi R0``
+    (:func:`static_line_load`). docs/errata.md states it.
+    """
+    return 2.0 * math.pi * mean_flange_radius(p)
+
+
+def static_line_load(p: JointParameters, dynamic_line_load):
+    """The line load of Eq. (5)'s convention (per unit length of ``2 pi R0``, N/m) of a
+    force per unit length of Eq. (22) (per ``2 pi Rbar``): the same total force."""
+    return dynamic_line_load * (mean_flange_radius(p) / p.R0)
+
+
 def lever_arm(p: JointParameters) -> float:
     """``Delta R = R1 - R0`` (m), Sec. 2.2: shell mid-surface to rotation centre C."""
     return p.R1 - p.R0

@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import difflib
+import functools
 import math
 from collections.abc import Mapping
 from contextvars import ContextVar
@@ -211,6 +212,21 @@ FIELDS: dict[str, FieldInfo] = {
 
 _DEFAULTS: dict[str, float] = {f.name: float(f.default)
                                for f in dataclasses.fields(JointParameters)}
+
+_dataclass_init = JointParameters.__init__
+
+
+@functools.wraps(_dataclass_init)
+def _init(self, *args, **values) -> None:
+    # an unknown symbol is a ParameterError naming it and the known ones (not the
+    # dataclass's TypeError "unexpected keyword argument")
+    unknown = [k for k in values if k not in FIELDS]
+    if unknown:
+        raise ParameterError(unknown_symbol_message(unknown[0]))
+    _dataclass_init(self, *args, **values)
+
+
+JointParameters.__init__ = _init
 
 # (names changed by the caller, values before the change) while ``replace`` builds a copy
 _REPLACING: ContextVar[tuple[tuple[str, ...], dict[str, float]] | None] = ContextVar(

@@ -181,3 +181,19 @@ def state(name: str, value) -> np.ndarray:
         raise InputError(f"{name} = {_short(value)}: expected 4 finite numbers (z, z_r, dz/dt, "
                          "dz_r/dt in m and m/s)")
     return x
+
+
+def seed(name: str, value) -> int | None:
+    """A random seed: None (a fresh design each run) or an integer >= 0 (Python or NumPy).
+
+    Floats and booleans are refused: ``1.5`` has no seed, and ``True`` is not one.
+    """
+    if value is None:
+        return None
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral) \
+            or int(value) < 0:
+        none = "" if name.startswith("--") else " (or None: a new random design each run)"
+        raise InputError(f"{name} = {_short(value)}: not a seed; allowed: an integer >= 0"
+                         f"{none}")
+    return int(value)
+

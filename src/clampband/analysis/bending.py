@@ -95,7 +95,7 @@ class BendingResponse(SteppedSweeps):
         for sw in self.sweeps:
             out["sweeps"].append({
                 "direction": sw.direction, "frequency_hz": sw.freqs.tolist(),
-                "status": list(sw.status), "period_multiple": sw.period_multiple.tolist(),
+                "status": list(sw.status), "period_multiple": sw.period_multiples_listed(),
                 "base_amplitude_m": sw.amplitude_m.tolist(),
                 "z_amplitude_m": listed(sw.z_amplitude_m),
                 "rocking_deg": listed(sw.rocking_deg),
@@ -118,10 +118,10 @@ class BendingResponse(SteppedSweeps):
         for sw in self.sweeps:
             f = ("frequency", sw.freqs)
             ds = xr.Dataset(
-                {"status": ("frequency", np.array(sw.status, dtype=str)),
-                 "period_multiple": ("frequency", sw.period_multiple, {
+                {"status": sw.status_variable(),
+                 "period_multiple": ("frequency", sw.period_multiples(), {
                      "units": "1", "long_name": "response period / excitation period "
-                     "(0: failed)"}),
+                     "(NaN: no periodic steady state)"}),
                  "base_amplitude": ("frequency", sw.amplitude_m, {"units": "m"}),
                  "z_amplitude": ("frequency", sw.z_amplitude_m, {
                      "units": "m", "long_name": "payload axial amplitude (half p-p)"}),

@@ -441,7 +441,7 @@ class BranchSet:
                           "amplitude_m": b.amplitude.tolist(),
                           "stable": [bool(v) for v in b.stable],
                           "floquet_max_abs": b.floquet_max_abs.tolist(),
-                          "end_reason": b.end_reason,
+                          "end_reason": b.end_reason, "ended_early": b.ended_early,
                           "special_points": [p.to_json() for p in b.special],
                           **{k: b.extra[k] for k in ("stability_method", "stability_fallbacks")
                              if k in b.extra}}

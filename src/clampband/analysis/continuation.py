@@ -213,6 +213,17 @@ class Branch:
     wall_time_s: float = 0.0
     extra: dict = field(default_factory=dict)
 
+    #: the starts of the end reasons that mean the branch was not followed to its end
+    EARLY_ENDS = ("corrector failed", "step limit", "start point did not converge",
+                  "no tangent")
+
+    @property
+    def ended_early(self) -> bool:
+        """The continuation stopped before a bound, a reconnection or a closed loop: the
+        corrector failed or the step limit was reached (the rest of the branch is
+        unknown, not absent)."""
+        return self.end_reason.startswith(self.EARLY_ENDS)
+
     def points(self, kind: str) -> list[float]:
         return [p.value for p in self.special if p.kind == kind]
 
@@ -223,9 +234,9 @@ class Branch:
                 "stable": [bool(s) for s in self.stable],
                 "floquet_max_abs": self.floquet_max_abs.tolist(),
                 "special_points": [p.to_json() for p in self.special],
-                "end_reason": self.end_reason, "method": self.method,
-                "harmonics": self.harmonics, **{k: v for k, v in self.extra.items()
-                                                 if isinstance(v, int | float | str)}}
+                "end_reason": self.end_reason, "ended_early": self.ended_early,
+                "method": self.method, "harmonics": self.harmonics,
+                **{k: v for k, v in self.extra.items() if isinstance(v, int | float | str)}}
 
 
 def branch_tangent(Jy, Rl, t_prev):

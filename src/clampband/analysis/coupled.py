@@ -85,7 +85,7 @@ class CoupledResponse(SteppedSweeps):
         for sw in self.sweeps:
             d = {"direction": sw.direction, "frequency_hz": sw.freqs.tolist(),
                  "base_amplitude_m": sw.base_amplitude_m.tolist(),
-                 "status": list(sw.status), "period_multiple": sw.period_multiple.tolist(),
+                 "status": list(sw.status), "period_multiple": sw.period_multiples_listed(),
                  "opening_max_m": listed(sw.opening_max_m),
                  "open_fraction": listed(sw.open_fraction),
                  "interface_force_N": listed(sw.interface_force_N)}
@@ -104,9 +104,11 @@ class CoupledResponse(SteppedSweeps):
         parts = []
         for sw in self.sweeps:
             ds = xr.Dataset(
-                {"status": ("frequency", np.array(sw.status, dtype=str)),
+                {"status": sw.status_variable(),
                  "base_amplitude": ("frequency", sw.base_amplitude_m, {"units": "m"}),
-                 "period_multiple": ("frequency", sw.period_multiple, {"units": "1"}),
+                 "period_multiple": ("frequency", sw.period_multiples(), {
+                     "units": "1", "long_name": "response period / excitation period "
+                     "(NaN: no periodic steady state)"}),
                  "displacement": (("frequency", "dof"), sw.displacement_m, {
                      "units": "m", "long_name": "displacement amplitude (half p-p)"}),
                  "acceleration": (("frequency", "dof"), sw.acceleration_m_s2, {

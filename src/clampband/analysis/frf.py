@@ -26,7 +26,7 @@ from ..parameters import JointParameters
 from ..progress import Progress
 from ..solvers.base import CLASSIFIED, Status, get_solver
 from .harmonics import ResponseSummary, summarise
-from .stepping import carried_state, stepped_sine
+from .stepping import carried_state, status_attributes, status_codes, stepped_sine
 
 MAX_POINTS = 100_000
 
@@ -71,9 +71,13 @@ def parse_frequencies(text: str) -> np.ndarray:
         n = int(math.floor(span + 1e-9)) + 1
         freqs = start + step * np.arange(n)
     else:
-        items = [v.strip() for v in text.split(",") if v.strip()]  # "120," is one point
-        if not items:
+        items = [v.strip() for v in text.split(",")]
+        if len(items) > 1 and not items[-1]:
+            items.pop()  # "120," is one point: a trailing comma ends the list
+        if not any(items):
             raise FrequencyError(f"--freqs {q} is empty; {form}")
+        if not all(items):  # "100,,200": a frequency left out, not a list of two
+            raise FrequencyError(f"--freqs {q}: item {items.index('') + 1} is empty; {form}")
         if len(items) > MAX_POINTS:
             raise FrequencyError(f"--freqs: {len(items)} frequencies; at most {MAX_POINTS}")
         vals = []
@@ -350,20 +354,6 @@ class FrequencyResponse:
         from ..plotting.frf import plot_frf
 
         return finish(plot_frf(self, ax=ax, log=log), path)
-
-
-def status_codes(statuses) -> np.ndarray:
-    """Integer codes of status texts (the order of :class:`~clampband.solvers.base.Status`)."""
-    index = {st.value: i for i, st in enumerate(Status)}
-    return np.array([index.get(str(v), len(index)) for v in statuses], dtype=np.int8)
-
-
-def status_attributes() -> dict:
-    """CF ``flag_values``/``flag_meanings`` attributes of a status variable."""
-    names = [st.name.lower() for st in Status] + ["unknown"]
-    return {"long_name": "outcome of the steady-state computation",
-            "flag_values": np.arange(len(names), dtype=np.int8),
-            "flag_meanings": " ".join(names)}
 
 
 def _jump_pairs(a, k=None, rel: float = 0.25, abs_frac: float = 0.005) -> list[int]:

@@ -8,6 +8,7 @@ import numpy as np
 
 from .. import validation as V
 from ..dynamics import DynamicSystem
+from ..errors import InputError
 from ..model.excitation import HarmonicBase, harmonic
 from ..parameters import JointParameters
 from ..solvers.base import Status, SteadyState, get_solver
@@ -204,6 +205,9 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
 
     V.joint_parameters("params", params)
     f1, f2 = V.frequency("f1", f1), V.frequency("f2", f2)
+    if f2 == f1:  # no step: nothing could jump
+        raise InputError(f"f2 = {f2:g} Hz equals f1; allowed: a frequency other than f1 "
+                         "(the run steps f1 -> f2 -> f1)")
     hold_s = V.number("hold_s", hold_s, low=0.0, unit="s")
     schedule = FrequencySchedule.jump(f1, f2, hold_s)
     samples_per_period = V.integer("samples_per_period", samples_per_period, low=2)

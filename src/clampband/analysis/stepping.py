@@ -97,6 +97,20 @@ def amplitude_solver(cls, system, freqs, amplitudes_m, options=None):
     return solver
 
 
+def status_codes(statuses) -> np.ndarray:
+    """Integer codes of status texts (the order of :class:`~clampband.solvers.base.Status`)."""
+    index = {st.value: i for i, st in enumerate(Status)}
+    return np.array([index.get(str(v), len(index)) for v in statuses], dtype=np.int8)
+
+
+def status_attributes() -> dict:
+    """CF ``flag_values``/``flag_meanings`` attributes of a status variable."""
+    names = [st.name.lower() for st in Status] + ["unknown"]
+    return {"long_name": "outcome of the steady-state computation",
+            "flag_values": np.arange(len(names), dtype=np.int8),
+            "flag_meanings": " ".join(names)}
+
+
 class SteppedSweep:
     """Mixin of a stepped sweep's result in one direction: ``direction``, ``freqs`` and
     ``status`` (one :class:`Status` value per frequency) are its attributes."""
@@ -105,6 +119,22 @@ class SteppedSweep:
     def converged(self) -> np.ndarray:
         """True where the point converged to a steady state."""
         return np.array([s == Status.PERIODIC.value for s in self.status])
+
+    def period_multiples(self) -> np.ndarray:
+        """The response period in excitation periods, NaN where no periodic steady state
+        was found (a failed point carries no number)."""
+        k = np.asarray(self.period_multiple, float).copy()
+        k[~self.converged] = np.nan
+        return k
+
+    def period_multiples_listed(self) -> list:
+        """:meth:`period_multiples` for JSON: an int, or None where there is none."""
+        return [None if not np.isfinite(v) else int(v) for v in self.period_multiples()]
+
+    def status_variable(self) -> tuple:
+        """The per-frequency status as an xarray variable: integer codes with CF
+        ``flag_values``/``flag_meanings`` (see :func:`status_codes`)."""
+        return ("frequency", status_codes(self.status), status_attributes())
 
 
 class SteppedSweeps:

@@ -19,7 +19,7 @@ import numpy as np
 from .. import validation as V
 from ..errors import InputError
 from .model import OrbitModel
-from .search import AttractorSet, find_attractors
+from .search import SEARCH_OPTIONS, AttractorSet, check_search_memory, find_attractors
 
 DEFAULT_GRID = (60, 60)
 
@@ -92,20 +92,26 @@ class BasinMap:
         return finish(plot_basins(self, ax=ax), path)
 
 
-def parse_grid(text) -> tuple[int, int]:
-    """``"NxM"`` (or a pair of ints) as a grid of N columns and M rows, each 2..2000."""
+def parse_grid(text, name: str = "basin grid", dim: int = 4) -> tuple[int, int]:
+    """``"NxM"`` (or a pair of ints) as a grid of N columns and M rows, each 2..2000.
+
+    ``name`` names the grid in messages (``--basin-grid``); a grid whose ``N M`` initial
+    states of ``dim`` components would not fit in memory is refused (one line).
+    """
     if isinstance(text, str):
         m = re.fullmatch(r"\s*(\d+)\s*[xX*]\s*(\d+)\s*", text)
         if not m:
-            raise InputError(f"basin grid '{text}': expected NxM, e.g. 60x60")
+            raise InputError(f"{name} '{text}': expected NxM, e.g. 60x60")
         n, k = int(m.group(1)), int(m.group(2))
     else:
         try:
             n, k = text
         except (TypeError, ValueError):
-            raise InputError(f"basin grid {text!r}: expected NxM, e.g. 60x60") from None
-    return (V.integer("basin grid columns", n, 2, 2000),
-            V.integer("basin grid rows", k, 2, 2000))
+            raise InputError(f"{name} {text!r}: expected NxM, e.g. 60x60") from None
+    n, k = V.integer(f"{name} columns", n, 2, 2000), V.integer(f"{name} rows", k, 2, 2000)
+    check_search_memory(n * k, dim, what=f"{name} {n}x{k} ({n * k} initial states)",
+                        unit="initial states")
+    return n, k
 
 
 def basin_map(model: OrbitModel, frequency_hz: float, axes=("z", "z_r"),
@@ -141,7 +147,11 @@ def basin_map(model: OrbitModel, frequency_hz: float, axes=("z", "z_r"),
     if axes[0] == axes[1]:
         raise InputError(f"basin axes '{axes[0]}' and '{axes[1]}': need two different "
                          "components")
-    nx, ny = parse_grid(grid)
+    nx, ny = parse_grid(grid, dim=model.n)
+    # the search's own keywords (the map sets the seeds, the box and the initial states)
+    V.options("attractor search", search,
+              [k for k in SEARCH_OPTIONS if k not in ("seed_states", "box", "initial_states")]
+              + ["axes", "grid", "ranges", "base_state", "kmax", "samples", "seed"])
     pre = find_attractors(model, f, samples, kmax, seed, workers=workers, **search)
     centre, half = pre.box_centre, pre.box_half_width
     ix, iy = names.index(axes[0]), names.index(axes[1])

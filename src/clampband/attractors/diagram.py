@@ -33,6 +33,7 @@ from ..analysis.continuation import Branch, ContinuationSettings, continue_branc
 from ..errors import InputError
 from .model import OrbitModel
 from .search import (
+    SEARCH_OPTIONS,
     Attractor,
     AttractorSet,
     check_search_arguments,
@@ -313,7 +314,11 @@ def attractor_diagram(model: OrbitModel, freqs, samples: int = 64, kmax: int = 6
     F = np.sort(V.frequencies("freqs", freqs))
     if len(F) < 1:
         raise InputError("freqs: need at least one frequency")
-    samples, kmax, _, _ = check_search_arguments(samples, kmax)
+    samples, kmax, _, _ = check_search_arguments(samples, kmax, seed=seed, dim=model.n,
+                                                 frequencies=len(F))
+    # the search's own keywords (seed_states: the previous frequency's, set here)
+    V.options("attractor search", search, [k for k in SEARCH_OPTIONS if k != "seed_states"]
+              + ["continue_branches", "settings", "progress", "workers"])
     sets: list[AttractorSet] = []
     prev = None
     for f in F:

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from ..errors import InputError
 from ..solvers.base import SteadyState
 
 
@@ -102,6 +103,21 @@ class OrbitModel(abc.ABC):
         return V.frequency("frequency_hz", frequency_hz)
 
 
+def check_dissipation(params) -> None:
+    """Refuse a joint with nothing that dissipates energy: ``xi = 0`` and ``mu = 0``.
+
+    Without damping and friction Eq. (22) is conservative: its period map keeps phase
+    volume, so no periodic orbit attracts (their Floquet multipliers multiply to 1 in
+    modulus) and an attractor search would report neutral orbits or nothing, after
+    following every sample to its bound. One line, before anything is computed.
+    """
+    if params.xi == 0.0 and params.mu == 0.0:
+        raise InputError("xi = 0 and mu = 0: the joint has neither damping nor friction, so "
+                         "nothing dissipates energy and no response attracts (its periodic "
+                         "orbits are neutral, not stable); allowed for an attractor search: "
+                         "xi > 0 or mu > 0")
+
+
 class JointModel(OrbitModel):
     """The clamp band joint, Eq. (22), with the exact piecewise-linear solver.
 
@@ -128,6 +144,7 @@ class JointModel(OrbitModel):
         from ..solvers import exact
 
         self.params = V.joint_parameters("params", params)
+        check_dissipation(self.params)
         self.system = DynamicSystem.from_params(params, excitation=excitation)
         self.settings = exact.check_exact_settings(settings or {})
         self._given = dict(settings or {})

@@ -329,12 +329,15 @@ def _follow(model, f, x0, known, scale, eps, kmax, hits, chunk, max_periods, max
         if not np.all(np.isfinite(starts)):
             fate.reason = "diverged"
             return fate
-        pts = np.concatenate([a.points for a in orbits])
-        owner = np.concatenate([np.full(a.period_multiple, i) for i, a in enumerate(orbits)])
-        phase = np.concatenate([np.arange(a.period_multiple) for a in orbits])
-        kinds = np.array([a.period_multiple for a in orbits])
-        e = _eps(orbits, scale, eps) if len(orbits) > len(known) else eps
-        lab = _match(starts, pts, owner, phase, scale, e, hits, kinds)
+        lab, e = -1, eps
+        if orbits:  # none known yet (rest did not settle): nothing to approach, discover
+            pts = np.concatenate([a.points for a in orbits])
+            owner = np.concatenate([np.full(a.period_multiple, i)
+                                    for i, a in enumerate(orbits)])
+            phase = np.concatenate([np.arange(a.period_multiple) for a in orbits])
+            kinds = np.array([a.period_multiple for a in orbits])
+            e = _eps(orbits, scale, eps) if len(orbits) > len(known) else eps
+            lab = _match(starts, pts, owner, phase, scale, e, hits, kinds)
         if lab >= 0:
             fate.label = lab
             return fate
@@ -357,13 +360,68 @@ def _follow(model, f, x0, known, scale, eps, kmax, hits, chunk, max_periods, max
     return fate
 
 
-def check_search_arguments(samples, kmax, eps=None, max_periods=None):
-    samples = V.integer("samples", samples, 1)
-    kmax = V.integer("kmax", kmax, 1, 64)
+#: the keywords of :func:`find_attractors` beyond ``samples``, ``kmax`` and ``seed``
+SEARCH_OPTIONS = ("seed_states", "box", "eps", "hits", "chunk", "max_periods",
+                  "max_discoveries", "workers", "initial_states")
+
+#: memory a search holds per initial state (bytes; measured, rounded up): its task in the
+#: thread pool, its fate and its label, beside the state itself
+BYTES_PER_SAMPLE = 2048
+#: and per component of the state: 8 bytes each in the design, its temporaries and the
+#: states kept with the result
+BYTES_PER_COMPONENT = 64
+#: what each further frequency of a diagram keeps per sample: its state and its label
+KEPT_BYTES_PER_COMPONENT = 8
+
+
+def search_memory_bytes(samples: int, dim: int, frequencies: int = 1) -> float:
+    """Estimated peak memory (bytes) of searches of ``samples`` states of ``dim``
+    components at ``frequencies`` frequencies (one search at a time, each result kept)."""
+    one = samples * (BYTES_PER_SAMPLE + BYTES_PER_COMPONENT * dim)
+    kept = (frequencies - 1) * samples * KEPT_BYTES_PER_COMPONENT * (dim + 1)
+    return float(one + kept)
+
+
+def check_search_memory(samples: int, dim: int, frequencies: int = 1,
+                        what: str = "samples", unit: str = "samples") -> None:
+    """Refuse a search whose states would not fit in memory, before allocating them (one
+    line: ``what``, the estimate, the available memory, the largest size that fits, in
+    ``unit``)."""
+    from .. import resources as R
+
+    need = search_memory_bytes(samples, dim, frequencies)
+    room = R.available_memory()
+    if need <= R.USABLE_FRACTION * room:
+        return
+    fit = int(R.USABLE_FRACTION * room // (need / samples))
+    where = f" per frequency ({frequencies} frequencies)" if frequencies > 1 else ""
+    R.check_memory(what, need, f"allowed: at most about {fit} {unit}{where} here")
+
+
+def check_search_arguments(samples, kmax, eps=None, max_periods=None, *, seed=0, dim=4,
+                           frequencies=1, names=None):
+    """Check a search's size and seed before running it (one-line InputError).
+
+    Parameters
+    ----------
+    samples, kmax, eps, max_periods
+        As :func:`find_attractors` (``eps``, ``max_periods``: None, not checked).
+    seed : int or None
+        The design's seed: None or an integer >= 0.
+    dim, frequencies : int
+        Components of the state and frequencies searched, for the memory estimate.
+    names : dict, optional
+        How the message names ``samples``, ``kmax`` and ``seed`` (e.g. ``--samples``).
+    """
+    names = {"samples": "samples", "kmax": "kmax", "seed": "seed", **(names or {})}
+    samples = V.integer(names["samples"], samples, 1)
+    kmax = V.integer(names["kmax"], kmax, 1, 64)
+    V.seed(names["seed"], seed)
     if eps is not None:
         eps = V.number("eps", eps, 0.0, 1.0, high_inclusive=True)
     if max_periods is not None:
         max_periods = V.integer("max_periods", max_periods, 1)
+    check_search_memory(samples, dim, frequencies, f"{names['samples']} = {samples}")
     return samples, kmax, eps, max_periods
 
 
@@ -415,7 +473,8 @@ def find_attractors(model: OrbitModel, frequency_hz: float, samples: int = 256, 
         if X.ndim != 2 or X.shape[1] != model.n or not np.all(np.isfinite(X)):
             raise InputError(f"initial_states: expected finite states of shape (n, {model.n})")
         samples = len(X)
-    samples, kmax, eps, max_periods = check_search_arguments(samples, kmax, eps, max_periods)
+    samples, kmax, eps, max_periods = check_search_arguments(samples, kmax, eps, max_periods,
+                                                             seed=seed, dim=model.n)
     hits = V.integer("hits", hits, 1, 100)
     chunk = V.integer("chunk", chunk, hits, 100000)
     max_discoveries = V.integer("max_discoveries", max_discoveries, 0)

@@ -33,7 +33,7 @@ from ..analysis.continuation import ReturnMapProblem
 from ..errors import InputError, SolverError
 from ..model.excitation import PAPER_AMPLITUDE_M
 from ..solvers.base import SteadyState
-from .model import OrbitModel
+from .model import OrbitModel, check_dissipation
 
 G0 = 9.80665  # standard gravity (m/s^2), for accelerations given in g
 
@@ -66,6 +66,7 @@ class SectorModel(OrbitModel):
         from ..solvers.exact_assembled import MAX_ELEMENTS
 
         self.params = V.joint_parameters("params", params)
+        check_dissipation(self.params)
         self.bending = bending_system(self.params, sectors, input_axes, direction_deg)
         if self.bending.sectors > MAX_ELEMENTS:
             raise InputError(f"sectors = {sectors}: the exact solver (attractor search) takes "

@@ -6,7 +6,8 @@ there) and ``--quiet``. Bad input ends with one line on stderr and exit
 code 2 (an output path that cannot be written included: checked before any
 computation); numerical failure, or a write that fails later (disk full), with
 one line and exit code 1; Ctrl-C with the line "interrupted" and exit code 130,
-leaving no partial output file.
+leaving no partial output file. A command's output files are put in place together
+when it has returned (:func:`main`): a failure or Ctrl-C before that leaves none of them.
 
 Commands live in small modules of this package, each exporting ``COMMANDS``;
 :data:`COMMAND_MODULES` lists them.
@@ -68,36 +69,95 @@ def _compiling() -> bool:
 
 
 class _Sigint:
-    """While active, Ctrl-C raises KeyboardInterrupt and is remembered.
+    """While active, Ctrl-C raises KeyboardInterrupt and is remembered, until :meth:`done`.
 
     Compiled code (numba) turns a KeyboardInterrupt raised inside it into a
-    SystemError; the flag still tells an interrupt from a failure.
+    SystemError; the flag still tells an interrupt from a failure. After :meth:`done`
+    (the command has returned) a Ctrl-C only sets :attr:`late`: nothing is left to
+    interrupt. With ``program`` (the process ends when it returns) SIGINT is ignored
+    from then on, so that one arriving while the interpreter exits changes nothing; else
+    the previous handler is put back.
     """
 
-    def __init__(self):
+    def __init__(self, program: bool = False):
         self.hit = False
+        self.late = False
+        self._done = False
+        self._program = program
+        self._installed = False
         self._previous = None
 
     def _handler(self, signum, frame):
+        if self._done:
+            self.late = True
+            return
         self.hit = True
         if _compiling():
             # a KeyboardInterrupt raised inside numba's compiler can leave LLVM in a state
             # that kills the process at exit (seen: SIGSEGV, or SIGINT after "interrupted").
-            # Nothing is being written while a kernel compiles (outputs come after the
-            # computing, each atomically; numba writes its cache by rename): leave now.
+            # Outputs come after the computing, each atomically (numba writes its cache by
+            # rename); what holds unfinished ones (a report's temporary folder, outputs
+            # waiting for the command's end) is removed first: then leave now.
+            from ..io import remove_own_temps
+
+            remove_own_temps()
             sys.stderr.write("interrupted\n")
             sys.stderr.flush()
             os._exit(130)
         raise KeyboardInterrupt
 
+    def done(self) -> None:
+        """The command has returned: from now on Ctrl-C interrupts nothing."""
+        self._done = True
+
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGINT, self._handler)
+            self._installed = True
         return self
 
     def __exit__(self, *exc):
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
+        if not self._installed:
+            return
+        if not self._program:
+            signal.signal(signal.SIGINT, self._previous if self._previous is not None
+                          else signal.default_int_handler)
+            return
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        # A Ctrl-C that interrupted an exec() of a string (libraries make code that way)
+        # marks the interpreter as ended by an uncaught KeyboardInterrupt, even though it
+        # was caught; under ``python -m`` the process then kills itself with SIGINT at
+        # exit, whatever the code (seen: exit -2 after "interrupted"). Evaluating a string
+        # clears the mark.
+        exec("pass")
+
+
+def in_worker(fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` run in a worker thread while this thread waits for it.
+
+    A long call into compiled code (LAPACK: a dense eigenvalue problem, a Cholesky
+    factorisation) does not look at signals: Python runs the Ctrl-C handler only when
+    the call returns, seconds later. Waiting here, the main thread runs it at once; the
+    worker is a daemon thread, so that the process does not wait for it to end. For
+    computing only: what it returns is written (if at all) by the caller.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return fn(*args, **kwargs)
+    box: dict = {}
+
+    def run():
+        try:
+            box["value"] = fn(*args, **kwargs)
+        except BaseException as exc:  # noqa: BLE001  (raised again in the caller's thread)
+            box["error"] = exc
+
+    worker = threading.Thread(target=run, name="clampband-worker", daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(0.1)  # the signal handler runs between the waits
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
 
 
 def _invoke(argv):
@@ -156,12 +216,33 @@ def main(argv: list[str] | None = None) -> int:
     numerical failure (:class:`~clampband.errors.SolverError`), a failed write (disk
     full, ...) or another ``ValueError`` ("error: internal: ..."): 1; Ctrl-C: the line
     "interrupted" and 130.
+
+    The command's output files are put in place together when it has returned
+    (:class:`clampband.io.OutputGroup`): a failure or Ctrl-C before that leaves none of
+    them. A Ctrl-C after that is too late to interrupt anything and is ignored: the
+    command ends with its own code. Without ``argv`` (the ``clampband`` program,
+    ``python -m clampband``) the process ends on return, and Ctrl-C stays ignored until
+    it has.
     """
-    with _Sigint() as sigint:
+    from ..io import OutputGroup
+
+    with _Sigint(program=argv is None) as sigint:
+        outputs = OutputGroup()
         try:
-            rv = _invoke(argv)
+            try:
+                with outputs.collecting():
+                    rv = _invoke(argv)
+            finally:
+                sigint.done()  # an interrupt until here is raised, and lands below
         except BaseException as exc:  # noqa: BLE001  (each kind is sorted out below)
-            return _exit_code(exc, sigint.hit)
+            if sigint.hit or not isinstance(exc, click.exceptions.Exit):
+                outputs.discard()
+                return _exit_code(exc, sigint.hit)
+            rv = exc.exit_code  # a command's own code after its outputs (exit_if_failed)
+        try:
+            outputs.commit()
+        except BaseException as exc:  # noqa: BLE001
+            return _exit_code(exc, False)
     if isinstance(rv, int) and not isinstance(rv, bool):
         return rv  # click returns the code of an Exit raised by a command
     return 0

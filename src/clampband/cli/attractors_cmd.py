@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import click
 
+from ..errors import SolverError
 from .options import (
+    PathType,
     announce_kernels,
     base_amplitude,
     check_outputs,
@@ -16,6 +18,18 @@ from .options import (
     sector_options,
     show_progress,
 )
+
+#: how the messages of the search's checks name its inputs here
+OPTION_NAMES = {"samples": "--samples", "kmax": "--kmax", "seed": "--seed"}
+
+
+def _reasons(sets) -> str:
+    """Why the samples of attractor sets did not settle, with their counts."""
+    total: dict[str, int] = {}
+    for s in sets:
+        for why, n in s.not_settled_reasons.items():
+            total[why] = total.get(why, 0) + n
+    return ", ".join(f"{n}: {why}" for why, n in total.items()) or "no reason recorded"
 
 
 def _fmt_attractor(i, a, zr=True) -> str:
@@ -55,10 +69,10 @@ def _fmt_attractor(i, a, zr=True) -> str:
               help="The two state components of the basin slice (z, z_r, dz, dz_r; the "
                    "sector model's: z, phi, z_r1.., dz, dphi, ..); the others are the box "
                    "centre with zero velocities. Default z,z_r (sector model: phi,z_r1).")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+@click.option("--plot", "plot_path", type=PathType(dir_okay=False),
               help="--freq: the basin map; --freqs: the diagram with the from-rest stepped "
                    "sine on top (.png, .svg, .pdf).")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+@click.option("--out", "out_path", type=PathType(dir_okay=False),
               help="Write the result as data (.json; with --freqs also .nc or .csv).")
 @sector_options("3..31 the sector model (exact solver), needed for --input lateral|both.")
 def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed, box_factor,
@@ -89,7 +103,6 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
         if basin_grid:
             raise click.BadParameter("--basin-grid applies to --freq (one frequency)")
     samples = samples if samples is not None else (256 if freq is not None else 64)
-    api.check_attractor_search(samples, kmax)
     V.number("--box-factor", box_factor, 0.0)
     sector = input_axes != "axial" or sectors != 1 or accel_g is not None
     if sector:
@@ -102,13 +115,16 @@ def attractors_command(params, as_json, quiet, freq, freqs, samples, kmax, seed,
     else:
         model = None
         names, default_axes = api.STATE_NAMES, "z,z_r"
+    # size (memory) and seed, before anything is allocated
+    api.check_attractor_search(samples, kmax, seed, 1 if freq is not None else len(grid),
+                               len(names), names=OPTION_NAMES)
     basin_axes = basin_axes or default_axes
     axes = tuple(a.strip() for a in basin_axes.split(","))
     if len(axes) != 2 or any(a not in names for a in axes) or axes[0] == axes[1]:
         raise click.BadParameter(f"--basin-axes {basin_axes}: give two different of "
                                  f"{', '.join(names)}, e.g. {default_axes}")
     if basin_grid:
-        api.parse_basin_grid(basin_grid)
+        api.parse_basin_grid(basin_grid, "--basin-grid", len(names))
     check_outputs(out_path, plot_path)
     if model is None:
         model = api.joint_model(params, box_factor=box_factor, excitation=excitation)
@@ -148,6 +164,11 @@ def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path
 
     info(quiet, f"searching attractors at {freq:g} Hz: {samples} samples, k <= {kmax} ...")
     res = api.find_attractors(model, freq, samples, kmax, seed)
+    if not res.attractors:
+        raise SolverError(f"no attractor found at {freq:g} Hz: none of the {res.samples} "
+                          "samples (nor the state at rest) settled on a stable periodic "
+                          f"response ({_reasons([res])}); try more --samples, a larger "
+                          "--kmax or --box-factor")
     out = res.to_json(model)
     if sector:
         out = {**_sector_header(model), **out}
@@ -199,6 +220,11 @@ def _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, a
     with Progress(len(grid), "frequencies", enabled=show_progress(quiet), unit="f") as bar:
         d = api.attractor_map(model, grid, samples, kmax, seed, continue_branches=do_continue,
                               progress=bar)
+    if not any(s.attractors for s in d.sets):
+        raise SolverError(f"no attractor found at any of the {len(grid)} frequencies "
+                          f"{grid[0]:g}..{grid[-1]:g} Hz ({samples} samples each: "
+                          f"{_reasons(d.sets)}); try more --samples, a larger --kmax or "
+                          "--box-factor")
     sweep = None
     if plot_path and not sector:
         info(quiet, "from-rest stepped sine (exact) for the plot ...")

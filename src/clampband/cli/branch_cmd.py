@@ -7,6 +7,7 @@ import math
 import click
 
 from .options import (
+    PathType,
     announce_kernels,
     check_outputs,
     emit_json,
@@ -41,9 +42,9 @@ from .options import (
 @click.option("--sweep-step", type=float, default=None,
               help="Also run a stepped-sine sweep (time solver) with this step (Hz) and draw "
                    "its points on the plot (default with --plot: 5 Hz).")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+@click.option("--plot", "plot_path", type=PathType(dir_okay=False),
               help="Write the figure (stable solid, unstable dashed, sweep points on top).")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+@click.option("--out", "out_path", type=PathType(dir_okay=False),
               help="Write the branches as data (.nc, .csv or .json).")
 @structure_options(outputs=False)
 def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, stability,
@@ -100,8 +101,10 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, stab
     if sweep is not None:
         out["sweep"] = {"frequency_hz": sweep.frequency_hz.tolist(), "jumps_hz": sweep.jumps_hz,
                         "period_changes_hz": sweep.period_changes_hz}
+    early = [b for b in bs.branches if b.ended_early]
     if as_json:
         emit_json(out)
+        _fail_on_early_ends(early)
         return
     how = "" if bs.harmonics is None else f" (H = {bs.harmonics}, stability by " + ", ".join(
         sorted({str(b.extra.get("stability_method", "?")) for b in bs.branches})) + ")"
@@ -123,6 +126,19 @@ def branch_command(params, as_json, quiet, method, f_from, f_to, harmonics, stab
                    f"{', '.join(f'{j:g}' for j in sweep.period_changes_hz) or 'none'}")
     for n in bs.notes:
         click.echo(f"  note: {n}")
+    _fail_on_early_ends(early)
+
+
+def _fail_on_early_ends(early) -> None:
+    """Exit 1 after the outputs when a branch was not followed to its end: a numerical
+    failure, not a result (its special points beyond the failure are unknown). The
+    outputs keep the branch with its ``end_reason``."""
+    if early:
+        click.echo(f"error: {len(early)} branch(es) ended before a bound (flagged in the "
+                   "outputs: end_reason, ended_early): "
+                   + "; ".join(f"period-{b.period_multiple}: {b.end_reason}" for b in early),
+                   err=True)
+        raise click.exceptions.Exit(1)
 
 
 COMMANDS = [branch_command]

@@ -6,7 +6,7 @@ import math
 
 import click
 
-from .options import check_outputs, emit_json, info, parameter_options, save_figure
+from .options import PathType, check_outputs, emit_json, info, parameter_options, save_figure
 
 
 @click.command("capacity")
@@ -18,7 +18,7 @@ from .options import check_outputs, emit_json, info, parameter_options, save_fig
               "(T_max: the wedge's slip-out load under axial tension alone).")
 @click.option("--direction", "direction_deg", type=float, default=0.0, show_default=True,
               help="Plane of bending, from sector 1 (deg).")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+@click.option("--plot", "plot_path", type=PathType(dir_okay=False),
               help="Write the envelope in the F-M plane (PNG/SVG/PDF).")
 def capacity_command(params, as_json, quiet, sectors, axial, direction_deg, plot_path):
     """Bending moment at gap onset, slip onset and slip-out against axial load.

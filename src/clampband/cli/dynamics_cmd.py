@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import api
 from .options import (
+    PathType,
     announce_kernels,
     base_amplitude,
     check_outputs,
@@ -71,7 +72,7 @@ def _settings(rtol, tol, method="time", budget=None):
 
 
 def _contact_option(fn):
-    return click.option("--contact", "contact_path", type=click.Path(dir_okay=False),
+    return click.option("--contact", "contact_path", type=PathType(dir_okay=False),
                         help="Identified contact law (.json/.nc from 'clampband fe identify') "
                              "in place of R_f = R_f0, r_c = 0 and Eq. (14)'s k_p.")(fn)
 
@@ -205,9 +206,9 @@ def _matplotlib():
 @_method_option
 @_accuracy_options
 @_contact_option
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+@click.option("--plot", "plot_path", type=PathType(dir_okay=False),
               help="Write the Fig. 12 analogue (time response and spectra).")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+@click.option("--out", "out_path", type=PathType(dir_okay=False),
               help="Write the steady period as data (.nc, .csv or .json).")
 @structure_options()
 def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, contact_path,
@@ -283,9 +284,9 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
 @_accuracy_options
 @_contact_option
 @click.option("--serial", is_flag=True, help="Run up and down sweeps in this process.")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+@click.option("--out", "out_path", type=PathType(dir_okay=False),
               help="Write the sweep as data (.nc, .csv or .json).")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+@click.option("--plot", "plot_path", type=PathType(dir_okay=False),
               help="Write the Fig. 13 analogue.")
 @click.option("--linear-scale", is_flag=True, help="Linear amplitude axis in the plot.")
 @_start_options
@@ -322,9 +323,6 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
                                  sectors, accel_g, payload, adapter, outputs, out_path,
                                  plot_path, as_json, quiet, excitation)
             return
-        if accel_g is not None:
-            raise click.BadParameter("--accel applies to the sector model (--sectors N, "
-                                     "--input lateral|both)")
         _frf_coupled(params, grid, direction, method, settings, payload, adapter, outputs,
                      contact_path, out_path, plot_path, as_json, quiet, excitation)
         return
@@ -586,7 +584,9 @@ def _save_halves(halves, out, path):
 
     suffix = str(path).lower().rsplit(".", 1)[-1]
     if suffix == "json":
-        atomic_write(path, lambda tmp: open(tmp, "w").write(dumps(out) + "\n"))
+        # write_text closes the file at once: an error of the last flush (a full disk) is
+        # raised, not lost when a file left open is collected
+        atomic_write(path, lambda tmp: tmp.write_text(dumps(out) + "\n"))
         return
     if suffix == "csv":  # one row per point swept, indexed by (direction, frequency)
         import pandas as pd
@@ -646,9 +646,9 @@ def _print_frf(frf, grid, direction, method, failed) -> None:
 @click.option("--hold", type=float, default=0.2, show_default=True,
               help="Time at each frequency (s).")
 @_accuracy_options
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+@click.option("--plot", "plot_path", type=PathType(dir_okay=False),
               help="Write the Fig. 14 analogue.")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+@click.option("--out", "out_path", type=PathType(dir_okay=False),
               help="Write the time history (.nc, .csv or .json).")
 @_start_options
 def jump_command(params, as_json, quiet, f1, f2, hold, rtol, tol, budget, plot_path,
@@ -665,6 +665,9 @@ def jump_command(params, as_json, quiet, f1, f2, hold, rtol, tol, budget, plot_p
     for name, v in (("--f1", f1), ("--f2", f2), ("--hold", hold)):
         if not (v > 0 and math.isfinite(v)):
             raise click.BadParameter(f"{name} {v}: must be > 0 and finite")
+    if f1 == f2:  # no step: nothing could jump
+        raise click.BadParameter(f"--f1 {f1:g} --f2 {f2:g}: the same frequency; allowed: "
+                                 "--f2 other than --f1 (the run steps f1 -> f2 -> f1)")
     if hold * max(f1, f2) > 20_000:
         raise click.BadParameter(f"--hold {hold}: at most 20000 excitation periods per step")
     check_outputs(out_path, plot_path)

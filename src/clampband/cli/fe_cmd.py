@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from .options import emit_json, info, parameter_options
+from .options import PathType, emit_json, info, parameter_options
 
 #: the file that marks ``DIR/ccx`` as a run this command wrote (the next run replaces it)
 RUN_MARK = ".clampband-fe-run"
@@ -40,7 +40,7 @@ def fe_group():
 @click.option("--grading", type=float, default=None,
               help="Bulk element size as a multiple of H (default 2); 1 gives a uniform mesh, "
                    "e.g. the fine reference --mesh-size 0.75e-3 --grading 1.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+@click.option("--out", "out_dir", type=PathType(file_okay=False),
               help="Directory for the CalculiX files (run/) and results "
                    "(fe_identify.json, fe_increments.nc, identified_contact.json/.nc).")
 @click.option("--plot", "plot", is_flag=True,

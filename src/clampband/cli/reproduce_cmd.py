@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import click
 
-from .options import announce_kernels, emit_json, info, parameter_options
+from .options import PathType, announce_kernels, emit_json, info, parameter_options
 
 
 @click.command("reproduce")
 @parameter_options
 @click.option("--out", "out_dir", default="report", show_default=True,
-              type=click.Path(file_okay=False), help="Report folder (index.html inside).")
+              type=PathType(file_okay=False), help="Report folder (index.html inside).")
 @click.option("--quick", is_flag=True,
               help="Coarse grids: the same sections in a shorter run.")
 @click.option("--method", default="time", show_default=True,

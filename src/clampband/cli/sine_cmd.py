@@ -8,6 +8,7 @@ import click
 import numpy as np
 
 from .options import (
+    PathType,
     announce_kernels,
     check_outputs,
     emit_json,
@@ -51,16 +52,16 @@ def _load_limits(text: str | None):
               help="Stepped sine only: skip the swept time simulation.")
 @click.option("--direction", type=click.Choice(["up", "down", "both"]), default="both",
               show_default=True, help="Sweep direction(s) of the swept simulation.")
-@click.option("--limits", "limits_path", type=click.Path(dir_okay=False),
+@click.option("--limits", "limits_path", type=PathType(dir_okay=False),
               metavar="FILE.toml|NAME",
               help="Response limits (payload_g, interface_force_kN, zr_max_mm), or 'default' "
                    "for the shipped example: compute the notched input; the swept simulation "
                    "then uses it.")
 @click.option("--points-per-octave", type=int, default=48, show_default=True,
               help="Stepped-sine grid density.")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+@click.option("--plot", "plot_path", type=PathType(dir_okay=False),
               help="Write the response plot (.png, .svg, .pdf).")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False),
+@click.option("--out", "out_path", type=PathType(dir_okay=False),
               help="Write the results as data (.nc).")
 @click.option("--worst-case", is_flag=True,
               help="Margins from the largest stable response at each frequency (every "

@@ -7,7 +7,7 @@ import warnings
 import click
 
 from ..static import load_cycle
-from .options import emit_json, info, parameter_options, save_figure
+from .options import PathType, emit_json, info, parameter_options, save_figure
 
 
 @click.command("static")
@@ -27,7 +27,7 @@ from .options import emit_json, info, parameter_options, save_figure
               help="With --moment: the axial load (N, tension > 0), applied first.")
 @click.option("--sectors", type=int, default=32, show_default=True,
               help="With --moment: circumferential sectors of the joint (3..4096).")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+@click.option("--plot", "plot_path", type=PathType(dir_okay=False),
               help="Write the Fig. 11 analogue, or with --moment the line load against the "
               "angle (PNG/SVG/PDF).")
 def static_command(params, as_json, quiet, load_max, compression_max, points, cycles,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from .options import check_writable, emit_json, info
+from .options import PathType, check_writable, emit_json, info
 
 
 @click.group("structure")
@@ -22,7 +22,10 @@ def info_command(source, modes, as_json):
 
     if not 1 <= modes <= 1000:
         raise click.BadParameter(f"--modes {modes}: allowed 1..1000")
-    d = api.load_structure(source).summary(modes)
+    from . import in_worker
+
+    # a large structure: seconds of dense linear algebra; Ctrl-C is answered meanwhile
+    d = in_worker(lambda: api.load_structure(source).summary(modes))
     if as_json:
         emit_json(d)
         return
@@ -38,7 +41,7 @@ def info_command(source, modes, as_json):
 @structure_group.command("reduce")
 @click.argument("source", metavar="FILE|EXAMPLE")
 @click.option("--modes", type=int, required=True, help="Fixed-interface modes kept.")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False), required=True,
+@click.option("--out", "out_path", type=PathType(dir_okay=False), required=True,
               help="The reduced structure (.npz).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress output.")
@@ -49,7 +52,11 @@ def reduce_command(source, modes, out_path, as_json, quiet):
     if not out_path.lower().endswith(".npz"):
         raise click.BadParameter(f"--out {out_path}: use a .npz file name")
     check_writable(out_path, "--out")
-    red = api.reduce_structure(source, modes)
+    from . import in_worker
+
+    # seconds of dense linear algebra (checking and reducing a large structure): Ctrl-C is
+    # answered meanwhile
+    red = in_worker(api.reduce_structure, source, modes)
     api.save_structure(red.structure, out_path)
     d = red.summary()
     if as_json:

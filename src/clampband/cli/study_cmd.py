@@ -16,6 +16,7 @@ import math
 import click
 
 from .options import (
+    PathType,
     announce_kernels,
     check_outputs,
     check_writable,
@@ -41,15 +42,15 @@ def _execution_options(fn):
                        "$DASK_SCHEDULER_ADDRESS, else a local cluster).")
     @click.option("--workers", type=int, default=None,
                   help="Worker processes of the local cluster (default: all cores).")
-    @click.option("--cache", "cache_dir", type=click.Path(file_okay=False), default=None,
+    @click.option("--cache", "cache_dir", type=PathType(file_okay=False), default=None,
                   help="Case cache folder (default ~/.cache/clampband/studies).")
     @click.option("--no-cache", is_flag=True, help="Neither read nor write the case cache.")
     @click.option("--method", default="auto", show_default=True,
                   help="Solver: auto (exact if it agrees with time on a spot check), "
                        "time or exact.")
-    @click.option("--out", "out_path", type=click.Path(dir_okay=False),
+    @click.option("--out", "out_path", type=PathType(dir_okay=False),
                   help="Write the study Dataset (.nc, .csv or .json).")
-    @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+    @click.option("--plot", "plot_path", type=PathType(dir_okay=False),
                   help="Write the study's figure (.png, .svg, .pdf).")
     @structure_options(outputs=False)
     @functools.wraps(fn)
@@ -60,15 +61,13 @@ def _execution_options(fn):
         for s in (payload, adapter):  # a bad structure file: refused before anything starts
             if s is not None:
                 api.load_structure(s)
-        if workers is not None and workers < 1:
-            raise click.BadParameter(f"--workers {workers}: must be >= 1")
         check_outputs(out_path)
         if plot_path and plot_path.rsplit(".", 1)[-1].lower() not in ("png", "svg", "pdf"):
             raise click.BadParameter(f"--plot {plot_path}: use a .png, .svg or .pdf file name")
         check_writable(plot_path, "--plot")
         if not no_cache:
             check_writable(cache_dir or api.study_cache_dir(), "--cache", folder=True)
-        backend = api.study_backend(serial, scheduler, workers)
+        backend = api.study_backend(serial, scheduler, workers)  # checks --workers
         if hasattr(backend, "address") and backend.address:
             backend.start()  # an unreachable scheduler fails now, in a few seconds
         ex = {"backend": backend, "cache": False if no_cache else (cache_dir or None),
@@ -224,7 +223,7 @@ def preload_command(params, as_json, quiet, S_text, freqs, ex, excitation):
 @parameter_options
 @click.option("--samples", type=int, default=64, show_default=True,
               help="Base samples N (with SALib: N (D + 2) cases for D inputs).")
-@click.option("--inputs", "inputs_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--inputs", "inputs_path", type=PathType(dir_okay=False), default=None,
               help="TOML file of input distributions (default: the built-in set, as the "
                    "package's clampband/examples/uq.toml).")
 @click.option("--seed", type=int, default=None, help="Override the file's seed.")
@@ -352,7 +351,7 @@ def run_command(params, as_json, quiet, grids, analysis, band, direction, freqs,
                    "branches that a sweep from rest never visits, found by 'clampband "
                    "attractors'), not only a jump of the from-rest sweeps. Costs a search "
                    "around the jump targets per evaluation.")
-@click.option("--out", "--preset-out", "out_path", type=click.Path(dir_okay=False),
+@click.option("--out", "--preset-out", "out_path", type=PathType(dir_okay=False),
               default=None, metavar="FILE.toml",
               help="Write the fitted parameter set (with its provenance) to this TOML file; "
                    "load it with --preset FILE.toml. Without --out nothing is written.")

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..io import atomic_write, dumps
+from ..io import atomic_write, dumps, write_netcdf
 
 
 @dataclass(frozen=True)
@@ -149,7 +149,7 @@ class IdentifiedContact:
             return atomic_write(path, lambda tmp: tmp.write_text(dumps(self.to_dict())))
         if path.suffix.lower() == ".nc":
             ds = self.to_xarray()
-            return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+            return atomic_write(path, lambda tmp: write_netcdf(ds, tmp))
         raise InputError(f"file '{path}': unknown format (allowed .json, .nc)")
 
     @classmethod

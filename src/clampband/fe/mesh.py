@@ -13,6 +13,8 @@ gmsh is an optional dependency (extra ``fe``) and is imported inside
 from __future__ import annotations
 
 import math
+import signal
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -127,7 +129,13 @@ def mesh_section(section: Section, size: float, g: FEGeometry | None = None,
     if "ring_shell_end" in section.edges:
         i = section.edges["ring_shell_end"][1]
         far_corners = {i, (i + 1) % len(section.bodies["ring"])}
+    handler = signal.getsignal(signal.SIGINT)
     gmsh.initialize(["-noenv"], readConfigFiles=False)
+    if handler is not None and threading.current_thread() is threading.main_thread():
+        # gmsh (its newer versions) sets SIGINT to its default action for the whole process:
+        # a Ctrl-C would then kill it with no cleanup and no "interrupted" line (and, in
+        # a test session, end the session). Ours back; gmsh.finalize restores it too.
+        signal.signal(signal.SIGINT, handler)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.option.setNumber("General.NumThreads", 1)

@@ -51,6 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..coefficients import static_line_load
 from ..errors import InputError
 from ..parameters import JointParameters
 from .joint import ClampBandJoint
@@ -96,7 +97,10 @@ class BendingModel:
     input_axes : the base input: ``axial``, ``lateral`` or ``both``
     line_load_rows : (N, n) and line_load_base : (N,)
         The tension line load of sector ``i`` (N/m, positive pulling the payload from
-        the base) is ``line_load_rows[i] @ q + line_load_base[i] * z_H``.
+        the base) is ``line_load_rows[i] @ q + line_load_base[i] * z_H``, per unit length
+        of ``2 pi R0`` like the static levels it is compared with (the dynamics' force
+        per unit length of ``2 pi Rbar`` times ``Rbar / R0``: the same total force, see
+        :func:`clampband.coefficients.dynamic_circumference`).
     opening_rows : (N, n)
         The sector's relative axial displacement ``Z_R,i = 2 z_r<i>`` (m) is
         ``opening_rows[i] @ q`` (Eq. (23)'s ``Z_R``).
@@ -159,10 +163,11 @@ def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
             raise InputError("input = lateral needs sectors >= 3 (one sector has no "
                              "rocking DOF); allowed with sectors = 1: axial")
         ms = paper_system(p, contact)
-        rows = np.array([[e.k_s / 2.0, -e.k_s]])
+        to_R0 = static_line_load(p, 1.0)  # line loads per unit length of 2 pi R0
+        rows = np.array([[e.k_s / 2.0, -e.k_s]]) * to_R0
         return BendingModel(system=ms, sectors=1, theta=theta, direction_rad=psi,
                             input_axes=input_axes, line_load_rows=rows,
-                            line_load_base=np.array([-e.k_s / 2.0]),
+                            line_load_base=np.array([-e.k_s / 2.0]) * to_R0,
                             opening_rows=np.array([[0.0, 2.0]]),
                             rocking_inertia=p.I_cg + p.M * p.h_cg ** 2)
     w = e.r0 / 2.0  # the payload rows' weight: symmetric matrices (as in paper_system)
@@ -189,7 +194,9 @@ def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
         Mm[r, r] = e.m_r / N
         b += axial * (w * e.k_s / 2.0 * a - w * e.k_s * er) / N
         bv += axial * w * e.c_base * a / N
-        rows[i] = e.k_s / 2.0 * a - e.k_s * er
+        # the shell's tension per unit length of Eq. (22) (2 pi Rbar), given per unit
+        # length of 2 pi R0 (the static levels' convention: the same total force)
+        rows[i] = static_line_load(p, e.k_s / 2.0 * a - e.k_s * er)
         opening[i, r] = 2.0
     names = ("z", "phi") + tuple(f"z_r{i}" for i in range(1, N + 1))
     structure = LinearStructure(M=Mm, C=C, K=K, base=b, base_velocity=bv, base_acceleration=ba,
@@ -203,7 +210,7 @@ def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
     ms = MechanicalSystem(structure, joints, name=f"bending model, {N} sectors")
     return BendingModel(system=ms, sectors=N, theta=theta, direction_rad=psi,
                         input_axes=input_axes, line_load_rows=rows,
-                        line_load_base=np.full(N, -axial * e.k_s / 2.0),
+                        line_load_base=static_line_load(p, np.full(N, -axial * e.k_s / 2.0)),
                         opening_rows=opening, rocking_inertia=inertia)
 
 

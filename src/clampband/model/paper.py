@@ -52,6 +52,31 @@ class Eq22Coefficients:
     eps: float
 
 
+#: what an identified contact law gives Eq. (22): ``R_f`` (m), ``r_c`` (m), ``k_p`` (N/m)
+CONTACT_KEYS = ("R_f", "r_c", "k_p")
+
+
+def contact_values(contact) -> dict[str, float]:
+    """``R_f``, ``r_c``, ``k_p`` of an identified contact law (an object with
+    ``effective()``, e.g. :class:`clampband.fe.identified.IdentifiedContact`, or a mapping
+    with those keys), as finite floats; one line naming ``contact`` otherwise."""
+    from collections.abc import Mapping
+
+    from ..validation import is_number
+
+    text = repr(contact)
+    shown = text if len(text) <= 60 else text[:57] + "..."
+    form = ("allowed: an identified contact law (clampband fe identify) or a mapping of "
+            "R_f (m), r_c (m) and k_p (N/m) to finite numbers")
+    eff = contact.effective() if hasattr(contact, "effective") else contact
+    if not isinstance(eff, Mapping) or any(k not in eff for k in CONTACT_KEYS):
+        raise InputError(f"contact = {shown}: {form}")
+    bad = [k for k in CONTACT_KEYS if not is_number(eff[k]) or not math.isfinite(eff[k])]
+    if bad:
+        raise InputError(f"contact = {shown}: {bad[0]} = {eff[bad[0]]!r}; {form}")
+    return {k: float(eff[k]) for k in CONTACT_KEYS}
+
+
 def eq22_coefficients(p: JointParameters, contact=None) -> Eq22Coefficients:
     """The coefficients of Eq. (22) for ``p``, with ``R_f = R_f0`` and ``r_c = 0`` (Sec. 3.2).
 
@@ -69,7 +94,7 @@ def eq22_coefficients(p: JointParameters, contact=None) -> Eq22Coefficients:
     lever = p.R1 - p.Rf0  # R1 - R_f with R_f = R_f0, r_c = 0 (Sec. 3.2)
     r0, kp, cr_closed = c.r0, c.k_p, c.c_r_closed
     if contact is not None:
-        eff = contact.effective() if hasattr(contact, "effective") else dict(contact)
+        eff = contact_values(contact)
         lever = p.R1 - eff["R_f"] - eff["r_c"]
         r0 = c.r0 - eff["r_c"]
         kp = eff["k_p"]

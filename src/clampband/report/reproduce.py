@@ -1,7 +1,8 @@
 """``clampband reproduce``: run every paper item and write a static HTML report.
 
 The report folder is built in a temporary sibling folder and moved into place at
-the end, so a crashed run leaves no half report. It lists the files it wrote in
+the end, so a crashed or interrupted run leaves no half report, nor that temporary
+folder. It lists the files it wrote in
 :data:`MANIFEST`; a later report into the same folder replaces those files only, and
 never touches anything else there. A folder that is neither empty nor a previous report
 is refused before any computing (``force`` writes the report's files into it, keeping the
@@ -17,14 +18,15 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import shutil
-import tempfile
 import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
+from ..io import forget_temp, interrupts_deferred, note_temp, writes_in_place
 from ..parameters import JointParameters
 from .context import ReportContext, Section, SectionSkipped
 
@@ -129,9 +131,13 @@ def _previous_files(out: Path) -> list[Path]:
 
 def _install(tmp: Path, out: Path) -> None:
     """Move the finished report ``tmp`` into ``out``, replacing a previous report's files
-    only (its :data:`MANIFEST`); a folder of the previous report left empty is removed."""
+    only (its :data:`MANIFEST`); a folder of the previous report left empty is removed.
+
+    Call with Ctrl-C held back: stopped halfway, it would leave a mix of two reports.
+    """
     if not out.exists():
-        tmp.rename(out)
+        os.rename(tmp, out)
+        forget_temp(tmp)
         return
     for p in _previous_files(out):
         p.unlink()
@@ -144,6 +150,22 @@ def _install(tmp: Path, out: Path) -> None:
         dest.parent.mkdir(parents=True, exist_ok=True)
         os.replace(tmp / rel, dest)
     shutil.rmtree(tmp)  # our own temporary folder, emptied above
+    forget_temp(tmp)
+
+
+def _make_temp_folder(out: Path) -> Path:
+    """A new hidden folder ``.<name>.<random>`` beside ``out``, noted as this process's
+    (:func:`~clampband.io.note_temp`); call with Ctrl-C held back. The kernel applies the
+    umask to its mode, as for any new folder."""
+    for _ in range(100):
+        tmp = out.parent / f".{out.name}.{secrets.token_hex(6)}"
+        try:
+            os.mkdir(tmp, 0o777)
+        except FileExistsError:
+            continue  # not ours: never touched
+        note_temp(tmp, folder=True)
+        return tmp
+    raise FileExistsError(f"no free temporary name beside {out}")
 
 
 def reproduce(params: JointParameters, out: str | Path = "report", preset: str = "baseline",
@@ -151,43 +173,51 @@ def reproduce(params: JointParameters, out: str | Path = "report", preset: str =
               progress=None, force: bool = False) -> ReportResult:
     """Run the report's sections and write ``out/index.html`` atomically.
 
-    ``progress(i, n, title)`` is called before each section when given.
+    ``progress(i, n, title)`` is called before each section when given. The report is
+    built in a hidden temporary folder beside ``out``; whatever stops the run (an error,
+    Ctrl-C at any moment, a second Ctrl-C during the cleanup) removes that folder and
+    leaves ``out`` as it was, unless the report was already being moved into place: that
+    move finishes first (Ctrl-C is held back for its few renames).
     """
     from .sections import SECTIONS
 
     check_report_folder(out, force)
     out = Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes 0700: the folder follows the umask
     t0 = time.perf_counter()
-    ctx = ReportContext(params=params, preset=preset, out=tmp, quick=quick, method=method)
     done: list[Section] = []
     todo = list(sections or SECTIONS)
+    tmp = None
     try:
-        for i, fn in enumerate(todo):
-            name = fn.__name__.replace("_", " ")
-            if progress:
-                progress(i, len(todo), name)
-            ts = time.perf_counter()
-            try:
-                sec = fn(ctx)
-            except SectionSkipped as skip:
-                sec = Section(skip.key, skip.title, skipped=skip.reason)
-            except Exception as exc:  # noqa: BLE001  (a failed section is reported, not fatal)
-                if _caused_by_interrupt(exc):
-                    raise  # Ctrl-C inside compiled code: stop the report, not one section
-                sec = Section(fn.__name__, name, error="".join(
-                    traceback.format_exception_only(type(exc), exc)).strip())
-            sec.seconds = time.perf_counter() - ts
-            done.append(sec)
+        with interrupts_deferred():  # made and known here, or not made
+            tmp = _make_temp_folder(out)
+        ctx = ReportContext(params=params, preset=preset, out=tmp, quick=quick, method=method)
+        with writes_in_place():  # inside our own folder, the whole of which is the output
+            for i, fn in enumerate(todo):
+                name = fn.__name__.replace("_", " ")
+                if progress:
+                    progress(i, len(todo), name)
+                ts = time.perf_counter()
+                try:
+                    sec = fn(ctx)
+                except SectionSkipped as skip:
+                    sec = Section(skip.key, skip.title, skipped=skip.reason)
+                except Exception as exc:  # noqa: BLE001  (a failed section is reported)
+                    if _caused_by_interrupt(exc):
+                        raise  # Ctrl-C inside compiled code: stop the report, not a section
+                    sec = Section(fn.__name__, name, error="".join(
+                        traceback.format_exception_only(type(exc), exc)).strip())
+                sec.seconds = time.perf_counter() - ts
+                done.append(sec)
         seconds = time.perf_counter() - t0
         (tmp / "index.html").write_text(_render(ctx, done, seconds))
         (tmp / MANIFEST).write_text(json.dumps({"files": _written(tmp) + [MANIFEST]}))
-        _install(tmp, out)
+        with interrupts_deferred():
+            _install(tmp, out)
     finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+        if tmp is not None:
+            with interrupts_deferred():  # a second Ctrl-C must not stop the cleanup
+                if tmp.exists():
+                    shutil.rmtree(tmp, ignore_errors=True)
+                forget_temp(tmp)
     return ReportResult(out / "index.html", done, time.perf_counter() - t0)

@@ -1038,8 +1038,8 @@ def _damping_table(damp) -> str:
             "<code>constant</code> fixes c_r at its closed value; <code>relative</code> "
             "damps the payload on its velocity relative to the base; <code>modal</code> "
             "puts the ratio xi on both joint-closed modes). Up sweep, exact "
-            f"solver, every {step:g} Hz; the 5 Hz loads are peaks, the inertia force in "
-            "the interface load's convention (R0 / Rbar) M z''.</p>"
+            f"solver, every {step:g} Hz; the 5 Hz loads are peaks (total forces: the "
+            "inertia force is M z'').</p>"
             + _table(rows, ["model", "primary resonance (Hz)", "amplitude (mm)",
                             "k > 1 region (Hz)", "interface load at 5 Hz (kN)",
                             "payload inertia force at 5 Hz (kN)"]))

@@ -10,7 +10,9 @@ Outputs are in the units of a test report (SI inside, converted at the edges):
 
 * payload acceleration ``z''`` (peak of ``|z''|`` over the steady period, g),
   and its fundamental (the component at the excitation frequency, g);
-* interface axial load ``T = 2 pi R0 p_t``, ``p_t = k_s ((z - z_H)/2 - z_r)``
+* interface axial load ``T = 2 pi Rbar p``, ``p = k_s ((z - z_H)/2 - z_r)`` (the
+  payload's inertia and damping force, ``-(M z'' + c 2 pi Rbar z')``: see
+  :func:`~clampband.coefficients.dynamic_circumference`)
   (Eqs. (5), (12)), tension positive (N);
 * joint opening ``z_r`` (largest over the period, m);
 * margins: ``slip_margin_N = T_max - max T`` with ``T_max`` the slip capacity
@@ -32,7 +34,7 @@ import numpy as np
 from .. import validation as V
 from ..analysis import stepping
 from ..analysis.stepping import carried_state
-from ..coefficients import derive
+from ..coefficients import derive, dynamic_circumference
 from ..dynamics import I_A, I_C, I_CB, I_CPR, I_FW, I_KS, I_M, I_R0, DynamicSystem
 from ..errors import InputError
 from ..parameters import JointParameters
@@ -66,7 +68,8 @@ LONG_NAMES = {
     "payload_g": "payload acceleration, peak of |z''|",
     "payload_fundamental_g": "payload acceleration, component at the excitation frequency",
     "amplification": "payload_g / input_g",
-    "interface_force_N": "interface axial load, peak of |T|, T = 2 pi R0 p_t",
+    "interface_force_N": "interface axial load, peak of |T|, "
+                         "T = 2 pi Rbar k_s ((z - z_H)/2 - z_r)",
     "tension_max_N": "largest interface tension max(T)",
     "compression_max_N": "largest interface compression max(-T)",
     "zr_max_m": "largest joint opening z_r (> 0: gap)",
@@ -115,10 +118,16 @@ def payload_acceleration(system: DynamicSystem, x, zh, zhd) -> np.ndarray:
 
 
 def interface_force(system: DynamicSystem, x, zh) -> np.ndarray:
-    """Interface axial load ``T = 2 pi R0 k_s ((z - z_H)/2 - z_r)`` (N, tension positive)."""
+    """Interface axial load ``T = 2 pi Rbar k_s ((z - z_H)/2 - z_r)`` (N, tension positive).
+
+    The shell's tension per unit length of Eq. (22) times the length the payload is
+    spread over, so that ``T = -(M z'' + c 2 pi Rbar z')`` (the payload's own equation;
+    :func:`~clampband.coefficients.dynamic_circumference`).
+    """
     P = system.P
     x = np.asarray(x, float)
-    return 2.0 * math.pi * system.params.R0 * P[I_KS] * (0.5 * (x[:, 0] - zh) - x[:, 1])
+    L = dynamic_circumference(system.params)
+    return L * P[I_KS] * (0.5 * (x[:, 0] - zh) - x[:, 1])
 
 
 @dataclass

@@ -227,12 +227,30 @@ class SteadyStateSolver:
         self.system, self.excitation = resolve_problem(type(self), system, excitation)
         self.options = check_settings(self.label or f"{self.name} solver", options,
                                       self.OPTIONS, self.DEFAULTS)
+        n = getattr(self.system, "n_dofs", 0)
+        if n > 50:  # an assembled structure: refuse one too big for the machine, now
+            from ..resources import check_memory
+
+            check_memory(f"a system of {n} DOFs with method '{self.name}'",
+                         self.memory_bytes(n, self.options),
+                         "reduce the structure first (clampband structure reduce, "
+                         "Craig-Bampton)")
 
     @classmethod
     def check_options(cls, options: dict | None) -> dict:
         """``DEFAULTS`` updated by ``options``, each key known and each value in range."""
         return check_settings(cls.label or f"{cls.name} solver", options, cls.OPTIONS,
                               cls.DEFAULTS)
+
+    #: peak memory per squared DOF of an assembled system (bytes): see :meth:`memory_bytes`
+    BYTES_PER_DOF_SQUARED: ClassVar[float] = 400.0
+
+    @classmethod
+    def memory_bytes(cls, n_dofs: int, options: dict | None = None) -> float:
+        """Estimated peak memory (bytes) of solving an assembled system of ``n_dofs`` DOFs:
+        the dense matrices of the system's size dominate, so ``c n^2`` with the solver's
+        measured ``c`` (:attr:`BYTES_PER_DOF_SQUARED`)."""
+        return cls.BYTES_PER_DOF_SQUARED * float(n_dofs) ** 2
 
     def solve(self, frequency_hz: float, x0=None) -> SteadyState:
         """The steady state at ``frequency_hz`` (Hz), starting from ``x0`` (default rest)."""

@@ -669,6 +669,10 @@ class ExactSolver(SteadyStateSolver):
     shoots_orbits = True
     simulates = True
     takes_assemblies = True
+    # the modal data of each contact state (complex 2n x 2n eigenvectors, their inverse,
+    # the kernels' work arrays): 1660-1700 n^2 bytes measured at n = 300, 600, 1000
+    # (peak RSS less that of n = 50, one frequency of a spring-mass chain payload)
+    BYTES_PER_DOF_SQUARED = 1800.0
 
     def __init__(self, system, excitation=None, **options):
         super().__init__(system, excitation, **options)

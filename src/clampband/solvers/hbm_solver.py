@@ -64,6 +64,15 @@ class HarmonicBalanceSolver(SteadyStateSolver):
     computes_stability = True
     takes_assemblies = True
 
+    @classmethod
+    def memory_bytes(cls, n_dofs: int, options: dict | None = None) -> float:
+        """The dense Newton Jacobian over ``(2H + 1) n`` unknowns, its LU factors and a
+        copy (three of them, 8 bytes a number); Hill's stability matrix is of that size
+        too (a condensed Newton still checks stability on the full system)."""
+        o = {**cls.DEFAULTS, **(options or {})}
+        unknowns = (2 * int(o["harmonics"]) + 1) * float(n_dofs)
+        return 3 * 8.0 * unknowns ** 2 + super().memory_bytes(n_dofs, options)
+
     def __init__(self, system, excitation=None, **options):
         super().__init__(system, excitation, **options)
         o = self.options

@@ -22,10 +22,16 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from .model import StructureModel
+from .model import StructureModel, check_keys
 
 _FIELDS = {"length_m": (0.0, math.inf), "elements": (1, 10_000), "E_Pa": (0.0, math.inf),
            "rho_kg_m3": (0.0, math.inf), "area_m2": (0.0, math.inf)}
+
+#: the keys of a [beam] table, of each of its [[beam.mass]] entries and of a [chain] table
+BEAM_KEYS = ("motion", "length_m", "elements", "E_Pa", "G_Pa", "rho_kg_m3", "area_m2", "I_m4",
+             "shear_factor", "interface", "base", "modal_damping", "mass")
+MASS_KEYS = ("z_m", "mass_kg", "I_kg_m2")
+CHAIN_KEYS = ("masses_kg", "springs_N_m", "dampers_N_s_m", "absolute_dampers_N_s_m")
 
 
 def _number(name: str, spec: dict, key: str, lo: float, hi: float, default=None) -> float:
@@ -49,6 +55,7 @@ def beam_structure(spec: dict, name: str = "beam") -> StructureModel:
     """A :class:`StructureModel` from a beam table (see the module docstring)."""
     if not isinstance(spec, dict):
         raise InputError(f"{name}: [beam] must be a table")
+    check_keys(name, "[beam]", spec, BEAM_KEYS)
     motion = spec.get("motion", "axial")
     if motion not in ("axial", "planar"):
         raise InputError(f"{name}: beam motion = {motion!r}; allowed: axial, planar")
@@ -93,6 +100,7 @@ def beam_structure(spec: dict, name: str = "beam") -> StructureModel:
     for i, lump in enumerate(spec.get("mass", []) or []):
         if not isinstance(lump, dict):
             raise InputError(f"{name}: beam mass {i}: expected a table (z_m, mass_kg)")
+        check_keys(name, f"[[beam.mass]] {i}", lump, MASS_KEYS)
         z = _number(name, lump, "z_m", -1e-12, L + 1e-12)
         mk = _number(name, lump, "mass_kg", 0.0, math.inf)
         node = int(round(z / le))
@@ -124,6 +132,9 @@ def chain_structure(spec: dict, name: str = "chain") -> StructureModel:
     them (one fewer), the first mass the interface; optional ``dampers_N_s_m`` in parallel
     with the springs and ``absolute_dampers_N_s_m`` on each mass's absolute velocity (the
     paper's payload damping is of this kind)."""
+    if not isinstance(spec, dict):
+        raise InputError(f"{name}: [chain] must be a table")
+    check_keys(name, "[chain]", spec, CHAIN_KEYS)
     m = np.atleast_1d(np.asarray(spec.get("masses_kg", []), float))
     k = np.atleast_1d(np.asarray(spec.get("springs_N_m", []), float))
     if m.ndim != 1 or m.size < 1 or not np.all(np.isfinite(m)) or np.any(m <= 0):

@@ -38,10 +38,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..coefficients import static_line_load
 from ..errors import InputError
 from ..model.joint import ClampBandJoint
 from ..model.paper import eq22_coefficients
-from ..model.structure import LinearStructure
+from ..model.structure import LinearStructure, scaled_eigh
 from ..model.system import MechanicalSystem
 from ..parameters import JointParameters
 
@@ -74,7 +75,8 @@ class CoupledModel:
         """Name -> row over the system's DOFs for every reportable DOF: the system's own,
         and a reduced payload's or adapter's recovered physical DOFs (``payload.<name>``)."""
         n = self.system.n_dofs
-        out = {nm: np.eye(n)[j] for j, nm in enumerate(self.system.dof_names)}
+        eye = np.eye(n)  # one n x n array; the rows are views of it (n^2 memory, not n^3)
+        out = {nm: eye[j] for j, nm in enumerate(self.system.dof_names)}
         for prefix, s, where in (("payload.", self.payload, self.payload_dofs),
                                  ("adapter.", self.adapter, self.adapter_dofs)):
             if s is None or s.recovery is None:
@@ -216,7 +218,7 @@ def coupled_system(p: JointParameters, payload=None, adapter=None, contact=None
     system = MechanicalSystem(structure, (joint,), name="payload, clamp band and adapter"
                               if ada is not None else "payload on the clamp band")
     Mc, Cc, Kc, _ = system.all_closed()
-    if np.linalg.eigvalsh(Kc).min() <= 1e-12 * np.abs(Kc).max():
+    if scaled_eigh(Kc, eigvals_only=True).min() <= 1e-12 * np.abs(Kc).max():
         raise InputError(f"{pay.name}" + (f" and {ada.name}" if ada else "") + ": the coupled "
                          "system has a mechanism (a DOF the joint and base do not hold)")
     pay_map = {nm: (0 if j in pay.interface else names.index("payload." + nm))
@@ -416,8 +418,9 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
             system=cm.system, payload_dofs=cm.payload_dofs, adapter_dofs=cm.adapter_dofs,
             interface=cm.interface, payload=cm.payload, adapter=cm.adapter, sectors=1,
             theta=theta, direction_rad=psi, input_axes=input_axes,
-            line_load_rows=row[None, :],
-            line_load_base=np.array([0.0 if iu is not None else -e.k_s / 2.0]),
+            line_load_rows=static_line_load(p, row[None, :]),  # per unit length of 2 pi R0
+            line_load_base=static_line_load(p, np.array([0.0 if iu is not None
+                                                         else -e.k_s / 2.0])),
             opening_rows=opening, rotation=None, interface_dofs={})
     pay, ada = _payload_and_adapter(p, payload, adapter,
                                     lambda: rigid_rocking_payload(p, contact))
@@ -531,8 +534,9 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
         C[r_i, r_i] += e.c_r_open / N
         M[r_i, r_i] = e.m_r / N
         b += -h * (w * e.k_s / 2.0 * a - w * e.k_s * er) / N
-        rows[i] = e.k_s / 2.0 * a - e.k_s * er
-        base_rows[i] = e.k_s / 2.0 * h
+        # per unit length of 2 pi R0 (the static levels' convention, the same total force)
+        rows[i] = static_line_load(p, e.k_s / 2.0 * a - e.k_s * er)
+        base_rows[i] = static_line_load(p, e.k_s / 2.0 * h)
         opening[i, r_i] = 2.0
     names += [f"z_r{i}" for i in range(1, N + 1)]
     structure = LinearStructure(M=M, C=C, K=K, base=b, base_velocity=bv, base_acceleration=ba,
@@ -546,7 +550,7 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
         for i in range(N))
     system = MechanicalSystem(structure, joints, name=f"structures on the joint, {N} sectors")
     Kc = system.all_closed()[2]
-    if np.linalg.eigvalsh(Kc).min() <= 1e-12 * np.abs(Kc).max():
+    if scaled_eigh(Kc, eigvals_only=True).min() <= 1e-12 * np.abs(Kc).max():
         raise InputError(f"{pay.name}" + (f" and {ada.name}" if ada else "") + ": the coupled "
                          "sector model has a mechanism (a DOF the joint and base do not hold)")
     col = {j: c for c, g in enumerate(groups) for j in g}

@@ -88,7 +88,7 @@ def craig_bampton(s: StructureModel, modes: int) -> Reduction:
     The boundary: the interface, the base and their nodes' other DOFs
     (:func:`companions`).
     """
-    from scipy.linalg import cho_factor, cho_solve, eigh
+    from ..model.structure import scaled_eigh
 
     extra = companions(s)
     b = np.array(s.interface + s.base + extra, int)
@@ -100,23 +100,19 @@ def craig_bampton(s: StructureModel, modes: int) -> Reduction:
     M, K = s.M, s.K
     Kii, Kib = K[np.ix_(i, i)], K[np.ix_(i, b)]
     Mii = M[np.ix_(i, i)]
+    # NumPy's LAPACK calls release the GIL (SciPy's hold it): a Ctrl-C is answered while
+    # a large structure is reduced (the command runs this in a worker thread)
+    scale = max(float(np.abs(Kii).max()), 1e-300)
     try:
-        cf = cho_factor(Kii)
+        Lk = np.linalg.cholesky(Kii / scale)
     except np.linalg.LinAlgError:
         raise InputError(f"{s.name}: the interior is not held by the interface and base DOFs "
                          "(K_ii is singular): a mechanism the joint does not restrain") from None
-    Psi = -cho_solve(cf, Kib)
+    Psi = -np.linalg.solve(Lk.T, np.linalg.solve(Lk, Kib / scale))
     if modes == 0:
         lam, Phi = np.zeros(0), np.zeros((i.size, 0))
-    elif i.size <= 400:
-        lam, Phi = eigh(Kii, Mii, subset_by_index=(0, modes - 1))
     else:
-        from scipy.sparse.linalg import eigsh
-
-        lam, Phi = eigsh(Kii, k=modes, M=Mii, sigma=0.0, which="LM")
-        order = np.argsort(lam)
-        lam, Phi = lam[order], Phi[:, order]
-        Phi = Phi / np.sqrt(np.einsum("ij,ij->j", Phi, Mii @ Phi))
+        lam, Phi = scaled_eigh(Kii, Mii, modes=modes)
     nb, k = b.size, Phi.shape[1]
     T = np.zeros((s.n_dofs, nb + k))
     T[b, np.arange(nb)] = 1.0

@@ -64,6 +64,10 @@ class StructureModel:
             C = check_square(f"{self.name}: C", self.C, n)
             check_symmetric(f"{self.name}: C", C, False)
         zeta = tuple(float(z) for z in np.atleast_1d(np.asarray(self.modal_damping, float)))
+        if C is not None and zeta:
+            # two damping descriptions: which one the analyses used would be a guess
+            raise InputError(f"{self.name}: both a damping matrix C and modal_damping "
+                             f"{list(zeta)}; allowed: one of them (C, or a ratio per mode)")
         if any(not (0.0 <= z < 1.0) for z in zeta):
             raise InputError(f"{self.name}: modal_damping {zeta}; allowed: ratios in [0, 1)")
         iface = _indices(self.name, "interface", self.interface, n)
@@ -144,9 +148,9 @@ class StructureModel:
             return np.array(self.C)
         if not self.modal_damping:
             return np.zeros_like(self.M)
-        from scipy.linalg import eigh
+        from ..model.structure import scaled_eigh
 
-        lam, phi = eigh(self.K, self.M)
+        lam, phi = scaled_eigh(self.K, self.M)
         w = np.sqrt(np.clip(lam, 0.0, None))
         z = np.array([self.modal_damping[min(j, len(self.modal_damping) - 1)]
                       for j in range(w.size)])
@@ -156,10 +160,11 @@ class StructureModel:
 
     def natural_frequencies_hz(self, fixed: tuple[int, ...] = ()) -> np.ndarray:
         """Natural frequencies (Hz), ascending, with the DOFs ``fixed`` held (default free)."""
-        from scipy.linalg import eigh
+        from ..model.structure import scaled_eigh
 
         keep = np.setdiff1d(np.arange(self.n_dofs), np.asarray(fixed, int))
-        lam = eigh(self.K[np.ix_(keep, keep)], self.M[np.ix_(keep, keep)], eigvals_only=True)
+        lam = scaled_eigh(self.K[np.ix_(keep, keep)], self.M[np.ix_(keep, keep)],
+                          eigvals_only=True)
         return np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
 
     def summary(self, modes: int = 6) -> dict:
@@ -177,8 +182,58 @@ class StructureModel:
                 "fixed_interface_modes_hz": fixed[:modes].tolist()}
 
 
+def toml_text(value, limit: int = 60) -> str:
+    """``value`` as it is written in a TOML file (``true``, ``"1:3"``, ``[0, 1]``), for
+    messages: a value read from TOML is shown as the user wrote it, not as Python or
+    NumPy prints it (``True``, ``np.True_``); cut to ``limit`` characters."""
+    text = _toml_text(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _toml_text(value) -> str:
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, bool | np.bool_):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_text(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_toml_text(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, np.generic):
+        value = value.item()
+    return repr(value)
+
+
+def check_keys(name: str, where: str, table, allowed, elsewhere: dict | None = None) -> None:
+    """Refuse a key of ``table`` (a TOML table, ``where`` its name in messages) that is not
+    in ``allowed``: one line naming it, the closest allowed key and every allowed one.
+
+    A misspelt key would otherwise be ignored silently and its default used.
+    ``elsewhere`` maps keys that belong to another table to that table's name, for the
+    hint.
+    """
+    import difflib
+
+    allowed = tuple(allowed)
+    for key in table:
+        if key not in allowed:
+            close = difflib.get_close_matches(str(key), allowed, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            if elsewhere and key in elsewhere:
+                hint = f"; '{key}' goes in {elsewhere[key]}"
+            raise InputError(f"{name}: {where} has an unknown key '{key}'{hint} (allowed: "
+                             f"{', '.join(allowed) or 'none'})")
+
+
 def _indices(name: str, what: str, idx, n: int) -> tuple[int, ...]:
-    msg = f"{name}: {what}: expected DOF indices (integers)"
+    msg = f"{name}: {what} = {toml_text(idx)}: expected DOF indices (integers)"
+    if isinstance(idx, str | bool | np.bool_) or (
+            isinstance(idx, list | tuple | np.ndarray)
+            and any(isinstance(v, str | bool | np.bool_) for v in np.ravel(
+                np.asarray(idx, dtype=object)))):
+        raise InputError(msg)  # true is not DOF 1
     try:
         arr = np.atleast_1d(np.asarray(idx, dtype=float))
     except (TypeError, ValueError):

@@ -28,13 +28,14 @@ is installed without its declared dependencies:
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
 from .bdf_assembly import COMPONENTS, Deck, assemble, dof_name
-from .model import StructureModel
+from .model import StructureModel, check_keys, toml_text
 
 INSTALL = 'pip install --no-deps "pyNastran>=1.4.1" "cpylog>=1.4" "docopt-ng>=0.9"'
 
@@ -45,6 +46,32 @@ SUPPORTED = {"GRID", "CBAR", "PBAR", "CROD", "PROD", "CONROD", "CELAS1", "CELAS2
 #: cards that do not change K and M (solution directives): accepted and not used
 IGNORED = {"EIGRL", "EIGR", "ASET", "ASET1", "QSET", "QSET1", "BSET", "BSET1", "CSET",
            "CSET1", "DOPTPRM"}
+
+#: the keys of an [op4] and of a [bdf] table
+OP4_KEYS = ("file", "stiffness", "mass", "damping", "recovery", "recovery_names")
+BDF_KEYS = ("file", "spc")
+
+
+@contextlib.contextmanager
+def _quiet():
+    """Keep pyNastran's log lines, prints and warnings off stdout and stderr.
+
+    stdout holds one JSON object under ``--json`` and stderr one line for an error; a
+    problem pyNastran finds reaches the caller as its exception, in that one line.
+    Yields the logger to pass as ``log=`` (it drops every message).
+    """
+    import io
+    import warnings
+
+    try:
+        from cpylog import SimpleLogger
+
+        log = SimpleLogger(level="critical", log_func=lambda typ, filename, lineno, msg: None)
+    except ImportError:  # pragma: no cover (installed with pyNastran)
+        log = None
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("ignore")
+        yield log
 
 
 def _pynastran(module: str, what: str):
@@ -73,7 +100,8 @@ def read_op4(path) -> dict[str, np.ndarray]:
     path = Path(path)
     op4 = _pynastran("pyNastran.op4.op4", f"structure {path.name}")
     try:
-        found = op4.read_op4(str(path), debug=False)
+        with _quiet() as log:
+            found = op4.read_op4(str(path), debug=False, log=log)
     except Exception as exc:  # noqa: BLE001  (any unreadable file: one line)
         raise InputError(f"structure {path.name}: not a readable OP4 file ({exc})") from None
     out = {}
@@ -90,6 +118,7 @@ def read_op4(path) -> dict[str, np.ndarray]:
 def op4_structure(spec: dict, path: Path, name: str) -> StructureModel:
     """A :class:`StructureModel` from a TOML ``[op4]`` description (see the module)."""
     t = spec["op4"]
+    check_keys(f"structure {name}", "[op4]", t, OP4_KEYS)
     f = _file(t, path, name, "op4")
     mats = read_op4(f)
 
@@ -152,16 +181,25 @@ def _file(t: dict, path: Path, name: str, kind: str) -> Path:
     return f
 
 
+def _items(value) -> list:
+    """A TOML value as a list of its items (one value: a list of it), values as read."""
+    return list(value) if isinstance(value, list | tuple) else [value]
+
+
 def nastran_dof(text, name: str, what: str) -> str:
     """``"101:3"`` (grid:component, component 1-6) as the DOF name ``101.T3``."""
+    shown = toml_text(text)  # as written in the TOML file
+    form = (f"structure {name}: {what} {shown}; allowed: \"grid:component\" with component "
+            "1-6, e.g. \"101:3\"")
+    if not isinstance(text, str):
+        raise InputError(form)
     try:
-        g, c = str(text).split(":")
+        g, c = text.split(":")
         g, c = int(g), int(c)
     except ValueError:
-        raise InputError(f"structure {name}: {what} {text!r}; allowed: \"grid:component\" "
-                         "with component 1-6, e.g. \"101:3\"") from None
+        raise InputError(form) from None
     if not 1 <= c <= 6 or g < 1:
-        raise InputError(f"structure {name}: {what} {text!r}; allowed: grid >= 1, "
+        raise InputError(f"structure {name}: {what} {shown}; allowed: grid >= 1, "
                          "component 1-6")
     return dof_name(g, c)
 
@@ -169,12 +207,17 @@ def nastran_dof(text, name: str, what: str) -> str:
 def bdf_structure(spec: dict, path: Path, name: str) -> StructureModel:
     """A :class:`StructureModel` from a TOML ``[bdf]`` description (see the module)."""
     t = spec["bdf"]
+    check_keys(f"structure {name}", "[bdf]", t, BDF_KEYS)
     f = _file(t, path, name, "bdf")
     if "interface" not in spec:
         raise InputError(f"structure {name}: missing 'interface' (Nastran DOFs "
                          "\"grid:component\" attached to the joint)")
-    iface = [nastran_dof(s, name, "interface") for s in np.atleast_1d(spec["interface"])]
-    base = [nastran_dof(s, name, "base") for s in np.atleast_1d(spec.get("base", []))]
+    iface = [nastran_dof(s, name, "interface") for s in _items(spec["interface"])]
+    if not iface:
+        raise InputError(f"structure {name}: interface = {toml_text(spec['interface'])}: "
+                         "empty; allowed: one or more Nastran DOFs \"grid:component\", e.g. "
+                         "[\"1:3\"]")
+    base = [nastran_dof(s, name, "base") for s in _items(spec.get("base", []))]
     axis = spec.get("axis", None)
     if axis is None:
         axis = COMPONENTS.index(iface[0].split(".")[1]) + 1
@@ -199,14 +242,16 @@ def read_bdf(path, spc=None, name: str | None = None) -> Deck:
     bdf = _pynastran("pyNastran.bdf.bdf", f"structure {name}")
     try:
         text = path.read_text(errors="replace")
-        if "CEND" in text.upper():
-            model = bdf.read_bdf(str(path), debug=None, xref=True)
-        else:  # bulk data only (a punch file), with or without its BEGIN BULK line
-            import io
+        with _quiet() as log:
+            if "CEND" in text.upper():
+                model = bdf.read_bdf(str(path), debug=None, log=log, xref=True)
+            else:  # bulk data only (a punch file), with or without its BEGIN BULK line
+                import io
 
-            bulk = "".join(ln for ln in text.splitlines(keepends=True)
-                           if not ln.strip().upper().startswith("BEGIN BULK"))
-            model = bdf.read_bdf(io.StringIO(bulk), debug=None, xref=True, punch=True)
+                bulk = "".join(ln for ln in text.splitlines(keepends=True)
+                               if not ln.strip().upper().startswith("BEGIN BULK"))
+                model = bdf.read_bdf(io.StringIO(bulk), debug=None, log=log, xref=True,
+                                     punch=True)
     except Exception as exc:  # noqa: BLE001  (pyNastran's many errors: one line)
         msg = " ".join(str(exc).split())[:300]
         raise InputError(f"structure {name}: not a readable BDF ({type(exc).__name__}: "

@@ -60,6 +60,24 @@ def _import_distributed():
     return distributed
 
 
+#: open files a local worker process holds (its sockets, pipes, nanny, logs), with room
+FILES_PER_WORKER = 32
+
+
+def _open_file_limit() -> int:
+    import resource
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_NOFILE)
+    return soft if soft != resource.RLIM_INFINITY else 1 << 20
+
+
+def max_local_workers() -> int:
+    """The most worker processes a local cluster may start here: four per CPU (more only
+    queue for the cores), and no more than the open-file limit can serve (beyond it
+    Dask fails with "Too many open files" and hangs)."""
+    return max(1, min(4 * (os.cpu_count() or 1), _open_file_limit() // FILES_PER_WORKER))
+
+
 class DaskBackend:
     """Run cases on a Dask cluster: a local one (``address=None``) or an existing one.
 
@@ -74,8 +92,11 @@ class DaskBackend:
 
     def __init__(self, address: str | None = None, n_workers: int | None = None,
                  threads_per_worker: int = 1, timeout_s: float = 3.0):
-        if n_workers is not None and n_workers < 1:
-            raise InputError(f"workers = {n_workers}: must be >= 1")
+        top = max_local_workers()
+        if n_workers is not None and not 1 <= n_workers <= top:
+            raise InputError(f"workers = {n_workers}; allowed: 1 to {top} on this machine "
+                             f"({os.cpu_count() or 1} CPUs, open-file limit "
+                             f"{_open_file_limit()})")
         self.address = address
         self.n_workers = n_workers or os.cpu_count() or 1
         self.threads_per_worker = threads_per_worker

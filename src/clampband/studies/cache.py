@@ -24,7 +24,7 @@ import json
 import os
 from pathlib import Path
 
-from ..io import atomic_write, is_temp_name
+from ..io import atomic_write, is_temp_name, writes_in_place
 
 DEFAULT_DIR = Path("~/.cache/clampband/studies")
 
@@ -127,27 +127,33 @@ class CaseCache:
             return self._bad(key, "checksum mismatch")
         return result
 
-    @staticmethod
-    def _in_the_way(path: Path) -> bool:
-        """True when what stands at ``path`` is not the cache's to remove: a folder in place
-        of the entry file, or a file (or a broken link) in place of its folder."""
-        parent = path.parent
-        if not parent.is_dir() and (parent.exists() or parent.is_symlink()):
-            return True
-        return path.is_dir() and not path.is_symlink()
-
     def store(self, key: str, result: dict, description: dict | None = None) -> Path | None:
         """Write ``result`` for ``key`` atomically (with its checksum and description).
 
         A bad entry file (or a link) of the key's own name is replaced; a folder or file
         that stands in the entry's way is left as it is, and None is returned (not stored).
+
+        Safe with other studies writing the same cache at the same time: the entry is
+        written under a name of this process's own and renamed into place, so that a
+        reader sees a whole entry or none; an entry or folder that another study makes
+        meanwhile is fine (the same key holds the same result: the last rename wins).
+        The entry is in place on return, also while a command's outputs wait for its end
+        (an interrupted study keeps what it computed).
         """
         entry = {"key": key, "sha256": hashlib.sha256(canonical(result).encode()).hexdigest(),
                  "result": result, "case": description}
         path = self.path(key)
-        if self._in_the_way(path):
-            return None
-        return atomic_write(path, lambda tmp: tmp.write_text(canonical(entry)))
+        # no looking first: what is there is told by what creating and renaming meet
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except (FileExistsError, NotADirectoryError):
+            return None  # a file (or a broken link) where the entry's folder goes
+        try:
+            with writes_in_place():
+                return atomic_write(path, lambda tmp: tmp.write_text(canonical(entry)),
+                                    follow_links=False)
+        except (IsADirectoryError, NotADirectoryError):
+            return None  # a folder where the entry goes, or the folder became a file
 
     def __len__(self) -> int:
         if not self.root.exists():

@@ -28,8 +28,8 @@ class DampingComparison:
     subharmonic_from_hz, subharmonic_to_hz : the first and last frequency of the up sweep
         with ``k > 1`` (NaN: none)
     interface_force_5hz_N : peak interface load at 5 Hz
-    inertia_force_5hz_N : ``(R0 / Rbar) M`` times the peak payload acceleration at 5 Hz
-        (the load without damping force, in the interface load's own convention)
+    inertia_force_5hz_N : ``M`` times the peak payload acceleration at 5 Hz (the load
+        without damping force, in the interface load's convention: total forces)
     frequency_hz : the sweep's grid
     """
 
@@ -103,6 +103,6 @@ def damping_comparison(params: JointParameters, freqs=None, models=DAMPING_MODEL
         r = point_response(DynamicSystem.from_params(p), 5.0, PAPER_AMPLITUDE_M)
         if r.status == "periodic":
             out["T5"][i] = r.interface_force_N
-            out["I5"][i] = p.M * r.payload_g * G0_M_S2 * p.R0 / (0.5 * (p.R1 + p.R2))
+            out["I5"][i] = p.M * r.payload_g * G0_M_S2  # the same total force convention
     return DampingComparison(models, out["res_f"], out["res_a"], out["sub_lo"], out["sub_hi"],
                              out["T5"], out["I5"], freqs)

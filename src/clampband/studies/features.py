@@ -29,9 +29,11 @@ Three analyses, each a pure function ``(params, method, settings) -> {feature: v
     (:func:`clampband.analysis.branches.frequency_response_branches`, harmonic
     balance by default): primary resonance, folds, period doublings.
 
-The axial joint load of a steady state is ``T(t) = 2 pi R0 p_t(t)`` with
-``p_t = (k_s/2)(z - z_H) - k_s z_r`` (Eq. 12 with the symmetric flanges of
-Eq. 13), the elastic force the shells carry; positive is tension.
+The axial joint load of a steady state is ``T(t) = 2 pi Rbar p(t)`` with
+``p = (k_s/2)(z - z_H) - k_s z_r`` (Eq. 12 with the symmetric flanges of
+Eq. 13), the elastic force the shells carry, per unit length of Eq. (22) times the
+length the payload is spread over (one convention:
+:func:`clampband.coefficients.dynamic_circumference`); positive is tension.
 Every feature has its unit and meaning in :func:`feature_schema`.
 
 Beyond the paper: with structures (a ``payload`` and/or ``adapter``,
@@ -54,7 +56,7 @@ import numpy as np
 from ..analysis.frf import SweepResult, sweep_jumps
 from ..analysis.harmonics import summarise
 from ..analysis.stepping import carried_state, stepped_sine
-from ..coefficients import derive, linear_resonance_hz
+from ..coefficients import derive, dynamic_circumference, linear_resonance_hz
 from ..dynamics import DynamicSystem
 from ..errors import InputError
 from ..model.excitation import harmonic
@@ -322,7 +324,7 @@ def nan_features(analysis: str, s: dict) -> dict:
 
 # --- helpers -----------------------------------------------------------------------
 def _tension_max(ss, p: JointParameters, k_s: float, Z_H: float) -> float:
-    """Largest ``T(t) = 2 pi R0 ((k_s/2)(z - u) - k_s z_r)`` of a steady state (N).
+    """Largest ``T(t) = 2 pi Rbar ((k_s/2)(z - u) - k_s z_r)`` of a steady state (N).
 
     ``u`` is ``z_H``, or the adapter's interface: the fifth column of a coupled system's
     view (:func:`_coupled_view`). NaN for a point that did not converge (its trajectory
@@ -333,7 +335,7 @@ def _tension_max(ss, p: JointParameters, k_s: float, Z_H: float) -> float:
     zh = Z_H * np.sin(2.0 * math.pi * ss.frequency_hz * np.asarray(ss.t))
     u = ss.x[:, 4] if ss.x.shape[1] > 4 else zh
     pt = 0.5 * k_s * (ss.x[:, 0] - u) - k_s * ss.x[:, 1]
-    return float(2.0 * math.pi * p.R0 * pt.max())
+    return float(dynamic_circumference(p) * pt.max())
 
 
 def _good(x0) -> bool:

@@ -91,8 +91,14 @@ def parse_values(symbol: str, text: str) -> np.ndarray:
             raise StudyError(f"{where} gives {count} values; at most {MAX_CASES}")
         vals = start + step * np.arange(int(math.floor(span + 1e-9)) + 1)
     else:
+        items = [v.strip() for v in text.split(",")]
+        if len(items) > 1 and not items[-1]:
+            items.pop()  # a trailing comma ends the list
+        if any(items) and not all(items):  # "1,,2": a value left out
+            raise StudyError(f"{where}: item {items.index('') + 1} is empty; use "
+                             "START:STOP:STEP, V1,V2,... or a number")
         try:
-            vals = np.array([float(v) for v in text.split(",") if v.strip()])
+            vals = np.array([float(v) for v in items if v])
         except ValueError:
             raise StudyError(f"{where} is not START:STOP:STEP, V1,V2,... or a number") \
                 from None
