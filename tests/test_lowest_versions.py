@@ -1,4 +1,4 @@
-"""The CI leg of the lowest allowed versions installs exactly pyproject.toml's lower bounds."""
+"""The lowest-versions leg (.ci/lowest) installs exactly pyproject.toml's lower bounds."""
 
 import re
 import tomllib
@@ -46,7 +46,7 @@ def test_lowest_versions_file_pins_every_lower_bound():
         assert _norm(pins[name]) == _norm(low), name
 
 
-def test_ci_runs_the_lowest_leg_with_pinned_openblas_kernels():
-    run = (ROOT / ".ci" / "run").read_text()
+def test_lowest_leg_pins_openblas_kernels_and_the_lowest_versions():
+    run = (ROOT / ".ci" / "lowest").read_text()
     assert "lowest-versions.txt" in run
     assert "OPENBLAS_CORETYPE=Haswell" in run and "OPENBLAS_L2_SIZE=512" in run

@@ -132,6 +132,10 @@ class _Sigint:
         exec("pass")
 
 
+#: worker threads left computing when their caller was interrupted (see :func:`main`)
+_ABANDONED: list[threading.Thread] = []
+
+
 def in_worker(fn, *args, **kwargs):
     """``fn(*args, **kwargs)`` run in a worker thread while this thread waits for it.
 
@@ -153,8 +157,12 @@ def in_worker(fn, *args, **kwargs):
 
     worker = threading.Thread(target=run, name="clampband-worker", daemon=True)
     worker.start()
-    while worker.is_alive():
-        worker.join(0.1)  # the signal handler runs between the waits
+    try:
+        while worker.is_alive():
+            worker.join(0.1)  # the signal handler runs between the waits
+    except BaseException:
+        _ABANDONED.append(worker)  # still computing: the program does not wait for it
+        raise
     if "error" in box:
         raise box["error"]
     return box["value"]
@@ -201,8 +209,9 @@ def _exit_code(exc: BaseException, interrupted: bool) -> int:
         what = f"'{exc.filename}': " if exc.filename else ""
         click.echo(f"error: {what}{exc.strerror or exc}", err=True)
         return 1
-    if isinstance(exc, ValueError):
-        # not ours (numpy's LinAlgError, say): a failure inside, not bad input
+    if isinstance(exc, ValueError) or type(exc).__name__ == "LinAlgError":
+        # not ours (numpy's LinAlgError, a ValueError only from NumPy 2 on): a failure
+        # inside, not bad input
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         click.echo(f"error: internal: {type(exc).__name__}: {first}", err=True)
         return 1
@@ -237,7 +246,18 @@ def main(argv: list[str] | None = None) -> int:
         except BaseException as exc:  # noqa: BLE001  (each kind is sorted out below)
             if sigint.hit or not isinstance(exc, click.exceptions.Exit):
                 outputs.discard()
-                return _exit_code(exc, sigint.hit)
+                code = _exit_code(exc, sigint.hit)
+                if argv is None and any(t.is_alive() for t in _ABANDONED):
+                    # a worker is still inside a long LAPACK call: the interpreter's exit
+                    # would wait for it (OpenBLAS's shutdown joins its threads, minutes
+                    # with older builds). Nothing is left to write: leave now.
+                    from ..io import remove_own_temps
+
+                    remove_own_temps()
+                    sys.stdout.flush()
+                    sys.stderr.flush()
+                    os._exit(code)
+                return code
             rv = exc.exit_code  # a command's own code after its outputs (exit_if_failed)
         try:
             outputs.commit()
