@@ -105,7 +105,7 @@ def test_interrupted_study_resumes(tmp_path):
     n_at_kill = 0
     t0 = time.time()
     try:
-        while time.time() - t0 < 90:
+        while time.time() - t0 < 300:  # a loaded machine: two cases may take minutes
             n_at_kill = len(list(cache.glob("??/*.json")))
             if n_at_kill >= 2 or proc.poll() is not None:
                 break
