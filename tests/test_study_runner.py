@@ -99,8 +99,10 @@ def test_cache_repeat_costs_nothing_and_corruption_is_recomputed(tmp_path):
 
 def test_interrupted_study_resumes(tmp_path):
     cache = tmp_path / "cache"
+    # 2 Hz steps: the study takes about 15 s here, so that it is caught part-way (with
+    # 10 Hz steps it took 3 s and could end between two looks at the cache)
     args = [sys.executable, "-m", "clampband", "study", "run", "--grid", "alpha=10:17:1",
-            "--band", "20:600:10", "--serial", "--cache", str(cache), "--json", "--quiet"]
+            "--band", "20:600:2", "--serial", "--cache", str(cache), "--json", "--quiet"]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     n_at_kill = 0
     t0 = time.time()
@@ -113,7 +115,8 @@ def test_interrupted_study_resumes(tmp_path):
     finally:
         proc.kill()
         proc.wait()
-    assert 2 <= n_at_kill < 8, "the study was not interrupted part-way"
+    assert 2 <= n_at_kill < 8, ("the study was not interrupted part-way",
+                                proc.returncode, proc.stderr.read()[-2000:])
     out = subprocess.run(args, capture_output=True, text=True, timeout=300)
     resumed = json.loads(out.stdout)
     # exit 1 when a case is partial (some steady states did not converge)
@@ -124,7 +127,7 @@ def test_interrupted_study_resumes(tmp_path):
     assert resumed["study"]["cases_cached"] >= n_at_kill
     assert resumed["study"]["cases_computed"] == 8 - resumed["study"]["cases_cached"]
     fresh = run_study(Study.grid_study({"alpha": np.arange(10.0, 18.0)}, "sweep",
-                                       {"f_min": 20.0, "f_max": 600.0, "step": 10.0}),
+                                       {"f_min": 20.0, "f_max": 600.0, "step": 2.0}),
                       backend="serial", cache=False).dataset
     got = xr.Dataset.from_dict(resumed["dataset"])
     for name in ("resonance_hz", "resonance_amplitude_m", "gap_max_m"):
