@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -108,7 +107,8 @@ def identify_command(params, as_json, quiet, mesh_size, grading, out_dir, plot, 
         final = out / "ccx"
         old = None
         if final.exists():
-            old = out / f".old-{os.getpid()}"
+            # a fresh empty folder of a name nobody else has, replaced by the rename
+            old = Path(tempfile.mkdtemp(prefix=".old-ccx-", dir=out))
             final.rename(old)
         work.rename(final)
         if old is not None:
