@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .coefficients import derive
+from .coefficients import ROTATION_LIMIT_RAD, derive, opening_limit
 from .errors import InputError
 from .model.bending import check_sectors, sector_angles
 from .parameters import JointParameters
@@ -246,7 +246,8 @@ class SectorRing:
                                     direction_rad=self.direction_rad, line_load=p,
                                     line_load_linear=linear, Z_R=Z, state=states,
                                     levels=st.levels, rotation_rad=float(beta),
-                                    displacement_m=float(z))
+                                    displacement_m=float(z),
+                                    opening_limit_m=opening_limit(st.params))
 
     def threshold_moment(self, F: float, level: float) -> float:
         """The moment (N m, >= 0) at which the most loaded sector reaches ``level`` (N/m)
@@ -296,10 +297,38 @@ class LineLoadDistribution:
     levels: SectorLevels
     rotation_rad: float
     displacement_m: float
+    opening_limit_m: float = math.inf  # coefficients.opening_limit
 
     @property
     def most_loaded(self) -> int:
         return int(np.argmax(self.line_load))
+
+    @property
+    def beyond_capacity(self) -> bool:
+        """The most loaded sector is above the slip-out level: the V-segment slides out
+        and the static law (the V-segment stays on) no longer holds."""
+        return bool(self.line_load.max() > self.levels.ultimate)
+
+    @property
+    def beyond_small_displacement(self) -> bool:
+        """An opening above :func:`~clampband.coefficients.opening_limit` or a rotation
+        above :data:`~clampband.coefficients.ROTATION_LIMIT_RAD`."""
+        return bool(self.Z_R.max() > self.opening_limit_m
+                    or abs(self.rotation_rad) > ROTATION_LIMIT_RAD)
+
+    def limit_lines(self) -> list[str]:
+        """The flags in words (none when within both)."""
+        out = []
+        if self.beyond_capacity:
+            out.append(f"beyond the joint's capacity: line load {self.line_load.max():.4g} "
+                       f"N/m above the slip-out level {self.levels.ultimate:.4g} N/m, where "
+                       "the V-segment slides out and the model no longer holds")
+        if self.beyond_small_displacement:
+            out.append(f"beyond the small-displacement range: opening {self.Z_R.max():.4g} m "
+                       f"(limit {self.opening_limit_m:.4g} m, where the V-segment leaves the "
+                       f"flank), rotation {self.rotation_rad:.4g} rad (limit "
+                       f"{ROTATION_LIMIT_RAD:g} rad): the numbers below are not physical")
+        return out
 
     def to_json(self) -> dict:
         return {"sectors": self.sectors, "axial_N": self.F, "moment_Nm": self.M,
@@ -313,7 +342,11 @@ class LineLoadDistribution:
                 "margin_gap_N_per_m": float(self.levels.gap_onset - self.line_load.max()),
                 "margin_slip_N_per_m": float(self.levels.slip_onset - self.line_load.max()),
                 "margin_ultimate_N_per_m": float(self.levels.ultimate - self.line_load.max()),
-                "rotation_rad": self.rotation_rad, "displacement_m": self.displacement_m}
+                "rotation_rad": self.rotation_rad, "displacement_m": self.displacement_m,
+                "opening_limit_m": self.opening_limit_m,
+                "rotation_limit_rad": ROTATION_LIMIT_RAD,
+                "beyond_capacity": self.beyond_capacity,
+                "beyond_small_displacement": self.beyond_small_displacement}
 
     def to_xarray(self):
         import xarray as xr
@@ -329,7 +362,10 @@ class LineLoadDistribution:
              "state": ("theta", np.array(self.state, dtype=str))},
             coords={"theta": ("theta", np.degrees(self.theta), {"units": "deg"})},
             attrs={"axial_N": self.F, "moment_Nm": self.M, "sectors": self.sectors,
-                   **{f"{k}_N_per_m": v for k, v in self.levels.as_dict().items()}})
+                   **{f"{k}_N_per_m": v for k, v in self.levels.as_dict().items()},
+                   "rotation_rad": self.rotation_rad, "opening_limit_m": self.opening_limit_m,
+                   "beyond_capacity": int(self.beyond_capacity),
+                   "beyond_small_displacement": int(self.beyond_small_displacement)})
 
     def plot(self, ax=None, path=None):
         """Line load against theta, with the formula and the three levels."""

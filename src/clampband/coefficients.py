@@ -47,6 +47,19 @@ def static_line_load(p: JointParameters, dynamic_line_load):
     return dynamic_line_load * (mean_flange_radius(p) / p.R0)
 
 
+#: the small-angle limit of a rotation (rad) in the sector model's kinematics:
+#: sin(0.1) / 0.1 = 0.9983 (our choice, docs/errata.md)
+ROTATION_LIMIT_RAD = 0.1
+
+
+def opening_limit(p: JointParameters) -> float:
+    """``2 (R1 - Rf0) tan(alpha)`` (m): the opening ``Z_R`` at which the V-segment, pushed
+    out radially by ``Z_R / (2 tan alpha)``, has its wedge head (at ``Rf0``) at the
+    flange's outer edge ``R1`` and leaves the flank. Beyond the paper: the end of the
+    model's small-displacement range (our choice, docs/errata.md)."""
+    return 2.0 * (p.R1 - p.Rf0) * math.tan(math.radians(p.alpha))
+
+
 def lever_arm(p: JointParameters) -> float:
     """``Delta R = R1 - R0`` (m), Sec. 2.2: shell mid-surface to rotation centre C."""
     return p.R1 - p.R0

@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import InputError
 from ..model.excitation import PAPER_AMPLITUDE_M
 from ..parameters import JointParameters
+from .joint_margins import JointLimits, JointMargins, summary_lines
 from .stepping import (
     DIRECTIONS,
     SteppedSweep,
@@ -91,7 +92,7 @@ class BendingResponse(SteppedSweeps):
         out = {"sectors": self.sectors, "input": self.input_axes, "method": self.method,
                "theta_deg": np.degrees(self.theta).tolist(),
                "levels_N_per_m": dict(self.levels), "acceleration_g": self.acceleration_g,
-               "sweeps": []}
+               "capacity_limits": self.limits.to_json(), "sweeps": []}
         for sw in self.sweeps:
             out["sweeps"].append({
                 "direction": sw.direction, "frequency_hz": sw.freqs.tolist(),
@@ -100,16 +101,35 @@ class BendingResponse(SteppedSweeps):
                 "z_amplitude_m": listed(sw.z_amplitude_m),
                 "rocking_deg": listed(sw.rocking_deg),
                 "moment_amplitude_Nm": listed(sw.moment_amplitude_Nm),
-                "line_load_max_N_per_m": listed(np.max(sw.line_load_max, axis=1)),
                 "opening_max_m": listed(np.max(sw.opening_max, axis=1)),
-                "margin_gap_N_per_m": listed(self.levels["gap_onset"]
-                                             - np.max(sw.line_load_max, axis=1)),
-                "margin_slip_N_per_m": listed(self.levels["slip_onset"]
-                                              - np.max(sw.line_load_max, axis=1)),
+                **self.margins(sw).to_json(),
             })
         out["failed"] = [{"direction": d, "frequency_hz": f, "status": s}
                          for d, f, s in self.failed_points()]
+        out["beyond_capacity_points"] = sum(int(self.margins(sw).beyond_capacity.sum())
+                                            for sw in self.sweeps)
+        out["beyond_small_displacement_points"] = sum(
+            int(self.margins(sw).beyond_small_displacement.sum()) for sw in self.sweeps)
         return out
+
+    @property
+    def limits(self) -> JointLimits:
+        """The joint's static levels and small-displacement limits (N/m, m, rad)."""
+        return JointLimits.of(self.params)
+
+    def margins(self, sw: BendingSweep) -> JointMargins:
+        """The joint's margins of a sweep per frequency (the most loaded sector; the
+        rotation is the rocking amplitude)."""
+        with np.errstate(invalid="ignore"):
+            pmax = np.max(sw.line_load_max, axis=1)
+            zmax = np.max(sw.opening_max, axis=1)
+        return self.limits.assess(pmax, zmax, np.radians(sw.rocking_deg))
+
+    def capacity_lines(self) -> list[str]:
+        """Where the sweeps lie beyond the joint's capacity or the small-displacement
+        range, as summary lines (none if nowhere)."""
+        return summary_lines(self.limits, [(sw.direction, sw.freqs, self.margins(sw))
+                                           for sw in self.sweeps])
 
     def to_xarray(self):
         import xarray as xr
@@ -135,7 +155,9 @@ class BendingResponse(SteppedSweeps):
                  "opening_max": (("frequency", "sector"), sw.opening_max, {
                      "units": "m", "long_name": "largest Z_R in the period"}),
                  "open_fraction": (("frequency", "sector"), sw.open_fraction, {
-                     "units": "1", "long_name": "fraction of the period open"})},
+                     "units": "1", "long_name": "fraction of the period open"}),
+                 **{k: v for k, v in self.margins(sw).data_vars(("frequency",)).items()
+                    if k != "line_load_max"}},  # the per-sector one is above
                 coords={"frequency": f, "theta": ("sector", np.degrees(self.theta),
                                                   {"units": "deg"})})
             out.append(ds.expand_dims(direction=[sw.direction]))
@@ -143,6 +165,7 @@ class BendingResponse(SteppedSweeps):
         ds.attrs.update({"sectors": self.sectors, "input": self.input_axes,
                          "method": self.method,
                          **{f"{k}_N_per_m": v for k, v in self.levels.items()},
+                         **self.limits.attrs(),
                          **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
         return ds
 

@@ -25,11 +25,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..coefficients import static_line_load
 from ..errors import InputError
 from ..model.excitation import PAPER_AMPLITUDE_M, amplitude_of, harmonic
 from ..parameters import JointParameters
 from ..solvers.base import Status
 from .bending import BendingResponse, BendingSweep, ThetaTimeMap
+from .joint_margins import JointLimits, JointMargins, summary_lines
 from .stepping import (
     DIRECTIONS,
     SteppedSweep,
@@ -57,6 +59,7 @@ class CoupledSweep(SteppedSweep):
     opening_max_m: np.ndarray  # Z_R
     open_fraction: np.ndarray
     interface_force_N: np.ndarray  # half peak-to-peak of the ring's tension
+    line_load_max: np.ndarray = None  # N/m per 2 pi R0: the largest tension line load
 
 
 @dataclass
@@ -76,19 +79,36 @@ class CoupledResponse(SteppedSweeps):
         w = 2.0 * math.pi * sweep.freqs
         return sweep.output_acceleration_m_s2[:, i] / (w * w * sweep.base_amplitude_m)
 
+    @property
+    def limits(self) -> JointLimits:
+        """The joint's static levels and small-displacement limits (N/m, m)."""
+        return JointLimits.of(self.params)
+
+    def margins(self, sw: CoupledSweep) -> JointMargins:
+        """The joint's margins of a sweep per frequency."""
+        return self.limits.assess(sw.line_load_max, sw.opening_max_m)
+
+    def capacity_lines(self) -> list[str]:
+        """Where the sweeps lie beyond the joint's capacity or the small-displacement
+        range, as summary lines (none if nowhere)."""
+        return summary_lines(self.limits, [(sw.direction, sw.freqs, self.margins(sw))
+                                           for sw in self.sweeps])
+
     def to_json(self) -> dict:
         def listed(a):
             return [None if not math.isfinite(float(x)) else float(x) for x in np.ravel(a)]
 
         out = {"dof_names": list(self.dof_names), "outputs": list(self.outputs),
-               "base_amplitude_m": self.amplitude_m, "method": self.method, "sweeps": []}
+               "base_amplitude_m": self.amplitude_m, "method": self.method,
+               "capacity_limits": self.limits.to_json(), "sweeps": []}
         for sw in self.sweeps:
             d = {"direction": sw.direction, "frequency_hz": sw.freqs.tolist(),
                  "base_amplitude_m": sw.base_amplitude_m.tolist(),
                  "status": list(sw.status), "period_multiple": sw.period_multiples_listed(),
                  "opening_max_m": listed(sw.opening_max_m),
                  "open_fraction": listed(sw.open_fraction),
-                 "interface_force_N": listed(sw.interface_force_N)}
+                 "interface_force_N": listed(sw.interface_force_N),
+                 **self.margins(sw).to_json()}
             for i, name in enumerate(self.outputs):
                 d[f"{name}.displacement_m"] = listed(sw.output_displacement_m[:, i])
                 d[f"{name}.acceleration_m_s2"] = listed(sw.output_acceleration_m_s2[:, i])
@@ -96,6 +116,10 @@ class CoupledResponse(SteppedSweeps):
             out["sweeps"].append(d)
         out["failed"] = [{"direction": a, "frequency_hz": f, "status": s}
                          for a, f, s in self.failed_points()]
+        out["beyond_capacity_points"] = sum(int(self.margins(sw).beyond_capacity.sum())
+                                            for sw in self.sweeps)
+        out["beyond_small_displacement_points"] = sum(
+            int(self.margins(sw).beyond_small_displacement.sum()) for sw in self.sweeps)
         return out
 
     def to_xarray(self):
@@ -121,13 +145,15 @@ class CoupledResponse(SteppedSweeps):
                      "units": "m", "long_name": "largest joint opening Z_R"}),
                  "open_fraction": ("frequency", sw.open_fraction, {"units": "1"}),
                  "interface_force": ("frequency", sw.interface_force_N, {
-                     "units": "N", "long_name": "ring tension amplitude (half p-p)"})},
+                     "units": "N", "long_name": "ring tension amplitude (half p-p)"}),
+                 **self.margins(sw).data_vars(("frequency",))},
                 coords={"frequency": ("frequency", sw.freqs, {"units": "Hz"}),
                         "dof": ("dof", np.array(self.dof_names, dtype=str)),
                         "output": ("output", np.array(self.outputs, dtype=str))})
             parts.append(ds.expand_dims(direction=[sw.direction]))
         ds = xr.concat(parts, dim="direction") if len(parts) > 1 else parts[0]
         ds.attrs.update({"base_amplitude_m": self.amplitude_m, "method": self.method,
+                         **self.limits.attrs(),
                          **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
         return ds
 
@@ -190,8 +216,7 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     amp_at = dict(zip(freqs.tolist(), amps.tolist()))
     S = kernel_system(ms)
     n = ms.n_dofs
-    iz, ir = cm.interface, names.index("z_r")
-    iu = next((names.index(s) for s in names if s.startswith("adapter.")), None)
+    ir = names.index("z_r")
     from ..model.paper import eq22_coefficients
 
     e = eq22_coefficients(params, contact)
@@ -203,7 +228,7 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
         nf = fs.size
         disp, acc = np.full((nf, n), np.nan), np.full((nf, n), np.nan)
         odisp, oacc = np.full((nf, len(outs)), np.nan), np.full((nf, len(outs)), np.nan)
-        zmax, fopen, force = (np.full(nf, np.nan) for _ in range(3))
+        zmax, fopen, force, pmax = (np.full(nf, np.nan) for _ in range(4))
         status, k = [], np.zeros(nf, int)
         for i, ss in enumerate(stepped_sine(solver, fs)):
             Z = amp_at[float(fs[i])]
@@ -219,9 +244,9 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
                 zr = q[:, ir]
                 zmax[i] = 2.0 * zr.max()
                 fopen[i] = float((zr > 0.0).mean())
-                u = q[:, iu] if iu is not None else Z * np.sin(2 * math.pi * fs[i] * ss.t)
-                p_line = e.k_s / 2.0 * (q[:, iz] - u) - e.k_s * zr
+                p_line = _shell_line_load(cm, e.k_s, q, ss.t, Z, float(fs[i]))
                 force[i] = 0.5 * L * np.ptp(p_line)
+                pmax[i] = static_line_load(params, p_line.max())
             bar.update()
         sweeps.append(CoupledSweep(direction=d, freqs=fs,
                                    base_amplitude_m=np.array([amp_at[f] for f in fs.tolist()]),
@@ -229,7 +254,7 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
                                    displacement_m=disp, acceleration_m_s2=acc,
                                    output_displacement_m=odisp, output_acceleration_m_s2=oacc,
                                    opening_max_m=zmax, open_fraction=fopen,
-                                   interface_force_N=force))
+                                   interface_force_N=force, line_load_max=pmax))
     bar.close()
     return CoupledResponse(params=params, dof_names=names, outputs=outs,
                            amplitude_m=float(amps[0]),
@@ -251,6 +276,22 @@ class CoupledSteadyState:
     outputs: tuple[str, ...]
     output_q: np.ndarray  # (n_t, n_out) the outputs' displacements (recovered DOFs too)
     dof_names: tuple[str, ...]
+    line_load_max: float = math.nan  # N/m per 2 pi R0: the largest tension line load
+    opening_max: float = math.nan  # m, the largest Z_R
+
+    def margins(self) -> JointMargins:
+        """The joint's margins at this steady state (scalars)."""
+        return JointLimits.of(self.params).assess(self.line_load_max, self.opening_max)
+
+    def capacity_lines(self) -> list[str]:
+        """The joint's load and margins in words, and where beyond its capacity."""
+        m = self.margins()
+        if not self.ok:
+            return []
+        return [f"joint: line load up to {self.line_load_max:.4g} N/m; margins to gap onset "
+                f"{float(m.margin_gap_onset):.4g}, slip onset {float(m.margin_slip_onset):.4g},"
+                f" slip-out {float(m.margin_slip_out):.4g} N/m"] + summary_lines(
+                    m.limits, [("", [self.frequency_hz], m)])
 
     @property
     def ok(self) -> bool:
@@ -261,7 +302,10 @@ class CoupledSteadyState:
         return {"frequency_hz": self.frequency_hz, "status": self.status,
                 "message": self.message, "period_multiple": self.period_multiple,
                 "base_amplitude_m": self.amplitude_m, "outputs": list(self.outputs),
-                "output_amplitude_m": amp}
+                "output_amplitude_m": amp,
+                **{k: v[0] for k, v in self.margins().to_json().items()},
+                "opening_max_m": None if not self.ok else self.opening_max,
+                "capacity_limits": JointLimits.of(self.params).to_json()}
 
     def to_xarray(self):
         import xarray as xr
@@ -274,7 +318,12 @@ class CoupledSteadyState:
                     "output_dof": ("output_dof", np.array(self.outputs, dtype=str))},
             attrs={"frequency_hz": self.frequency_hz, "status": self.status,
                    "period_multiple": self.period_multiple,
-                   "base_amplitude_m": self.amplitude_m})
+                   "base_amplitude_m": self.amplitude_m,
+                   "line_load_max_N_per_m": self.line_load_max,
+                   "opening_max_m": self.opening_max,
+                   "beyond_capacity": int(self.margins().beyond_capacity),
+                   "beyond_small_displacement": int(self.margins().beyond_small_displacement),
+                   **JointLimits.of(self.params).attrs()})
 
     def plot(self, ax=None, path=None):
         """The outputs' displacements over the steady period (mm)."""
@@ -306,11 +355,29 @@ def coupled_steady_state(params: JointParameters, frequency_hz: float, payload=N
     n = cm.system.n_dofs
     q = ss.x[:, :n] if ss.ok else np.zeros((0, n))
     R = np.array([rows[o] for o in outs])
+    pmax = zmax = math.nan
+    if ss.ok:
+        from ..model.paper import eq22_coefficients
+
+        k_s = eq22_coefficients(params).k_s
+        pmax = float(static_line_load(params, _shell_line_load(cm, k_s, q, ss.t, Z, f).max()))
+        zmax = float(2.0 * q[:, cm.system.dof_names.index("z_r")].max())
     return CoupledSteadyState(params=params, frequency_hz=f, amplitude_m=Z,
                               status=ss.status.value, message=ss.message,
                               period_multiple=ss.period_multiple,
                               t=ss.t if ss.ok else np.zeros(0), q=q, outputs=outs,
-                              output_q=q @ R.T, dof_names=cm.system.dof_names)
+                              output_q=q @ R.T, dof_names=cm.system.dof_names,
+                              line_load_max=pmax, opening_max=zmax)
+
+
+def _shell_line_load(cm, k_s: float, q, t, Z: float, f: float) -> np.ndarray:
+    """The shells' tension per unit length of Eq. (22), ``(k_s/2)(z - u) - k_s z_r`` (N/m,
+    per ``2 pi Rbar``) over a steady period; ``u`` the adapter's interface, or the base
+    ``Z sin(2 pi f t)`` without an adapter."""
+    names = cm.system.dof_names
+    iu = next((names.index(s) for s in names if s.startswith("adapter.")), None)
+    u = q[:, iu] if iu is not None else Z * np.sin(2 * math.pi * f * np.asarray(t))
+    return k_s / 2.0 * (q[:, cm.interface] - u) - k_s * q[:, names.index("z_r")]
 
 
 # --- the sector model between structures (bending) --------------------------------------

@@ -26,6 +26,7 @@ from ..parameters import JointParameters
 from ..progress import Progress
 from ..solvers.base import CLASSIFIED, Status, get_solver
 from .harmonics import ResponseSummary, summarise
+from .joint_margins import JointLimits, JointMargins, summary_lines
 from .stepping import carried_state, status_attributes, status_codes, stepped_sine
 
 MAX_POINTS = 100_000
@@ -171,7 +172,7 @@ def _sweep_one(P_params: JointParameters, freqs, method, settings, counter=None,
     carried = np.full((len(freqs), 4), np.nan)
     t0 = time.perf_counter()
     for n, ss in enumerate(stepped_sine(solver, freqs, x0)):
-        pts.append(summarise(ss, harmonics=False))
+        pts.append(summarise(ss, harmonics=False, system=system))
         if keep_states:
             states.append(ss)
         x = carried_state(ss)
@@ -238,6 +239,23 @@ class FrequencyResponse:
         """The sweeps that were run (up first)."""
         return [sw for sw in (self.up, self.down) if sw is not None]
 
+    @property
+    def limits(self) -> JointLimits:
+        """The joint's static levels and small-displacement limits (N/m, m)."""
+        return JointLimits.of(self.params)
+
+    def margins(self, direction: str) -> JointMargins:
+        """The joint's margins of a sweep on the ascending grid."""
+        return self.limits.assess(self.ascending(direction, "line_load_max"),
+                                  self.ascending(direction, "opening_max"))
+
+    def capacity_lines(self) -> list[str]:
+        """Where the sweeps lie beyond the joint's capacity or the small-displacement
+        range, as summary lines (none if nowhere)."""
+        return summary_lines(self.limits, [(sw.direction, self.frequency_hz,
+                                            self.margins(sw.direction))
+                                           for sw in self.sweeps()])
+
     def failed_points(self) -> list[tuple[str, ResponseSummary]]:
         """``(direction, point)`` of every point that failed numerically."""
         return [(sw.direction, pt) for sw in self.sweeps() for pt in sw.failed()]
@@ -281,6 +299,7 @@ class FrequencyResponse:
                 "status": self.ascending(d, "status").tolist(),
                 "message": self.ascending(d, "message").tolist(),
             }
+            entry.update(self.margins(d).to_json())
             stable = self.ascending(d, "stable")
             if np.any(np.isfinite(stable)):
                 entry["stable"] = [None if not np.isfinite(v) else bool(v) for v in stable]
@@ -292,6 +311,12 @@ class FrequencyResponse:
         out["failed"] = [{"direction": d, "frequency_hz": pt.frequency_hz, "status": pt.status,
                           "message": pt.message} for d, pt in failed]
         out["not_periodic_points"] = self.not_periodic_counts()
+        out["capacity_limits"] = self.limits.to_json()
+        out["beyond_capacity_points"] = sum(int(self.margins(sw.direction).beyond_capacity
+                                                .sum()) for sw in self.sweeps())
+        out["beyond_small_displacement_points"] = sum(
+            int(self.margins(sw.direction).beyond_small_displacement.sum())
+            for sw in self.sweeps())
         out["jumps_hz"] = list(self.jumps_hz)
         out["hysteresis_hz"] = [list(h) for h in self.hysteresis_hz]
         out["period_changes_hz"] = list(self.period_changes_hz)
@@ -327,6 +352,13 @@ class FrequencyResponse:
         data["message"] = (("direction", "frequency"),
                            np.stack([self.ascending(d, "message") for d in dirs]),
                            {"long_name": "reason a point did not converge (empty: converged)"})
+        per_dir = [self.margins(d).data_vars(("frequency",)) for d in dirs]
+        for name, (_dims, _a, attrs) in per_dir[0].items():
+            data[name] = (("direction", "frequency"), np.stack([v[name][1] for v in per_dir]),
+                          attrs)
+        data["opening_max"] = (("direction", "frequency"),
+                               np.stack([self.ascending(d, "opening_max") for d in dirs]),
+                               {"units": "m", "long_name": "largest joint opening Z_R"})
         data["linear_amplitude"] = ("frequency", self.linear_amplitude,
                                     {"units": "m", "long_name": "Eq. (24), k_s/2 as printed"})
         data["linear_amplitude_paper"] = ("frequency", self.linear_amplitude_paper,
@@ -337,6 +369,7 @@ class FrequencyResponse:
                  **{f"{k}_points": v for k, v in self.not_periodic_counts().items()},
                  "wall_time_s": self.wall_time_s,
                  "excitation_Z_H_m": self.excitation.amplitude_m,
+                 **self.limits.attrs(),
                  **{f"param_{k}": v for k, v in self.params.to_dict().items()},
                  **{f"setting_{k}": v for k, v in self.settings.items()
                     if isinstance(v, int | float)}}

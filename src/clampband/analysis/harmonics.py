@@ -7,7 +7,9 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..dynamics import I_KS
 from ..solvers.base import Status, SteadyState
+from .joint_margins import axisymmetric_loads
 
 
 @dataclass
@@ -73,6 +75,9 @@ class ResponseSummary:
     transient_time: float = 0.0
     stable: bool | None = None
     floquet_max_abs: float | None = None
+    # the joint's loads, set by the sweep that knows the system (NaN: not computed)
+    line_load_max: float = float("nan")  # N/m, per unit length of 2 pi R0
+    opening_max: float = float("nan")  # largest Z_R = 2 z_r (m)
 
     @property
     def converged(self) -> bool:
@@ -95,14 +100,20 @@ class ResponseSummary:
             "transient_time_s": self.transient_time,
             "stable": self.stable,
             "floquet_max_abs": self.floquet_max_abs,
+            "line_load_max_N_per_m": None if self.line_load_max != self.line_load_max
+            else self.line_load_max,
+            "opening_max_m": None if self.opening_max != self.opening_max
+            else self.opening_max,
         }
 
 
 def summarise(ss: SteadyState, max_order: float = 10.0,
-              harmonics: bool = True) -> ResponseSummary:
+              harmonics: bool = True, system=None) -> ResponseSummary:
     """Amplitude, mean, gap extremes and (with ``harmonics``) labelled lines of a steady state.
 
-    Sweeps skip the spectra (``harmonics=False``): they need only the scalars.
+    Sweeps skip the spectra (``harmonics=False``): they need only the scalars. With
+    ``system`` (the :class:`~clampband.dynamics.DynamicSystem` solved), the joint's
+    largest line load and opening too (:func:`~.joint_margins.axisymmetric_loads`).
     A steady state that is not ``ok`` gives a summary with its status and
     message and NaN for every quantity: whatever trajectory the solver kept
     is not a steady state, and no number is read from it.
@@ -116,6 +127,8 @@ def summarise(ss: SteadyState, max_order: float = 10.0,
                                transient_time=ss.transient_time)
     z, zr = ss.x[:, 0], ss.x[:, 1]
     k = ss.period_multiple
+    loads = (nan, nan) if system is None else axisymmetric_loads(
+        ss, float(system.P[I_KS]), system.params, system.amplitude_m)
     return ResponseSummary(
         frequency_hz=ss.frequency_hz,
         period_multiple=k,
@@ -130,4 +143,6 @@ def summarise(ss: SteadyState, max_order: float = 10.0,
         transient_time=ss.transient_time,
         stable=ss.stable,
         floquet_max_abs=ss.floquet_max_abs,
+        line_load_max=loads[0],
+        opening_max=loads[1],
     )

@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import validation as V
+from ..coefficients import derive, static_line_load
 from ..dynamics import DynamicSystem
 from ..errors import InputError
 from ..model.excitation import HarmonicBase, harmonic
 from ..parameters import JointParameters
 from ..solvers.base import Status, SteadyState, get_solver
 from .harmonics import ResponseSummary, summarise
+from .joint_margins import JointLimits, summary_lines
 from .stepping import carried_state, stepped_sine
 
 
@@ -27,8 +30,17 @@ class SteadyResponse:
     summary: ResponseSummary
     excitation: HarmonicBase = field(default_factory=harmonic)
 
+    def margins(self):
+        """The joint's margins at this steady state
+        (:class:`~clampband.analysis.joint_margins.JointMargins`, scalars)."""
+        return JointLimits.of(self.params).assess(self.summary.line_load_max,
+                                                  self.summary.opening_max)
+
     def to_json(self) -> dict:
         out = self.summary.to_json()
+        m = self.margins()
+        out.update({k: v[0] for k, v in m.to_json().items()})
+        out["capacity_limits"] = m.limits.to_json()
         out["method"] = self.method
         out["Z_H_m"] = self.excitation.amplitude_m
         out["periods_used"] = self.steady.periods_used
@@ -50,8 +62,28 @@ class SteadyResponse:
                    "status": ss.status.value, "method": self.method,
                    "amplitude_m": self.summary.amplitude, "mean_m": self.summary.mean,
                    "excitation_Z_H_m": self.excitation.amplitude_m,
+                   **self._margin_attrs(),
                    **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
         return ds
+
+    def capacity_lines(self) -> list[str]:
+        """The joint's load and margins in words, and whether it lies beyond its
+        capacity or the small-displacement range (empty without a steady state)."""
+        m = self.margins()
+        if not np.isfinite(m.line_load_max):
+            return []
+        lines = [f"joint: line load up to {float(m.line_load_max):.4g} N/m; margins to gap "
+                 f"onset {float(m.margin_gap_onset):.4g}, slip onset "
+                 f"{float(m.margin_slip_onset):.4g}, slip-out {float(m.margin_slip_out):.4g} "
+                 "N/m"]
+        f = [self.summary.frequency_hz]
+        return lines + summary_lines(m.limits, [("", f, m)])
+
+    def _margin_attrs(self) -> dict:
+        m = self.margins()
+        out = {k: (np.nan if v[0] is None else v[0]) for k, v in m.to_json().items()}
+        out = {k: (int(v) if isinstance(v, bool) else v) for k, v in out.items()}
+        return {**out, **m.limits.attrs()}
 
     def plot(self, ax=None, path=None, fig=None):
         """Time responses and spectra of the steady state, as Fig. 12.
@@ -90,7 +122,7 @@ def steady_response(params: JointParameters, frequency_hz: float, method: str = 
     ss = get_solver(method)(system, **(settings or {})).solve(f, x0)
     if not ss.ok and ss.status is not Status.NOT_PERIODIC:
         ss.raise_for_status()
-    return SteadyResponse(params, method, dict(settings), ss, summarise(ss),
+    return SteadyResponse(params, method, dict(settings), ss, summarise(ss, system=system),
                           system.excitation)
 
 
@@ -124,6 +156,41 @@ class JumpSimulation:
             (self.period_t >= t_end - max(last * dur, 5.0 / f) - ENVELOPE_PERIODS / f)
         return self.period_amplitude[sel]
 
+    def segment_loads(self) -> tuple[np.ndarray, np.ndarray]:
+        """The largest line load (N/m, per ``2 pi R0``) and opening ``Z_R`` (m) of each
+        schedule segment.
+
+        The shell's ``k_s ((z - z_H)/2 - z_r)`` of Eq. (22) at the samples, with the base
+        ``z_H = Z_H sin(phi)`` of the phase-continuous schedule (as the time integrator
+        steps it); the largest sample, so below the true peak by what falls between two
+        samples (about 1 % at 32 samples a period near the paper's jump).
+        """
+        k_s = derive(self.params).k_s
+        t = np.asarray(self.t, float)
+        z, zr = self.x[:, 0], self.x[:, 1]
+        loads, openings = [], []
+        t0 = phase = 0.0
+        for f, dur in self.schedule:
+            sel = (t >= t0 - 1e-12) & (t < t0 + dur - 1e-12)
+            zh = self.excitation.amplitude_m * np.sin(phase + 2.0 * math.pi * f * (t[sel] - t0))
+            p = k_s * (0.5 * (z[sel] - zh) - zr[sel])
+            ok = sel.any() and np.all(np.isfinite(p))
+            loads.append(float(static_line_load(self.params, p.max())) if ok else math.nan)
+            openings.append(float(2.0 * zr[sel].max()) if ok else math.nan)
+            phase += 2.0 * math.pi * f * dur
+            t0 += dur
+        return np.array(loads), np.array(openings)
+
+    def margins(self):
+        """The joint's margins per schedule segment
+        (:class:`~clampband.analysis.joint_margins.JointMargins`)."""
+        return JointLimits.of(self.params).assess(*self.segment_loads())
+
+    def capacity_lines(self) -> list[str]:
+        """Where the segments lie beyond the joint's capacity (none if nowhere)."""
+        m = self.margins()
+        return summary_lines(m.limits, [("", [f for f, _d in self.schedule], m)])
+
     def segment_amplitudes(self) -> list[float]:
         """Payload amplitude at the end of each schedule segment (median of its last 10 %)."""
         return [float(np.median(a)) if a.size else float("nan")
@@ -153,6 +220,8 @@ class JumpSimulation:
             "schedule": [{"frequency_hz": f, "duration_s": d} for f, d in self.schedule],
             "Z_H_m": self.excitation.amplitude_m,
             "segment_end_amplitude_m": seg,
+            **{f"segment_{k}": v for k, v in self.margins().to_json().items()},
+            "capacity_limits": JointLimits.of(self.params).to_json(),
             "hysteresis": self.verdict()[0],
             "verdict": self.verdict()[1],
             "period_t_s": self.period_t.tolist(),

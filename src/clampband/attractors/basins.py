@@ -19,7 +19,13 @@ import numpy as np
 from .. import validation as V
 from ..errors import InputError
 from .model import OrbitModel
-from .search import SEARCH_OPTIONS, AttractorSet, check_search_memory, find_attractors
+from .search import (
+    SEARCH_OPTIONS,
+    AttractorSet,
+    check_search_memory,
+    find_attractors,
+    margin_data_vars,
+)
 
 DEFAULT_GRID = (60, 60)
 
@@ -57,13 +63,13 @@ class BasinMap:
 
     def to_xarray(self):
         """The attractor index of each grid state on (``y``, ``x``) named after the two state
-        components, with the slice shares and the attractors' amplitudes along
-        ``attractor``."""
+        components, with the slice shares, the attractors' amplitudes and the joint's
+        margins along ``attractor``."""
         import xarray as xr
 
         ax, ay = self.axes
         A = self.attractors
-        return xr.Dataset(
+        ds = xr.Dataset(
             {"label": ((ay, ax), self.labels.astype(np.int32),
                        {"units": "1", "long_name": "attractor index of the initial state, "
                                                    "-1: not settled"}),
@@ -79,6 +85,12 @@ class BasinMap:
                     "attractor": np.arange(len(A))},
             attrs={"frequency_hz": self.frequency_hz, "not_settled": int(np.sum(self.labels < 0)),
                    "wall_time_s": self.result.wall_time_s})
+        m = self.result.margins()
+        if m is not None:
+            for k, v in margin_data_vars(m, ("attractor",)).items():
+                ds[k] = v
+            ds.attrs.update(self.result.limits.attrs())
+        return ds
 
     def plot(self, ax=None, path=None):
         """The slice coloured by attractor with a legend (k, amplitude); grey: not settled.

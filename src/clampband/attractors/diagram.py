@@ -30,14 +30,18 @@ import numpy as np
 
 from .. import validation as V
 from ..analysis.continuation import Branch, ContinuationSettings, continue_branch
+from ..analysis.joint_margins import JointLimits, JointMargins, frequency_ranges
 from ..errors import InputError
 from .model import OrbitModel
 from .search import (
     SEARCH_OPTIONS,
     Attractor,
     AttractorSet,
+    attractor_margins,
+    capacity_summary,
     check_search_arguments,
     find_attractors,
+    margin_data_vars,
     wilson_interval,
 )
 
@@ -79,6 +83,58 @@ class AttractorDiagram:
         return np.array([s.attractors[s.from_rest].amplitude if s.from_rest is not None
                          else math.nan for s in self.sets])
 
+    @property
+    def limits(self) -> JointLimits | None:
+        """The joint's levels the attractors are compared with (None: no joint)."""
+        return next((s.limits for s in self.sets if getattr(s, "limits", None) is not None),
+                    None)
+
+    def margins(self) -> JointMargins | None:
+        """The joint's margins and flags of the attractors along (frequency, slot), as
+        :meth:`to_xarray` (NaN and False in a slot without an attractor); None without a
+        joint."""
+        n = max([len(s.attractors) for s in self.sets] + [1])
+        flat = [s.attractors[j] if j < len(s.attractors) else None
+                for s in self.sets for j in range(n)]
+        return attractor_margins(self.limits, flat, (len(self.sets), n))
+
+    def largest_line_load(self) -> np.ndarray:
+        """The largest tension line load of any attractor per grid frequency (N/m, per
+        unit length of ``2 pi R0``; NaN: none found or no joint)."""
+        return _row_max(None if self.limits is None else self.margins().line_load_max,
+                        len(self.sets))
+
+    def largest_opening(self) -> np.ndarray:
+        """The largest opening ``Z_R`` of any attractor per grid frequency (m; NaN: none)."""
+        return _row_max(None if self.limits is None else self.margins().opening_max,
+                        len(self.sets))
+
+    def slip_out_margin(self, period_multiple: int | None = None) -> tuple[float, float]:
+        """``(margin N/m, frequency Hz)``: the smallest margin to slip-out of the attractors
+        (of ``period_multiple`` if given) and where; ``(nan, nan)`` if none."""
+        m = self.margins()
+        if m is None:
+            return math.nan, math.nan
+        k = np.array([[a.period_multiple for a in s.attractors]
+                      + [0] * (m.line_load_max.shape[1] - len(s.attractors))
+                      for s in self.sets]).reshape(m.line_load_max.shape)
+        margin = np.where(np.isfinite(m.margin_slip_out) & (
+            (k == period_multiple) if period_multiple is not None else (k > 0)),
+            m.margin_slip_out, np.nan)
+        if not np.any(np.isfinite(margin)):
+            return math.nan, math.nan
+        i, _ = np.unravel_index(int(np.nanargmin(margin)), margin.shape)
+        return float(np.nanmin(margin)), float(self.frequencies_hz[i])
+
+    def capacity_lines(self) -> list[str]:
+        """Where attractors lie beyond the joint's capacity or the small-displacement
+        range, as summary lines (none if nowhere)."""
+        m = self.margins()
+        if m is None:
+            return []
+        return capacity_summary(self.limits, m, lambda mask: frequency_ranges(
+            self.frequencies_hz, np.asarray(mask).any(axis=1)))
+
     def coexisting(self) -> list[tuple[float, int]]:
         """``(frequency, number of stable responses)`` where there is more than one."""
         return [(float(f), len(s.attractors)) for f, s in zip(self.frequencies_hz, self.sets)
@@ -112,19 +168,32 @@ class AttractorDiagram:
 
     def to_json(self, model: OrbitModel | None = None) -> dict:
         u = {"m": "_m", "rad": "_rad"}.get(self.response_unit, "")
-        return {"frequency_hz": self.frequencies_hz.tolist(), "samples": self.samples,
-                "kmax": self.kmax, "seed": self.seed,
-                "branches": self.branch_summary(),
-                "folds_hz": list(self.folds_hz),
-                "period_doublings_hz": list(self.period_doublings_hz),
-                "neimark_sacker_hz": list(self.neimark_sacker_hz),
-                "coexisting": [{"frequency_hz": f, "stable_responses": n}
-                               for f, n in self.coexisting()],
-                f"largest_amplitude{u}": _nan_none(self.largest_amplitude()),
-                f"from_rest_amplitude{u}": _nan_none(self.from_rest_amplitude()),
-                "per_frequency": [s.to_json(model) for s in self.sets],
-                "wall_time_s": self.wall_time_s, "search_time_s": self.search_time_s,
-                "continuation_time_s": self.continuation_time_s, "notes": list(self.notes)}
+        out = {"frequency_hz": self.frequencies_hz.tolist(), "samples": self.samples,
+               "kmax": self.kmax, "seed": self.seed,
+               "branches": self.branch_summary(),
+               "folds_hz": list(self.folds_hz),
+               "period_doublings_hz": list(self.period_doublings_hz),
+               "neimark_sacker_hz": list(self.neimark_sacker_hz),
+               "coexisting": [{"frequency_hz": f, "stable_responses": n}
+                              for f, n in self.coexisting()],
+               f"largest_amplitude{u}": _nan_none(self.largest_amplitude()),
+               f"from_rest_amplitude{u}": _nan_none(self.from_rest_amplitude())}
+        m = self.margins()
+        if m is not None:
+            # per grid frequency, the attractor most loaded; each attractor's own margins
+            # are in per_frequency
+            out["capacity_limits"] = self.limits.to_json()
+            out["largest_line_load_max_N_per_m"] = _nan_none(self.largest_line_load())
+            out["largest_opening_max_m"] = _nan_none(self.largest_opening())
+            out["beyond_capacity_hz"] = [float(f) for f, b in zip(
+                self.frequencies_hz, m.beyond_capacity.any(axis=1)) if b]
+            out["beyond_small_displacement_hz"] = [float(f) for f, b in zip(
+                self.frequencies_hz, m.beyond_small_displacement.any(axis=1)) if b]
+        out.update({"per_frequency": [s.to_json(model) for s in self.sets],
+                    "wall_time_s": self.wall_time_s, "search_time_s": self.search_time_s,
+                    "continuation_time_s": self.continuation_time_s,
+                    "notes": list(self.notes)})
+        return out
 
     def to_xarray(self):
         """Attractors along (frequency, slot) and branch points along ``point``, with units."""
@@ -175,6 +244,11 @@ class AttractorDiagram:
                    "folds_hz": np.array(self.folds_hz, float),
                    "period_doublings_hz": np.array(self.period_doublings_hz, float),
                    "wall_time_s": self.wall_time_s})
+        m = self.margins()
+        if m is not None:
+            for k, v in margin_data_vars(m, dims).items():
+                ds[k] = v
+            ds.attrs.update(self.limits.attrs())
         return ds
 
     def plot(self, ax=None, path=None, sweep=None, log=True):
@@ -192,6 +266,16 @@ class AttractorDiagram:
 
 def _nan_none(a):
     return [None if not math.isfinite(v) else float(v) for v in a]
+
+
+def _row_max(a, n: int) -> np.ndarray:
+    """The largest finite value of each row of ``a`` (NaN for a row without one, or all
+    NaN for ``a`` None)."""
+    if a is None:
+        return np.full(n, math.nan)
+    a = np.asarray(a, float)
+    ok = np.isfinite(a)
+    return np.where(ok.any(axis=1), np.max(np.where(ok, a, -np.inf), axis=1), math.nan)
 
 
 def _on_branch(a: Attractor, b: Branch, scale_of) -> bool:

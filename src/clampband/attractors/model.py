@@ -92,6 +92,19 @@ class OrbitModel(abc.ABC):
         the frequency, e.g. through its excitation, reads it from ``ss``)."""
         return self.describe(ss.x)
 
+    def joint_limits(self):
+        """The joint's static levels and small-displacement limits
+        (:class:`~clampband.analysis.joint_margins.JointLimits`); None for a model without
+        a clamp band joint (the reference oscillators)."""
+        return None
+
+    def joint_loads(self, ss: SteadyState):
+        """``(line_load_max, opening_max, rotation_max)`` of a converged orbit: the largest
+        tension line load (N/m, per unit length of ``2 pi R0``), the largest opening
+        ``Z_R`` (m) and the largest rocking rotation ``|phi|`` (rad; None for a model
+        without one); None for a model without a clamp band joint."""
+        return None
+
     def releases_gil(self) -> bool:
         """True when :meth:`periods` and :meth:`steady_state` run without the GIL
         (then samples run in threads)."""
@@ -226,6 +239,22 @@ class JointModel(OrbitModel):
         out["zr_min"] = float(samples[:, 1].min())
         out["zr_max"] = float(samples[:, 1].max())
         return out
+
+    def joint_limits(self):
+        from ..analysis.joint_margins import JointLimits
+
+        return JointLimits.of(self.params)
+
+    def joint_loads(self, ss):
+        """The shell's largest tension ``k_s ((z - z_H)/2 - z_r)`` in the static convention
+        and the largest ``Z_R = 2 z_r``
+        (:func:`~clampband.analysis.joint_margins.axisymmetric_loads`); no rotation."""
+        from ..analysis.joint_margins import axisymmetric_loads
+        from ..dynamics import I_KS
+
+        p, z = axisymmetric_loads(ss, float(self.system.P[I_KS]), self.params,
+                                  self.system.amplitude_m)
+        return p, z, None
 
 
 def poincare_points(ss: SteadyState) -> np.ndarray:

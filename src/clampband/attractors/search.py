@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validation as V
+from ..analysis.joint_margins import JointLimits, JointMargins
 from ..errors import InputError, SolverError
 from ..solvers.base import SteadyState
 from .model import OrbitModel, poincare_points
@@ -80,6 +81,10 @@ class Attractor:
     basin_count, basin_fraction, basin_ci : samples that end on it, their share, and
         its 95 % Wilson interval
     found_by : "rest", "seed" or "sample"
+    line_load_max, opening_max, rotation_max : the joint's largest tension line load
+        (N/m, per unit length of ``2 pi R0``), opening ``Z_R`` (m) and rocking rotation
+        (rad; None without one) over the orbit (:meth:`OrbitModel.joint_loads`)
+    limits : the joint's levels they are compared with (None: the model has no joint)
     """
 
     frequency_hz: float
@@ -95,14 +100,25 @@ class Attractor:
     basin_fraction: float = 0.0
     basin_ci: tuple[float, float] = (0.0, 1.0)
     found_by: str = "sample"
+    line_load_max: float = math.nan
+    opening_max: float = math.nan
+    rotation_max: float | None = None
+    limits: JointLimits | None = None
 
     @classmethod
     def from_steady_state(cls, model: OrbitModel, ss: SteadyState, found_by: str) -> Attractor:
         d = model.describe_steady_state(ss)
-        return cls(frequency_hz=float(ss.frequency_hz), period_multiple=int(ss.period_multiple),
-                   points=poincare_points(ss), steady_state=ss, amplitude=d["amplitude"],
-                   mean=d["mean"], floquet_max_abs=float(ss.floquet_max_abs),
-                   describe=d, stable=bool(ss.stable), found_by=found_by)
+        a = cls(frequency_hz=float(ss.frequency_hz), period_multiple=int(ss.period_multiple),
+                points=poincare_points(ss), steady_state=ss, amplitude=d["amplitude"],
+                mean=d["mean"], floquet_max_abs=float(ss.floquet_max_abs),
+                describe=d, stable=bool(ss.stable), found_by=found_by)
+        a.limits = model_limits(model)
+        loads = getattr(model, "joint_loads", lambda _ss: None)(ss)
+        if a.limits is not None and loads is not None:
+            p, z, rot = loads
+            a.line_load_max, a.opening_max = float(p), float(z)
+            a.rotation_max = None if rot is None else float(rot)
+        return a
 
     @property
     def multipliers(self) -> np.ndarray:
@@ -116,6 +132,37 @@ class Attractor:
         return (self.period_multiple == other.period_multiple
                 and self.distance(other.points[0], scale) < tol)
 
+    def margins(self) -> JointMargins | None:
+        """The joint's margins and flags at this orbit (scalars; None without a joint)."""
+        if self.limits is None:
+            return None
+        return self.limits.assess(self.line_load_max, self.opening_max, self.rotation_max)
+
+    def capacity_json(self) -> dict:
+        """The joint's loads, margins (N/m) and flags at this orbit (empty without a
+        joint; None for a number not computed)."""
+        m = self.margins()
+        if m is None:
+            return {}
+        out = {k: v[0] for k, v in m.to_json().items()}
+        out["opening_max_m"] = _finite_or_none(self.opening_max)
+        if self.rotation_max is not None:
+            out["rotation_max_rad"] = _finite_or_none(self.rotation_max)
+        return out
+
+    def capacity_text(self, line_load: bool = True) -> str:
+        """The line load (with ``line_load``) and the margin to slip-out in words, and the
+        flags (``""`` without a joint)."""
+        m = self.margins()
+        if m is None or not math.isfinite(self.line_load_max):
+            return ""
+        text = f"line load max {self.line_load_max:.4g} N/m, " if line_load else ""
+        text += f"slip-out margin {float(m.margin_slip_out):.4g} N/m"
+        flags = [t for t, f in (("BEYOND CAPACITY", m.beyond_capacity),
+                                ("beyond small displacements", m.beyond_small_displacement))
+                 if bool(f)]
+        return text + (f" ({', '.join(flags)})" if flags else "")
+
     def to_json(self, model: OrbitModel | None = None) -> dict:
         unit = model.state_units[model.response] if model is not None else "m"
         suffix = {"m": "_m", "rad": "_rad"}.get(unit, "")
@@ -127,11 +174,78 @@ class Attractor:
         # a model's further outputs carry their units in their names (e.g. rocking_deg)
         out.update({k: v for k, v in self.describe.items()
                     if k not in ("amplitude", "mean", "zr_min", "zr_max")})
+        out.update(self.capacity_json())
         out.update({"stable": self.stable, "floquet_max_abs": self.floquet_max_abs,
                     "basin_fraction": self.basin_fraction, "basin_ci": list(self.basin_ci),
                     "basin_count": self.basin_count, "found_by": self.found_by,
                     "state_at_phase0": [float(v) for v in self.points[0]]})
         return out
+
+
+def _finite_or_none(v):
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+def model_limits(model) -> JointLimits | None:
+    """:meth:`OrbitModel.joint_limits` of ``model`` (None for a model without it)."""
+    f = getattr(model, "joint_limits", None)
+    return None if f is None else f()
+
+
+def attractor_margins(limits: JointLimits | None, attractors, shape=None
+                      ) -> JointMargins | None:
+    """The margins of ``attractors`` (a flat list, ``None`` entries: no attractor, NaN),
+    reshaped to ``shape`` (default: one per attractor); None without ``limits``."""
+    if limits is None:
+        return None
+    A = list(attractors)
+    shape = (len(A),) if shape is None else tuple(shape)
+
+    def col(name):
+        return np.array([math.nan if a is None or getattr(a, name) is None
+                         else getattr(a, name) for a in A], float).reshape(shape)
+
+    rotating = any(a is not None and a.rotation_max is not None for a in A)
+    return limits.assess(col("line_load_max"), col("opening_max"),
+                         col("rotation_max") if rotating else None)
+
+
+def margin_data_vars(m: JointMargins, dims: tuple[str, ...]) -> dict:
+    """The margins' xarray variables over ``dims`` with the opening and (if any) the
+    rotation."""
+    out = m.data_vars(dims)
+    out["opening_max"] = (dims, np.asarray(m.opening_max, float),
+                          {"units": "m", "long_name": "largest joint opening Z_R"})
+    if m.rotation_max is not None:
+        out["rotation_max"] = (dims, np.asarray(m.rotation_max, float),
+                               {"units": "rad", "long_name": "largest rocking rotation |phi|"})
+    return out
+
+
+def capacity_summary(limits: JointLimits, m: JointMargins, where) -> list[str]:
+    """Text lines naming the attractors beyond the joint's capacity and beyond the
+    small-displacement range (none if none is). ``where(mask)`` says where the attractors
+    of a mask over ``m``'s points lie (e.g. ``"#0, #2"`` or ``"100-140 Hz"``)."""
+    lines = []
+    total = int(np.sum(np.isfinite(m.line_load_max)))
+    cap = np.asarray(m.beyond_capacity, bool)
+    if cap.any():
+        worst = float(np.nanmax(np.asarray(m.line_load_max)[cap]))
+        lines.append(f"beyond the joint's capacity: {int(cap.sum())} of {total} attractors "
+                     f"({where(cap)}), line load up to {worst:.4g} N/m, above the slip-out "
+                     f"level {limits.slip_out_N_per_m:.4g} N/m, where the V-segment slides "
+                     "out and the model no longer holds")
+    sd = np.asarray(m.beyond_small_displacement, bool)
+    if sd.any():
+        named = []
+        if np.any(m.beyond_opening):
+            named.append(f"opening above {limits.opening_limit_m:.4g} m (the V-segment "
+                         "leaves the flank)")
+        if np.any(m.beyond_rotation):
+            named.append(f"rotation above {limits.rotation_limit_rad:g} rad (small angles)")
+        lines.append(f"beyond the small-displacement range: {int(sd.sum())} of {total} "
+                     f"attractors ({where(sd)}): {' and '.join(named)}")
+    return lines
 
 
 @dataclass
@@ -158,6 +272,7 @@ class AttractorSet:
     state_names: tuple = ()
     state_units: tuple = ()  # of the model's states (empty: displacements m, "d*" m/s)
     response: int = 0  # the component whose amplitude orders the attractors
+    limits: JointLimits | None = None  # the joint's levels (None: the model has no joint)
 
     @property
     def response_unit(self) -> str:
@@ -171,6 +286,20 @@ class AttractorSet:
     def largest(self) -> Attractor | None:
         """The stable response of largest amplitude (the worst case), or None."""
         return self.attractors[0] if self.attractors else None
+
+    def margins(self) -> JointMargins | None:
+        """The joint's margins and flags of the attractors (along ``attractor``; None
+        without a joint)."""
+        return attractor_margins(self.limits, self.attractors)
+
+    def capacity_lines(self) -> list[str]:
+        """Which attractors lie beyond the joint's capacity or the small-displacement
+        range, as summary lines (none if none does)."""
+        m = self.margins()
+        if m is None:
+            return []
+        return capacity_summary(self.limits, m, lambda mask: ", ".join(
+            f"#{i}" for i in np.nonzero(mask)[0]))
 
     def to_xarray(self):
         """The attractors along ``attractor`` (largest first) and the samples' fates along
@@ -220,6 +349,11 @@ class AttractorSet:
         for k in extra:
             ds[k] = ("attractor", np.array([a.describe[k] for a in A], float),
                      {"units": _unit_of(k)})
+        m = self.margins()
+        if m is not None:
+            for k, v in margin_data_vars(m, ("attractor",)).items():
+                ds[k] = v
+            ds.attrs.update(self.limits.attrs())
         return ds
 
     def plot(self, ax=None, path=None):
@@ -231,17 +365,24 @@ class AttractorSet:
         return finish(plot_attractor_set(self, ax=ax), path)
 
     def to_json(self, model: OrbitModel | None = None) -> dict:
-        return {"frequency_hz": self.frequency_hz, "samples": self.samples,
-                "not_settled": self.not_settled,
-                "not_settled_share": self.not_settled / self.samples if self.samples else 0.0,
-                "not_settled_reasons": dict(self.not_settled_reasons),
-                "kmax": self.kmax, "seed": self.seed,
-                "from_rest": self.from_rest,
-                "box": {"centre": self.box_centre.tolist(),
-                        "half_width": self.box_half_width.tolist(),
-                        "state": list(self.state_names)},
-                "attractors": [a.to_json(model) for a in self.attractors],
-                "wall_time_s": self.wall_time_s}
+        out = {"frequency_hz": self.frequency_hz, "samples": self.samples,
+               "not_settled": self.not_settled,
+               "not_settled_share": self.not_settled / self.samples if self.samples else 0.0,
+               "not_settled_reasons": dict(self.not_settled_reasons),
+               "kmax": self.kmax, "seed": self.seed,
+               "from_rest": self.from_rest,
+               "box": {"centre": self.box_centre.tolist(),
+                       "half_width": self.box_half_width.tolist(),
+                       "state": list(self.state_names)},
+               "attractors": [a.to_json(model) for a in self.attractors],
+               "wall_time_s": self.wall_time_s}
+        m = self.margins()
+        if m is not None:
+            out["capacity_limits"] = self.limits.to_json()
+            out["beyond_capacity_attractors"] = np.nonzero(m.beyond_capacity)[0].tolist()
+            out["beyond_small_displacement_attractors"] = np.nonzero(
+                m.beyond_small_displacement)[0].tolist()
+        return out
 
 
 # --- the search -----------------------------------------------------------------------
@@ -536,7 +677,8 @@ def find_attractors(model: OrbitModel, frequency_hz: float, samples: int = 256, 
         not_settled_reasons=reasons,
         from_rest=None if from_rest is None else new_index[from_rest],
         wall_time_s=time.perf_counter() - t0, state_names=tuple(model.state_names),
-        state_units=tuple(model.state_units), response=int(model.response))
+        state_units=tuple(model.state_units), response=int(model.response),
+        limits=model_limits(model))
 
 
 def _cpu_count() -> int:

@@ -234,6 +234,24 @@ class SectorModel(OrbitModel):
                "moment_amplitude_Nm": 0.5 * float(np.ptp(mom))}
         return out
 
+    def joint_limits(self):
+        from ..analysis.joint_margins import JointLimits
+
+        return JointLimits.of(self.params)
+
+    def joint_loads(self, ss: SteadyState):
+        """The largest tension line load of any sector (N/m, per unit length of
+        ``2 pi R0``, the static levels' convention), the largest opening ``Z_R`` of any
+        sector (m) and the largest rocking rotation ``|phi|`` (rad; None for ``N = 1``)
+        of a converged orbit (NaN if it has none)."""
+        rot = None if self._rock is None else math.nan
+        if not ss.ok or len(ss.x) == 0 or not np.all(np.isfinite(ss.x)):
+            return math.nan, math.nan, rot
+        out = self.outputs(ss.x, ss.frequency_hz)
+        if self._rock is not None:
+            rot = float(np.max(np.abs(ss.x[:, self._rock])))
+        return out["line_load_max_N_per_m"], out["opening_max_m"], rot
+
     def describe(self, samples: np.ndarray, frequency_hz: float | None = None) -> dict:
         out = super().describe(samples)
         out.update(self.outputs(samples, frequency_hz))

@@ -8,7 +8,9 @@ searches every stable steady state on a frequency grid
 continuation: each grid frequency is seeded with the attractors of its
 neighbours) and reports, per frequency, the largest stable amplitude, its
 period multiple, the from-rest amplitude, how many stable responses were
-found and how many samples did not settle.
+found and how many samples did not settle; and the joint's largest line load and
+opening of any stable response there, with its margins to gap onset, slip onset and
+slip-out (:mod:`clampband.analysis.joint_margins`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..analysis.joint_margins import JointLimits, JointMargins, summary_lines
 
 #: name -> (units, meaning) of the per-frequency arrays of :class:`WorstCase`
 QUANTITIES = {
@@ -41,6 +45,10 @@ class WorstCase:
     n_attractors, not_settled : see :data:`QUANTITIES`
     samples, kmax, seed : of the search at each frequency
     wall_time_s : time of the whole search (s)
+    line_load_max_N_per_m, opening_max_m : the largest tension line load (per unit length
+        of ``2 pi R0``) and opening ``Z_R`` of any stable response found at each frequency
+        (NaN: none; None: not computed)
+    limits : the joint's levels they are compared with
     """
 
     frequency_hz: np.ndarray
@@ -53,6 +61,21 @@ class WorstCase:
     kmax: int
     seed: int | None
     wall_time_s: float = 0.0
+    line_load_max_N_per_m: np.ndarray | None = None
+    opening_max_m: np.ndarray | None = None
+    limits: JointLimits | None = None
+
+    def margins(self) -> JointMargins | None:
+        """The joint's margins and flags per grid frequency (None: not computed)."""
+        if self.limits is None or self.line_load_max_N_per_m is None:
+            return None
+        return self.limits.assess(self.line_load_max_N_per_m, self.opening_max_m)
+
+    def capacity_lines(self) -> list[str]:
+        """Where the worst case lies beyond the joint's capacity or the small-displacement
+        range, as summary lines (none if nowhere)."""
+        m = self.margins()
+        return [] if m is None else summary_lines(self.limits, [("", self.frequency_hz, m)])
 
     def worst(self) -> tuple[float, float, int]:
         """``(amplitude m, frequency Hz, k)`` of the largest stable response over the band,
@@ -78,6 +101,13 @@ class WorstCase:
         out["worst"] = {"amplitude_m": None if not math.isfinite(a) else a,
                         "frequency_hz": None if not math.isfinite(f) else f,
                         "period_multiple": k}
+        m = self.margins()
+        if m is not None:
+            out.update(m.to_json())
+            out["opening_max_m"] = clean(self.opening_max_m)
+            out["capacity_limits"] = self.limits.to_json()
+            out["units"].update({k: "N/m" for k in m.to_json() if k.endswith("_N_per_m")})
+            out["units"]["opening_max_m"] = "m"
         out.update(samples=self.samples, kmax=self.kmax, seed=self.seed,
                    wall_time_s=self.wall_time_s)
         return out
@@ -88,11 +118,21 @@ class WorstCase:
 
         data = {name: ("frequency", np.asarray(getattr(self, name)),
                        {"units": u, "long_name": d}) for name, (u, d) in QUANTITIES.items()}
+        attrs = {"samples": self.samples, "kmax": self.kmax,
+                 "seed": -1 if self.seed is None else self.seed,
+                 "wall_time_s": self.wall_time_s}
+        m = self.margins()
+        if m is not None:
+            data.update(m.data_vars(("frequency",)))
+            data["line_load_max"][2]["long_name"] = (
+                "largest tension line load of any stable response (per unit length of "
+                "2 pi R0)")
+            data["opening_max"] = ("frequency", np.asarray(self.opening_max_m, float),
+                                   {"units": "m", "long_name": "largest joint opening Z_R "
+                                                               "of any stable response"})
+            attrs.update(self.limits.attrs())
         return xr.Dataset(data, coords={"frequency": ("frequency", self.frequency_hz,
-                                                      {"units": "Hz"})},
-                          attrs={"samples": self.samples, "kmax": self.kmax,
-                                 "seed": -1 if self.seed is None else self.seed,
-                                 "wall_time_s": self.wall_time_s})
+                                                      {"units": "Hz"})}, attrs=attrs)
 
     def plot(self, ax=None, path=None):
         """Largest stable amplitude and the from-rest amplitude against frequency.
@@ -138,4 +178,6 @@ def worst_case_response(params, freqs, samples: int = 32, kmax: int = 6, seed: i
         from_rest_amplitude_m=d.from_rest_amplitude(),
         n_attractors=np.array([len(s.attractors) for s in d.sets]),
         not_settled=np.array([s.not_settled for s in d.sets]),
-        samples=d.samples, kmax=d.kmax, seed=seed, wall_time_s=time.perf_counter() - t0)
+        samples=d.samples, kmax=d.kmax, seed=seed, wall_time_s=time.perf_counter() - t0,
+        line_load_max_N_per_m=d.largest_line_load(), opening_max_m=d.largest_opening(),
+        limits=d.limits)

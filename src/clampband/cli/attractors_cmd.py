@@ -38,9 +38,11 @@ def _fmt_attractor(i, a, zr=True) -> str:
     if zr and "zr_min" in a.describe:
         extra = (f", z_r {a.describe['zr_min'] * 1e6:.3g}..{a.describe['zr_max'] * 1e6:.3g}"
                  " um")
+    joint = a.capacity_text()
     return (f"  #{i}: k = {a.period_multiple}, amplitude {a.amplitude * 1e3:.4g} mm, "
             f"mean {a.mean * 1e3:.4g} mm{extra}, max |multiplier| {a.floquet_max_abs:.3f}, "
-            f"basin {100 * a.basin_fraction:.1f} % {ci} ({a.found_by})")
+            f"basin {100 * a.basin_fraction:.1f} % {ci} ({a.found_by})"
+            + (f"; {joint}" if joint else ""))
 
 
 @click.command("attractors")
@@ -141,12 +143,13 @@ def _fmt_sector(i, a) -> str:
     """One attractor of the sector model: k, rocking, axial amplitude, line load, opening."""
     d = a.describe
     ci = f"[{a.basin_ci[0]:.2f}, {a.basin_ci[1]:.2f}]"
+    joint = a.capacity_text(line_load=False)
     return (f"  #{i}: k = {a.period_multiple}, rocking {d['rocking_deg']:.4g} deg, axial "
             f"{d['z_amplitude_m'] * 1e3:.4g} mm, line load max "
             f"{d['line_load_max_N_per_m']:.5g} N/m (sector {d['line_load_max_sector']}), "
             f"Z_R max {d['opening_max_m'] * 1e6:.3g} um, max |multiplier| "
             f"{a.floquet_max_abs:.3f}, basin {100 * a.basin_fraction:.1f} % {ci} "
-            f"({a.found_by})")
+            f"({a.found_by})" + (f"; {joint}" if joint else ""))
 
 
 def _sector_header(model) -> dict:
@@ -201,6 +204,8 @@ def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path
     fmt = _fmt_sector if sector else _fmt_attractor
     for i, a in enumerate(res.attractors):
         click.echo(fmt(i, a) + ("  <- from rest" if i == res.from_rest else ""))
+    for line in res.capacity_lines():
+        click.echo(f"  {line}")
     if res.not_settled_reasons:
         for why, n in res.not_settled_reasons.items():
             click.echo(f"  not settled ({n}): {why}")
@@ -274,8 +279,13 @@ def _range(model, grid, samples, kmax, seed, do_continue, plot_path, out_path, a
     for k in ks:
         fs = [f for f, s in zip(d.frequencies_hz, d.sets)
               if any(a.period_multiple == k for a in s.attractors)]
+        margin, at = d.slip_out_margin(k)
         click.echo(f"  k = {k}: attractors at {len(fs)} grid frequencies, "
-                   f"{min(fs):g}..{max(fs):g} Hz")
+                   f"{min(fs):g}..{max(fs):g} Hz"
+                   + (f", smallest slip-out margin {margin:.4g} N/m (at {at:g} Hz)"
+                      if margin == margin else ""))
+    for line in d.capacity_lines():
+        click.echo(f"  {line}")
     for row in d.branch_summary():
         span = row["frequency_span_hz"]
         click.echo(f"  branch {row['branch']}: k = {row['period_multiple']}, "

@@ -240,6 +240,8 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
             click.echo(f"f = {freq:g} Hz  [{res.status}]  period = {res.period_multiple} T")
             for o, a in zip(res.outputs, d["output_amplitude_m"]):
                 click.echo(f"  {o}: amplitude {a:.6g} m")
+            for line in res.capacity_lines():
+                click.echo(f"  {line}")
         else:
             click.echo(f"f = {freq:g} Hz  [{res.status}]: no steady state"
                        + (f" ({res.message})" if res.message else ""))
@@ -262,6 +264,8 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
         click.echo(f"  payload amplitude {s.amplitude:.6g} m, mean (balance) {s.mean:.6g} m")
         click.echo(f"  flange opening z_r in [{s.zr_min:.4g}, {s.zr_max:.4g}] m")
         click.echo(f"  transient {s.transient_time:.4g} s ({resp.steady.periods_used} periods)")
+        for line in resp.capacity_lines():
+            click.echo(f"  {line}")
         click.echo("  harmonics of z:  " + ", ".join(
             f"{h.label}: {h.amplitude:.3g} m" for h in sorted(s.harmonics_z,
                                                              key=lambda h: -h.amplitude)[:6]))
@@ -404,12 +408,16 @@ def _frf_coupled(params, grid, direction, method, settings, payload, adapter, ou
         for sw in resp.sweeps:
             click.echo(f"{sw.direction} sweep: acceleration transmissibility from the base")
             click.echo(f"{'f [Hz]':>9} " + " ".join(f"{o:>16}" for o in resp.outputs)
-                       + f" {'Z_R max [m]':>12} {'force [N]':>11}  status")
+                       + f" {'Z_R max [m]':>12} {'force [N]':>11} {'slip-out margin':>15}"
+                       "  status")
             tr = [resp.transmissibility(sw, o) for o in resp.outputs]
+            slip_out = resp.margins(sw).margin_slip_out
             for i, f in enumerate(sw.freqs):
                 click.echo(f"{f:9.4g} " + " ".join(f"{t[i]:16.5g}" for t in tr)
-                           + f" {sw.opening_max_m[i]:12.4g} {sw.interface_force_N[i]:11.5g}  "
-                           f"{sw.status[i]}")
+                           + f" {sw.opening_max_m[i]:12.4g} {sw.interface_force_N[i]:11.5g} "
+                           f"{slip_out[i]:15.5g}  {sw.status[i]}")
+        for line in resp.capacity_lines():
+            click.echo(line)
     exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
 
 
@@ -449,6 +457,8 @@ def _frf_coupled_bending(params, grid, direction, method, settings, input_axes, 
             for i, f in enumerate(sw.freqs):
                 click.echo(f"{f:9.4g} {sw.rocking_deg[i]:14.5g} {pmax[i]:12.5g} "
                            + " ".join(f"{t[i]:16.5g}" for t in tr) + f"  {sw.status[i]}")
+        for line in resp.capacity_lines():
+            click.echo(line)
     exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
 
 
@@ -472,12 +482,15 @@ def _frf_bending(params, grid, direction, method, settings, input_axes, sectors,
         for sw in resp.sweeps:
             click.echo(f"{sw.direction} sweep")
             click.echo(f"{'f [Hz]':>9} {'rocking [deg]':>14} {'z [m]':>11} "
-                       f"{'p_max [N/m]':>12} {'gap margin':>11}  status")
-            pmax = sw.line_load_max.max(axis=1)
+                       f"{'p_max [N/m]':>12} {'gap margin':>11} {'slip-out margin':>15}"
+                       "  status")
+            m = resp.margins(sw)
             for i, f in enumerate(sw.freqs):
                 click.echo(f"{f:9.4g} {sw.rocking_deg[i]:14.5g} {sw.z_amplitude_m[i]:11.4g} "
-                           f"{pmax[i]:12.5g} {lv['gap_onset'] - pmax[i]:11.4g}  "
-                           f"{sw.status[i]}")
+                           f"{m.line_load_max[i]:12.5g} {m.margin_gap_onset[i]:11.4g} "
+                           f"{m.margin_slip_out[i]:15.5g}  {sw.status[i]}")
+        for line in resp.capacity_lines():
+            click.echo(line)
         if resp.maps:
             f0, r0 = resp.rocking_peak(resp.sweeps[0].direction)
             info(quiet, f"rocking peak: {r0:.4g} deg at {f0:g} Hz")
@@ -557,6 +570,8 @@ def _frf_from_attractor(params, grid, i0, start, method, settings, serial, conta
             click.echo(f"  {d:4s} {g[0]:g}..{g[-1]:g} Hz ({len(g)} points): {where}; jumps "
                        f"(Hz): {', '.join(f'{j:g}' for j in fr.jumps_hz) or 'none'}; folds "
                        f"(Hz): {', '.join(f'{v:g}' for v in folds) or 'none'}")
+            for line in fr.capacity_lines():
+                click.echo(f"    {line}")
     exit_if_failed(len(failed), n_points, "steady states")
 
 
@@ -637,6 +652,8 @@ def _print_frf(frf, grid, direction, method, failed) -> None:
                        f"{', '.join(f'{v:g}' for v in frf.bifurcations[key]) or 'none'}")
     click.echo(f"  up/down hysteresis (Hz): "
                f"{', '.join(f'{a:g}-{b:g}' for a, b in frf.hysteresis_hz) or 'none'}")
+    for line in frf.capacity_lines():
+        click.echo(f"  {line}")
 
 
 @click.command("jump")
@@ -704,6 +721,8 @@ def jump_command(params, as_json, quiet, f1, f2, hold, rtol, tol, budget, plot_p
     click.echo(f"amplitude at the end of each step: {f1:g} Hz {a[0]:.4g} m, {f2:g} Hz "
                f"{a[1]:.4g} m, back at {f1:g} Hz {a[2]:.4g} m")
     click.echo(f"verdict: {j['verdict']}")
+    for line in sim.capacity_lines():
+        click.echo(line)
 
 
 COMMANDS = [simulate_command, frf_command, jump_command]

@@ -316,7 +316,10 @@ def _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, wor
             pmax = np.nanmax(sw.line_load_max) if sw.converged.any() else math.nan
             click.echo(f"stepped {sw.direction}: rocking peak {r0:.4g} deg at {f0:g} Hz; "
                        f"largest line load {pmax:.5g} N/m (gap onset {lv['gap_onset']:.5g}, "
-                       f"slip onset {lv['slip_onset']:.5g} N/m)")
+                       f"slip onset {lv['slip_onset']:.5g}, slip-out {lv['ultimate']:.5g} "
+                       "N/m)")
+        for line in resp.capacity_lines():
+            click.echo(f"  {line}")
         for sw in swept.sweeps if swept is not None else ():
             i = int(np.argmax(sw.rocking_deg))
             a = sw.attrs
@@ -325,6 +328,8 @@ def _bending_sine(params, as_json, quiet, spec_path, direction, limits_path, wor
                        f"{sw.wall_time_s:.1f} s): rocking peak {sw.rocking_deg[i]:.4g} deg at "
                        f"{sw.freqs[i]:.4g} Hz; largest line load "
                        f"{np.max(sw.line_load_max):.5g} N/m")
+        for line in swept.capacity_lines() if swept is not None else ():
+            click.echo(f"  {line}")
     failed = resp.failed_points()
     exit_if_failed(len(failed), sum(sw.freqs.size for sw in resp.sweeps), "steady states")
 
@@ -373,15 +378,13 @@ def _json(stepped, swept, nres, spec) -> dict:
 
 def _print(result, stepped, swept, nres) -> None:
     up = stepped[0]
-    caps = up.capacities
     click.echo(f"stepped sine, {up.frequency_hz.size} frequencies ({up.wall_time_s:.2f} s)")
-    click.echo(f"  joint: slip capacity T_max {caps.slip_capacity_N / 1e3:.1f} kN, gap-onset "
-               f"tension {caps.gap_onset_N / 1e3:.1f} kN, rest z_r {caps.rest_zr_m * 1e3:.3g} mm")
+    click.echo(f"  {up.capacities.describe()}")
     _summary(up, "  up  ")
     _summary(stepped[1], "  down")
     if nres is not None:
         click.echo(f"notching ({nres.iterations} steady states, {nres.wall_time_s:.2f} s), "
-                   f"limits {nres.limits.to_json()}:")
+                   f"limits: {nres.limits.describe()}")
         if not nres.notches:
             click.echo("  no notch needed: the response is within every limit")
         for n in nres.notches:
@@ -398,23 +401,8 @@ def _print(result, stepped, swept, nres) -> None:
 
 
 def _summary(r, lead) -> None:
-    if r.status is not None and r.n_failed():
-        click.echo(f"{lead} {r.n_failed()} of {r.frequency_hz.size} points did not converge "
-                   "(left out below; status in --json / --out)")
-    if not np.any(np.isfinite(r.data["payload_g"])):
-        click.echo(f"{lead} no converged point")
-        return
-    pg, fpg = r.peak("payload_g")
-    pf, fpf = r.peak("interface_force_N")
-    zr, fzr = r.peak("zr_max_m")
-    m = r.min_margins()
-    gap = r.gapping
-    gap_txt = (f"gaps {r.frequency_hz[gap][0]:.4g}-{r.frequency_hz[gap][-1]:.4g} Hz"
-               if gap.any() else "never gaps")
-    click.echo(f"{lead} payload {pg:.3g} g at {fpg:.4g} Hz; interface {pf / 1e3:.3g} kN at "
-               f"{fpf:.4g} Hz; z_r max {zr * 1e3:.3g} mm at {fzr:.4g} Hz ({gap_txt}); "
-               f"min slip margin {m.get('min_slip_margin_N', math.nan) / 1e3:.1f} kN, "
-               f"min gap margin {m.get('min_gap_margin_N', math.nan) / 1e3:.1f} kN")
+    for line in r.summary_lines(lead):
+        click.echo(line)
 
 
 def _dataset(stepped, swept, nres, spec):
@@ -437,7 +425,7 @@ def _dataset(stepped, swept, nres, spec):
                       combine_attrs="override")
     caps = stepped[0].capacities
     ds.attrs = {"spec_name": spec.name, "spec_description": spec.description,
-                "spec_bands": spec.describe(), **caps.to_json(),
+                "spec_bands": spec.describe(), **caps.to_json(), **stepped[0].limits.attrs(),
                 **{f"param_{k}": v for k, v in stepped[0].attrs.items() if isinstance(v, str)}}
     return ds
 

@@ -85,6 +85,8 @@ def _bending(params, as_json, quiet, axial, moment, sectors, plot_path):
     info(quiet, f"F = {axial:g} N, M = {moment:g} N m, {dist.sectors} sectors; margins of "
          f"the most loaded sector (N/m): gap {d['margin_gap_N_per_m']:.5g}, slip "
          f"{d['margin_slip_N_per_m']:.5g}, slip-out {d['margin_ultimate_N_per_m']:.5g}")
+    for line in dist.limit_lines():
+        click.echo(line)
     click.echo(f"{'theta [deg]':>12} {'p [N/m]':>12} {'linear [N/m]':>13} {'Z_R [m]':>12}"
                "  state")
     for th, p, lin, z, st in zip(d["theta_deg"], d["line_load_N_per_m"],

@@ -14,15 +14,19 @@ the numbers of this run. Tables are rendered through the Jinja2 templates of
 from __future__ import annotations
 
 import html
+import json
 
 import numpy as np
+from markupsafe import Markup
 
 from .. import api
 from ..coefficients import derive
 from ..parameters import FIELDS
+from . import capacity as C
 from . import paper as P
 from .compare import change_text, converged_note, match_distinct
 from .context import ReportContext, Section, SectionSkipped
+from .templating import paragraph as _paragraph
 from .templating import table as _table
 
 
@@ -33,6 +37,13 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def _capacity_note(ctx: ReportContext, row: C.CapacityRow) -> str:
+    """Keep ``row`` for the capacity section; the figure's own line of it (HTML)."""
+    ctx.cache.setdefault("capacity", {})[row.key] = row
+    return str(Markup("<p class='capacity-note'>{} See <a href='#{}'>the joint's "
+                      "capacity</a>.</p>").format(C.note_line(row), C.KEY))
 
 
 # --- Table 1 and the derived coefficients -------------------------------------------
@@ -158,9 +169,10 @@ def time_responses(ctx: ReportContext) -> Section:
     fa, fb, fc, fd = P.fig12_hz()
     claims = {fa: "2nd harmonic", fb: "1/2 subharmonic", fc: "1/2 subharmonic",
               fd: "no obvious multiharmonic"}
-    means = []
+    means, responses = [], []
     for f in claims:
         r = api.steady_state(ctx.params, f, ctx.method)
+        responses.append(r)
         s = r.summary
         fig = r.plot()
         figs.append((ctx.save_fig(fig, f"fig12_{int(f)}Hz"), f"f = {f:g} Hz"))
@@ -193,6 +205,9 @@ def time_responses(ctx: ReportContext) -> Section:
              verdict="agrees" if rising else "differs")
     body = _table(rows, ["f (Hz)", "period (T)", "amplitude (mm)", "mean (mm)",
                          "max z_r (mm)", "largest lines of z"])
+    body += _capacity_note(ctx, C.CapacityRow.of(
+        "Fig. 12", "fig12", f"steady states at {', '.join(f'{f:g}' for f in claims)} Hz",
+        [C.steady_points(responses)]))
     return Section("fig12", f"Time responses at {', '.join(f'{f:g}' for f in claims)} Hz "
                             "(Fig. 12)",
                    claim="; ".join(f"{k:g} Hz: {v}" for k, v in claims.items()) +
@@ -258,6 +273,10 @@ def frequency_response(ctx: ReportContext) -> Section:
                       ("up/down hysteresis", ", ".join(f"{a:g}-{b:g} Hz" for a, b in
                                                       frf.hysteresis_hz) or "none", "")],
                      ["feature", "value", "amplitude"]))
+    body += _capacity_note(ctx, C.CapacityRow.of(
+        "Fig. 13", "fig13", f"sweeps {' and '.join(sw.direction for sw in frf.sweeps())}, "
+        f"{step:g} Hz steps, Z_H = {frf.excitation.amplitude_m * 1e3:g} mm",
+        C.sweep_points(frf)))
     return Section("fig13", "Frequency response with and without the joint (Fig. 13)",
                    claim=f"Linear system (rings fixed) resonates at {lin.text()}; the joint "
                          f"system's primary resonance is {res.text()}, with large components "
@@ -474,6 +493,9 @@ def jump_in_time(ctx: ReportContext) -> Section:
             f"starting on the branch a sweep up reaches. Amplitude at the end of each step: "
             f"{a[0] * 1e3:.4g} mm, {a[1] * 1e3:.4g} mm, {a[2] * 1e3:.4g} mm. "
             f"{html.escape(j['verdict'])}.</p>")
+    body += _capacity_note(ctx, C.CapacityRow.of(
+        "Fig. 14", "fig14", f"jump in time {f1:g} -> {f2:g} -> {f1:g} Hz, {hold:g} s each",
+        [C.jump_points(sim)]))
     return Section("fig14", "Jump in time (Fig. 14)",
                    claim=f"At {P.number('fig14_before').text()} the payload is on the upper "
                          f"branch; at {P.number('fig14_after').text()} it jumps to the lower "
@@ -722,12 +744,16 @@ def wedge_study(ctx: ReportContext) -> Section:
              verdict="trend agrees" if slowing else "differs")
     rows = [(f"{a:g}", f"{f:.5g}", f"{m * 1e3:.4g}") for a, f, m in
             zip(ds["alpha"].values, fr, am)]
+    note = _capacity_note(ctx, C.CapacityRow.of(
+        "Fig. 15", "fig15", f"largest over each wedge angle's up sweep, alpha {alphas[0]:g}-"
+        f"{alphas[-1]:g} deg", [C.wedge_points(ds, ctx.params)]))
     return Section("fig15", "Effect of the wedge angle (Fig. 15)",
                    claim=f"As alpha grows from {lo:g} to {hi:g} deg the primary resonance "
                          "frequency falls and its amplitude rises, both at a decreasing rate.",
                    body="<p>clampband.studies wedge study (sweep up on a 5 Hz grid refined "
                         "to 0.5 Hz around the peak, exact solver).</p>"
-                        + _table(rows, ["alpha (deg)", "resonance (Hz)", "amplitude (mm)"]),
+                        + _table(rows, ["alpha (deg)", "resonance (Hz)", "amplitude (mm)"])
+                        + note,
                    figures=[(fig_path, "Fig. 15 analogue")],
                    data=[ctx.save_data(ds, "wedge_study")],
                    verdict=f"frequency {tr['frequency_change_rel']:+.1%}, amplitude "
@@ -752,13 +778,17 @@ def preload_study(ctx: ReportContext) -> Section:
     amp = ds["amplitude_m"].transpose("frequency", "S").values
     rows = [(f"{f:g}", *(f"{a * 1e3:.4g}" for a in row), f"{sp:.1%}")
             for f, row, sp in zip(tr["frequency_hz"], amp, tr["relative_spread"])]
+    note = _capacity_note(ctx, C.CapacityRow.of(
+        "Fig. 16", "fig16", "steady states from rest at "
+        f"{', '.join(f'{f:g}' for f in ds['frequency'].values)} Hz, S {S[0] / 1e3:g}-"
+        f"{S[-1] / 1e3:g} kN", C.preload_points(ds, ctx.params)))
     return Section("fig16", "Effect of the preload (Fig. 16)",
                    claim=f"The response amplitude hardly changes as the preload goes from "
                          f"{lo / 1e3:g} to {hi / 1e3:g} kN.",
                    body="<p>Steady states from rest at the frequencies of Fig. 12 (the paper "
                         "does not say which it used), exact solver.</p>"
                         + _table(rows, ["f (Hz)", *(f"S = {s / 1e3:g} kN (mm)" for s in S),
-                                        "spread"]),
+                                        "spread"]) + note,
                    figures=[(fig_path, "Fig. 16 analogue")],
                    data=[ctx.save_data(ds, "preload_study")],
                    verdict=f"largest spread {worst:.1%} at {at:g} Hz")
@@ -774,6 +804,46 @@ def _preload_reason(ds, at: float) -> str:
         return (f"the response period changes with the preload at {at:g} Hz (k = "
                 f"{', '.join(map(str, ks))}): a subharmonic range moves with S")
     return f"the response period is the same at every preload there (k = {ks or '-'})"
+
+
+# --- beyond the paper: the joint's capacity along the dynamic figures ----------------
+
+#: the paper's dynamic figures the capacity section assesses: (section key, figure)
+CAPACITY_FIGURES = (("fig12", "Fig. 12"), ("fig13", "Fig. 13"), ("fig14", "Fig. 14"),
+                    ("fig15", "Fig. 15"), ("fig16", "Fig. 16"))
+
+
+def joint_capacity(ctx: ReportContext) -> Section:
+    """The joint's levels and, per dynamic figure of this run, its largest line load, its
+    margin to slip-out and where it lies beyond the joint's capacity or beyond the
+    small-displacement range (rows kept by the figures' sections)."""
+    kept = ctx.cache.get("capacity", {})
+    rows = [kept[k] for k, _f in CAPACITY_FIGURES if k in kept]
+    missing = [fig for k, fig in CAPACITY_FIGURES if k not in kept]
+    lim = C.JointLimits.of(ctx.params)  # the report's capacity helpers hold the levels
+    sentence = C.capacity_sentence(rows, missing)
+    for r in rows:
+        ours, verdict = C.finding_words(r)
+        ctx.find(f"(beyond the paper) {r.figure}: the joint's capacity along its results",
+                 "-", ours, verdict=verdict, reason=C.note_line(r))
+    (ctx.data / "capacity.json").write_text(json.dumps(
+        {"limits": lim.to_json(), "figures": [r.to_json() for r in rows],
+         "not_assessed": missing}, indent=1))
+    body = (_paragraph(
+        "Eq. (22) holds while the V-segment stays on the flanges. Each point of the dynamic "
+        "figures below (a steady state, a sweep frequency, a segment of the jump, a study "
+        "case) is put against the static levels of the joint (Eq. (23), per unit length "
+        "of 2 pi R0; the studies' total forces T over 2 pi R0). The levels of this run's "
+        "parameters (the studies' cases have their own: the wedge angle and the preload "
+        "move them):")
+        + _table(C.levels_rows(lim, ctx.params.R0), ["level", "value", "total force",
+                                                     "meaning"])
+        + _table([C.row_cells(r) for r in rows], C.HEADER, id="capacity-table"))
+    return Section(C.KEY, C.TITLE,
+                   claim="(not in the paper) the model of Eq. (22) assumes the V-segment stays "
+                         "on the flanges and the displacements stay small; the paper does not "
+                         "check its dynamic results against the joint's capacity.",
+                   body=body, data=["data/capacity.json"], verdict=sentence)
 
 
 # --- calibration of the missing parameters -------------------------------------------
@@ -1171,5 +1241,5 @@ def bending(ctx: ReportContext) -> Section:
 
 
 SECTIONS = [table1, self_lock, static_test, time_responses, frequency_response, stability,
-            branches, coexisting, jump_in_time, wedge_study, preload_study, calibration,
-            fe_identification, convergence, bending]
+            branches, coexisting, jump_in_time, wedge_study, preload_study, joint_capacity,
+            calibration, fe_identification, convergence, bending]

@@ -101,6 +101,14 @@ class Limits:
     def to_json(self) -> dict:
         return {k: v for k, v in self.active().items()}
 
+    def describe(self) -> str:
+        """The limits that are set, in words with engineering units."""
+        words = {"payload_g": ("payload acceleration", 1.0, "g"),
+                 "interface_force_N": ("interface load", 1e3, "kN"),
+                 "zr_max_m": ("joint opening z_r", 1e-3, "mm")}
+        return ", ".join(f"{words[k][0]} {v / words[k][1]:g} {words[k][2]}"
+                         for k, v in self.active().items())
+
 
 def load_limits(path: str | Path) -> Limits:
     """Read :class:`Limits` from TOML: ``payload_g``, ``interface_force_kN``, ``zr_max_mm``

@@ -15,11 +15,17 @@ Outputs are in the units of a test report (SI inside, converted at the edges):
   :func:`~clampband.coefficients.dynamic_circumference`)
   (Eqs. (5), (12)), tension positive (N);
 * joint opening ``z_r`` (largest over the period, m);
-* margins: ``slip_margin_N = T_max - max T`` with ``T_max`` the slip capacity
+* margins: ``slip_margin_N = T_max - max T`` with ``T_max`` the slip-out capacity
   (ERRATA closed form), and ``gap_margin_N = T_gap - max T`` with ``T_gap``
   the tension at which the rings' contact force vanishes (static Eq. (23),
   closed joint, frictionless wedge force); ``gapping`` when ``z_r`` exceeds
   :data:`GAP_TOLERANCE_M`;
+* the joint's margins per unit length (:mod:`clampband.analysis.joint_margins`): the
+  largest tension line load ``max T / (2 pi R0)`` (the static convention,
+  :func:`~clampband.coefficients.static_line_load`) against gap onset, slip onset and
+  slip-out, and the flags ``beyond_capacity`` (above slip-out: the V-segment slides out)
+  and ``beyond_small_displacement`` (the opening ``Z_R = 2 z_r`` above the flank limit).
+  The levels in N above are the same ones times ``2 pi R0`` (:class:`JointCapacities`);
 * amplification ``payload_g / input_g``.
 """
 
@@ -33,9 +39,10 @@ import numpy as np
 
 from .. import validation as V
 from ..analysis import stepping
+from ..analysis.joint_margins import JointLimits, JointMargins, frequency_ranges, summary_lines
 from ..analysis.stepping import carried_state
-from ..coefficients import derive, dynamic_circumference
-from ..dynamics import I_A, I_C, I_CB, I_CPR, I_FW, I_KS, I_M, I_R0, DynamicSystem
+from ..coefficients import dynamic_circumference, static_line_load
+from ..dynamics import I_C, I_CB, I_CPR, I_KS, I_M, DynamicSystem
 from ..errors import InputError
 from ..parameters import JointParameters
 from ..progress import Progress
@@ -73,39 +80,97 @@ LONG_NAMES = {
     "tension_max_N": "largest interface tension max(T)",
     "compression_max_N": "largest interface compression max(-T)",
     "zr_max_m": "largest joint opening z_r (> 0: gap)",
-    "slip_margin_N": "slip capacity T_max minus max(T)",
+    "slip_margin_N": "slip-out capacity T_max minus max(T) (negative: the V-segment "
+                     "slides out)",
     "gap_margin_N": "gap-onset tension minus max(T)",
 }
 
 
 @dataclass(frozen=True)
 class JointCapacities:
-    """Load limits of the joint from its parameters (N)."""
+    """Load limits of the joint from its parameters (N): the static levels of
+    :class:`~clampband.analysis.joint_margins.JointLimits` (N/m, per unit length of
+    ``2 pi R0``) times ``2 pi R0``, and the rest opening."""
 
-    slip_capacity_N: float  # T_max, ERRATA closed form of Eq. (18)
-    gap_onset_N: float  # tension at which the rings' contact force vanishes
+    params: JointParameters = field(repr=False)
     rest_zr_m: float  # z_r at rest after preloading (< 0: closed with contact pressure)
 
+    @property
+    def limits(self) -> JointLimits:
+        """The static levels (N/m) and small-displacement limits of the joint."""
+        return JointLimits.of(self.params)
+
+    @property
+    def circumference_m(self) -> float:
+        """``2 pi R0`` (m): the length the static levels are per unit of."""
+        return 2.0 * math.pi * self.params.R0
+
+    @property
+    def slip_capacity_N(self) -> float:
+        """``T_max``: the slip-out tension (ERRATA closed form of Eq. (18))."""
+        return self.limits.slip_out_N_per_m * self.circumference_m
+
+    @property
+    def slip_onset_N(self) -> float:
+        """The tension at which the wedge slips and the joint opens."""
+        return self.limits.slip_onset_N_per_m * self.circumference_m
+
+    @property
+    def gap_onset_N(self) -> float:
+        """The tension at which the rings' contact force vanishes."""
+        return self.limits.gap_onset_N_per_m * self.circumference_m
+
+    def line_load(self, tension_N):
+        """The line load (N/m, per unit length of ``2 pi R0``) of a total interface
+        tension ``T`` (N): ``T / (2 pi Rbar)`` is Eq. (22)'s, put into the static
+        convention by :func:`~clampband.coefficients.static_line_load`."""
+        return static_line_load(self.params, np.asarray(tension_N, float)
+                                / dynamic_circumference(self.params))
+
     def to_json(self) -> dict:
-        return {"slip_capacity_N": self.slip_capacity_N, "gap_onset_N": self.gap_onset_N,
-                "rest_zr_m": self.rest_zr_m}
+        return {"slip_capacity_N": self.slip_capacity_N, "slip_onset_N": self.slip_onset_N,
+                "gap_onset_N": self.gap_onset_N, "rest_zr_m": self.rest_zr_m}
+
+    def describe(self) -> str:
+        """The levels and limits in words, with units."""
+        lim = self.limits
+        return (f"joint: gap onset {lim.gap_onset_N_per_m / 1e3:.4g} kN/m "
+                f"(tension {self.gap_onset_N / 1e3:.4g} kN), slip onset "
+                f"{lim.slip_onset_N_per_m / 1e3:.4g} kN/m ({self.slip_onset_N / 1e3:.4g} kN), "
+                f"slip-out {lim.slip_out_N_per_m / 1e3:.4g} kN/m (T_max "
+                f"{self.slip_capacity_N / 1e3:.4g} kN), per unit length of 2 pi R0 = "
+                f"{self.circumference_m:.4g} m; rest z_r {self.rest_zr_m * 1e3:.3g} mm; "
+                f"small displacements up to Z_R {lim.opening_limit_m * 1e3:.4g} mm")
 
 
 def joint_capacities(system: DynamicSystem) -> JointCapacities:
-    """Slip capacity, gap-onset tension and rest opening of the joint.
+    """Slip-out, slip-onset and gap-onset tensions and rest opening of the joint.
 
-    Gap onset: in Eq. (23) with the closed, frictionless wedge force
-    ``f_vc = (p_s/2) cot(alpha)``, the numerator ``2 r0 p_t - 2 (R1 - R_f) f_vc +
-    (t_r - t_f/2) p_s`` vanishes at ``p_t = ((R1 - R_f) f_vc - F_w) / r0``;
-    ``T_gap = 2 pi R0`` times that.
+    The levels are those of :class:`~clampband.analysis.joint_margins.JointLimits`
+    (:class:`clampband.capacity.JointStatics`, Eq. (23)) times ``2 pi R0``.
     """
-    p = system.params
-    c = derive(p)
-    P = system.P
-    pt_gap = (P[I_A] * c.f_v_closed - P[I_FW]) / P[I_R0]
-    return JointCapacities(slip_capacity_N=c.slip_capacity_N,
-                           gap_onset_N=2.0 * math.pi * p.R0 * pt_gap,
-                           rest_zr_m=float(system.rest[1]))
+    return JointCapacities(params=system.params, rest_zr_m=float(system.rest[1]))
+
+
+def verdict(freqs, values, threshold: float, worst: str, scale: float, unit: str,
+            crossed: str, never: str) -> str:
+    """``"<extreme> <unit> at <f> Hz (<verdict>)"``, the verdict read from the numbers shown.
+
+    ``worst = "min"``: the smallest of ``values`` is shown, and the points at or below
+    ``threshold`` are the crossed ones (a margin); ``"max"``: the largest, crossed above
+    ``threshold``. The verdict is ``never`` when no point is crossed, else ``crossed``
+    and the frequencies. ``values / scale`` is shown in ``unit``; NaN points are left out.
+    """
+    f = np.asarray(freqs, float)
+    a = np.asarray(values, float)
+    ok = np.isfinite(a)
+    if not ok.any():
+        return "n/a (no converged point)"
+    i = int(np.nanargmin(a) if worst == "min" else np.nanargmax(a))
+    with np.errstate(invalid="ignore"):
+        bad = ok & ((a <= threshold) if worst == "min" else (a > threshold))
+    said = never if not bad.any() else f"{crossed} {frequency_ranges(f, bad)}"
+    return f"{a[i] / scale:.4g} {unit} at {f[i]:.4g} Hz ({said})"
 
 
 def payload_acceleration(system: DynamicSystem, x, zh, zhd) -> np.ndarray:
@@ -237,6 +302,49 @@ class SineResponse:
         """Points that did not converge (their response values are NaN)."""
         return int(np.sum(~self.converged))
 
+    @property
+    def limits(self) -> JointLimits:
+        """The joint's static levels (N/m) and small-displacement limits."""
+        return self.capacities.limits
+
+    def margins(self) -> JointMargins:
+        """The joint's margins at every point (largest tension line load per unit length
+        of ``2 pi R0`` and opening ``Z_R = 2 z_r``; NaN where a point did not converge)."""
+        return self.limits.assess(self.data["line_load_max_N_per_m"],
+                                  2.0 * self.data["zr_max_m"])
+
+    def capacity_lines(self, label: str = "") -> list[str]:
+        """Where the points lie beyond the joint's capacity or the small-displacement
+        range, as summary lines (none if nowhere); ``label`` names the response."""
+        return summary_lines(self.limits, [(label, self.frequency_hz, self.margins())])
+
+    def summary_lines(self, lead: str = "") -> list[str]:
+        """The response in words: peaks, the opening and the margins, each with its
+        verdict (:func:`verdict`), and where the joint is beyond its capacity."""
+        out = []
+        if self.status is not None and self.n_failed():
+            out.append(f"{lead} {self.n_failed()} of {self.frequency_hz.size} points did not "
+                       "converge (left out below; status in --json / --out)")
+        if not np.any(np.isfinite(self.data["payload_g"])):
+            return out + [f"{lead} no converged point"]
+        pg, fpg = self.peak("payload_g")
+        pf, fpf = self.peak("interface_force_N")
+        f, d, caps = self.frequency_hz, self.data, self.capacities
+        nm = f"{GAP_TOLERANCE_M * 1e9:g} nm"
+        opening = verdict(f, d["zr_max_m"], GAP_TOLERANCE_M, "max", 1e-3, "mm",
+                          f"opens by more than {nm} at", f"never opens by more than {nm}")
+        gap = verdict(f, d["gap_margin_N"], 0.0, "min", 1e3, "kN",
+                      "gaps: contact pressure lost at", "never gaps")
+        slip = verdict(f, caps.slip_onset_N - d["tension_max_N"], 0.0, "min", 1e3, "kN",
+                       "slips open at", "never slips")
+        out_ = verdict(f, d["slip_margin_N"], 0.0, "min", 1e3, "kN", "slips out at",
+                       "never slips out")
+        out.append(f"{lead} payload {pg:.3g} g at {fpg:.4g} Hz; interface {pf / 1e3:.3g} kN "
+                   f"at {fpf:.4g} Hz; z_r max {opening}")
+        out.append(f"{lead} min margin to gap onset {gap}; to slip onset {slip}; to slip-out "
+                   f"(T_max) {out_}")
+        return out + [f"{lead} {line}" for line in self.capacity_lines()]
+
     def min_margins(self) -> dict:
         """Smallest slip and gap margins and where they occur."""
         out = {}
@@ -302,6 +410,7 @@ class SineResponse:
                                              "converged)"})
         attrs = {"kind": self.kind, "direction": self.direction,
                  "wall_time_s": self.wall_time_s, **self.capacities.to_json(),
+                 **self.limits.attrs(),
                  **{k: v for k, v in self.attrs.items() if isinstance(v, int | float | str)
                     and not isinstance(v, bool)}}
         return xr.Dataset(data, coords={"frequency": ("frequency", self.frequency_hz,
@@ -313,6 +422,11 @@ class SineResponse:
         for name in QUANTITIES:
             out[name] = self.data[name].tolist()
         out["gapping"] = self.gapping.tolist()
+        m = self.margins()
+        out.update(m.to_json())
+        out["capacity_limits"] = self.limits.to_json()
+        out["beyond_capacity_points"] = int(m.beyond_capacity.sum())
+        out["beyond_small_displacement_points"] = int(m.beyond_small_displacement.sum())
         if self.status is not None:
             out["status"] = [str(s) for s in self.status]
             out["converged"] = self.converged.tolist()
@@ -335,7 +449,8 @@ EXTRA_QUANTITIES = {
 def quantity_variables(r: SineResponse, label: str, dim: str = "frequency",
                        prefix: str = "") -> dict:
     """The response arrays of ``r`` as Dataset variables along ``dim``, named
-    ``prefix + name``, with units and the long name ``label: meaning``."""
+    ``prefix + name``, with units and the long name ``label: meaning``; the joint's
+    margins and flags (:meth:`SineResponse.margins`) among them."""
     out = {f"{prefix}{name}": (dim, r.data[name], {"units": unit,
                                                    "long_name": f"{label}: {LONG_NAMES[name]}"})
            for name, unit in QUANTITIES.items()}
@@ -343,6 +458,9 @@ def quantity_variables(r: SineResponse, label: str, dim: str = "frequency",
         if name in r.data:
             out[f"{prefix}{name}"] = (dim, r.data[name], {"units": unit,
                                                           "long_name": f"{label}: {text}"})
+    for name, (_dims, a, attrs) in r.margins().data_vars((dim,)).items():
+        out[f"{prefix}{name}"] = (dim, a, {**attrs,
+                                           "long_name": f"{label}: {attrs['long_name']}"})
     return out
 
 
@@ -357,10 +475,12 @@ def _finish(freqs, pts, direction):
 
 
 def add_margins(data: dict, capacities: JointCapacities) -> dict:
-    """Fill ``amplification``, ``slip_margin_N`` and ``gap_margin_N`` from the raw arrays."""
+    """Fill ``amplification``, ``slip_margin_N``, ``gap_margin_N`` and the joint's line
+    load ``line_load_max_N_per_m`` (per unit length of ``2 pi R0``) from the raw arrays."""
     data["amplification"] = data["payload_g"] / data["input_g"]
     data["slip_margin_N"] = capacities.slip_capacity_N - data["tension_max_N"]
     data["gap_margin_N"] = capacities.gap_onset_N - data["tension_max_N"]
+    data["line_load_max_N_per_m"] = capacities.line_load(data["tension_max_N"])
     return data
 
 

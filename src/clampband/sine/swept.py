@@ -17,6 +17,11 @@ is the interval between the excitation phase crossing ``2 pi k`` and
 * tracking filter: the amplitude of the least-squares fit
   ``a + b sin(phi) + c cos(phi)`` of ``z''`` over the cycle (the component at the
   excitation frequency, insensitive to where the samples fall in the cycle).
+
+Every cycle carries the joint's margins to gap onset, slip onset and slip-out and the
+``beyond_capacity`` and ``beyond_small_displacement`` flags
+(:mod:`clampband.analysis.joint_margins`), from the cycle's largest line load (per unit
+length of ``2 pi R0``), opening and, in the sector model, rocking amplitude.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..analysis.joint_margins import JointLimits, JointMargins, summary_lines
 from ..contact import ATAN
 from ..dynamics import DynamicSystem
 from ..model.excitation import LogSweep, cycle_time_s, sweep_rate_per_s
@@ -299,13 +305,38 @@ class BendingSweptSweep:
 class BendingSweptSine:
     """Swept sine of the sector model: the per-cycle envelope of each sweep direction."""
 
+    params: JointParameters
     sectors: int
     input_axes: str
     theta: np.ndarray  # rad
-    levels: dict  # the sector's static levels (N/m): gap_onset, slip_onset, ultimate
     spec_name: str
     sweeps: list[BendingSweptSweep]
     acceleration_g: float | None = None  # (for the plot title: the spec gives the level)
+
+    @property
+    def limits(self) -> JointLimits:
+        """The joint's static levels (N/m) and small-displacement limits (m, rad)."""
+        return JointLimits.of(self.params)
+
+    @property
+    def levels(self) -> dict:
+        """The sector's static levels (N/m): ``gap_onset``, ``slip_onset``, ``ultimate``
+        (slip-out), those of :attr:`limits`."""
+        lim = self.limits
+        return {"gap_onset": lim.gap_onset_N_per_m, "slip_onset": lim.slip_onset_N_per_m,
+                "ultimate": lim.slip_out_N_per_m}
+
+    def margins(self, sw: BendingSweptSweep) -> JointMargins:
+        """The joint's margins per cycle of a sweep (the most loaded sector, the most
+        open one; the rotation is the cycle's rocking amplitude)."""
+        return self.limits.assess(np.max(sw.line_load_max, axis=1),
+                                  np.max(sw.opening_max, axis=1), np.radians(sw.rocking_deg))
+
+    def capacity_lines(self) -> list[str]:
+        """Where the sweeps lie beyond the joint's capacity or the small-displacement
+        range, as summary lines (none if nowhere)."""
+        return summary_lines(self.limits, [(f"swept {sw.direction}", sw.freqs,
+                                            self.margins(sw)) for sw in self.sweeps])
 
     def rocking_peak(self, direction: str = "up") -> tuple[float, float]:
         """``(frequency_hz, rocking_deg)`` of the largest per-cycle rocking amplitude."""
@@ -317,20 +348,25 @@ class BendingSweptSine:
         """Per direction the per-cycle arrays; the margins to the sector's levels (N/m)."""
         out = {"kind": "swept", "sectors": self.sectors, "input": self.input_axes,
                "spec": self.spec_name, "theta_deg": np.degrees(self.theta).tolist(),
-               "levels_N_per_m": dict(self.levels), "sweeps": []}
+               "levels_N_per_m": dict(self.levels),
+               "capacity_limits": self.limits.to_json(), "sweeps": []}
         for sw in self.sweeps:
-            pmax = np.max(sw.line_load_max, axis=1)
+            m = self.margins(sw)
             out["sweeps"].append({
                 "direction": sw.direction, "frequency_hz": sw.freqs.tolist(),
                 "input_g": sw.input_g.tolist(), "base_amplitude_m": sw.amplitude_m.tolist(),
                 "z_amplitude_m": sw.z_amplitude_m.tolist(),
                 "rocking_deg": sw.rocking_deg.tolist(),
                 "moment_amplitude_Nm": sw.moment_amplitude_Nm.tolist(),
-                "line_load_max_N_per_m": pmax.tolist(),
                 "opening_max_m": np.max(sw.opening_max, axis=1).tolist(),
-                "margin_gap_N_per_m": (self.levels["gap_onset"] - pmax).tolist(),
-                "margin_slip_N_per_m": (self.levels["slip_onset"] - pmax).tolist(),
+                **m.to_json(),
+                "beyond_capacity_points": int(m.beyond_capacity.sum()),
+                "beyond_small_displacement_points": int(m.beyond_small_displacement.sum()),
                 "wall_time_s": sw.wall_time_s, **sw.attrs})
+        out["beyond_capacity_points"] = sum(s["beyond_capacity_points"]
+                                            for s in out["sweeps"])
+        out["beyond_small_displacement_points"] = sum(
+            s["beyond_small_displacement_points"] for s in out["sweeps"])
         return out
 
     def plot(self, ax=None, path=None, stepped=None, title: str | None = None):
@@ -370,7 +406,11 @@ class BendingSweptSine:
                  f"{d}_opening_max": ((dim, "sector"), sw.opening_max, {
                      "units": "m", "long_name": f"{lab}: largest Z_R"}),
                  f"{d}_open_fraction": ((dim, "sector"), sw.open_fraction, {
-                     "units": "1", "long_name": f"{lab}: fraction of the cycle open"})},
+                     "units": "1", "long_name": f"{lab}: fraction of the cycle open"}),
+                 **{f"{d}_{k}": (dims, a, {**attrs,
+                                           "long_name": f"{lab}: {attrs['long_name']}"})
+                    for k, (dims, a, attrs) in self.margins(sw).data_vars((dim,)).items()
+                    if k != "line_load_max"}},  # the per-sector one is above
                 coords={dim: (dim, sw.freqs, {"units": "Hz",
                                               "long_name": "cycle frequency of the sweep"})})
             ds = ds.merge(part)
@@ -379,7 +419,8 @@ class BendingSweptSine:
                     ds.attrs[f"{d}_{k}"] = v
         ds.attrs.update({"sectors": self.sectors, "input": self.input_axes,
                          "spec": self.spec_name,
-                         **{f"{k}_N_per_m": v for k, v in self.levels.items()}})
+                         **{f"{k}_N_per_m": v for k, v in self.levels.items()},
+                         **self.limits.attrs()})
         return ds
 
 
@@ -476,7 +517,6 @@ def bending_swept_sine(params: JointParameters, spec: SineSpec, sectors: int = 1
     SolverError
         When the integration fails (diverges, step or switch limit).
     """
-    from ..capacity import JointStatics
     from ..model.bending import bending_system
     from ..solvers.time_integration import TimeIntegrationSolver
 
@@ -526,9 +566,8 @@ def bending_swept_sine(params: JointParameters, spec: SineSpec, sectors: int = 1
                "eps_m_s": float(params.eps), "rtol": float(s["rtol"]),
                "atol": float(s["atol"])},
         wall_time_s=wall)
-    return BendingSweptSine(sectors=model.sectors, input_axes=input_axes, theta=model.theta,
-                            levels=JointStatics(params).levels.as_dict(), spec_name=spec.name,
-                            sweeps=[sweep])
+    return BendingSweptSine(params=params, sectors=model.sectors, input_axes=input_axes,
+                            theta=model.theta, spec_name=spec.name, sweeps=[sweep])
 
 
 __all__ = ["DEFAULTS", "DEFAULT_RATE_OCT_PER_MIN", "BendingSweptSine", "BendingSweptSweep",
