@@ -580,3 +580,52 @@ def test_ctrl_c_during_structure_reduce_is_answered_within_a_second(chain_3000, 
     assert rc == 130 and lines == ["interrupted"], (rc, lines)
     assert elapsed < 1.5, f"{elapsed:.1f} s from Ctrl-C to exit"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_ctrl_c_that_a_library_caught_still_interrupts(monkeypatch, capsys, tmp_path):
+    """A library that catches the KeyboardInterrupt and carries on (a pool, a loader) does
+    not turn a Ctrl-C into a normal end: the command's outputs are discarded, the line is
+    "interrupted", the code 130."""
+    import os
+    import signal
+
+    import clampband.cli as cli
+    from clampband.io import atomic_write
+
+    target = tmp_path / "o.json"
+
+    def command(argv):
+        atomic_write(target, lambda tmp: tmp.write_text("{}\n"))  # waits for the commit
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+        except KeyboardInterrupt:
+            pass  # swallowed, as some libraries do
+        return 0
+
+    monkeypatch.setattr(cli, "_invoke", command)
+    assert cli.main(["frf"]) == 130
+    assert capsys.readouterr().err == "interrupted\n"
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_a_program_whose_ctrl_c_is_caught_leaves_after_the_grace_time():
+    """The ``clampband`` program: a Ctrl-C that the computing swallows and runs on from
+    still ends the process, a few seconds later, with "interrupted" and 130."""
+    code = ("import os, signal, time\n"
+            "from clampband.cli import INTERRUPT_GRACE_S, _Sigint\n"
+            "with _Sigint(program=True):\n"
+            "    t0 = time.time()\n"
+            "    while time.time() - t0 < 60:\n"
+            "        try:\n"
+            "            if time.time() - t0 > 0.2:\n"
+            "                os.kill(os.getpid(), signal.SIGINT)\n"
+            "            time.sleep(0.05)\n"
+            "        except KeyboardInterrupt:\n"
+            "            pass  # swallowed, and on it goes\n"
+            "print('not reached')\n")
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=120)
+    elapsed = time.perf_counter() - t0
+    assert r.returncode == 130 and r.stderr == "interrupted\n", (r.returncode, r.stderr)
+    assert "not reached" not in r.stdout and elapsed < 30

@@ -108,7 +108,9 @@ def test_interrupted_study_resumes(tmp_path):
     t0 = time.time()
     try:
         while time.time() - t0 < 300:  # a loaded machine: two cases may take minutes
-            n_at_kill = len(list(cache.glob("??/*.json")))
+            # finished entries only: an entry being written is a hidden temporary file
+            # beside it, which pathlib's glob also matches
+            n_at_kill = len([p for p in cache.glob("??/*.json") if not p.name.startswith(".")])
             if n_at_kill >= 2 or proc.poll() is not None:
                 break
             time.sleep(0.01)

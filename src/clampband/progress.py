@@ -108,6 +108,54 @@ class Progress:
         self.close()
 
 
+class Heartbeat:
+    """A line on stderr while one long computation runs that has no count to show.
+
+    After ``first`` seconds, and then every ``every`` seconds until it ends, writes
+    ``"<desc>: still working, 25 s"``; a computation that ends sooner writes nothing.
+    Use it as a context manager around the call (a daemon thread writes the lines).
+
+    Examples
+    --------
+    >>> import io
+    >>> out = io.StringIO()
+    >>> with Heartbeat("solving", stream=out, first=60):
+    ...     pass
+    >>> out.getvalue()
+    ''
+    """
+
+    def __init__(self, desc: str, enabled: bool = True, first: float = 5.0,
+                 every: float = 10.0, stream=None):
+        self.desc = desc
+        self.enabled = bool(enabled)
+        self.first, self.every = float(first), float(every)
+        self.stream = stream if stream is not None else sys.stderr
+        self._done = threading.Event()
+        self._thread = None
+        self._t0 = 0.0
+
+    def _run(self) -> None:
+        wait = self.first
+        while not self._done.wait(wait):
+            self.stream.write(f"{self.desc}: still working, "
+                              f"{time.perf_counter() - self._t0:.0f} s\n")
+            self.stream.flush()
+            wait = self.every
+
+    def __enter__(self) -> Heartbeat:
+        if self.enabled:
+            self._t0 = time.perf_counter()
+            self._thread = threading.Thread(target=self._run, daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._done.set()
+        if self._thread is not None:
+            self._thread.join()
+
+
 def _isatty(stream) -> bool:
     try:
         return bool(stream.isatty())

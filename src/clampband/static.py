@@ -180,13 +180,16 @@ def load_cycle(
     compression_max: float | None = None,
     points_per_phase: int = 100,
     cycles: int = 1,
+    progress=None,
 ) -> StaticResult:
     """Eq. (23) through ``cycles`` load cycles (Sec. 3.1 / 4.1 loading sequence).
 
     Each cycle: tension loading 0 -> ``load_max``, unloading to 0, compression
     loading 0 -> ``-compression_max`` (default ``load_max``), unloading to 0.
     The extensometer reading is ``Z_R`` minus its value at the start of each
-    cycle (Sec. 4.1: the extensometer is reset before each cycle).
+    cycle (Sec. 4.1: the extensometer is reset before each cycle). ``progress``
+    (anything with ``update(n)``, e.g. a :class:`~clampband.progress.Progress`) counts
+    the load points solved, ``4 points_per_phase cycles`` in all.
 
     Examples
     --------
@@ -220,6 +223,8 @@ def load_cycle(
                 fv.append(f)
                 phases.append(name)
                 states.append(state)
+            if progress is not None:
+                progress.update(len(loads))
     msgs = []
     if load_max > c.slip_capacity_N:
         msgs.append(f"axial load {load_max:g} N exceeds the slip capacity T_max = "

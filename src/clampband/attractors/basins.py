@@ -164,6 +164,7 @@ def basin_map(model: OrbitModel, frequency_hz: float, axes=("z", "z_r"),
     V.options("attractor search", search,
               [k for k in SEARCH_OPTIONS if k not in ("seed_states", "box", "initial_states")]
               + ["axes", "grid", "ranges", "base_state", "kmax", "samples", "seed"])
+    progress = search.pop("progress", None)  # counts the grid's states, the long part
     pre = find_attractors(model, f, samples, kmax, seed, workers=workers, **search)
     centre, half = pre.box_centre, pre.box_half_width
     ix, iy = names.index(axes[0]), names.index(axes[1])
@@ -190,7 +191,8 @@ def basin_map(model: OrbitModel, frequency_hz: float, axes=("z", "z_r"),
     X[:, iy] = np.repeat(ys, nx)
     seeds = np.array([a.points[0] for a in pre.attractors]) if pre.attractors else None
     res = find_attractors(model, f, kmax=kmax, seed=seed, seed_states=seeds,
-                          box=(centre, half), workers=workers, initial_states=X, **search)
+                          box=(centre, half), workers=workers, initial_states=X,
+                          progress=progress, **search)
     units = tuple(model.state_units[names.index(a)] if model.state_units else ""
                   for a in axes)
     return BasinMap(frequency_hz=f, axes=(axes[0], axes[1]), x=xs, y=ys,

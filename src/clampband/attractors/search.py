@@ -503,7 +503,7 @@ def _follow(model, f, x0, known, scale, eps, kmax, hits, chunk, max_periods, max
 
 #: the keywords of :func:`find_attractors` beyond ``samples``, ``kmax`` and ``seed``
 SEARCH_OPTIONS = ("seed_states", "box", "eps", "hits", "chunk", "max_periods",
-                  "max_discoveries", "workers", "initial_states")
+                  "max_discoveries", "workers", "initial_states", "progress")
 
 #: memory a search holds per initial state (bytes; measured, rounded up): its task in the
 #: thread pool, its fate and its label, beside the state itself
@@ -570,7 +570,8 @@ def find_attractors(model: OrbitModel, frequency_hz: float, samples: int = 256, 
                     seed: int | None = 0, seed_states=None, box=None, eps: float = 1e-2,
                     hits: int = 3, chunk: int = 20, max_periods: int = 2000,
                     max_discoveries: int = 2, workers: int | None = None,
-                    initial_states: np.ndarray | None = None) -> AttractorSet:
+                    initial_states: np.ndarray | None = None,
+                    progress=None) -> AttractorSet:
     """Every stable periodic response at ``frequency_hz`` that the samples reach.
 
     Parameters
@@ -602,6 +603,9 @@ def find_attractors(model: OrbitModel, frequency_hz: float, samples: int = 256, 
         Threads (default: the CPU count, when the model releases the GIL).
     initial_states : array (n, dim), optional
         Use these initial states instead of the Sobol design (``samples`` is then ``n``).
+    progress : optional
+        Counts the samples followed (anything with ``update()``, e.g. a
+        :class:`~clampband.progress.Progress`); a long search is not silent.
 
     Returns
     -------
@@ -641,8 +645,11 @@ def find_attractors(model: OrbitModel, frequency_hz: float, samples: int = 256, 
     eps0 = _eps(known, scale, eps)
 
     def run(x):
-        return _follow(model, f, x, known, scale, eps0, kmax, hits, chunk, max_periods,
+        fate = _follow(model, f, x, known, scale, eps0, kmax, hits, chunk, max_periods,
                        max_discoveries)
+        if progress is not None:
+            progress.update()
+        return fate
 
     n_workers = workers or (_cpu_count() if model.releases_gil() else 1)
     if n_workers > 1 and samples > 1:

@@ -68,6 +68,10 @@ def _compiling() -> bool:
     return lock is not None and lock.global_compiler_lock.is_locked()
 
 
+#: seconds a command may take to unwind after Ctrl-C before the process leaves anyway
+INTERRUPT_GRACE_S = 5.0
+
+
 class _Sigint:
     """While active, Ctrl-C raises KeyboardInterrupt and is remembered, until :meth:`done`.
 
@@ -86,6 +90,7 @@ class _Sigint:
         self._program = program
         self._installed = False
         self._previous = None
+        self._watchdog = None
 
     def _handler(self, signum, frame):
         if self._done:
@@ -104,7 +109,24 @@ class _Sigint:
             sys.stderr.write("interrupted\n")
             sys.stderr.flush()
             os._exit(130)
+        if self._program and self._watchdog is None:
+            # a library may catch the KeyboardInterrupt and carry on (a pool, a loader):
+            # if the command is still running a while later, leave (outputs are put in
+            # place only when it returns, so nothing half-written is left)
+            self._watchdog = threading.Timer(INTERRUPT_GRACE_S, self._leave)
+            self._watchdog.daemon = True
+            self._watchdog.start()
         raise KeyboardInterrupt
+
+    def _leave(self) -> None:
+        if self._done:
+            return
+        from ..io import remove_own_temps
+
+        remove_own_temps()
+        sys.stderr.write("interrupted\n")
+        sys.stderr.flush()
+        os._exit(130)
 
     def done(self) -> None:
         """The command has returned: from now on Ctrl-C interrupts nothing."""
@@ -259,6 +281,11 @@ def main(argv: list[str] | None = None) -> int:
                     os._exit(code)
                 return code
             rv = exc.exit_code  # a command's own code after its outputs (exit_if_failed)
+        if sigint.hit:
+            # the Ctrl-C was caught on the way by a library that carried on (a pool, a
+            # loader): the command ended, but it was interrupted; nothing is kept
+            outputs.discard()
+            return _exit_code(KeyboardInterrupt(), True)
         try:
             outputs.commit()
         except BaseException as exc:  # noqa: BLE001

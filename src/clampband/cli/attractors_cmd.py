@@ -164,9 +164,11 @@ def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path
                    as_json, quiet, sector=False):
     from .. import api
     from ..io import atomic_write, dumps
+    from ..progress import Progress
 
     info(quiet, f"searching attractors at {freq:g} Hz: {samples} samples, k <= {kmax} ...")
-    res = api.find_attractors(model, freq, samples, kmax, seed)
+    with Progress(samples, "samples", enabled=show_progress(quiet)) as bar:
+        res = api.find_attractors(model, freq, samples, kmax, seed, progress=bar)
     if not res.attractors:
         raise SolverError(f"no attractor found at {freq:g} Hz: none of the {res.samples} "
                           "samples (nor the state at rest) settled on a stable periodic "
@@ -179,8 +181,10 @@ def _one_frequency(model, freq, samples, kmax, seed, basin_grid, axes, plot_path
     if basin_grid or (plot_path and not sector):
         grid = basin_grid or "60x60"
         info(quiet, f"mapping basins on a {grid} grid of initial {axes[0]}, {axes[1]} ...")
-        basins = api.basin_map(model, freq, axes, grid, kmax=kmax, samples=samples,
-                               seed=seed)
+        nx, ny = api.parse_basin_grid(grid, "--basin-grid", len(model.state_names))
+        with Progress(nx * ny, "basin states", enabled=show_progress(quiet)) as bar:
+            basins = api.basin_map(model, freq, axes, grid, kmax=kmax, samples=samples,
+                                   seed=seed, progress=bar)
         out["basins"] = basins.to_json(model)
     if plot_path:
         import matplotlib

@@ -8,6 +8,7 @@ import click
 import numpy as np
 
 from .. import api
+from ..progress import Heartbeat
 from .options import (
     PathType,
     announce_kernels,
@@ -226,8 +227,9 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
             raise click.BadParameter("--contact applies to the paper's rigid payload only")
         api.check_coupled(params, payload, adapter, outputs)
         announce_kernels(quiet, "exact-assembled" if method == "exact" else method)
-        res = api.coupled_steady_state(params, freq, payload, adapter, outputs, method,
-                                       settings, amplitude_m=excitation.amplitude_m)
+        with Heartbeat(f"steady state at {freq:g} Hz ({method})", show_progress(quiet)):
+            res = api.coupled_steady_state(params, freq, payload, adapter, outputs, method,
+                                           settings, amplitude_m=excitation.amplitude_m)
         if out_path:
             save_dataset(res.to_xarray(), out_path)
         if plot_path and res.ok:
@@ -249,8 +251,9 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
         return
     contact = _load_contact(contact_path)
     announce_kernels(quiet, method)
-    resp = api.steady_state(params, freq, method, settings=settings, contact=contact,
-                            excitation=excitation)
+    with Heartbeat(f"steady state at {freq:g} Hz ({method})", show_progress(quiet)):
+        resp = api.steady_state(params, freq, method, settings=settings, contact=contact,
+                                excitation=excitation)
     if out_path:
         save_dataset(resp.to_xarray(), out_path)
     if plot_path:

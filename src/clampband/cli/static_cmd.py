@@ -6,8 +6,9 @@ import warnings
 
 import click
 
+from ..progress import Progress
 from ..static import load_cycle
-from .options import PathType, emit_json, info, parameter_options, save_figure
+from .options import PathType, emit_json, info, parameter_options, save_figure, show_progress
 
 
 @click.command("static")
@@ -47,7 +48,9 @@ def static_command(params, as_json, quiet, load_max, compression_max, points, cy
         load_max = 0.95 * slip_capacity_T_max(params)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        result = load_cycle(params, load_max, compression_max, points, cycles)
+        with Progress(4 * points * cycles, "load points", enabled=show_progress(quiet)
+                      and points * cycles >= 10_000) as bar:
+            result = load_cycle(params, load_max, compression_max, points, cycles, bar)
     for msg in result.warnings:
         info(False, f"warning: {msg}")
     if plot_path:

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.joint_margins import JointLimits, JointMargins, frequency_ranges
+from ..errors import InputError
 from ..parameters import JointParameters
 
 #: the section's key (its anchor in the page)
@@ -92,7 +93,7 @@ def points(margins, names=None, label: str = "", grid=None, unit: str = "Hz") ->
         names = [f"{v:g} {unit}".strip() for v in (g if g is not None else range(load.size))]
     names = tuple(str(n) for n in names)
     if len(names) != load.size or (g is not None and g.size != load.size):
-        raise ValueError(f"points: {load.size} points, {len(names)} names"
+        raise InputError(f"points: {load.size} points, {len(names)} names"
                          + ("" if g is None else f", {g.size} grid values"))
     return Points(label, names, load, slip, opening, zlim, cap, small, g, unit)
 
