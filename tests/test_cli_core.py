@@ -31,6 +31,9 @@ def test_set_overrides(capsys):
     code, out, _ = run(capsys, "params", "--set", "t0=0.025", "--set", "alpha=12", "--json")
     d = json.loads(out)
     assert d["parameters"]["t0"] == 0.025 and d["parameters"]["alpha"] == 12.0
+    # a changed value is not credited to the paper's table; an unchanged one is
+    assert d["sources"]["alpha"].startswith("this run's value") and "15" in d["sources"]["alpha"]
+    assert not d["sources"]["S"].startswith("this run's value")
 
 
 def test_config_file(capsys, tmp_path):

@@ -61,3 +61,23 @@ def test_branch_analysis_agrees_with_the_sweep():
     assert abs(br["resonance_hz"] - sw["resonance_hz"]) < 0.01 * sw["resonance_hz"]
     assert abs(br["resonance_amplitude_m"] - sw["resonance_amplitude_m"]) < \
         0.02 * sw["resonance_amplitude_m"]
+
+
+def test_preload_trends_needs_two_steady_states():
+    """The Fig. 16 spread is NaN (no warning) where fewer than two preloads settle."""
+    import warnings
+
+    import numpy as np
+    import xarray as xr
+
+    from clampband.studies.paper_studies import preload_trends
+
+    amp = np.array([[1e-3, np.nan, np.nan], [1e-3, 2e-3, np.nan]])  # (frequency, S)
+    ds = xr.Dataset({"amplitude_m": (("frequency", "S"), amp)},
+                    coords={"frequency": [60.0, 120.0], "S": [1e4, 2e4, 3e4]})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        t = preload_trends(ds)
+    assert np.isnan(t["relative_spread"][0])
+    assert t["relative_spread"][1] == 1e-3 / 1.5e-3
+    assert t["max_relative_spread"] == t["relative_spread"][1]

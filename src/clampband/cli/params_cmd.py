@@ -6,14 +6,26 @@ import click
 
 from ..coefficients import derive
 from ..model.excitation import EXCITATION_FIELDS, PAPER_EXCITATION
-from ..parameters import FIELDS
+from ..parameters import FIELDS, JointParameters
 from .options import emit_json, parameter_options
+
+#: the paper's baseline values, which the documented sources give
+BASELINE = JointParameters().to_dict()
 
 DERIVED_KEYS = ("A", "I_r", "I_p", "beta", "m", "m_r", "k_s", "k_r", "k_p", "r0", "t_r", "t_f",
                 "c", "c_r_open", "c_r_closed")
 DERIVED_UNITS = {"A": "m^2", "I_r": "m^4", "I_p": "m^4", "beta": "1/m", "m": "kg/m",
                  "m_r": "kg", "k_s": "N/m^2", "k_r": "N/m", "k_p": "N/m", "r0": "m", "t_r": "m",
                  "t_f": "m", "c": "N s/m^2", "c_r_open": "N s/m", "c_r_closed": "N s/m"}
+
+
+def source_of(name: str, value: float) -> str:
+    """Where ``value`` of parameter ``name`` comes from: its documented source when it is the
+    default (the paper's baseline), else this run's setting beside the source's value."""
+    f, default = FIELDS[name], BASELINE[name]
+    if float(value) == default:
+        return f.source
+    return f"this run's value (preset, --config or --set); {f.source}: {default:g}"
 
 
 def summary(params, excitation=PAPER_EXCITATION) -> dict:
@@ -25,7 +37,7 @@ def summary(params, excitation=PAPER_EXCITATION) -> dict:
         "excitation": {"Z_H": excitation.amplitude_m, "unit": info.unit,
                        "description": info.description, "source": info.source},
         "units": {k: f.unit for k, f in FIELDS.items()},
-        "sources": {k: f.source for k, f in FIELDS.items()},
+        "sources": {k: source_of(k, v) for k, v in params.to_dict().items()},
         "derived": {k: d[k] for k in DERIVED_KEYS},
         "checks": {
             "self_lock_angle_deg": c.self_lock_angle_deg,
@@ -48,7 +60,8 @@ def params_command(params, as_json, quiet, excitation):
     click.echo("Parameters (SI units; alpha in degrees)")
     for k, v in s["parameters"].items():
         f = FIELDS[k]
-        click.echo(f"  {k:<5} = {v:<12.6g} {f.unit:<7} {f.description}  [{f.source}]")
+        click.echo(f"  {k:<5} = {v:<12.6g} {f.unit:<7} {f.description}  "
+                   f"[{s['sources'][k]}]")
     e = s["excitation"]
     click.echo("Base excitation z_H = Z_H sin(2 pi f t) (not a joint parameter; --set Z_H=...)")
     click.echo(f"  Z_H   = {e['Z_H']:<12.6g} {e['unit']:<7} {e['description']}  [{e['source']}]")

@@ -210,13 +210,18 @@ def preload_command(params, as_json, quiet, S_text, freqs, ex, excitation):
     if as_json:
         emit_json(j)
         return
+    def mm(v):
+        return f"{v * 1e3:8.4f} mm" if v is not None and math.isfinite(v) else f"{'-':>11}"
+
     click.echo("S (kN)  " + "  ".join(f"{f:8g} Hz" for f in j["frequency_hz"]))
     for i, s in enumerate(j["S_N"]):
-        click.echo(f"{s / 1e3:6.3g}  " + "  ".join(f"{row[i] * 1e3:8.4f} mm"
-                                                    for row in j["amplitude_m"]))
+        click.echo(f"{s / 1e3:6.3g}  " + "  ".join(mm(row[i]) for row in j["amplitude_m"]))
+    if any(v is None or not math.isfinite(v) for row in j["amplitude_m"] for v in row):
+        click.echo("(-: no periodic steady state there; its status is in --json / --out)")
     t = api.preload_trends(ds)
     click.echo("relative spread of the amplitude over S: " + ", ".join(
-        f"{f:g} Hz {r:.2%}" for f, r in zip(t["frequency_hz"], t["relative_spread"])))
+        f"{f:g} Hz " + (f"{r:.2%}" if math.isfinite(r) else "n/a (fewer than two steady "
+                        "states)") for f, r in zip(t["frequency_hz"], t["relative_spread"])))
 
 
 @study_group.command("uq")

@@ -89,7 +89,12 @@ def wedge_trends(ds) -> dict:
 def preload_trends(ds) -> dict:
     """The Fig. 16 trend, checked: relative spread of the amplitude over S per frequency."""
     amp = ds["amplitude_m"].transpose("frequency", "S").values
-    spread = (np.nanmax(amp, axis=1) - np.nanmin(amp, axis=1)) / np.nanmean(amp, axis=1)
+    spread = np.full(amp.shape[0], np.nan)
+    for i, row in enumerate(amp):
+        a = row[np.isfinite(row)]
+        if a.size >= 2:  # a spread needs two steady states; else NaN, not a warning
+            spread[i] = (a.max() - a.min()) / a.mean()
     return {"frequency_hz": ds["frequency"].values.tolist(),
             "relative_spread": spread.tolist(),
-            "max_relative_spread": float(np.nanmax(spread))}
+            "max_relative_spread": (float(np.nanmax(spread)) if np.isfinite(spread).any()
+                                    else float("nan"))}
