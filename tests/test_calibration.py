@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 from pathlib import Path
 
@@ -126,3 +127,15 @@ def test_presets_by_path_and_unknown_name(tmp_path):
             presets.get(name)
         msg = str(exc.value)
         assert "\n" not in msg and "baseline" in msg and "paper-calibrated" in msg, msg
+
+
+def test_calibrate_text_has_no_nan_for_a_target_not_shown(capsys, tmp_path, monkeypatch):
+    """A jump the 100-120 Hz band cannot show: 'none (not shown by the model)', no residual."""
+    monkeypatch.chdir(tmp_path)
+    args = [a for a in CHEAP_CLI if a != "--quiet"]
+    code = main([*args, "--target", "jump_412=412"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    line = next(s for s in out.splitlines() if s.strip().startswith("jump_412"))
+    assert "not shown by the model" in line and "residual" not in line, line
+    assert not re.search(r"\bnan\b", out.lower()), out

@@ -414,10 +414,12 @@ def calibrate_command(params, as_json, quiet, unknowns, targets, bounds, tol, ba
         lo, hi = res.bounds[k]
         click.echo(f"  {k} = {v:.6g}  (start {res.start[k]:.6g}, bounds [{lo:g}, {hi:g}])")
     for t in j["targets"]:
-        ach = t["achieved"]
+        ach, rel = t["achieved"], t["residual_rel"]
+        shown = math.isfinite(ach)  # a target the model does not show has no residual
         click.echo(f"  {t['name']}: target {t['target']:g}, achieved "
-                   f"{'none' if not math.isfinite(ach) else f'{ach:.5g}'}, residual "
-                   f"{t['residual_rel']:+.2%}  {'met' if t['met'] else 'NOT met'}")
+                   f"{f'{ach:.5g}' if shown else 'none (not shown by the model)'}"
+                   f"{f', residual {rel:+.2%}' if shown else ''}  "
+                   f"{'met' if t['met'] else 'NOT met'}")
     click.echo(f"  all targets met together: {res.all_met}")
     for c in res.conflicts + res.unreachable + res.notes:
         click.echo(f"  - {c}")

@@ -204,7 +204,8 @@ def _span(lo: float, hi: float, fmt) -> str:
     return fmt(lo) if abs(hi - lo) <= 1e-9 * max(abs(hi), 1.0) else f"{fmt(lo)}-{fmt(hi)}"
 
 
-def _mm(v: float) -> str:
+def mm(v: float) -> str:
+    """A length in m as mm for a table, '-' where there is none (no steady state)."""
     return f"{v * 1e3:.4g}" if math.isfinite(v) else "-"
 
 
@@ -233,7 +234,7 @@ def row_cells(r: CapacityRow) -> tuple[str, ...]:
             _span(r.slip_out_min, r.slip_out_max, _kN),
             "-" if not math.isfinite(r.margin_min) else f"{r.margin_min / 1e3:+.4g}",
             counted(r.n_beyond, r.where_beyond),
-            f"{_mm(r.opening_max)} / {_span(r.opening_limit_min, r.opening_limit_max, _mm)}",
+            f"{mm(r.opening_max)} / {_span(r.opening_limit_min, r.opening_limit_max, mm)}",
             counted(r.n_small, r.where_small), row_verdict(r))
 
 

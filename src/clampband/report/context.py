@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..errors import ClampbandError
 from ..parameters import JointParameters
+from .verdicts import relative_verdict
 
 
 @dataclass
@@ -18,8 +19,9 @@ class Finding:
     paper: str  # the paper's claim (a number or a trend)
     ours: str
     rel_diff: float | None = None  # (ours - paper) / paper where both are numbers
-    verdict: str = ""  # "agrees", "close", "differs", "trend agrees", ...
+    verdict: str = ""  # "agrees", "close", "differs", "trend agrees", "uncertain", ...
     reason: str = ""
+    tol: float | None = None  # set when the verdict is relative_verdict(rel_diff, tol)
 
 
 class SectionSkipped(ClampbandError):  # noqa: N818  (not an error: the section did not run)
@@ -96,12 +98,13 @@ class ReportContext:
                 math.isfinite(ours):
             rel = (ours - paper) / paper
             if verdict is None:
-                verdict = "agrees" if abs(rel) <= tol else (
-                    "close" if abs(rel) <= 3 * tol else "differs")
+                verdict = relative_verdict(rel, tol)
 
         def fmt(v):
             return f"{v:.4g} {unit}".strip() if isinstance(v, int | float) else str(v)
 
-        f = Finding(item, fmt(paper), fmt(ours), rel, verdict or "", reason)
+        judged = rel is not None and verdict == relative_verdict(rel, tol)
+        f = Finding(item, fmt(paper), fmt(ours), rel, verdict or "", reason,
+                    tol if judged else None)
         self.findings.append(f)
         return f

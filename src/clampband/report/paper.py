@@ -92,6 +92,15 @@ def value(name: str) -> float:
     return number(name).value
 
 
+def of_target(name: str, target: float) -> PaperNumber | None:
+    """The paper's number a calibration target ``name`` stands for: the entry of that
+    name, else the one entry of that value in Hz (``jump_412`` is ``jump_low``)."""
+    if name in PAPER:
+        return PAPER[name]
+    same = [p for p in PAPER.values() if p.unit == "Hz" and p.value == target]
+    return same[0] if len(same) == 1 else None
+
+
 def jumps_hz() -> tuple[float, float]:
     """The paper's two jump frequencies of Fig. 13 (Hz), lower first."""
     return value("jump_low"), value("jump_high")

@@ -43,7 +43,7 @@ th{background:#f3f3f3}.claim{background:#f7f7ff;border-left:4px solid #88c;paddi
 .verdict{font-weight:600}.failed{background:#fff0f0;border-left:4px solid #c44;padding:.5em 1em}
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}
 figcaption{font-size:.85em;color:#555}.agrees,.trend-agrees{color:#1a7f37}
-.close{color:#9a6700}.differs{color:#cf222e}.not-run{color:#777}
+.close,.uncertain{color:#9a6700}.differs{color:#cf222e}.not-run{color:#777}
 .beyond-capacity{color:#cf222e}.within-capacity{color:#1a7f37}
 .capacity-note{border-left:4px solid #c9a;padding:.2em .8em}
 .notrun{background:#f6f6f6;border-left:4px solid #999;padding:.5em 1em}

@@ -24,6 +24,7 @@ from ..coefficients import derive
 from ..parameters import FIELDS
 from . import capacity as C
 from . import paper as P
+from . import verdicts as PA
 from .compare import change_text, converged_note, match_distinct
 from .context import ReportContext, Section, SectionSkipped
 from .templating import paragraph as _paragraph
@@ -121,18 +122,10 @@ def static_test(ctx: ReportContext) -> Section:
                      f"{r.Z_R_at_zero_load:.3e}", f"{r.Z_R.max():.3e}",
                      "; ".join(r.warnings) or "-"))
         cap = r.slip_capacity_N
-        if Tmax_test > cap:  # the model says the joint slips out below the paper's test load
-            ctx.find(f"static test: max load at S = {S / 1e3:g} kN vs slip capacity T_max",
-                     Tmax_test / 1e3, cap / 1e3, "kN", verdict="differs",
-                     reason=f"the paper's test load exceeds our T_max by "
-                            f"{Tmax_test / cap - 1:.1%}: in the model the wedge slips out "
-                            f"(the warning below) where the specimen held; T_max is the "
-                            f"rigid-wedge capacity (docs/errata.md)")
-        else:
-            ctx.find(f"static test: max load at S = {S / 1e3:g} kN vs slip capacity T_max",
-                     Tmax_test / 1e3, cap / 1e3, "kN", tol=0.05,
-                     reason=f"the test load stays {1 - Tmax_test / cap:.1%} below our T_max "
-                            f"(rigid-wedge capacity, docs/errata.md)")
+        verdict, why = PA.load_verdict(Tmax_test, cap)
+        ctx.find(f"static test: max load at S = {S / 1e3:g} kN vs slip capacity T_max",
+                 Tmax_test / 1e3, cap / 1e3, "kN", verdict=verdict,
+                 reason=f"{why}; T_max is the rigid-wedge capacity (docs/errata.md)")
     fig_path = ctx.save_fig(fig, "fig11_static")
     body = ("<p>Eq. (23) through tension loading/unloading and compression loading/"
             "unloading, with the set-valued friction of docs/errata.md (stick after each reversal, "
@@ -577,7 +570,6 @@ def coexisting(ctx: ReportContext) -> Section:
     Fig. 14 and Fig. 12b against every branch."""
     from .. import presets
     from ..plotting.attractors import plot_largest_vs_rest
-    from . import verdicts as PA
 
     plt = _plt()
     cs = _coexist_settings(ctx.quick)
@@ -622,8 +614,7 @@ def coexisting(ctx: ReportContext) -> Section:
             steps = _step_across(model, d, e, cs["kmax"])
             ok, text = PA.hysteresis_verdict(steps)
             rel = (e["frequency_hz"] - FIG14_HZ[1]) / FIG14_HZ[1]
-            verdict = ("agrees" if abs(rel) <= 0.05 else "close" if abs(rel) <= 0.15
-                       else "differs") if ok else "differs"
+            verdict = PA.relative_verdict(rel) if ok else "differs"
             hyst = (ok, f"fold of the stable {PA._name(e['period_multiple'])} branch at "
                         f"{e['frequency_hz']:.2f} Hz ({rel:+.1%}); exact stepped sine: {text}",
                     e["frequency_hz"])
@@ -649,9 +640,7 @@ def coexisting(ctx: ReportContext) -> Section:
             r = top[0]
             ctx.find(f"(beyond the paper) largest stable response / from-rest response "
                      f"({name})", "-", f"{r['ratio']:.3g} x at {r['frequency_hz']:g} Hz",
-                     verdict="measured",
-                     reason=f"{PA._name(r['k'])} {r['largest_m'] * 1e3:.3g} mm against "
-                            f"{r['from_rest_m'] * 1e3:.3g} mm from rest")
+                     verdict="measured", reason=PA.ratio_text(r))
         cache[name] = {"diagram": d, "ends": ends, "jumps": jv, "hysteresis": hyst,
                        "subharmonic_120": (v12, t12)}
         co = d.coexisting()
@@ -730,20 +719,26 @@ def wedge_study(ctx: ReportContext) -> Section:
     am = ds["resonance_amplitude_m"].values
     fig_path = ctx.save_fig(plot_wedge(ds), "fig15_wedge")
     small = abs(tr["frequency_change_rel"]) < 0.05
-    ctx.find(f"Fig. 15a: resonance frequency falls as alpha grows ({lo:g}-{hi:g} deg)", "falls",
-             f"{fr[0]:.4g} -> {fr[-1]:.4g} Hz ({tr['frequency_change_rel']:+.1%})",
-             verdict="trend agrees" if tr["frequency_falls_overall"] else "differs",
-             reason="a small change: alpha enters through f_v, t_f and t_r, and the open "
-                    "stiffness k_r hardly depends on it" if small else "")
-    ctx.find("Fig. 15b: resonance amplitude rises as alpha grows", "rises",
-             f"{am[0] * 1e3:.4g} -> {am[-1] * 1e3:.4g} mm ({tr['amplitude_change_rel']:+.1%})",
-             verdict="trend agrees" if tr["amplitude_rises_overall"] else "differs")
+    status = _statuses(ds, "alpha")
+
+    def trend(item, paper, ours, holds, why=""):
+        verdict, partial = PA.trend_verdict(holds, status)
+        ctx.find(item, paper, ours, verdict=verdict,
+                 reason="; ".join(w for w in (partial, why) if w))
+
+    trend(f"Fig. 15a: resonance frequency falls as alpha grows ({lo:g}-{hi:g} deg)", "falls",
+          f"{fr[0]:.4g} -> {fr[-1]:.4g} Hz ({tr['frequency_change_rel']:+.1%})",
+          bool(tr["frequency_falls_overall"]),
+          "a small change: alpha enters through f_v, t_f and t_r, and the open stiffness k_r "
+          "hardly depends on it" if small else "")
+    trend("Fig. 15b: resonance amplitude rises as alpha grows", "rises",
+          f"{am[0] * 1e3:.4g} -> {am[-1] * 1e3:.4g} mm ({tr['amplitude_change_rel']:+.1%})",
+          bool(tr["amplitude_rises_overall"]))
     slowing = bool(tr["frequency_rate_decreasing"]) and bool(tr["amplitude_rate_decreasing"])
-    ctx.find("Fig. 15: rates of change decrease with alpha", "decreasing rate",
-             "decreasing" if slowing else "not decreasing",
-             verdict="trend agrees" if slowing else "differs")
-    rows = [(f"{a:g}", f"{f:.5g}", f"{m * 1e3:.4g}") for a, f, m in
-            zip(ds["alpha"].values, fr, am)]
+    trend("Fig. 15: rates of change decrease with alpha", "decreasing rate",
+          "decreasing" if slowing else "not decreasing", slowing)
+    rows = [(f"{a:g}", f"{f:.5g}", f"{m * 1e3:.4g}", st) for a, f, m, st in
+            zip(ds["alpha"].values, fr, am, status)]
     note = _capacity_note(ctx, C.CapacityRow.of(
         "Fig. 15", "fig15", f"largest over each wedge angle's up sweep, alpha {alphas[0]:g}-"
         f"{alphas[-1]:g} deg", [C.wedge_points(ds, ctx.params)]))
@@ -752,7 +747,8 @@ def wedge_study(ctx: ReportContext) -> Section:
                          "frequency falls and its amplitude rises, both at a decreasing rate.",
                    body="<p>clampband.studies wedge study (sweep up on a 5 Hz grid refined "
                         "to 0.5 Hz around the peak, exact solver).</p>"
-                        + _table(rows, ["alpha (deg)", "resonance (Hz)", "amplitude (mm)"])
+                        + _table(rows, ["alpha (deg)", "resonance (Hz)", "amplitude (mm)",
+                                        "status"])
                         + note,
                    figures=[(fig_path, "Fig. 15 analogue")],
                    data=[ctx.save_data(ds, "wedge_study")],
@@ -770,14 +766,23 @@ def preload_study(ctx: ReportContext) -> Section:
     tr = api.preload_trends(ds)
     fig_path = ctx.save_fig(plot_preload(ds), "fig16_preload")
     worst = tr["max_relative_spread"]
-    at = tr["frequency_hz"][int(np.nanargmax(tr["relative_spread"]))]
-    ctx.find(f"Fig. 16: amplitude insensitive to preload {lo / 1e3:g}-{hi / 1e3:g} kN",
-             "no obvious change", f"largest relative spread {worst:.1%} (at {at:g} Hz)",
-             verdict="trend agrees" if worst < 0.2 else "differs",
-             reason="" if worst < 0.2 else _preload_reason(ds, at))
+    spread = np.asarray(tr["relative_spread"], float)
+    title = f"Fig. 16: amplitude insensitive to preload {lo / 1e3:g}-{hi / 1e3:g} kN"
+    if np.isfinite(spread).any():
+        at = tr["frequency_hz"][int(np.nanargmax(spread))]
+        verdict, partial = PA.trend_verdict(bool(worst < 0.2), _statuses(ds, "S"))
+        ours, summary = (f"largest relative spread {worst:.1%} (at {at:g} Hz)",
+                         f"largest spread {worst:.1%} at {at:g} Hz")
+        why = "" if worst < 0.2 else _preload_reason(ds, at)
+    else:  # no frequency has two steady states to compare: the trend is not assessed
+        verdict, partial = "differs", ""
+        ours = summary = "no spread: fewer than two steady states at every frequency"
+        why = "the study found too few periodic steady states to compare the preloads"
+    ctx.find(title, "no obvious change", ours, verdict=verdict,
+             reason="; ".join(w for w in (partial, why) if w))
     amp = ds["amplitude_m"].transpose("frequency", "S").values
-    rows = [(f"{f:g}", *(f"{a * 1e3:.4g}" for a in row), f"{sp:.1%}")
-            for f, row, sp in zip(tr["frequency_hz"], amp, tr["relative_spread"])]
+    rows = [(f"{f:g}", *(C.mm(a) for a in row), f"{sp:.1%}" if np.isfinite(sp) else "-")
+            for f, row, sp in zip(tr["frequency_hz"], amp, spread)]
     note = _capacity_note(ctx, C.CapacityRow.of(
         "Fig. 16", "fig16", "steady states from rest at "
         f"{', '.join(f'{f:g}' for f in ds['frequency'].values)} Hz, S {S[0] / 1e3:g}-"
@@ -791,7 +796,14 @@ def preload_study(ctx: ReportContext) -> Section:
                                         "spread"]) + note,
                    figures=[(fig_path, "Fig. 16 analogue")],
                    data=[ctx.save_data(ds, "preload_study")],
-                   verdict=f"largest spread {worst:.1%} at {at:g} Hz")
+                   verdict=summary)
+
+
+def _statuses(ds, dim: str) -> list[str]:
+    """Each study case's status along ``dim`` ('ok', 'partial: ...' or its error)."""
+    if "status" not in ds:
+        return ["ok"] * ds.sizes[dim]
+    return [str(v) for v in ds["status"].values.ravel()]
 
 
 def _preload_reason(ds, at: float) -> str:
@@ -803,7 +815,8 @@ def _preload_reason(ds, at: float) -> str:
     if len(ks) > 1:
         return (f"the response period changes with the preload at {at:g} Hz (k = "
                 f"{', '.join(map(str, ks))}): a subharmonic range moves with S")
-    return f"the response period is the same at every preload there (k = {ks or '-'})"
+    same = f"k = {ks[0]}" if ks else "no periodic steady state"
+    return f"the response period is the same at every preload there ({same})"
 
 
 # --- beyond the paper: the joint's capacity along the dynamic figures ----------------
@@ -862,7 +875,7 @@ def calibration(ctx: ReportContext) -> Section:
     prov = doc["provenance"]
     fitted = [(k, f"{v['value']:.6g} {v['unit']}", f"{v['start']:.4g}",
                f"[{v['low']:.4g}, {v['high']:.4g}]") for k, v in prov["fitted"].items()]
-    targets = [(k, f"{t['target']:g}", "not shown by the from-rest sweeps"
+    targets = [(_target_label(k, t), f"{t['target']:g}", "not shown by the from-rest sweeps"
                 if isinstance(t["achieved"], str) else f"{t['achieved']:.5g}",
                 "" if isinstance(t["residual_rel"], str) else f"{t['residual_rel']:+.2%}",
                 "met" if t["met"] else "not met")
@@ -872,18 +885,26 @@ def calibration(ctx: ReportContext) -> Section:
     every = ctx.cache.get("coexisting", {}).get("paper-calibrated")
     on_branch = {}
     for k, t in prov["targets"].items():
+        rest = (f"{t['achieved']:.5g} Hz" if not isinstance(t["achieved"], str)
+                else "no from-rest jump")
+        ours = t["achieved"] if not isinstance(t["achieved"], str) else rest
+        verdict = "agrees" if t["met"] else "differs"
         reason = "" if t["met"] else "not met by the from-rest sweeps the fit used"
         if t["feature"] == "jump" and not t["met"]:
-            # the fit saw only the from-rest sweeps: look at every branch as well
+            # the fit saw only the from-rest sweeps: every branch decides the verdict
             v = next((v for v in every["jumps"] if v["target"] == t["target"]), None) \
                 if every else None
-            on_branch[k] = v
-            reason += ("; every branch (Coexisting responses): " + v["text"] + f" ({v['verdict']})"
-                       if v else "; every branch: not computed in this run")
-        ctx.find(f"calibration target {k} (paper-calibrated preset)", t["target"],
-                 t["achieved"] if not isinstance(t["achieved"], str) else
-                 "no from-rest jump", "Hz", verdict="agrees" if t["met"] else "differs",
-                 reason=reason)
+            num = P.of_target(k, t["target"])
+            on_branch[num.name if num else k] = v
+            if v:
+                ours, verdict = v["text"], v["verdict"]
+                reason = f"from-rest sweeps: {rest}; every branch (Coexisting responses) " \
+                         "decides"
+            else:
+                reason += "; every branch: not computed in this run"
+        ctx.find(f"calibration target {_target_label(k, t)} (paper-calibrated preset)",
+                 t["target"], ours, "Hz", verdict=verdict, reason=reason,
+                 tol=t.get("tolerance_rel", PA.AGREE_TOL))
     body = ("<p>Bounded least squares of R2, R3, t0 and an effective l_s to the paper's "
             "reported frequencies (<code>clampband calibrate</code>; "
             f"{prov.get('evaluations', '?')} evaluations, method {prov.get('method', '?')}). "
@@ -904,6 +925,13 @@ def calibration(ctx: ReportContext) -> Section:
                        if v else f"{k}: no stable branch ends near it"
                        for k, v in on_branch.items()) if every else
                        "every branch not computed in this run"))
+
+
+def _target_label(name: str, target: dict) -> str:
+    """A calibration target named as the paper's table names it (``jump_412`` is the
+    'lower jump of the frequency response, Fig. 13')."""
+    num = P.of_target(name, target["target"])
+    return f"{num.name}: {num.what} ({num.source})" if num else name
 
 
 # --- Sec. 3: FE identification ---------------------------------------------------------

@@ -1,8 +1,11 @@
-"""What the report compares with the paper about coexisting responses.
+"""Every verdict of the report, each computed by one function from the numbers shown.
 
-Pure functions (testable on made-up input): the largest-against-from-rest
-ratios, the match of the paper's jumps to ends of stable branch parts, and
-the verdicts on hysteresis (Fig. 14) and on the 1/2 subharmonic (Fig. 12b).
+Pure functions (testable on made-up input): a number against the paper's
+(:func:`relative_verdict`), a trend over study cases some of which are partial
+(:func:`trend_verdict`), a test load against the model's capacity
+(:func:`load_verdict`), the largest-against-from-rest ratios, the match of the
+paper's jumps to ends of stable branch parts, and the verdicts on hysteresis
+(Fig. 14) and on the 1/2 subharmonic (Fig. 12b).
 """
 
 from __future__ import annotations
@@ -10,6 +13,47 @@ from __future__ import annotations
 import numpy as np
 
 from ..plotting.branches import branch_name as _name
+
+#: relative distance within which a number "agrees" with the paper's (3 x: "close")
+AGREE_TOL = 0.05
+
+
+def relative_verdict(rel, tol: float = AGREE_TOL) -> str:
+    """``agrees`` within ``tol`` of the paper's number, ``close`` within 3 ``tol``, else
+    ``differs`` (also when there is no number: ``rel`` None or NaN)."""
+    if rel is None or not np.isfinite(rel):
+        return "differs"
+    return "agrees" if abs(rel) <= tol else "close" if abs(rel) <= 3 * tol else "differs"
+
+
+def trend_verdict(holds: bool, statuses=()) -> tuple[str, str]:
+    """A trend of the paper over study cases: ``(verdict, why)``.
+
+    ``trend agrees`` when it holds and every case is complete; ``uncertain`` when it
+    holds over the converged points but some cases are partial (their features come
+    from fewer steady states); ``differs`` when it does not hold.
+    """
+    statuses = [str(s) for s in statuses]
+    partial = [s for s in statuses if s != "ok"]
+    if not holds:
+        return "differs", (f"{len(partial)} of {len(statuses)} cases partial" if partial
+                           else "")
+    if partial:
+        return "uncertain", (f"holds over the converged points, but {len(partial)} of "
+                             f"{len(statuses)} cases are partial (some of their steady states "
+                             f"did not converge and are left out)")
+    return "trend agrees", ""
+
+
+def load_verdict(test_load: float, capacity: float) -> tuple[str, str]:
+    """The paper's test load against the model's capacity: ``(verdict, why)``, the why in
+    the same relative difference the summary shows, ``(capacity - load) / load``."""
+    rel = (capacity - test_load) / test_load
+    if capacity < test_load:
+        return "differs", (f"our T_max is {-rel:.1%} below the paper's test load: in the "
+                           f"model the wedge slips out where the specimen held")
+    return relative_verdict(rel), (f"our T_max is {rel:.1%} above the paper's test load: "
+                                   f"the joint holds it")
 
 
 def largest_ratios(diagram, n: int = 8) -> list[dict]:
@@ -26,12 +70,26 @@ def largest_ratios(diagram, n: int = 8) -> list[dict]:
     return rows[:n]
 
 
+def ratio_text(row: dict) -> str:
+    """The reason beside a largest-against-from-rest ratio (a row of :func:`largest_ratios`),
+    in digits that tell the two amplitudes apart."""
+    if row["ratio"] < 1.0005:
+        return (f"the from-rest response ({_name(row['k_rest'])}, "
+                f"{row['from_rest_m'] * 1e3:.4g} mm) is the largest stable one")
+    return (f"{_name(row['k'])} {row['largest_m'] * 1e3:.4g} mm against "
+            f"{row['from_rest_m'] * 1e3:.4g} mm from rest ({_name(row['k_rest'])})")
+
+
 KIND_TEXT = {"fold": "fold", "period_doubling": "period doubling",
              "neimark_sacker": "Neimark-Sacker point"}
 
 
-def jump_verdicts(targets, ends, tol: float = 0.05) -> list[dict]:
+def jump_verdicts(targets, ends, tol: float = AGREE_TOL) -> list[dict]:
     """Match each paper jump to a distinct end of a stable part of any branch.
+
+    The nearest (target, end) pairs are matched first, within 3 ``tol`` ("close"), so a
+    far target never takes the end another target agrees with; a target left over gets
+    the nearest end still free (its verdict then "differs"), or none.
 
     Parameters
     ----------
@@ -46,22 +104,32 @@ def jump_verdicts(targets, ends, tol: float = 0.05) -> list[dict]:
         Per target: ``target``, ``end`` (the matched end or None), ``rel`` (relative
         difference or None), ``verdict`` and ``text`` (what the match is, in words).
     """
-    from .compare import match_distinct
-
+    targets = [float(t) for t in targets]
+    pairs = sorted((abs(e["frequency_hz"] - t) / t, i, j) for i, t in enumerate(targets)
+                   for j, e in enumerate(ends))
+    match: dict[int, int] = {}
+    for d, i, j in pairs:  # nearest first, inside the close window
+        if d <= 3 * tol and i not in match and j not in match.values():
+            match[i] = j
+    for _d, i, j in pairs:  # the rest: the nearest end still free
+        if i not in match and j not in match.values():
+            match[i] = j
     out = []
-    freqs = [e["frequency_hz"] for e in ends]
-    for t, f in zip(targets, match_distinct(targets, freqs)):
-        if f is None:
+    for i, t in enumerate(targets):
+        if i not in match:
+            why = ("the branches have no end of a stable part (no fold, period doubling or "
+                   "Neimark-Sacker point where the stability changes)" if not ends else
+                   f"each of the {len(ends)} ends of a stable part is nearer another of the "
+                   f"paper's jumps")
             out.append({"target": t, "end": None, "rel": None, "verdict": "differs",
-                        "text": f"no branch of any k has a stable part that ends near {t:g} Hz "
-                                f"({len(ends)} ends in all, each matched once)"})
+                        "text": f"no branch of any k has a stable part that ends near "
+                                f"{t:g} Hz: {why}"})
             continue
-        e = next(e for e in ends if e["frequency_hz"] == f)
+        e = ends[match[i]]
+        f = e["frequency_hz"]
         rel = (f - t) / t
-        verdict = "agrees" if abs(rel) <= tol else ("close" if abs(rel) <= 3 * tol
-                                                     else "differs")
         way = "going up" if e["direction"] == "up" else "going down"
-        out.append({"target": t, "end": e, "rel": rel, "verdict": verdict,
+        out.append({"target": t, "end": e, "rel": rel, "verdict": relative_verdict(rel, tol),
                     "text": f"{KIND_TEXT.get(e['kind'], e['kind'])} of the stable "
                             f"{_name(e['period_multiple'])} branch at {f:.2f} Hz "
                             f"({rel:+.1%}): a stepped sine on it leaves it there {way}"})
