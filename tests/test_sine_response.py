@@ -158,6 +158,11 @@ def test_notching_brings_response_to_the_limit(unnotched, limit):
     assert np.all(raw[notched] > 1.0)
     deepest = min(res.notches, key=lambda n: n.depth_factor)
     assert deepest.depth_dB < 0 and deepest.limited_by in lim.active()
+    # the plot names the limits in words with units, not as a raw mapping
+    from clampband.plotting.sine import plot_notch
+
+    title = plot_notch(res).get_title()
+    assert lim.describe() in title and "{" not in title
 
 
 def test_notching_on_joint_opening():

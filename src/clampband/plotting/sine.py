@@ -144,7 +144,7 @@ def plot_notch(res, ax=None):
     ax.set_xscale("log")
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("base acceleration (g, 0-pk)")
-    ax.set_title(f"notching: {len(res.notches)} notch(es), limits {res.limits.to_json()}",
+    ax.set_title(f"notching: {len(res.notches)} notch(es); limits: {res.limits.describe()}",
                  fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
