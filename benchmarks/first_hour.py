@@ -10,8 +10,8 @@ folder. Commands:
 * ``clampband reproduce --quick --out DIR``
 * ``clampband reproduce --out DIR`` (the README's main job; only with
   ``--full``, since it takes minutes: run it once, the machine is shared)
-* ``clampband frf --freqs 20:600:1 --out DIR/frf.nc`` (default time solver)
-* ``clampband frf --freqs 20:600:1 --method exact --out DIR/frf.nc``
+* ``clampband frf --freqs 20:600:1 --out DIR/frf.nc`` (default: the exact solver)
+* ``clampband frf --freqs 20:600:1 --method time --out DIR/frf.nc`` (the smoothed law)
 
 Before them, ``clampband params`` runs once so that the first timed command does
 not pay for compiling the kernels; ``--cold`` skips that warm-up (then the first
@@ -40,9 +40,9 @@ def commands(out: str, full: bool) -> list[tuple[str, list[str]]]:
     cmds = [("reproduce --quick", ["reproduce", "--quick", "--out", f"{out}/quick", "--quiet"])]
     if full:
         cmds.append(("reproduce (full)", ["reproduce", "--out", f"{out}/full", "--quiet"]))
-    cmds += [("frf time", ["frf", "--freqs", "20:600:1", "--quiet", "--out", f"{out}/t.nc"]),
-             ("frf exact", ["frf", "--freqs", "20:600:1", "--method", "exact", "--quiet",
-                            "--out", f"{out}/e.nc"])]
+    cmds += [("frf (exact)", ["frf", "--freqs", "20:600:1", "--quiet", "--out", f"{out}/e.nc"]),
+             ("frf time", ["frf", "--freqs", "20:600:1", "--method", "time", "--quiet",
+                           "--out", f"{out}/t.nc"])]
     return cmds
 
 

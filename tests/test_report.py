@@ -77,7 +77,8 @@ def test_report_does_not_contradict_itself(report):
     # a paper test load above our slip capacity is not "agrees" beside the warning
     static = rows["static test: max load at S = 0.4 kN vs slip capacity T_max"]
     if "exceeds the slip capacity" in text.split("id='static'")[1].split("<h2")[0]:
-        assert static[4] == "differs" and "exceeds our T_max" in static[5]
+        assert static[4] == "differs" and "below the paper" in static[5]
+        assert static[3].lstrip("-+") in static[5]  # the reason states the difference shown
     # each paper jump is matched to a distinct model jump, or to none
     j412, j463 = rows["Fig. 13: jump near 412 Hz"], rows["Fig. 13: jump near 463 Hz"]
     assert j412[2] != j463[2] or "no model jump" in j412[2] + j463[2]

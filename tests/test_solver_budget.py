@@ -126,7 +126,8 @@ def test_failed_steady_state_is_normalised():
 def test_cli_simulate_budget_exits_1_with_one_line(capsys):
     from clampband.cli import main
 
-    code = main(["simulate", "--freq", "120", "--set", "eps=1e-9", "--budget", "0.5"])
+    code = main(["simulate", "--freq", "120", "--method", "time", "--set", "eps=1e-9",
+                 "--budget", "0.5"])
     out, err = capsys.readouterr()
     assert code == 1
     lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("compiling")]
@@ -137,7 +138,8 @@ def test_cli_simulate_budget_exits_1_with_one_line(capsys):
 
 @pytest.mark.parametrize("argv, match", [
     (["simulate", "--freq", "120", "--method", "exact", "--rtol", "1e-5"], "--rtol"),
-    (["simulate", "--freq", "120", "--budget", "-1"], "--budget"),
+    (["simulate", "--freq", "120", "--method", "time", "--budget", "-1"], "--budget"),
+    (["simulate", "--freq", "120", "--budget", "5"], "--budget"),  # the default is exact
     (["frf", "--freqs", "100,110", "--method", "exact", "--budget", "5"], "--budget"),
 ])
 def test_cli_accuracy_options_are_method_aware(capsys, argv, match):

@@ -26,10 +26,28 @@ from .options import (
 
 
 def _method_option(fn):
-    return click.option("--method", default="time", show_default=True,
-                        help="Steady-state solver: 'time' (compiled Rosenbrock time integration"
-                             " of the smoothed law) or 'exact' (piecewise-exact, set-valued "
-                             "friction, shooting with Floquet stability).")(fn)
+    return click.option("--method", default=None,
+                        help="Steady-state solver: 'exact' (piecewise-exact, set-valued "
+                             "friction, shooting with Floquet stability; the default of the "
+                             "axisymmetric model) or 'time' (compiled Rosenbrock time "
+                             "integration of the paper's smoothed law; the default with "
+                             "--sectors/--input lateral and --payload/--adapter, where the "
+                             "exact solver still leaves some points unsolved).")(fn)
+
+
+def default_method(method: str | None, *, sectors: int = 1, input_axes: str = "axial",
+                   accel_g=None, structures: bool = False) -> str:
+    """``--method`` as given, or the default for the model the options choose.
+
+    The exact solver answers every point of the axisymmetric model's sweeps, studies and
+    presets (``benchmarks/no_failed_points.py``: 0 failed) in a tenth of the time
+    integrator's time; on the sector and structure models it still leaves some points
+    unsolved (tori and chatter at high orders), so those keep the time integrator.
+    """
+    if method is not None:
+        return method
+    axisymmetric = sectors == 1 and input_axes == "axial" and accel_g is None
+    return "exact" if axisymmetric and not structures else "time"
 
 
 def _check_method(method: str) -> None:
@@ -217,6 +235,7 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
     """Steady-state time response at one frequency, its period and harmonic content."""
     from ..io import save_dataset
 
+    method = default_method(method, structures=bool(payload or adapter or outputs))
     if not (freq > 0 and math.isfinite(freq)):
         raise click.BadParameter(f"--freq {freq}: must be > 0 Hz and finite")
     _check_method(method)
@@ -315,6 +334,8 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     from ..io import save_dataset
 
     grid = api.parse_frequencies(freqs)
+    method = default_method(method, sectors=sectors, input_axes=input_axes, accel_g=accel_g,
+                            structures=bool(payload or adapter or outputs))
     _check_method(method)
     check_outputs(out_path, plot_path)
     settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling

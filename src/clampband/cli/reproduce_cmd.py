@@ -13,8 +13,9 @@ from .options import PathType, announce_kernels, emit_json, info, parameter_opti
               type=PathType(file_okay=False), help="Report folder (index.html inside).")
 @click.option("--quick", is_flag=True,
               help="Coarse grids: the same sections in a shorter run.")
-@click.option("--method", default="time", show_default=True,
-              help="Steady-state solver for the sweeps (time or exact).")
+@click.option("--method", default="exact", show_default=True,
+              help="Steady-state solver for the sweeps and time responses: exact "
+                   "(piecewise-exact) or time (the paper's smoothed law, time-integrated).")
 @click.option("--force", is_flag=True,
               help="Write the report's files into an --out folder that is not a previous "
                    "report (its other files are kept); without it such a folder is refused.")

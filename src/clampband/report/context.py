@@ -60,7 +60,7 @@ class ReportContext:
     preset: str
     out: Path  # the (temporary) report folder
     quick: bool
-    method: str = "time"
+    method: str = "exact"
     findings: list[Finding] = field(default_factory=list)
     cache: dict = field(default_factory=dict)  # results shared between sections
 

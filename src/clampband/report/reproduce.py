@@ -171,7 +171,7 @@ def _make_temp_folder(out: Path) -> Path:
 
 
 def reproduce(params: JointParameters, out: str | Path = "report", preset: str = "baseline",
-              quick: bool = False, method: str = "time", sections=None,
+              quick: bool = False, method: str = "exact", sections=None,
               progress=None, force: bool = False) -> ReportResult:
     """Run the report's sections and write ``out/index.html`` atomically.
 

@@ -322,8 +322,16 @@ def stability(ctx: ReportContext) -> Section:
     api.solver("exact")
     plt = _plt()
     grid = np.arange(20.0, 600.0 + 1e-9, 1.0)
-    ex = api.sweep(ctx.params, grid, "both", "exact")
+    ref = ctx.cache.get("frf")
+    if ref is not None and ref.method == "exact" and np.array_equal(ref.frequency_hz, grid):
+        ex = ref  # the report's own sweep is this one
+    else:
+        ex = api.sweep(ctx.params, grid, "both", "exact")
     ctx.cache["frf_exact"] = ex
+    if ref is None or ref.method == "exact":
+        # the independent check: the paper's smoothed law, time-integrated (5 Hz steps keep
+        # it short; the comparison is at the common points)
+        ref = api.sweep(ctx.params, np.arange(20.0, 600.0 + 1e-9, 5.0), "both", "time")
     fig, ax = plt.subplots(figsize=(7.5, 4.4), layout="constrained")
     a = ex.ascending("up", "amplitude")
     st = ex.ascending("up", "stable")
@@ -331,7 +339,6 @@ def stability(ctx: ReportContext) -> Section:
     ax.semilogy(grid, a * 1e3, "-", color="tab:blue", lw=1.0, label="exact, sweep up")
     ax.semilogy(grid[flagged], a[flagged] * 1e3, "x", color="tab:red", ms=4,
                 label="not converged to a stable orbit (flagged)")
-    ref = ctx.cache.get("frf")
     rows, worst = [], None
     if ref is not None:
         fa = np.interp(grid, ref.frequency_hz, ref.ascending("up", "amplitude"))
@@ -420,8 +427,10 @@ def branches(ctx: ReportContext) -> Section:
         matched = [min(pds, key=lambda d: abs(d - jmp)) for jmp in jumps] if pds else []
         ok = all(abs(d - jmp) <= step for d, jmp in zip(matched, jumps)) and bool(jumps)
         said = ("each jump lies within one sweep step of a doubling" if ok else
-                "not all jumps match a doubling")
-        agree += (f"<p>Sweep jumps {', '.join(f'{v:g}' for v in jumps)} Hz against period "
+                "the sweep has no jump: its response changes continuously through the "
+                "doublings" if not jumps else "not all jumps match a doubling")
+        listed = f"{', '.join(f'{v:g}' for v in jumps)} Hz" if jumps else "none"
+        agree += (f"<p>Sweep jumps {listed} against period "
                  f"doublings {', '.join(f'{v:.2f}' for v in pds)} Hz: {said} "
                  f"(step {step:g} Hz).</p>")
     return Section("branches", "Continued branches with stability (Fig. 13, beyond the paper)",
