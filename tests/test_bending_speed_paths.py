@@ -26,7 +26,9 @@ P = JointParameters()
 
 
 def _plants(N, f=45.0, accel_g=0.5, axes="lateral", direction_deg=0.0):
-    bm = bending_system(P, N, axes, direction_deg)
+    # the smoothing of the axial case: the paths must agree to 1e-9 of the state, and the
+    # rocking model's 100 times smaller one (eps_rocking) scales the rounding's effect up
+    bm = bending_system(P.replace(eps_rocking=P.eps), N, axes, direction_deg)
     Z = accel_g * G0 / (2 * math.pi * f) ** 2
     return bm, TI.Plant(bm.system, Z), TI.Plant(bm.system, Z, block_sparse=False)
 

@@ -150,6 +150,13 @@ class JointParameters:
                      "separation plane (bending model)", 0.0, INF,
                      "assumed: 1.25 m, within the usual launch-vehicle limits for a 2.3 t "
                      "spacecraft on a 1194 mm interface")
+    eps_rocking: float = _f(1e-6, "m/s", "velocity scale of the arc-tangent friction "
+                            "smoothing in the sector model under a lateral input (bending "
+                            "model)", 0.0, INF,
+                            "assumed: the axial eps is 12 % off there (a rocking sector "
+                            "slides slowly); 1e-6 m/s moves the rocking amplitude by at most "
+                            "0.6 % against 1e-7 m/s (8 and 16 sectors, 0.5 g, 20-80 Hz) in "
+                            "the time of 1e-4 m/s (reproduction report, convergence section)")
 
     # ------------------------------------------------------------------------
     def __post_init__(self) -> None:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..model.bending import sector_eps
 from ..model.excitation import PAPER_AMPLITUDE_M
 from ..parameters import JointParameters
 from .joint_margins import JointLimits, JointMargins, summary_lines
@@ -78,6 +79,14 @@ class BendingResponse(SteppedSweeps):
     maps: list[ThetaTimeMap] = field(default_factory=list)
     acceleration_g: float | None = None
 
+    @property
+    def eps(self) -> float | None:
+        """The friction smoothing (m/s) the solver used, or None (the exact solver has none).
+
+        The sector model's own default where the parameters keep the axial one
+        (:func:`clampband.model.bending.sector_eps`)."""
+        return None if self.method == "exact" else sector_eps(self.params, self.input_axes)
+
     def rocking_peak(self, direction: str = "up") -> tuple[float, float]:
         """``(frequency_hz, rocking_deg)`` of the largest converged rocking amplitude."""
         sw = next(s for s in self.sweeps if s.direction == direction)
@@ -90,7 +99,7 @@ class BendingResponse(SteppedSweeps):
             return [None if not math.isfinite(float(x)) else float(x) for x in np.ravel(a)]
 
         out = {"sectors": self.sectors, "input": self.input_axes, "method": self.method,
-               "theta_deg": np.degrees(self.theta).tolist(),
+               "eps_m_per_s": self.eps, "theta_deg": np.degrees(self.theta).tolist(),
                "levels_N_per_m": dict(self.levels), "acceleration_g": self.acceleration_g,
                "capacity_limits": self.limits.to_json(), "sweeps": []}
         for sw in self.sweeps:
@@ -164,6 +173,7 @@ class BendingResponse(SteppedSweeps):
         ds = xr.concat(out, dim="direction") if len(out) > 1 else out[0]
         ds.attrs.update({"sectors": self.sectors, "input": self.input_axes,
                          "method": self.method,
+                         **({} if self.eps is None else {"eps_m_per_s": self.eps}),
                          **{f"{k}_N_per_m": v for k, v in self.levels.items()},
                          **self.limits.attrs(),
                          **{f"param_{k}": v for k, v in self.params.to_dict().items()}})

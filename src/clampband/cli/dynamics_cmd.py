@@ -501,8 +501,10 @@ def _frf_bending(params, grid, direction, method, settings, input_axes, sectors,
         emit_json(resp.to_json())
     else:
         lv = resp.levels
-        info(quiet, f"{resp.sectors} sectors, {input_axes} input; sector levels (N/m): gap "
-             f"onset {lv['gap_onset']:.5g}, slip onset {lv['slip_onset']:.5g}")
+        smooth = "" if resp.eps is None else f", friction smoothing eps {resp.eps:g} m/s"
+        info(quiet, f"{resp.sectors} sectors, {input_axes} input, method {method}{smooth}; "
+             f"sector levels (N/m): gap onset {lv['gap_onset']:.5g}, slip onset "
+             f"{lv['slip_onset']:.5g}")
         for sw in resp.sweeps:
             click.echo(f"{sw.direction} sweep")
             click.echo(f"{'f [Hz]':>9} {'rocking [deg]':>14} {'z [m]':>11} "

@@ -1115,9 +1115,11 @@ def convergence(ctx: ReportContext) -> Section:
     f_hbm = (float(f_res) if np.isfinite(f_res) else freqs[0], freqs[1])
     rows += _hbm_convergence(ctx.params, f_hbm, (5, 10, 20) if ctx.quick
                              else (5, 10, 20, 40))
-    body = ("<p>Payload amplitude of the steady state against the numerical settings; the "
-            "last column is the relative difference to the finest setting of the same "
-            "study (for eps: to 1e-5 m/s).</p>"
+    rows += _rocking_convergence(ctx.params)
+    body = ("<p>Payload amplitude of the steady state against the numerical settings "
+            "(the rocking model: the rocking amplitude); the last column is the relative "
+            "difference to the finest setting of the same study (for the axial eps: to "
+            "1e-5 m/s; for the rocking model's: to 1e-7 m/s).</p>"
             + _table(rows, ["study", "f (Hz)", "setting", "amplitude (mm)", "rel. diff"]))
     damp = api.damping_comparison(ctx.params, np.arange(20.0, 600.0 + 1e-9,
                                                         4.0 if ctx.quick else 2.0))
@@ -1126,7 +1128,8 @@ def convergence(ctx: ReportContext) -> Section:
                    claim="(not in the paper) the numbers above are converged in step size "
                          "and friction smoothing; how much they move with the damping "
                          "model.", body=body,
-                   verdict=_convergence_verdict(rows, freqs) + "; " + _damping_verdict(damp))
+                   verdict=_convergence_verdict(rows, freqs, ctx.params.eps_rocking) + "; "
+                   + _damping_verdict(damp))
 
 
 def _damping_table(damp) -> str:
@@ -1163,8 +1166,9 @@ def _damping_verdict(damp) -> str:
     return "primary amplitude against the paper's damping: " + ", ".join(parts)
 
 
-def _convergence_verdict(rows, freqs=()) -> str:
+def _convergence_verdict(rows, freqs=(), rocking: float | None = None) -> str:
     """The largest difference at each default setting, measured (not asserted)."""
+
     def worst(study, setting):
         vals = [float(r[4]) for r in rows if r[0].startswith(study) and r[2] == setting
                 and r[4]]
@@ -1174,10 +1178,38 @@ def _convergence_verdict(rows, freqs=()) -> str:
              f"friction smoothing: {worst('friction', '0.0001'):.3%} at the default "
              f"eps = 1e-4 m/s (against 1e-5 m/s, at "
              f"{' and '.join(f'{f:g}' for f in freqs)} Hz)",
+             *([f"rocking model's friction smoothing: "
+                f"{worst('rocking model', f'{rocking:g}'):.2%} at eps_rocking = "
+                f"{rocking:g} m/s (against {min(ROCKING_EPS_STUDY):g} m/s)"]
+               if rocking is not None else []),
              f"harmonic balance at the default H = 10: "
              f"{worst('harmonic balance H (period 1)', 'H = 10'):.2%} (period 1), "
              f"{worst('harmonic balance H (period 2)', 'H = 10'):.2%} (period 2)"]
     return "largest relative differences in amplitude: " + "; ".join(parts)
+
+
+#: the rocking model's convergence case: 16 sectors, 0.5 g lateral, an up sweep to the
+#: frequency where the axial default eps = 1e-4 m/s was furthest off (12 % at 40 Hz)
+ROCKING_CASE = dict(sectors=16, accel_g=0.5, freqs=(30.0, 32.0, 34.0, 36.0, 38.0, 40.0))
+ROCKING_EPS_STUDY = (1e-4, 1e-5, 1e-6, 1e-7)
+
+
+def _rocking_convergence(params) -> list[tuple]:
+    """Rows of the rocking model's friction-smoothing study (time solver, this run's
+    ``eps_rocking`` among the settings), at the last frequency of a short up sweep; the
+    smallest setting is the reference."""
+    f, amps = ROCKING_CASE["freqs"], {}
+    for eps in sorted({*ROCKING_EPS_STUDY, params.eps_rocking}, reverse=True):
+        r = api.bending_sweep(params.replace(eps_rocking=eps), f, ROCKING_CASE["sectors"],
+                              "lateral", accel_g=ROCKING_CASE["accel_g"], direction="up",
+                              method="time")
+        sw = r.sweeps[0]
+        amps[eps] = float(sw.rocking_deg[-1]) if sw.converged[-1] else float("nan")
+    ref = amps[min(amps)]
+    study = (f"rocking model: friction smoothing eps_rocking (m/s; {ROCKING_CASE['sectors']} "
+             f"sectors, {ROCKING_CASE['accel_g']:g} g lateral)")
+    return [(study, f"{f[-1]:g}", f"{eps:g}", f"{a:.7g} deg", f"{abs(a / ref - 1):.2e}")
+            for eps, a in amps.items()]
 
 
 def _hbm_convergence(params, freqs, Hs) -> list[tuple]:

@@ -389,7 +389,7 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
     payload_dofs, adapter_dofs : ``(axial, lateral, rotation)`` DOF names of the interface
         node (default: found from the interface DOF ``<node>.u``, see the module's beams)
     """
-    from ..model.bending import check_input, check_sectors, sector_angles
+    from ..model.bending import check_input, check_sectors, sector_angles, sector_eps
 
     check_input(input_axes, direction_deg)
     N = check_sectors(sectors, rocking=True)
@@ -545,8 +545,9 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
     joints = tuple(
         ClampBandJoint(dof=f"z_r{i + 1}", k_p=e.k_p / N,
                        damping_closed=(e.c_r_closed - e.c_r_open) / N, lever=e.lever,
-                       half_ps=e.half_ps / N, alpha_rad=e.alpha_rad, mu=e.mu, eps=e.eps,
-                       preload_moment=e.preload_moment / N, name=f"clamp band sector {i + 1}")
+                       half_ps=e.half_ps / N, alpha_rad=e.alpha_rad, mu=e.mu,
+                       eps=sector_eps(p, input_axes), preload_moment=e.preload_moment / N,
+                       name=f"clamp band sector {i + 1}")
         for i in range(N))
     system = MechanicalSystem(structure, joints, name=f"structures on the joint, {N} sectors")
     Kc = system.all_closed()[2]
