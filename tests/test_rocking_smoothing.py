@@ -1,6 +1,6 @@
-"""The friction smoothing of the rocking sector model is its own, converged default.
+"""The rocking sector model has its own converged friction smoothing.
 
-The axial ``eps`` (1e-4 m/s) is converged for the axisymmetric model only; a rocking
+The axial ``eps`` (1e-4 m/s) is converged for the paper's axial case only; a rocking
 sector slides slowly, so under a lateral input the sector model's joint elements take
 ``eps_rocking`` (1e-6 m/s). Checked against a ten times smaller smoothing.
 """
@@ -14,8 +14,9 @@ import pytest
 from clampband import api
 from clampband.cli import main
 from clampband.model.bending import bending_system
+from clampband.model.paper import paper_system
 from clampband.parameters import JointParameters
-from clampband.structures.coupling import coupled_bending_system
+from clampband.structures.coupling import coupled_bending_system, coupled_system
 
 P = JointParameters()
 FREQS = (30.0, 32.0, 34.0, 36.0, 38.0, 40.0)  # up to where 1e-4 m/s was 12 % off
@@ -23,11 +24,14 @@ FREQS = (30.0, 32.0, 34.0, 36.0, 38.0, 40.0)  # up to where 1e-4 m/s was 12 % of
 
 @pytest.mark.parametrize("axes, expected", [("axial", "eps"), ("lateral", "eps_rocking"),
                                             ("both", "eps_rocking")])
-def test_each_input_takes_its_smoothing(axes, expected):
+def test_each_model_takes_its_smoothing(axes, expected):
     p = P.replace(eps=3e-5, eps_rocking=2e-7)
-    for system in (bending_system(p, 8, axes).system,
-                   coupled_bending_system(p, None, None, 8, axes).system):
-        assert {j.eps for j in system.joints} == {getattr(p, expected)}
+    assert {j.eps for j in bending_system(p, 8, axes).system.joints} == \
+        {getattr(p, expected)}
+    assert {j.eps for j in coupled_bending_system(p, None, None, 8, axes).system.joints} \
+        == {getattr(p, expected)}
+    for system in (paper_system(p), coupled_system(p, "two-mass").system):  # axial input
+        assert {j.eps for j in system.joints} == {p.eps}
 
 
 def _rocking_at_40_hz(p, sectors=16):
@@ -63,3 +67,4 @@ def test_eps_rocking_is_checked_like_every_parameter(capsys):
     assert main(["params", "--set", "eps_rocking=-1"]) == 2
     err = capsys.readouterr().err
     assert "eps_rocking" in err and err.count("\n") == 1
+

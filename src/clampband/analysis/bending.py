@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..model.bending import sector_eps
+from ..model.bending import smoothing_eps
 from ..model.excitation import PAPER_AMPLITUDE_M
 from ..parameters import JointParameters
 from .joint_margins import JointLimits, JointMargins, summary_lines
@@ -84,8 +84,8 @@ class BendingResponse(SteppedSweeps):
         """The friction smoothing (m/s) the solver used, or None (the exact solver has none).
 
         The sector model's own default where the parameters keep the axial one
-        (:func:`clampband.model.bending.sector_eps`)."""
-        return None if self.method == "exact" else sector_eps(self.params, self.input_axes)
+        (:func:`clampband.model.bending.smoothing_eps`)."""
+        return None if self.method == "exact" else smoothing_eps(self.params, self.input_axes)
 
     def rocking_peak(self, direction: str = "up") -> tuple[float, float]:
         """``(frequency_hz, rocking_deg)`` of the largest converged rocking amplitude."""

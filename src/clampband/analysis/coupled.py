@@ -84,6 +84,12 @@ class CoupledResponse(SteppedSweeps):
         """The joint's static levels and small-displacement limits (N/m, m)."""
         return JointLimits.of(self.params)
 
+    @property
+    def eps(self) -> float | None:
+        """The friction smoothing (m/s) the solver used, or None (the exact solver has none):
+        the paper model's ``eps`` (the axial input)."""
+        return None if self.method == "exact" else self.params.eps
+
     def margins(self, sw: CoupledSweep) -> JointMargins:
         """The joint's margins of a sweep per frequency."""
         return self.limits.assess(sw.line_load_max, sw.opening_max_m)
@@ -100,7 +106,8 @@ class CoupledResponse(SteppedSweeps):
 
         out = {"dof_names": list(self.dof_names), "outputs": list(self.outputs),
                "base_amplitude_m": self.amplitude_m, "method": self.method,
-               "capacity_limits": self.limits.to_json(), "sweeps": []}
+               "eps_m_per_s": self.eps, "capacity_limits": self.limits.to_json(),
+               "sweeps": []}
         for sw in self.sweeps:
             d = {"direction": sw.direction, "frequency_hz": sw.freqs.tolist(),
                  "base_amplitude_m": sw.base_amplitude_m.tolist(),
@@ -153,6 +160,7 @@ class CoupledResponse(SteppedSweeps):
             parts.append(ds.expand_dims(direction=[sw.direction]))
         ds = xr.concat(parts, dim="direction") if len(parts) > 1 else parts[0]
         ds.attrs.update({"base_amplitude_m": self.amplitude_m, "method": self.method,
+                         **({} if self.eps is None else {"eps_m_per_s": self.eps}),
                          **self.limits.attrs(),
                          **{f"param_{k}": v for k, v in self.params.to_dict().items()}})
         return ds

@@ -63,17 +63,17 @@ from .system import MechanicalSystem
 INPUT_AXES = ("axial", "lateral", "both")
 MAX_SECTORS = 4096
 
-def sector_eps(p: JointParameters, input_axes: str) -> float:
-    """The friction smoothing (m/s) of the sector model's joint elements.
+def smoothing_eps(p: JointParameters, input_axes: str) -> float:
+    """The friction smoothing (m/s) of the sector model's joint elements (smoothed solvers).
 
-    ``eps`` with an axial input only (the axial case it is converged for), ``eps_rocking``
-    with a lateral one: a rocking sector slides at a fraction of the axial speeds, so the
-    axial smoothing would act on it as a large viscous damper. Measured (time solver,
-    0.5 g lateral, 20-80 Hz up every 1 Hz, against 1e-7 m/s): 16 sectors, the rocking
-    amplitude 11.8 % low at 40 Hz with 1e-4 m/s and within 0.19 % with 1e-6 m/s, in the
-    same time (17.9 s and 18.1 s); 8 sectors, 1e-4 m/s moves the jump (111 % at 41 Hz),
-    1e-6 m/s is within 0.57 %; the axial and lateral input together (16 sectors): 13.9 %
-    and 0.19 %. 1e-7 m/s takes 3 to 11 times longer.
+    ``eps`` under an axial input only (the paper's case, that it is converged for),
+    ``eps_rocking`` under a lateral one: a rocking sector slides at a fraction of the axial
+    speeds, so the axial smoothing acts on it as a large viscous damper. Measured (time
+    solver, 0.5 g lateral, 20-80 Hz up every 1 Hz, against 1e-7 m/s): 16 sectors, the
+    rocking amplitude 11.8 % low at 40 Hz with 1e-4 m/s and within 0.19 % with 1e-6 m/s,
+    in the same time (17.9 s and 18.1 s); 8 sectors, 1e-4 m/s moves the jump (111 % at
+    41 Hz), 1e-6 m/s within 0.57 %; both axes (16 sectors) 13.9 % and 0.19 %; 1e-7 m/s
+    takes 3 to 11 times longer.
     """
     return p.eps if input_axes == "axial" else p.eps_rocking
 
@@ -219,8 +219,8 @@ def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
         ClampBandJoint(dof=names[2 + i], k_p=e.k_p / N,
                        damping_closed=(e.c_r_closed - e.c_r_open) / N, lever=e.lever,
                        half_ps=e.half_ps / N, alpha_rad=e.alpha_rad, mu=e.mu,
-                       eps=sector_eps(p, input_axes), preload_moment=e.preload_moment / N,
-                       name=f"clamp band sector {i + 1}")
+                       eps=smoothing_eps(p, input_axes),
+                       preload_moment=e.preload_moment / N, name=f"clamp band sector {i + 1}")
         for i in range(N))
     ms = MechanicalSystem(structure, joints, name=f"bending model, {N} sectors")
     return BendingModel(system=ms, sectors=N, theta=theta, direction_rad=psi,

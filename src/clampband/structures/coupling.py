@@ -40,6 +40,7 @@ import numpy as np
 
 from ..coefficients import static_line_load
 from ..errors import InputError
+from ..model.bending import smoothing_eps
 from ..model.joint import ClampBandJoint
 from ..model.paper import eq22_coefficients
 from ..model.structure import LinearStructure, scaled_eigh
@@ -389,7 +390,7 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
     payload_dofs, adapter_dofs : ``(axial, lateral, rotation)`` DOF names of the interface
         node (default: found from the interface DOF ``<node>.u``, see the module's beams)
     """
-    from ..model.bending import check_input, check_sectors, sector_angles, sector_eps
+    from ..model.bending import check_input, check_sectors, sector_angles
 
     check_input(input_axes, direction_deg)
     N = check_sectors(sectors, rocking=True)
@@ -546,7 +547,7 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
         ClampBandJoint(dof=f"z_r{i + 1}", k_p=e.k_p / N,
                        damping_closed=(e.c_r_closed - e.c_r_open) / N, lever=e.lever,
                        half_ps=e.half_ps / N, alpha_rad=e.alpha_rad, mu=e.mu,
-                       eps=sector_eps(p, input_axes), preload_moment=e.preload_moment / N,
+                       eps=smoothing_eps(p, input_axes), preload_moment=e.preload_moment / N,
                        name=f"clamp band sector {i + 1}")
         for i in range(N))
     system = MechanicalSystem(structure, joints, name=f"structures on the joint, {N} sectors")
