@@ -320,6 +320,13 @@ def _corrector_raw(problem, u_pred, t, s: ContinuationSettings):
     return False, u, None, None, s.max_iter, f"no convergence in {s.max_iter} iterations"
 
 
+#: a multiplier this close to the unit circle is on it: the stability verdict and the
+#: Neimark-Sacker count both use it, so that multipliers of a conservative branch, on
+#: the circle to rounding, neither flip stability nor make a Neimark-Sacker point at
+#: every step
+UNIT_CIRCLE_TOL = 1e-6
+
+
 def test_functions(mult, tangent_lam):
     """Values of the fold, period-doubling and Neimark-Sacker tests at a point."""
     out = {"fold": tangent_lam}
@@ -332,7 +339,7 @@ def test_functions(mult, tangent_lam):
         prod *= m + 1.0
     out["period_doubling"] = float(prod.real)
     cplx = [m for m in ms if abs(m.imag) > 1e-4 * max(1e-12, abs(m))]
-    out["neimark_sacker"] = sum(1 for m in cplx if abs(m) > 1.0)
+    out["neimark_sacker"] = sum(1 for m in cplx if abs(m) > 1.0 + UNIT_CIRCLE_TOL)
     out["ns_modulus"] = max(abs(m) for m in cplx) if cplx else 0.0
     out["to_one"] = min(abs(m - 1.0) for m in ms)
     return out
@@ -342,7 +349,7 @@ def _is_stable(mult):
     if mult is None or len(mult) == 0:
         return False, math.nan
     m = float(np.max(np.abs(mult)))
-    return m < 1.0 + 1e-6, m
+    return m < 1.0 + UNIT_CIRCLE_TOL, m
 
 
 def continue_branch(problem: Problem, y0, lam0: float, lam_bounds: tuple[float, float],
@@ -575,6 +582,9 @@ def _detect(problem, u0, t0, ds, ta, tb, index, s: ContinuationSettings):
             # a fold in the same step: a real multiplier passing +1 flips the product too
             pass
         sa, sb = 0.0, ds
+        # the bracket's ends as frequencies of the corrected points (the located point is
+        # one of them), not of the predictor line, off which the corrector moves
+        va, vb = problem.physical(u0[n]), problem.physical(u0[n] + ds * t0[n])
         best = (u0, None)
         smooth = True
         for _ in range(s.max_locate):
@@ -591,9 +601,9 @@ def _detect(problem, u0, t0, ds, ta, tb, index, s: ContinuationSettings):
                 break
             best = (um, im.get("multipliers"))
             if fm * fa > 0:
-                sa, fa = sm, fm
+                sa, fa, va = sm, fm, problem.physical(um[n])
             else:
-                sb, fb = sm, fm
+                sb, fb, vb = sm, fm, problem.physical(um[n])
             lam_w = abs(problem.physical(u0[n] + sb * t0[n]) - problem.physical(
                 u0[n] + sa * t0[n]))
             if lam_w <= s.locate_tol * abs(problem.physical(um[n])) or abs(fm) < 1e-10:
@@ -609,22 +619,21 @@ def _detect(problem, u0, t0, ds, ta, tb, index, s: ContinuationSettings):
                           if mult is not None and len(mult) else []))
         if kind == "fold" and near_one > 0.05 and "to_one" in ta:
             kind = "corner"  # a turning point without a multiplier at +1: nonsmooth
-        v0 = problem.physical(u0[n] + sa * t0[n])
-        v1 = problem.physical(u0[n] + sb * t0[n])
         found.append(SpecialPoint(kind=kind, lam=float(um[n]), value=float(problem.physical(
             um[n])), index=index, y=um[:n].copy(), multipliers=mult, smooth=smooth,
-            bracket=(min(v0, v1), max(v0, v1))))
+            bracket=(float(min(va, vb)), float(max(va, vb)))))
     if "neimark_sacker" in ta and "neimark_sacker" in tb and \
             ta["neimark_sacker"] != tb["neimark_sacker"]:
         ma, mb = ta["ns_modulus"] - 1.0, tb["ns_modulus"] - 1.0
         frac = ma / (ma - mb) if (ma - mb) != 0 else 0.5
         frac = min(1.0, max(0.0, frac))
         lam_ns = u0[n] + frac * ds * t0[n]
+        ends = sorted((float(problem.physical(u0[n])),
+                       float(problem.physical(u0[n] + ds * t0[n]))))
         found.append(SpecialPoint(kind="neimark_sacker", lam=float(lam_ns),
                                   value=float(problem.physical(lam_ns)), index=index,
                                   y=(u0[:n] + frac * ds * t0[:n]).copy(), smooth=True,
-                                  bracket=(float(problem.physical(u0[n])),
-                                           float(problem.physical(u0[n] + ds * t0[n])))))
+                                  bracket=(ends[0], ends[1])))
     return found
 
 
