@@ -83,6 +83,11 @@ def equilibrium(j: _Joint, T: float, Z_prev: float) -> tuple[float, str, float]:
 
     Returns ``(Z_R, state, f_v)``; ``state`` is one of ``closed``,
     ``contact-stick`` (``Z_R = 0``), ``stick``, ``slip-opening``, ``slip-closing``.
+
+    A joint that slides shut reaches ``Z_R = 0`` with ``f_v`` at the closing slip value;
+    in full contact friction vanishes (Eq. (16)), so ``f_v`` steps up to the frictionless
+    value and ``Z_R`` steps down by ``2 (R1 - R_f0) (f_v(0) - f_v(-1)) / (k_r + k_p)``
+    (1.26e-7 m at baseline; docs/errata.md): Eq. (16) as written, kept.
     """
     if Z_prev > 0.0:
         f_stick = j.wedge_force_for(T, Z_prev)
