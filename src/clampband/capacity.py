@@ -30,10 +30,14 @@ The envelope in the F-M plane gives, for each ``F``, the moment at which the
 most loaded sector reaches each level, with the redistribution of the line load
 as sectors soften (the nonlinear sector law), beside the line-load formula's
 value. Choices, stated: the load path is ``F`` first, then ``M`` at constant
-``F`` (a quasi-static axial acceleration, then the lateral load), and every
-sector's line load changes monotonically along it (from its state under ``F``);
-the ultimate is the first sector's slip-out (conservative: the sectors beside
-it would carry more before the joint unzips).
+``F`` (a quasi-static axial acceleration, then the lateral load), followed in
+increments: a sector whose line load turns back on the way (the redistribution as
+others soften) continues on Eq. (23) from its state at the turn
+(:meth:`SectorRing.path_threshold_moments`; at 32 sectors and F = 300 kN two sectors
+do, and the ultimate moment is 0.31 % below the one with every load monotone,
+:meth:`SectorRing.threshold_moment`, which the envelope gives beside it); the
+ultimate is the first sector's slip-out (conservative: the sectors beside it would
+carry more before the joint unzips).
 """
 
 from __future__ import annotations
@@ -79,6 +83,53 @@ class SectorLaw:
     def displacement(self, p) -> np.ndarray:
         """``w(p)`` (m)."""
         return _interp(p, self.p, self.w)
+
+
+class _RingLaws:
+    """Every sector's law, batched: ``p(w)`` and ``Z_R(p)`` of all sectors at once
+    (piecewise linear, linear beyond the end breakpoints, as :class:`SectorLaw`)."""
+
+    def __init__(self, laws: list[SectorLaw]):
+        self.laws = list(laws)
+        self._pack()
+
+    def _pack(self):
+        K = max(law.p.size for law in self.laws)
+        P, W, Z = (np.empty((len(self.laws), K)) for _ in range(3))
+        for i, law in enumerate(self.laws):
+            n = law.p.size
+            P[i, :n], W[i, :n], Z[i, :n] = law.p, law.w, law.Z_R
+            # padded along the last segment, each point further out
+            span = law.p[-1] - law.p[0]
+            for j in range(n, K):
+                t = (j - n + 1) * span
+                P[i, j] = law.p[-1] + t
+                W[i, j] = law.w[-1] + t * (law.w[-1] - law.w[-2]) / (law.p[-1] - law.p[-2])
+                Z[i, j] = law.Z_R[-1] + t * (law.Z_R[-1] - law.Z_R[-2]) / (
+                    law.p[-1] - law.p[-2])
+        self.P, self.W, self.Z = P, W, Z
+        self.rows = np.arange(len(self.laws))
+
+    def replace(self, i: int, law: SectorLaw):
+        self.laws[i] = law
+        self._pack()
+
+    @staticmethod
+    def _batched(x, xp, fp, rows):
+        k = np.clip((xp <= x[:, None]).sum(axis=1) - 1, 0, xp.shape[1] - 2)
+        x0, x1 = xp[rows, k], xp[rows, k + 1]
+        return fp[rows, k] + (x - x0) * (fp[rows, k + 1] - fp[rows, k]) / (x1 - x0)
+
+    def line_loads(self, w) -> np.ndarray:
+        return self._batched(np.asarray(w, float), self.W, self.P, self.rows)
+
+    def openings(self, p) -> np.ndarray:
+        return self._batched(np.asarray(p, float), self.P, self.Z, self.rows)
+
+    def displacement_of_mean(self, p: float) -> float:
+        """The mean over the sectors of ``w(p)`` at one line load ``p`` (a start point)."""
+        return float(self._batched(np.full(len(self.laws), p), self.P, self.W,
+                                   self.rows).mean())
 
 
 def _interp(x, xp, fp):
@@ -159,7 +210,11 @@ class JointStatics:
         and the law gives ``w(p)`` for ``p`` moved monotonically from there in
         either direction (Eq. (23)'s one-step equilibrium is that path).
         """
-        Z_start = self.Z_R(start_p, self.Z0)
+        return self.law_from(start_p, self.Z_R(start_p, self.Z0))
+
+    def law_from(self, start_p: float, Z_start: float) -> SectorLaw:
+        """The sector law for ``p`` moved monotonically, either way, from the state
+        ``(start_p, Z_start)`` (a sector whose load has reversed: its state there)."""
         cand = np.append(self._candidates(Z_start), [start_p, 0.0])
         span = max(abs(cand).max(), abs(self.levels.ultimate), 1.0)
         p = np.unique(np.concatenate([cand, [cand.min() - 4.0 * span,
@@ -241,6 +296,21 @@ class SectorRing:
         p = self._loads(law, z, beta)
         Z = law.opening(p)
         states = [st.state(float(x), float(st.Z_R(p_F, st.Z0))) for x in p]
+        if self.sectors > 1 and M != 0.0:
+            # along the load path, from the monotone solution's scale (100 increments)
+            path = _LoadPath(self, F, beta / 100.0)
+            for _ in range(100 * 100):
+                q = path.advance()
+                if (self.moment_of(q) - M) * np.sign(M) >= 0.0:
+                    beta = path.locate(lambda x: self.moment_of(x) - M)
+                    break
+                path.commit(q)
+            else:  # pragma: no cover - the moment grows with the rotation
+                raise InputError(f"moment = {M:g} N m: no equilibrium found along the path")
+            z = self._z_batched(path.laws, F, beta)
+            p = path.loads(beta)
+            Z = path.laws.openings(p)
+            states = path.states(p)
         linear = p_F + (M * self.cos / (math.pi * self.R0 ** 2) if self.sectors > 1 else 0.0)
         return LineLoadDistribution(F=F, M=M, sectors=self.sectors, theta=self.theta,
                                     direction_rad=self.direction_rad, line_load=p,
@@ -275,10 +345,129 @@ class SectorRing:
         p = law.line_load(w_k + self.R0 * dc * beta)
         return self.dL * self.R0 * float((p * self.cos).sum())
 
+    def path_threshold_moments(self, F: float, levels, steps: int = 100
+                               ) -> tuple[list[float], int]:
+        """The moments (N m) at which the most loaded sector reaches each of ``levels``
+        (N/m) under ``F`` applied first, following the load path; with the number of
+        sectors whose line load turned back on the way.
+
+        The rotation grows in ``steps`` increments up to the monotone estimate's for the
+        highest level (further if needed), each with ``F`` held (:class:`_LoadPath`).
+        NaN for a level ``F`` alone reaches.
+        """
+        p_F = F / (2.0 * math.pi * self.R0)
+        levels = [float(v) for v in levels]
+        out = [math.nan] * len(levels)
+        todo = [k for k, v in enumerate(levels) if p_F <= v]
+        if not todo:
+            return out, 0
+        M_mono = self.threshold_moment(F, max(levels[k] for k in todo))
+        if not math.isfinite(M_mono) or M_mono <= 0.0:
+            for k in todo:
+                out[k] = self.threshold_moment(F, levels[k])
+            return out, 0
+        path = _LoadPath(self, F, self._linear_rotation(M_mono) / steps)
+        for _ in range(100 * steps):
+            p = path.advance()
+            for k in [k for k in todo if p.max() >= levels[k]]:
+                b = path.locate(lambda q, L=levels[k]: float(q.max()) - L)
+                out[k] = self.moment_of(path.loads(b))
+                todo.remove(k)
+            if not todo:
+                break
+            path.commit(p)
+        return out, len(path.turned)
+
+    def moment_of(self, p: np.ndarray) -> float:
+        """The bending moment (N m) of the sectors' line loads ``p``."""
+        return self.dL * self.R0 * float((p * self.cos).sum())
+
+    def _linear_rotation(self, M: float) -> float:
+        """The rotation (rad) of a linear, closed ring under ``M``: the path's scale."""
+        st = self.statics
+        k = 1.0 / (2.0 / st.coefficients.k_s + st.joint.two_r0 / st.joint.k_closed)
+        return abs(M) / (k * math.pi * self.R0 ** 3)
+
+    def _z_batched(self, laws, F: float, beta: float) -> float:
+        """The axial displacement that carries ``F`` at rotation ``beta``, every sector on
+        its own law."""
+        def axial(z):
+            return self.dL * float(laws.line_loads(z + self.R0 * self.cos * beta).sum()) - F
+
+        w_mid = float(laws.displacement_of_mean(F / (2.0 * math.pi * self.R0)))
+        span = abs(self.R0 * beta) + abs(w_mid) + 1e-9
+        lo, hi = w_mid - span, w_mid + span
+        while axial(lo) > 0.0:
+            lo -= 2.0 * (hi - lo)
+        while axial(hi) < 0.0:
+            hi += 2.0 * (hi - lo)
+        return brentq(axial, lo, hi, xtol=1e-18, rtol=1e-14, maxiter=200)
+
     def linear_threshold_moment(self, F: float, level: float) -> float:
         """The line-load formula's moment at which ``N(psi) = level`` (NaN when F alone does)."""
         p_F = F / (2.0 * math.pi * self.R0)
         return math.nan if p_F > level else (level - p_F) * math.pi * self.R0 ** 2
+
+
+class _LoadPath:
+    """The sector ring along its load path: ``F`` held, the rotation in increments.
+
+    Every sector starts on the monotone law from its state under ``F``. A sector whose
+    line load turns back (it sheds load as others soften) continues on the law from its
+    state at the turn (:meth:`JointStatics.law_from`), so each increment is monotone for
+    every sector and Eq. (23)'s one-step equilibrium holds within it.
+    """
+
+    def __init__(self, ring: SectorRing, F: float, step: float):
+        st = ring.statics
+        self.ring, self.F, self.step = ring, F, step
+        p_F = F / (2.0 * math.pi * ring.R0)
+        self.laws = _RingLaws([st.law(p_F)] * ring.sectors)
+        self.p = np.full(ring.sectors, p_F)
+        self.Z = np.full(ring.sectors, st.Z_R(p_F, st.Z0))
+        self.trend = np.zeros(ring.sectors)
+        self.beta, self.turned, self.scale = 0.0, set(), max(abs(p_F), st.levels.ultimate)
+
+    def loads(self, beta: float) -> np.ndarray:
+        """The sectors' line loads (N/m) at rotation ``beta`` within the current step."""
+        r = self.ring
+        return self.laws.line_loads(r._z_batched(self.laws, self.F, beta)
+                                    + r.R0 * r.cos * beta)
+
+    def advance(self) -> np.ndarray:
+        """The line loads one step on; sectors that turn back restart from their state."""
+        st = self.ring.statics
+        for _ in range(self.ring.sectors + 1):
+            p = self.loads(self.beta + self.step)
+            d = np.sign(p - self.p)
+            turned = np.nonzero((d * self.trend < 0)
+                                & (np.abs(p - self.p) > 1e-12 * self.scale))[0]
+            if not turned.size:
+                break
+            for i in turned:  # continue from the state at the turn
+                self.laws.replace(int(i), st.law_from(float(self.p[i]), float(self.Z[i])))
+                self.trend[i] = 0.0
+                self.turned.add(int(i))
+        self._d = d
+        return p
+
+    def locate(self, g) -> float:
+        """The rotation within the step where ``g(loads)`` crosses zero."""
+        a, b = sorted((self.beta, self.beta + self.step))
+        return brentq(lambda x: g(self.loads(x)), a, b, xtol=1e-22, rtol=1e-14,
+                      maxiter=200)
+
+    def commit(self, p: np.ndarray) -> None:
+        """Accept the step that gave ``p``."""
+        moved = self._d != 0
+        self.trend[moved] = self._d[moved]
+        self.Z = self.laws.openings(p)
+        self.p, self.beta = p, self.beta + self.step
+
+    def states(self, p: np.ndarray) -> list[str]:
+        """Eq. (23)'s state of each sector at ``p``, from its state at the step's start."""
+        st = self.ring.statics
+        return [st.state(float(x), float(z)) for x, z in zip(p, self.Z)]
 
 
 @dataclass
@@ -383,10 +572,12 @@ class CapacityEnvelope:
     sectors: int
     direction_rad: float
     axial_N: np.ndarray
-    moment: dict  # level -> (n,) N m, NaN where F alone reaches the level
+    moment: dict  # level -> (n,) N m along the load path, NaN where F alone reaches it
     moment_linear: dict  # the line-load formula's
     levels: SectorLevels
     notes: list[str] = field(default_factory=list)
+    moment_monotone: dict = field(default_factory=dict)  # every sector's load monotone
+    sectors_turned: np.ndarray = None  # (n,) sectors whose line load turns back on the path
 
     def to_json(self) -> dict:
         def listed(a):
@@ -398,6 +589,10 @@ class CapacityEnvelope:
             out[f"moment_{lv}_Nm"] = listed(self.moment[lv])
         for lv in LEVELS:
             out[f"moment_{lv}_linear_Nm"] = listed(self.moment_linear[lv])
+        for lv in self.moment_monotone:
+            out[f"moment_{lv}_monotone_Nm"] = listed(self.moment_monotone[lv])
+        if self.sectors_turned is not None:
+            out["sectors_turned"] = [int(v) for v in self.sectors_turned]
         out["levels_N_per_m"] = self.levels.as_dict()
         out["axial_capacity_N"] = {lv: v * 2.0 * math.pi * self.params.R0
                                    for lv, v in self.levels.as_dict().items()}
@@ -454,8 +649,12 @@ def capacity_envelope(p: JointParameters, sectors: int = 32, axial_N=None,
     axial_N = np.atleast_1d(np.asarray(axial_N, float))
     if axial_N.ndim != 1 or axial_N.size == 0 or not np.all(np.isfinite(axial_N)):
         raise InputError("axial: expected one or more finite loads in N")
-    moment = {k: np.array([ring.threshold_moment(F, getattr(lv, k)) for F in axial_N])
-              for k in LEVELS}
+    # along the load path (a sector whose load turns back continues from its state there)
+    path = [ring.path_threshold_moments(F, [getattr(lv, k) for k in LEVELS]) for F in axial_N]
+    moment = {k: np.array([m[i] for m, _ in path]) for i, k in enumerate(LEVELS)}
+    turned = np.array([n for _, n in path])
+    monotone = {k: np.array([ring.threshold_moment(F, getattr(lv, k)) for F in axial_N])
+                for k in LEVELS}
     linear = {k: np.array([ring.linear_threshold_moment(F, getattr(lv, k)) for F in axial_N])
               for k in LEVELS}
     notes = []
@@ -464,9 +663,19 @@ def capacity_envelope(p: JointParameters, sectors: int = 32, axial_N=None,
                      "m): the gap onset is below zero load")
     if np.any(~np.isfinite(moment["ultimate"])):
         notes.append("missing moments: the axial load alone reaches that level")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        change = {k: moment[k] / monotone[k] - 1.0 for k in LEVELS}
+    worst = max(((abs(v[i]), k, i) for k, v in change.items() for i in range(v.size)
+                 if math.isfinite(v[i])), default=(0.0, None, 0))
+    if worst[0] > 1e-9:
+        k, i = worst[1], worst[2]
+        notes.append(f"along the load path some sectors' line loads turn back (at "
+                     f"{int(np.count_nonzero(turned))} of {axial_N.size} axial loads); the "
+                     f"largest change from every load monotone is {change[k][i]:+.2%} "
+                     f"({k.replace('_', ' ')} at F = {axial_N[i]:.4g} N)")
     return CapacityEnvelope(params=p, sectors=ring.sectors, direction_rad=ring.direction_rad,
                             axial_N=axial_N, moment=moment, moment_linear=linear, levels=lv,
-                            notes=notes)
+                            notes=notes, moment_monotone=monotone, sectors_turned=turned)
 
 
 MAX_LEVELS = 10_000
