@@ -42,3 +42,27 @@ def test_heartbeat_writes_while_the_work_runs_and_not_after():
     with Heartbeat("solving", enabled=False, stream=quiet, first=0.01):
         time.sleep(0.05)
     assert quiet.getvalue() == ""
+
+
+def test_plain_lines_say_how_long_is_left():
+    """The rate so far for the rest: on a fake clock, 2 s per item."""
+    import io
+
+    from clampband import progress as pg
+
+    t = [0.0]
+    real = pg.time.perf_counter
+    pg.time.perf_counter = lambda: t[0]
+    try:
+        out = io.StringIO()
+        bar = pg.Progress(100, "points", stream=out, every=10, initial=20)
+        for _ in range(40):
+            t[0] += 2.0
+            bar.update()
+        bar.close()
+    finally:
+        pg.time.perf_counter = real
+    lines = out.getvalue().splitlines()
+    # at 30/100: 10 items in 20 s, 70 left: 140 s = 2.3 min; the last line has none
+    assert lines[0] == "points: 30/100 (30 %), 20.0 s, about 2.3 min left", lines
+    assert lines[-1] == "points: 60/100 (60 %), 80.0 s, about 80 s left", lines

@@ -1,10 +1,11 @@
 """Progress of long work on stderr: a bar on a terminal, a line every few per cent elsewhere.
 
 A user who runs clampband in a pipe, a batch job or CI still sees that it is
-alive: when stderr is not a terminal, :class:`Progress` writes one plain line
-(``steady states: 45/1162 (4 %), 3.1 s``) each time another ``every`` per cent
-is done, and one at the end. On a terminal it draws a tqdm bar. Disabled, it
-writes nothing. It is safe to update from several threads.
+alive, and how long is left: when stderr is not a terminal, :class:`Progress` writes
+one plain line (``steady states: 45/1162 (4 %), 3.1 s, about 77 s left``: the rate so
+far, for the rest) each time another ``every`` per cent is done, and one at the end.
+On a terminal it draws a tqdm bar (with its own estimate). Disabled, it writes
+nothing. It is safe to update from several threads.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ class Progress:
         self.desc = desc
         self.enabled = bool(enabled) and self.total > 0
         self.n = int(initial)
+        self._initial = self.n  # items done before (cached): not in the rate
         self.every = float(every)
         self.stream = stream if stream is not None else sys.stderr
         self._lock = threading.Lock()
@@ -84,8 +86,13 @@ class Progress:
 
     def _line(self) -> None:
         pct = 100.0 * self.n / self.total if self.total else 100.0
+        elapsed = time.perf_counter() - self._t0
+        done = self.n - self._initial
+        left = ""
+        if 0 < done and self.n < self.total:  # the rate so far, for the rest
+            left = f", about {_duration(elapsed / done * (self.total - self.n))} left"
         self.stream.write(f"{self.desc}: {self.n}/{self.total} ({pct:.0f} %), "
-                          f"{time.perf_counter() - self._t0:.1f} s\n")
+                          f"{elapsed:.1f} s{left}\n")
         self.stream.flush()
 
     def close(self) -> None:
@@ -106,6 +113,15 @@ class Progress:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _duration(seconds: float) -> str:
+    """``42 s``, ``3.5 min`` or ``2.1 h``: a remaining time in telling units."""
+    if seconds < 90.0:
+        return f"{seconds:.0f} s"
+    if seconds < 5400.0:
+        return f"{seconds / 60.0:.1f} min"
+    return f"{seconds / 3600.0:.1f} h"
 
 
 class Heartbeat:
