@@ -66,7 +66,9 @@ def test_wedge_json_follows_fig15_trend(capsys, tmp_path):
                          "--serial", "--no-cache", "--json", "--plot", str(tmp_path / "w.png"))
     assert code == 0, err
     j = json.loads(out)
-    assert set(j) == {"alpha_deg", "resonance_hz", "resonance_amplitude_m"}
+    assert set(j) == {"alpha_deg", "resonance_hz", "resonance_amplitude_m", "status",
+                      "n_failed_points"}
+    assert j["status"] == ["ok"] * len(j["alpha_deg"])
     assert j["alpha_deg"] == [11.0, 19.0]
     # Fig. 15: the resonance frequency falls and the amplitude rises with alpha
     assert j["resonance_hz"][1] < j["resonance_hz"][0]
@@ -82,7 +84,7 @@ def test_preload_json_and_plot(capsys, tmp_path):
                          "--out", str(nc))
     assert code == 0, err
     j = json.loads(out)
-    assert set(j) == {"S_N", "frequency_hz", "amplitude_m"}
+    assert set(j) == {"S_N", "frequency_hz", "amplitude_m", "status", "n_failed_points"}
     assert j["frequency_hz"] == [60.0, 500.0]
     assert len(j["amplitude_m"]) == 2 and len(j["amplitude_m"][0]) == 2
     assert png.stat().st_size > 1000
@@ -102,3 +104,25 @@ def test_uq_cli_small(capsys, tmp_path):
     j = json.loads(out)
     assert j["samples"] in (2, 2 * (1 + 2))
     assert "resonance_hz" in j["features"]
+
+
+def test_study_json_and_table_carry_each_case_status():
+    """A partial case says so in the JSON (status, failed points) and in its table row."""
+    import xarray as xr
+
+    from clampband.cli.study_cmd import _marked
+    from clampband.studies.paper_studies import preload_json, wedge_json
+
+    partial = "partial: 3 of 117 steady states did not converge (left out of the features)"
+    ds = xr.Dataset({"resonance_hz": ("alpha", [123.5, 122.9]),
+                     "resonance_amplitude_m": ("alpha", [6.4e-3, 6.5e-3]),
+                     "status": ("alpha", ["ok", partial]),
+                     "n_failed_points": ("alpha", [0, 3])}, coords={"alpha": [10.0, 11.0]})
+    j = wedge_json(ds)
+    assert j["status"] == ["ok", partial] and j["n_failed_points"] == [0, 3]
+    assert _marked("ok") == "" and partial in _marked(partial)
+    pre = xr.Dataset({"amplitude_m": (("S", "frequency"), [[1e-3, 2e-3], [1.1e-3, 2.1e-3]]),
+                      "status": ("S", [partial, "ok"]), "n_failed_points": ("S", [1, 0])},
+                     coords={"S": [10e3, 20e3], "frequency": [60.0, 120.0]})
+    jp = preload_json(pre)
+    assert jp["status"] == [partial, "ok"] and jp["n_failed_points"] == [1, 0]

@@ -168,14 +168,20 @@ def wedge_command(params, as_json, quiet, alpha_text, band, refine, analysis, ex
         return
     j = api.study_json("wedge", ds)
     click.echo("alpha (deg)  resonance (Hz)  amplitude (mm)")
-    for a, f, A in zip(j["alpha_deg"], j["resonance_hz"], j["resonance_amplitude_m"]):
-        click.echo(f"{a:10.3g}  {f:14.2f}  {A * 1e3:14.4f}")
+    for a, f, A, st in zip(j["alpha_deg"], j["resonance_hz"], j["resonance_amplitude_m"],
+                           j["status"]):
+        click.echo(f"{a:10.3g}  {f:14.2f}  {A * 1e3:14.4f}" + _marked(st))
     t = api.wedge_trends(ds)
     click.echo(f"trend: frequency {t['frequency_change_hz']:+.2f} Hz "
                f"({t['frequency_change_rel']:+.2%}), amplitude {t['amplitude_change_rel']:+.2%};"
                f" Fig. 15: frequency falls ({t['frequency_falls']}), amplitude rises "
                f"({t['amplitude_rises']}), rates decrease (frequency "
                f"{t['frequency_rate_decreasing']}, amplitude {t['amplitude_rate_decreasing']})")
+
+
+def _marked(status: str) -> str:
+    """A table row's mark: nothing for a case that is ok, else its status."""
+    return "" if status == "ok" else f"  [{status}]"
 
 
 def _band(text):
@@ -215,7 +221,8 @@ def preload_command(params, as_json, quiet, S_text, freqs, ex, excitation):
 
     click.echo("S (kN)  " + "  ".join(f"{f:8g} Hz" for f in j["frequency_hz"]))
     for i, s in enumerate(j["S_N"]):
-        click.echo(f"{s / 1e3:6.3g}  " + "  ".join(mm(row[i]) for row in j["amplitude_m"]))
+        click.echo(f"{s / 1e3:6.3g}  " + "  ".join(mm(row[i]) for row in j["amplitude_m"])
+                   + _marked(j["status"][i]))
     if any(v is None or not math.isfinite(v) for row in j["amplitude_m"] for v in row):
         click.echo("(-: no periodic steady state there; its status is in --json / --out)")
     t = api.preload_trends(ds)

@@ -44,18 +44,38 @@ def preload_study(S_values, freqs=PRELOAD_FREQS, base: JointParameters | None = 
                             method=method, name="preload", excitation=excitation)
 
 
+def _case_status(ds, dim: str) -> dict:
+    """Each case's ``status`` (``ok``, ``partial: ...`` or why it failed) and its count of
+    points without a steady state (None where the study does not count them)."""
+    def per_case(name):
+        if name not in ds:
+            return None
+        da = ds[name]
+        extra = [d for d in da.dims if d != dim]
+        return (da.max(extra) if extra else da).values.tolist()
+
+    n = per_case("n_failed_points")
+    return {"status": [str(v) for v in np.ravel(ds["status"].values)],
+            "n_failed_points": None if n is None else
+            [None if v != v else int(v) for v in n]}
+
+
 def wedge_json(ds) -> dict:
-    """``{"alpha_deg", "resonance_hz", "resonance_amplitude_m"}`` of a wedge study."""
+    """``{"alpha_deg", "resonance_hz", "resonance_amplitude_m", "status",
+    "n_failed_points"}`` of a wedge study."""
     return {"alpha_deg": ds["alpha"].values.tolist(),
             "resonance_hz": ds["resonance_hz"].values.tolist(),
-            "resonance_amplitude_m": ds["resonance_amplitude_m"].values.tolist()}
+            "resonance_amplitude_m": ds["resonance_amplitude_m"].values.tolist(),
+            **_case_status(ds, "alpha")}
 
 
 def preload_json(ds) -> dict:
-    """``{"S_N", "frequency_hz", "amplitude_m": rows per frequency}`` of a preload study."""
+    """``{"S_N", "frequency_hz", "amplitude_m": rows per frequency, "status",
+    "n_failed_points"}`` of a preload study (status per preload)."""
     return {"S_N": ds["S"].values.tolist(),
             "frequency_hz": ds["frequency"].values.tolist(),
-            "amplitude_m": ds["amplitude_m"].transpose("frequency", "S").values.tolist()}
+            "amplitude_m": ds["amplitude_m"].transpose("frequency", "S").values.tolist(),
+            **_case_status(ds, "S")}
 
 
 def _rate_decreasing(x, y) -> bool | None:
