@@ -21,6 +21,7 @@ from ..errors import InputError
 from ..model.bending import smoothing_eps
 from ..model.excitation import PAPER_AMPLITUDE_M
 from ..parameters import JointParameters
+from ..solvers.base import get_solver
 from .joint_margins import JointLimits, JointMargins, summary_lines
 from .stepping import (
     DIRECTIONS,
@@ -85,7 +86,9 @@ class BendingResponse(SteppedSweeps):
 
         The sector model's own default where the parameters keep the axial one
         (:func:`clampband.model.bending.smoothing_eps`)."""
-        return None if self.method == "exact" else smoothing_eps(self.params, self.input_axes)
+        if not get_solver(self.method).smooths_friction:
+            return None
+        return smoothing_eps(self.params, self.input_axes)
 
     def rocking_peak(self, direction: str = "up") -> tuple[float, float]:
         """``(frequency_hz, rocking_deg)`` of the largest converged rocking amplitude."""

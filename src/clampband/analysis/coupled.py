@@ -29,7 +29,7 @@ from ..coefficients import static_line_load
 from ..errors import InputError
 from ..model.excitation import PAPER_AMPLITUDE_M, amplitude_of, harmonic
 from ..parameters import JointParameters
-from ..solvers.base import Status
+from ..solvers.base import Status, get_solver
 from .bending import BendingResponse, BendingSweep, ThetaTimeMap
 from .joint_margins import JointLimits, JointMargins, summary_lines
 from .stepping import (
@@ -88,7 +88,7 @@ class CoupledResponse(SteppedSweeps):
     def eps(self) -> float | None:
         """The friction smoothing (m/s) the solver used, or None (the exact solver has none):
         the paper model's ``eps`` (the axial input)."""
-        return None if self.method == "exact" else self.params.eps
+        return self.params.eps if get_solver(self.method).smooths_friction else None
 
     def margins(self, sw: CoupledSweep) -> JointMargins:
         """The joint's margins of a sweep per frequency."""

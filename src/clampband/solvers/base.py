@@ -198,6 +198,8 @@ class SteadyStateSolver:
     shoots_orbits : has ``shoot(frequency_hz, x, k)``, Newton shooting of a period-k
         orbit from a guess without settling (continuation, bifurcation location)
     simulates : :meth:`simulate` gives time histories
+    smooths_friction : solves the arc-tangent law of velocity scale ``eps`` (the joint
+        element's); False: the set-valued law itself (no smoothing to report)
     takes_assemblies : takes any :class:`~clampband.model.system.MechanicalSystem`
         (n DOFs, m joint elements) with an ``excitation``; otherwise Eq. (22) only
         (a :class:`~clampband.dynamics.DynamicSystem`)
@@ -221,6 +223,7 @@ class SteadyStateSolver:
     resolves_contact_states: ClassVar[bool] = False
     shoots_orbits: ClassVar[bool] = False
     simulates: ClassVar[bool] = False
+    smooths_friction: ClassVar[bool] = True
     takes_assemblies: ClassVar[bool] = False
 
     def __init__(self, system, excitation=None, **options):

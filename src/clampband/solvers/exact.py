@@ -666,6 +666,7 @@ class ExactSolver(SteadyStateSolver):
     finds_period_multiple = True
     releases_gil = True  # the per-point pipeline runs in one nogil compiled call
     resolves_contact_states = True
+    smooths_friction = False
     shoots_orbits = True
     simulates = True
     takes_assemblies = True
