@@ -111,8 +111,12 @@ def test_failed_points_of_structure_and_sector_sweeps_carry_no_numbers(model, tm
                  "--budget", "0.001", *model, "--json", "--out", str(out_nc), "--quiet"])
     out, err = capsys.readouterr()
     assert code == 1 and "Traceback" not in err
-    sw = json.loads(out)["sweeps"][0]
+    d = json.loads(out)
+    sw = d["sweeps"][0]
     assert sw["status"] == ["computation budget exhausted"] * 2
+    # each failed point says why, as the axisymmetric sweep's do
+    assert [f["frequency_hz"] for f in d["failed"]] == [100.0, 200.0]
+    assert all("budget" in f["message"] and "Hz" in f["message"] for f in d["failed"])
     assert sw["period_multiple"] == [None, None]
     ds = xr.open_dataset(out_nc)
     assert np.all(np.isnan(ds["period_multiple"].values))

@@ -116,7 +116,10 @@ class Progress:
 
 
 def _duration(seconds: float) -> str:
-    """``42 s``, ``3.5 min`` or ``2.1 h``: a remaining time in telling units."""
+    """``under 1 s``, ``42 s``, ``3.5 min`` or ``2.1 h``: a remaining time in telling
+    units."""
+    if seconds < 1.0:
+        return "under 1 s"
     if seconds < 90.0:
         return f"{seconds:.0f} s"
     if seconds < 5400.0:

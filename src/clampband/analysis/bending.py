@@ -52,6 +52,7 @@ class BendingSweep(SteppedSweep):
     line_load_min: np.ndarray  # (n_f, N) N/m
     opening_max: np.ndarray  # (n_f, N) m, the largest Z_R per sector
     open_fraction: np.ndarray  # (n_f, N) the fraction of the period each sector is open
+    message: list = None  # the solver's message per frequency (why a point failed)
 
 
 @dataclass
@@ -116,8 +117,7 @@ class BendingResponse(SteppedSweeps):
                 "opening_max_m": listed(np.max(sw.opening_max, axis=1)),
                 **self.margins(sw).to_json(),
             })
-        out["failed"] = [{"direction": d, "frequency_hz": f, "status": s}
-                         for d, f, s in self.failed_points()]
+        out["failed"] = self.failed_json()
         out["beyond_capacity_points"] = sum(int(self.margins(sw).beyond_capacity.sum())
                                             for sw in self.sweeps)
         out["beyond_small_displacement_points"] = sum(
@@ -282,6 +282,7 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
         best = (-1.0, None)
         for i, ss in enumerate(stepped_sine(solver, fs)):
             rows["status"].append(ss.status.value)
+            rows["message"].append(ss.message or "")
             rows["k"][i] = ss.period_multiple
             if ss.ok:
                 q = ss.x[:, :n]
@@ -304,7 +305,8 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
                                    period_multiple=rows["k"], z_amplitude_m=rows["z"],
                                    rocking_deg=rows["rock"], moment_amplitude_Nm=rows["mom"],
                                    line_load_max=rows["pmax"], line_load_min=rows["pmin"],
-                                   opening_max=rows["zmax"], open_fraction=rows["open"]))
+                                   opening_max=rows["zmax"], open_fraction=rows["open"],
+                                   message=rows["message"]))
         if best[1] is not None:
             maps.append(best[1])
     bar.close()
@@ -315,7 +317,8 @@ def bending_sweep(params: JointParameters, freqs, sectors: int = 16,
 
 def _empty(nf: int, N: int) -> dict:
     nan1, nan2 = np.full(nf, np.nan), np.full((nf, N), np.nan)
-    return {"status": [], "k": np.zeros(nf, int), "z": nan1.copy(), "rock": nan1.copy(),
+    return {"status": [], "message": [], "k": np.zeros(nf, int), "z": nan1.copy(),
+            "rock": nan1.copy(),
             "mom": nan1.copy(), "pmax": nan2.copy(), "pmin": nan2.copy(),
             "zmax": nan2.copy(), "open": nan2.copy()}
 

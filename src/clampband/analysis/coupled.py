@@ -60,6 +60,7 @@ class CoupledSweep(SteppedSweep):
     open_fraction: np.ndarray
     interface_force_N: np.ndarray  # half peak-to-peak of the ring's tension
     line_load_max: np.ndarray = None  # N/m per 2 pi R0: the largest tension line load
+    message: list = None  # the solver's message per frequency (why a point failed)
 
 
 @dataclass
@@ -121,8 +122,7 @@ class CoupledResponse(SteppedSweeps):
                 d[f"{name}.acceleration_m_s2"] = listed(sw.output_acceleration_m_s2[:, i])
                 d[f"{name}.transmissibility"] = listed(self.transmissibility(sw, name))
             out["sweeps"].append(d)
-        out["failed"] = [{"direction": a, "frequency_hz": f, "status": s}
-                         for a, f, s in self.failed_points()]
+        out["failed"] = self.failed_json()
         out["beyond_capacity_points"] = sum(int(self.margins(sw).beyond_capacity.sum())
                                             for sw in self.sweeps)
         out["beyond_small_displacement_points"] = sum(
@@ -237,10 +237,11 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
         disp, acc = np.full((nf, n), np.nan), np.full((nf, n), np.nan)
         odisp, oacc = np.full((nf, len(outs)), np.nan), np.full((nf, len(outs)), np.nan)
         zmax, fopen, force, pmax = (np.full(nf, np.nan) for _ in range(4))
-        status, k = [], np.zeros(nf, int)
+        status, messages, k = [], [], np.zeros(nf, int)
         for i, ss in enumerate(stepped_sine(solver, fs)):
             Z = amp_at[float(fs[i])]
             status.append(ss.status.value)
+            messages.append(ss.message or "")
             k[i] = ss.period_multiple
             if ss.ok:
                 q = ss.x[:, :n]
@@ -262,7 +263,8 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
                                    displacement_m=disp, acceleration_m_s2=acc,
                                    output_displacement_m=odisp, output_acceleration_m_s2=oacc,
                                    opening_max_m=zmax, open_fraction=fopen,
-                                   interface_force_N=force, line_load_max=pmax))
+                                   interface_force_N=force, line_load_max=pmax,
+                                   message=messages))
     bar.close()
     return CoupledResponse(params=params, dof_names=names, outputs=outs,
                            amplitude_m=float(amps[0]),
@@ -539,10 +541,11 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
         r1 = {k: np.full(nf, np.nan) for k in ("z", "rock", "mom")}
         r2 = {k: np.full((nf, N), np.nan) for k in ("pmax", "pmin", "zmax", "open")}
         odisp, oacc = np.full((nf, len(outs)), np.nan), np.full((nf, len(outs)), np.nan)
-        status, k = [], np.zeros(nf, int)
+        status, messages, k = [], [], np.zeros(nf, int)
         best = (-1.0, None)
         for i, ss in enumerate(stepped_sine(solver, fs)):
             status.append(ss.status.value)
+            messages.append(ss.message or "")
             k[i] = ss.period_multiple
             if ss.ok:
                 q = ss.x[:, :n]
@@ -567,7 +570,7 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
                             moment_amplitude_Nm=r1["mom"], line_load_max=r2["pmax"],
                             line_load_min=r2["pmin"], opening_max=r2["zmax"],
                             open_fraction=r2["open"], output_displacement_m=odisp,
-                            output_acceleration_m_s2=oacc))
+                            output_acceleration_m_s2=oacc, message=messages))
         if best[1] is not None:
             maps.append(best[1])
     bar.close()

@@ -145,3 +145,14 @@ class SteppedSweeps:
         (a response named quasi-periodic or still transient is not a failure)."""
         return [(sw.direction, float(f), s) for sw in self.sweeps
                 for f, s in zip(sw.freqs, sw.status) if Status(s).failed]
+
+    def failed_json(self) -> list[dict]:
+        """The failed points for JSON: direction, frequency, status and the solver's
+        message (why it failed; empty where it gave none)."""
+        out = []
+        for sw in self.sweeps:
+            messages = getattr(sw, "message", None) or [""] * len(sw.status)
+            out += [{"direction": sw.direction, "frequency_hz": float(f), "status": s,
+                     "message": m} for f, s, m in zip(sw.freqs, sw.status, messages)
+                    if Status(s).failed]
+        return out

@@ -406,8 +406,9 @@ def _write_result(resp, out_path, plot_path, quiet) -> list:
     from ..io import save_dataset
 
     failed = resp.failed_points()
-    for d, f, st in failed[:10]:
-        info(quiet, f"note: {d} sweep at {f:g} Hz: {st}")
+    for pt in resp.failed_json()[:10]:
+        info(quiet, f"note: {pt['direction']} sweep at {pt['frequency_hz']:g} Hz: "
+                    f"{pt['status']}" + (f" ({pt['message']})" if pt["message"] else ""))
     if out_path:
         save_dataset(resp.to_xarray(), out_path)
     if plot_path:
