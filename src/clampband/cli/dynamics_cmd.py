@@ -40,9 +40,10 @@ def default_method(method: str | None, *, sectors: int = 1, input_axes: str = "a
     """``--method`` as given, or the default for the model the options choose.
 
     The exact solver answers every point of the axisymmetric model's sweeps, studies and
-    presets (``benchmarks/no_failed_points.py``: 0 failed) in a tenth of the time
-    integrator's time; on the sector and structure models it still leaves some points
-    unsolved (tori and chatter at high orders), so those keep the time integrator.
+    presets (``benchmarks/no_failed_points.py``: 0 failed), 20-600 Hz in 1.7 s against
+    the time integrator's 50 s; on the structures it still fails at some points (9 of 468
+    in that benchmark) and a 16-sector lateral sweep stalls near the rocking resonance,
+    so those models keep the time integrator.
     """
     if method is not None:
         return method
