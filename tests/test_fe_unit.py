@@ -297,3 +297,24 @@ def test_identify_out_never_replaces_a_ccx_folder_it_did_not_write(tmp_path, mon
     (out / "ccx" / RUN_MARK).write_text("")
     assert main(["fe", "identify", "--out", str(out), "--quiet"]) == 1
     assert calls == [1] and (out / "ccx" / "my-deck.inp").exists()
+
+
+def test_identify_out_never_replaces_a_link_named_ccx(tmp_path, monkeypatch, capsys):
+    """A link 'ccx' (even to a marked run elsewhere) is refused before any work: renaming
+    it aside and removing it would reach beyond what this command wrote."""
+    import clampband.fe.run as fr
+    from clampband.cli import main
+    from clampband.cli.fe_cmd import RUN_MARK
+
+    monkeypatch.setattr(fr, "find_ccx", lambda: "ccx")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / RUN_MARK).write_text("")
+    (elsewhere / "results.dat").write_text("keep")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "ccx").symlink_to(elsewhere, target_is_directory=True)
+    assert main(["fe", "identify", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "not a run of clampband fe identify" in err and len(err.strip().splitlines()) == 1
+    assert (out / "ccx").is_symlink() and (elsewhere / "results.dat").read_text() == "keep"

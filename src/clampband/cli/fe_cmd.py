@@ -20,7 +20,9 @@ def _check_run_folder(out_dir) -> None:
     if not out_dir:
         return
     run = Path(out_dir) / "ccx"
-    if (run.exists() or run.is_symlink()) and not (run.is_dir() and (run / RUN_MARK).is_file()):
+    # a link is never ours, even to a marked run: its target lies outside what we wrote
+    ours = run.is_dir() and not run.is_symlink() and (run / RUN_MARK).is_file()
+    if (run.exists() or run.is_symlink()) and not ours:
         raise click.BadParameter(f"{out_dir}: its 'ccx' is not a run of clampband fe identify "
                                  f"(no {RUN_MARK}), and the run would replace it; move it or "
                                  "choose another folder", param_hint="--out")
