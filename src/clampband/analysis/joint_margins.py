@@ -117,19 +117,20 @@ class JointMargins:
         with np.errstate(invalid="ignore"):
             return np.asarray(self.line_load_max > self.limits.slip_out_N_per_m)
 
-    @property
-    def beyond_opening(self) -> np.ndarray:
-        if self.opening_max is None:
+    def _above(self, values, limit: float) -> np.ndarray:
+        """True where ``values`` exceed ``limit``; all False without values (NaN: False)."""
+        if values is None:
             return np.zeros(self.line_load_max.shape, bool)
         with np.errstate(invalid="ignore"):
-            return np.asarray(self.opening_max > self.limits.opening_limit_m)
+            return np.asarray(values > limit)
+
+    @property
+    def beyond_opening(self) -> np.ndarray:
+        return self._above(self.opening_max, self.limits.opening_limit_m)
 
     @property
     def beyond_rotation(self) -> np.ndarray:
-        if self.rotation_max is None:
-            return np.zeros(self.line_load_max.shape, bool)
-        with np.errstate(invalid="ignore"):
-            return np.asarray(self.rotation_max > self.limits.rotation_limit_rad)
+        return self._above(self.rotation_max, self.limits.rotation_limit_rad)
 
     @property
     def beyond_small_displacement(self) -> np.ndarray:
