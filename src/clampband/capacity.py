@@ -275,29 +275,12 @@ class SectorRing:
         if self.sectors == 1 or M == 0.0:
             beta = 0.0
             z = float(law.displacement(p_F))
+            p = self._loads(law, z, beta)
+            Z = law.opening(p)
+            states = [st.state(float(x), float(st.Z_R(p_F, st.Z0))) for x in p]
         else:
-            def moment(beta):
-                z = self._z_for(law, F, beta)
-                return self.dL * self.R0 * float((self._loads(law, z, beta) * self.cos).sum())
-
-            # a linear ring's rotation for M, then bracket (the moment grows with beta)
-            k_closed = 1.0 / (2.0 / st.coefficients.k_s + st.joint.two_r0 / st.joint.k_closed)
-            b0 = abs(M) / (k_closed * math.pi * self.R0 ** 3)
-            lo, hi = (0.0, b0) if M > 0 else (-b0, 0.0)
-            for _ in range(200):
-                if moment(lo) <= M <= moment(hi):
-                    break
-                lo, hi = (lo, 2.0 * hi) if M > 0 else (2.0 * lo, hi)
-            else:
-                raise InputError(f"moment = {M:g} N m: no equilibrium found")
-            beta = brentq(lambda b: moment(b) - M, lo, hi, xtol=1e-22, rtol=1e-14,
-                          maxiter=200)
-            z = self._z_for(law, F, beta)
-        p = self._loads(law, z, beta)
-        Z = law.opening(p)
-        states = [st.state(float(x), float(st.Z_R(p_F, st.Z0))) for x in p]
-        if self.sectors > 1 and M != 0.0:
-            # along the load path, from the monotone solution's scale (100 increments)
+            beta = self._monotone_rotation(law, F, M)
+            # along the load path, on the monotone solution's scale (100 increments)
             path = _LoadPath(self, F, beta / 100.0)
             for _ in range(100 * 100):
                 q = path.advance()
@@ -318,6 +301,23 @@ class SectorRing:
                                     levels=st.levels, rotation_rad=float(beta),
                                     displacement_m=float(z),
                                     opening_limit_m=opening_limit(st.params))
+
+    def _monotone_rotation(self, law: SectorLaw, F: float, M: float) -> float:
+        """The rotation (rad) that carries ``M`` with every sector's load monotone on
+        ``law`` (the load path's scale)."""
+        def moment(beta):
+            z = self._z_for(law, F, beta)
+            return self.moment_of(self._loads(law, z, beta))
+
+        b0 = self._linear_rotation(M)  # then bracket: the moment grows with beta
+        lo, hi = (0.0, b0) if M > 0 else (-b0, 0.0)
+        for _ in range(200):
+            if moment(lo) <= M <= moment(hi):
+                break
+            lo, hi = (lo, 2.0 * hi) if M > 0 else (2.0 * lo, hi)
+        else:
+            raise InputError(f"moment = {M:g} N m: no equilibrium found")
+        return brentq(lambda b: moment(b) - M, lo, hi, xtol=1e-22, rtol=1e-14, maxiter=200)
 
     def threshold_moment(self, F: float, level: float) -> float:
         """The moment (N m, >= 0) at which the most loaded sector reaches ``level`` (N/m)
