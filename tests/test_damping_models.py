@@ -95,7 +95,7 @@ def test_the_solvers_agree_for_each_model_where_the_joint_opens(model):
     assert amps["hbm"] == pytest.approx(amps["exact"], rel=5e-3)
 
 
-def test_relative_damping_takes_the_damping_force_out_of_the_interface_load():
+def test_relative_and_modal_damping_take_the_damping_force_out_of_the_interface_load():
     """At 5 Hz (joint closed) the interface load is the payload's inertia force alone.
 
     ``interface_force`` is the total force ``T = 2 pi Rbar p`` of the payload equation
@@ -103,13 +103,14 @@ def test_relative_damping_takes_the_damping_force_out_of_the_interface_load():
     damping force ``T = M z''``.
     """
     ratios = {}
-    for model in ("paper", "relative"):
+    for model in ("paper", "relative", "modal"):
         p = JointParameters(damping_model=MODELS[model])
         r = point_response(DynamicSystem.from_params(p), 5.0, PAPER_AMPLITUDE_M)
         assert r.status == "periodic" and r.zr_max_m < 0.0
         inertia = p.M * r.payload_g * G0_M_S2
         ratios[model] = r.interface_force_N / inertia
     assert ratios["relative"] == pytest.approx(1.0, abs=2e-3)
+    assert ratios["modal"] == pytest.approx(1.0, abs=2e-3)  # relative to the base too
     assert ratios["paper"] > 2.0  # the paper's model: mostly damping force (docs/sine.md)
 
 
@@ -138,3 +139,55 @@ def test_cli_damping_option(tmp_path):
     assert b != pytest.approx(a, rel=1e-3)
     bad = run("--damping", "viscous")
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def _closed_mode_ratios(structure, joints):
+    """Damping ratios of the closed linear system's modes, from its complex eigenvalues."""
+    M, C, K = (np.asarray(a, float) for a in (structure.M, structure.C, structure.K))
+    K = K.copy()
+    C = C.copy()
+    for j in joints:
+        i = structure.dof_names.index(j.dof)
+        K[i, i] += j.k_p
+        C[i, i] += j.damping_closed
+    n = len(M)
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ C]])
+    lam = np.linalg.eigvals(A)
+    lam = lam[lam.imag > 0]
+    return np.sort(-lam.real / np.abs(lam)), np.sort(np.abs(lam))
+
+
+@pytest.mark.parametrize("sectors, input_axes", [(4, "axial"), (8, "lateral"), (8, "both")])
+def test_modal_model_damps_every_closed_mode_of_the_sector_model(sectors, input_axes):
+    """Every closed mode of the assembled sector model, the rocking mode too, gets xi
+    under the modal model; the paper's sector dampers give the rocking mode far less."""
+    from clampband.model.bending import bending_system
+
+    p = JointParameters(damping_model=MODELS["modal"], xi=0.03)
+    bm = bending_system(p, sectors, input_axes)
+    ratios, _ = _closed_mode_ratios(bm.system.structure, bm.system.joints)
+    assert len(ratios) == sectors + 2
+    np.testing.assert_allclose(ratios, 0.03, rtol=1e-6)
+    # the base's rigid motion (z = z_H) is undamped: the base-velocity forcing is C r
+    bv = np.asarray(bm.system.structure.base_velocity)
+    C = np.asarray(bm.system.structure.C)
+    axial = 0.0 if input_axes == "lateral" else 1.0
+    np.testing.assert_allclose(bv, axial * C[:, 0], rtol=1e-12, atol=0.0)
+    paper = bending_system(JointParameters(xi=0.03), sectors, input_axes)
+    ratios_paper, _ = _closed_mode_ratios(paper.system.structure, paper.system.joints)
+    assert ratios_paper.min() < 0.5 * 0.03  # the rocking mode: the sector dampers only
+
+
+def test_modal_model_damps_the_sector_to_sector_modes_of_the_axial_sector_model():
+    p = JointParameters(damping_model=MODELS["modal"])
+    ms = paper_system(p, sectors=6)
+    ratios, _ = _closed_mode_ratios(ms.structure, ms.joints)
+    assert len(ratios) == 7
+    np.testing.assert_allclose(ratios, p.xi, rtol=1e-6)
+    # the axisymmetric model's two modes are among them (the sectors moving alike)
+    _, w6 = _closed_mode_ratios(ms.structure, ms.joints)
+    one = paper_system(p)
+    _, w1 = _closed_mode_ratios(one.structure, one.joints)
+    for w in w1:
+        assert np.min(np.abs(w6 - w)) <= 1e-9 * w

@@ -38,11 +38,14 @@ def test_registered(baseline):
     assert get_solver("exact") is E.ExactSolver
 
 
-def test_state_fields_agree_with_the_assembly(baseline):
+@pytest.mark.parametrize("damping_model", [0, 2, 3])
+def test_state_fields_agree_with_the_assembly(damping_model):
     """The per-state linear fields are Eq. (22) as the assembled equation of motion has it
-    (:func:`clampband.solvers.time_integration.state_derivative`, sign law)."""
+    (:func:`clampband.solvers.time_integration.state_derivative`, sign law), with the
+    base-velocity forcing of the relative and modal damping models (both rows)."""
     from clampband.solvers import time_integration as T
 
+    baseline = DynamicSystem.from_params(JointParameters(damping_model=damping_model))
     sd = K.build_system_data(baseline)
     P = baseline.P
     S = T.Plant(baseline).S
@@ -56,7 +59,7 @@ def test_state_fields_agree_with_the_assembly(baseline):
             t, om = rng.uniform(0, 0.01), 2 * math.pi * rng.uniform(20, 600)
             T.state_derivative(t, x, S, np.array([closed]), SIGN,
                                T.harmonic_excitation(P[I_ZH], om / (2 * math.pi)), force, out)
-            K._field(st, x, t, om, P[I_ZH], sd["A"], sd["b"], sd["B"], f)
+            K._field(st, x, t, om, P[I_ZH], sd["A"], sd["b"], sd["B"], sd["BV"], f)
             np.testing.assert_allclose(f, out, rtol=1e-12, atol=1e-12 * np.abs(out).max())
 
 

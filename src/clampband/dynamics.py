@@ -42,10 +42,11 @@ from .parameters import JointParameters
 
 # --- layout of the packed coefficient array P ---------------------------------
 I_M, I_C, I_KS, I_MR, I_R0, I_KR, I_KP, I_CRO, I_CRC, I_A, I_FW, I_HPS, I_CA, I_SA, \
-    I_MU, I_EPS, I_ZH, I_CB, I_CPR, I_CRP = range(20)
-# I_CB: the payload's damping on the base velocity (damping model "relative");
+    I_MU, I_EPS, I_ZH, I_CB, I_CPR, I_CRP, I_CBR = range(21)
+# I_CB, I_CBR: the payload row's and the flange row's damping on the base velocity (damping
+# models "relative" and "modal", which damp the velocity relative to the base);
 # I_CPR, I_CRP: the payload row's damping on z_r' and the flange row's on z' ("modal")
-N_P = 20
+N_P = 21
 
 
 @dataclass(frozen=True)
@@ -109,6 +110,7 @@ class DynamicSystem:
         P[I_CB] = e.c_base
         P[I_CPR] = e.c_pr
         P[I_CRP] = e.c_rp
+        P[I_CBR] = e.c_base_r
         P.setflags(write=False)
         from .static import zero_load_state
 
@@ -156,9 +158,10 @@ class DynamicSystem:
         return np.array([P[I_KS] / 2.0, -P[I_KS] * P[I_R0] / 2.0])
 
     def base_velocity_forcing(self) -> np.ndarray:
-        """Right-hand side per unit ``z_H'``: ``(c_base, 0)``, ``c_base = c`` for the relative
-        damping model (else 0)."""
-        return np.array([self.P[I_CB], 0.0])
+        """Right-hand side per unit ``z_H'``: ``(c_base, c_base_r)``, the damping of the
+        velocity relative to the base (``(c, 0)`` for the relative damping model, the first
+        column of the modal damping matrix for the modal one, else 0)."""
+        return np.array([self.P[I_CB], self.P[I_CBR]])
 
     def constant_forcing(self, f_v: float) -> np.ndarray:
         """Constant right-hand side for a wedge force ``f_v``: ``(0, -(R1-R_f) f_v + F_w)``."""

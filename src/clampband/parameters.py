@@ -135,7 +135,8 @@ class JointParameters:
                               "(Eq. (21): payload on its absolute velocity, c_r switching with "
                               "the contact state), 1 constant (c_r fixed at its closed value), "
                               "2 relative (payload on its velocity relative to the base, c_r "
-                              "constant), 3 modal (the ratio xi on both joint-closed modes)",
+                              "constant), 3 modal (the ratio xi on every joint-closed mode, on the "
+                              "velocities relative to the base)",
                               0.0, 4.0,
                               "0: Eq. (21) as we read it (ERRATA); 1, 2: engineering "
                               "alternatives (docs/equations.md, damping models)",

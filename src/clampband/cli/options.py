@@ -62,8 +62,9 @@ def parameter_options(fn):
                   "'paper'): 'paper' = Eq. (21), payload damped on its absolute velocity and "
                   "the flange damping c_r switching with the contact state; 'constant' = c_r "
                   "fixed at its closed value; 'relative' = the payload damped on its velocity "
-                  "relative to the base, c_r constant; 'modal' = the ratio xi on both modes of "
-                  "the joint-closed system.")
+                  "relative to the base, c_r constant; 'modal' = the ratio xi on every mode of "
+                  "the joint-closed system (the sector model's rocking mode too), on the "
+                  "velocities relative to the base.")
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
     @click.option("--quiet", is_flag=True, help="No progress output.")
     @functools.wraps(fn)

@@ -55,7 +55,7 @@ from ..coefficients import static_line_load
 from ..errors import InputError
 from ..parameters import JointParameters
 from .joint import ClampBandJoint
-from .paper import eq22_coefficients, paper_system
+from .paper import eq22_coefficients, modal_damping_matrix, paper_system
 from .structure import LinearStructure
 from .system import MechanicalSystem
 
@@ -212,6 +212,13 @@ def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
         # length of 2 pi R0 (the static levels' convention: the same total force)
         rows[i] = static_line_load(p, e.k_s / 2.0 * a - e.k_s * er)
         opening[i, r] = 2.0
+    if int(p.damping_model) == 3:
+        # the ratio on every closed mode of the assembled system, the rocking mode too, on
+        # the velocities relative to the base: the axial input's rigid motion is z = z_H
+        # (the lateral input enters as the base's acceleration: q is relative already)
+        C = modal_damping_matrix(Mm, K + np.diag(np.r_[0.0, 0.0, np.full(N, e.k_p / N)]),
+                                 p.xi)
+        bv = axial * C[:, 0]
     names = ("z", "phi") + tuple(f"z_r{i}" for i in range(1, N + 1))
     structure = LinearStructure(M=Mm, C=C, K=K, base=b, base_velocity=bv, base_acceleration=ba,
                                 dof_names=names, name=f"bending structure ({N} sectors)")

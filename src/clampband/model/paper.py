@@ -20,6 +20,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..coefficients import derive
 from ..errors import InputError
 from ..parameters import JointParameters
@@ -41,7 +43,8 @@ class Eq22Coefficients:
     k_p: float  # contact stiffness (N/m), Eq. (14) or identified
     c_r_open: float  # flange damping, open (N s/m), Eq. (21)
     c_r_closed: float  # flange damping, closed (N s/m), Eq. (21)
-    c_base: float  # payload damping on the base velocity (N s/m^2): c for `relative`
+    c_base: float  # payload row's damping on the base velocity (N s/m^2): `relative`, `modal`
+    c_base_r: float  # flange row's damping on the base velocity (N s/m): `modal` only
     c_pr: float  # payload row's damping on z_r' (N s/m^2): the modal model's coupling
     c_rp: float  # flange row's damping on z' (N s/m): the modal model's coupling
     lever: float  # R1 - R_f (- r_c) (m), Eqs. (13), (19)
@@ -103,40 +106,45 @@ def eq22_coefficients(p: JointParameters, contact=None) -> Eq22Coefficients:
             raise InputError(f"identified contact gives non-physical levers or k_p "
                              f"(R1 - R_f - r_c = {lever:g} m, r0 - r_c = {r0:g} m, "
                              f"k_p = {kp:g} N/m; each must be > 0)")
-    # the damping model (parameter damping_model): 0 paper, Eq. (21) with c_r of the contact
-    # state (ERRATA); 1 constant, c_r fixed at its closed value; 2 relative, and the payload
-    # damped on its velocity relative to the base, c (z' - z_H')
-    # 3 modal: the damping ratio xi on both modes of the joint-closed system (a damping
-    # matrix C = M Phi diag(2 xi w_j) Phi^T M, mass-normalised Phi; no switching)
+    # the damping model (parameter damping_model) and the velocity it damps:
+    # 0 paper: Eq. (21), the payload on its absolute velocity, c_r of the contact state
+    #   (ERRATA) on the flange's velocity relative to the shell end (z_r is relative);
+    # 1 constant: as paper, c_r fixed at its closed value;
+    # 2 relative: the payload on its velocity relative to the base, c (z' - z_H'), c_r fixed;
+    # 3 modal: the ratio xi on every mode of the joint-closed system, on the velocities
+    #   relative to the base, C (q' - r z_H') with r = (1, 0) the base's rigid motion
+    #   (C = M Phi diag(2 xi w_j) Phi^T M, mass-normalised Phi; no switching)
     model = int(p.damping_model)
     c_p, cr_open, c_pr, c_rp = c.c, (c.c_r_open if model == 0 else cr_closed), 0.0, 0.0
+    c_base, c_base_r = (c.c if model == 2 else 0.0), 0.0
     if model == 3:
-        c_p, c_pr, c_rp, cr_open = _modal_damping(p.xi, c.m, c.m_r, c.k_s, r0, c.k_r + kp)
+        w = r0 / 2.0  # the payload row's weight: symmetric matrices
+        Cm = modal_damping_matrix(np.diag([w * c.m, c.m_r]),
+                                  np.array([[w * c.k_s / 2.0, -w * c.k_s],
+                                            [-c.k_s * r0 / 2.0, c.k_r + kp + c.k_s * r0]]), p.xi)
+        c_p, c_pr, c_rp, cr_open = Cm[0, 0] / w, Cm[0, 1] / w, Cm[1, 0], Cm[1, 1]
         cr_closed = cr_open
+        c_base, c_base_r = c_p, c_rp  # C r: the first column (unweighted rows)
     return Eq22Coefficients(m=c.m, c=c_p, k_s=c.k_s, m_r=c.m_r, r0=r0, k_r=c.k_r, k_p=kp,
                             c_r_open=cr_open, c_r_closed=cr_closed,
-                            c_base=c.c if model == 2 else 0.0, c_pr=c_pr, c_rp=c_rp,
+                            c_base=c_base, c_base_r=c_base_r, c_pr=c_pr, c_rp=c_rp,
                             lever=lever,
                             preload_moment=(c.t_r - c.t_f / 2.0) * c.p_s / 2.0,
                             half_ps=c.p_s / 2.0, alpha_rad=p.alpha_rad, mu=p.mu, eps=p.eps)
 
 
-def _modal_damping(xi: float, m: float, m_r: float, k_s: float, r0: float, k_rp: float):
-    """``(c, c_pr, c_rp, c_r)``: the rows of the modal damping of the joint-closed Eq. (22).
+def modal_damping_matrix(M, K, xi: float) -> np.ndarray:
+    """``C = M Phi diag(2 xi w_j) Phi^T M``: the ratio ``xi`` on every mode of ``(K, M)``.
 
-    In the symmetric form (payload row times ``w = r0/2``) ``C = M Phi diag(2 xi w_j)
-    Phi^T M`` with ``Phi`` the mass-normalised modes of ``(K, M)``; the unweighted rows
-    are ``C[0] / w`` and ``C[1]``. ``k_rp = k_r + k_p``.
+    ``Phi`` holds the mass-normalised modes and ``w_j`` their circular frequencies, so
+    ``Phi^T C Phi = diag(2 xi w_j)``; ``M`` and ``K`` symmetric (the weighted form).
     """
-    import numpy as np
     from scipy.linalg import eigh
 
-    w = r0 / 2.0
-    M = np.diag([w * m, m_r])
-    K = np.array([[w * k_s / 2.0, -w * k_s], [-k_s * r0 / 2.0, k_rp + k_s * r0]])
-    lam, phi = eigh(K, M)
-    C = M @ phi @ np.diag(2.0 * xi * np.sqrt(lam)) @ phi.T @ M
-    return float(C[0, 0] / w), float(C[0, 1] / w), float(C[1, 0]), float(C[1, 1])
+    lam, phi = eigh(np.asarray(K, float), np.asarray(M, float))
+    Mphi = np.asarray(M, float) @ phi
+    C = Mphi @ np.diag(2.0 * xi * np.sqrt(np.clip(lam, 0.0, None))) @ Mphi.T
+    return 0.5 * (C + C.T)
 
 
 def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> MechanicalSystem:
@@ -161,7 +169,7 @@ def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> Mechanic
     C = [[0.0] * n for _ in range(n)]
     K = [[0.0] * n for _ in range(n)]
     base = [w * e.k_s / 2.0] + [-e.k_s * e.r0 / 2.0 / N] * N
-    base_velocity = [w * e.c_base] + [0.0] * N
+    base_velocity = [w * e.c_base] + [e.c_base_r / N] * N
     M[0][0], C[0][0], K[0][0] = w * e.m, w * e.c, w * e.k_s / 2.0
     for i in range(1, n):
         M[i][i] = e.m_r / N
@@ -171,6 +179,11 @@ def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> Mechanic
         K[i][i] = (e.k_r + e.k_s * e.r0) / N
         K[0][i] = -w * e.k_s / N
         K[i][0] = -e.k_s * e.r0 / 2.0 / N
+    if int(p.damping_model) == 3 and N > 1:
+        # the ratio on every closed mode of the sectors' system (the sector-to-sector ones
+        # too), on the velocities relative to the base (its rigid motion is z = z_H)
+        C = modal_damping_matrix(M, np.array(K) + np.diag([0.0] + [e.k_p / N] * N), p.xi)
+        base_velocity = C[:, 0]
     names = ("z", "z_r") if N == 1 else ("z",) + tuple(f"z_r{i}" for i in range(1, n))
     structure = LinearStructure(M=M, C=C, K=K, base=base, dof_names=names,
                                 base_velocity=base_velocity, name="Eq. (22) structure")

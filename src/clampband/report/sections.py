@@ -1147,7 +1147,8 @@ def _damping_table(damp) -> str:
             "(<code>--damping</code>: <code>paper</code> is Eq. (21) as we read it; "
             "<code>constant</code> fixes c_r at its closed value; <code>relative</code> "
             "damps the payload on its velocity relative to the base; <code>modal</code> "
-            "puts the ratio xi on both joint-closed modes). Up sweep, exact "
+            "puts the ratio xi on every joint-closed mode, on the velocities relative to "
+            "the base). Up sweep, exact "
             f"solver, every {step:g} Hz; the 5 Hz loads are peaks (total forces: the "
             "inertia force is M z'').</p>"
             + _table(rows, ["model", "primary resonance (Hz)", "amplitude (mm)",

@@ -45,6 +45,7 @@ import numpy as np
 from ..dynamics import (
     I_A,
     I_CA,
+    I_CBR,
     I_CRP,
     I_FW,
     I_HPS,
@@ -129,7 +130,7 @@ def build_system_data(system: DynamicSystem) -> dict:
     A = np.zeros((4, 4, 4))
     b = np.zeros((4, 4))
     B = np.zeros((4, 4))
-    BV = np.zeros((4, 4))  # forcing per unit base velocity (damping model "relative")
+    BV = np.zeros((4, 4))  # forcing per unit base velocity (damping models relative, modal)
     for st, closed, fv in ((ST_C, True, fvc), (ST_U, False, fvu), (ST_D, False, fvd)):
         M, C, K = system.matrices(closed)
         Mi = np.linalg.inv(M)
@@ -144,10 +145,6 @@ def build_system_data(system: DynamicSystem) -> dict:
     A[ST_S, 2, :] = A[ST_U, 2, :]
     B[ST_S, 2] = B[ST_U, 2]
     BV[ST_S, 2] = BV[ST_U, 2]
-    if np.any(BV[:, [1, 3]] != 0.0):
-        # the switching functions and saltations below read the flange rows' field
-        # without a base-velocity term (see _field)
-        raise SolverError("the exact solver takes base damping on the payload row only")
     LAM = np.zeros((4, 4), complex)
     V = np.zeros((4, 4, 4), complex)
     VI = np.zeros((4, 4, 4), complex)
@@ -178,17 +175,19 @@ def build_system_data(system: DynamicSystem) -> dict:
         raise SolverError(f"a contact state of Eq. (22) has an unstable mode (max Re(lambda) = "
                           f"{LAM.real.max():.3g} 1/s); the exact solver's crossing bounds "
                           f"assume Re(lambda) <= 0")
-    # f_req = lf . x + lf0 + lfz z_H: wedge force that holds the flange (stick)
+    # f_req = lf . x + lf0 + lfz z_H + lfv z_H': wedge force that holds the flange (stick)
     a = P[I_A]
     ks, r0 = P[I_KS], P[I_R0]
-    # (the flange row's damping on z' enters with the modal damping model only)
+    # (the flange row's damping on z' and on z_H' enter with the modal damping model only)
     lf = np.array([ks * r0 / 2.0 / a, -(P[I_KR] + ks * r0) / a, -P[I_CRP] / a, 0.0])
     lf0 = P[I_FW] / a
     lfz = -ks * r0 / 2.0 / a
+    lfv = P[I_CBR] / a
     # switching functions, normalised so that the switch is g crossing 0 upward
     EVL = np.zeros((4, 2, 4))
     EVC = np.zeros((4, 2))
     EVZ = np.zeros((4, 2))
+    EVZV = np.zeros((4, 2))  # the switching functions' coefficients of z_H'
     NEV = np.zeros(4, np.int64)
     e2 = np.array([0.0, 1.0, 0.0, 0.0])
     e4 = np.array([0.0, 0.0, 0.0, 1.0])
@@ -202,24 +201,27 @@ def build_system_data(system: DynamicSystem) -> dict:
     EVL[ST_S, 0] = lf                   # S -> U: f_req above f_vu
     EVC[ST_S, 0] = lf0 - fvu
     EVZ[ST_S, 0] = lfz
+    EVZV[ST_S, 0] = lfv
     EVL[ST_S, 1] = -lf                  # S -> D: f_req below f_vd
     EVC[ST_S, 1] = -(lf0 - fvd)
     EVZ[ST_S, 1] = -lfz
+    EVZV[ST_S, 1] = -lfv
     NEV[ST_S] = 2
     LV = np.einsum("sej,sji->sei", EVL.astype(complex), V)
     G0c = np.einsum("sej,sj->se", EVL, XC) + EVC
     # characteristic magnitudes (for tolerances and scaled norms)
     zh = P[I_ZH]
     return dict(A=A, b=b, B=B, BV=BV, LAM=LAM, W=W, V=V, VI=VI, XC=XC, EVL=EVL, EVC=EVC, EVZ=EVZ,
-                NEV=NEV, LV=LV, G0c=G0c, lf=lf, FR=np.array([lf0, lfz, fvu, fvd, fvc]),
+                EVZV=EVZV, NEV=NEV, LV=LV, G0c=G0c, lf=lf,
+                FR=np.array([lf0, lfz, fvu, fvd, fvc, lfv]),
                 ZH=zh, P=P)
 
 
 #: everything the compiled kernels need of a system, as one argument (a
 #: namedtuple: attribute access in nopython mode, one dispatch argument)
 SysData = namedtuple("SysData", ["ZH", "zr0", "A", "b", "B", "BV", "LAM", "LABS", "LABS2", "W", "V",
-                                 "VI", "XC", "EVL", "EVC", "EVZ", "NEV", "LV", "G0c", "lf", "FR",
-                                 "PM"])
+                                 "VI", "XC", "EVL", "EVC", "EVZ", "EVZV", "NEV", "LV", "G0c", "lf",
+                                 "FR", "PM"])
 #: per-frequency data: harmonic particular solutions and switching-function harmonics
 FreqData = namedtuple("FreqData", ["omega", "XH", "HG", "HABS"])
 
@@ -234,8 +236,8 @@ def pack_system(sd: dict, zr0: float) -> SysData:
                    c(sd["BV"]),
                    c(sd["LAM"]), c(np.abs(sd["LAM"])), c(np.abs(sd["LAM"]) ** 2), c(sd["W"]),
                    c(sd["V"]), c(sd["VI"]), c(sd["XC"]), c(sd["EVL"]), c(sd["EVC"]),
-                   c(sd["EVZ"]), c(sd["NEV"]), c(sd["LV"]), c(sd["G0c"]), c(sd["lf"]),
-                   c(sd["FR"]), c(PM))
+                   c(sd["EVZ"]), c(sd["EVZV"]), c(sd["NEV"]), c(sd["LV"]), c(sd["G0c"]),
+                   c(sd["lf"]), c(sd["FR"]), c(PM))
 
 
 # --- allocation helpers -------------------------------------------------------------
@@ -321,7 +323,7 @@ def _copy_mat(dst, src):
 @numba.njit(cache=True)
 def freq_data(D, omega):
     """:class:`FreqData` at ``omega`` (rad/s)."""
-    XH, HG = _frequency_data(omega, D.ZH, D.LAM, D.V, D.VI, D.B, D.BV, D.EVL, D.EVZ)
+    XH, HG = _frequency_data(omega, D.ZH, D.LAM, D.V, D.VI, D.B, D.BV, D.EVL, D.EVZ, D.EVZV)
     HABS = _mat(_N4, _N2)
     for st in range(4):
         for e in range(2):
@@ -330,7 +332,7 @@ def freq_data(D, omega):
 
 
 @numba.njit(cache=True)
-def _frequency_data(omega, ZH, LAM, V, VI, B, BV, EVL, EVZ):
+def _frequency_data(omega, ZH, LAM, V, VI, B, BV, EVL, EVZ, EVZV):
     XH = _cmat(_N4, _N4)
     HG = _cmat(_N4, _N2)
     for st in range(4):
@@ -348,7 +350,7 @@ def _frequency_data(omega, ZH, LAM, V, VI, B, BV, EVL, EVZ):
                 acc += V[st, r, i] * y[i]
             XH[st, r] = acc
         for e in range(2):
-            acc = EVZ[st, e] * ZH + 0.0j
+            acc = (EVZ[st, e] + 1j * omega * EVZV[st, e]) * ZH
             for j in range(4):
                 acc += EVL[st, e, j] * XH[st, j]
             HG[st, e] = acc
@@ -363,9 +365,15 @@ def _zh(t, omega, ZH):
 
 
 @numba.njit(cache=True)
+def _zhd(t, omega, ZH):
+    return ZH * omega * math.cos(omega * t)
+
+
+@numba.njit(cache=True)
 def f_required(x, t, omega, ZH, lf, FR):
     """Wedge force that keeps the open flange at rest (stick), N/m."""
-    return lf[0] * x[0] + lf[1] * x[1] + FR[0] + FR[1] * _zh(t, omega, ZH)
+    return (lf[0] * x[0] + lf[1] * x[1] + FR[0] + FR[1] * _zh(t, omega, ZH)
+            + lf[2] * x[2] + FR[5] * _zhd(t, omega, ZH))
 
 
 @numba.njit(cache=True)
@@ -387,16 +395,12 @@ def classify(x, t, omega, ZH, lf, FR):
 
 
 @numba.njit(cache=True)
-def _field(st, x, t, omega, ZH, A, b, B, out):
-    """The vector field of state ``st`` at ``(x, t)`` without the base-velocity forcing.
-
-    Used for saltations, whose switching functions read the flange rows only, and
-    ``B_v`` is zero there (checked in :func:`build_system_data`); on the payload row
-    it is the same before and after every switch, so it cancels in ``f+ - f-``.
-    """
+def _field(st, x, t, omega, ZH, A, b, B, BV, out):
+    """The vector field of state ``st`` at ``(x, t)`` (for saltations)."""
     zh = _zh(t, omega, ZH)
+    zhd = _zhd(t, omega, ZH)
     for r in range(4):
-        acc = b[st, r] + B[st, r] * zh
+        acc = b[st, r] + B[st, r] * zh + BV[st, r] * zhd
         for c in range(4):
             acc += A[st, r, c] * x[c]
         out[r] = acc
@@ -574,7 +578,7 @@ def _segment_phi(st, tau, LAM, W, PM, phi, tmp):
 
 
 @numba.njit(cache=True)
-def _saltation(st_old, st_new, x, t, omega, ZH, A, b, B, EVL, e, phi, fm, fp, nphi):
+def _saltation(st_old, st_new, x, t, omega, ZH, A, b, B, BV, EVL, e, phi, fm, fp, nphi):
     """phi <- S phi with the saltation matrix S = I + (f+ - f-) n^T / (n . f-).
 
     ``n`` is the gradient of the switching function; the S exits (where
@@ -583,8 +587,8 @@ def _saltation(st_old, st_new, x, t, omega, ZH, A, b, B, EVL, e, phi, fm, fp, np
     """
     if st_old == ST_S:
         return
-    _field(st_old, x, t, omega, ZH, A, b, B, fm)
-    _field(st_new, x, t, omega, ZH, A, b, B, fp)
+    _field(st_old, x, t, omega, ZH, A, b, B, BV, fm)
+    _field(st_new, x, t, omega, ZH, A, b, B, BV, fp)
     den = 0.0
     for j in range(4):
         den += EVL[st_old, e, j] * fm[j]
@@ -647,9 +651,9 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
     """
     omega = F.omega
     ZH = D.ZH
-    A, b, B = D.A, D.b, D.B
+    A, b, B, BV = D.A, D.b, D.B, D.BV
     LAM, W, V, VI, XC = D.LAM, D.W, D.V, D.VI, D.XC
-    EVL, EVC, EVZ, NEV, LV = D.EVL, D.EVC, D.EVZ, D.NEV, D.LV
+    EVL, EVC, EVZ, EVZV, NEV, LV = D.EVL, D.EVC, D.EVZ, D.EVZV, D.NEV, D.LV
     LABS, LABS2, G0c0 = D.LABS, D.LABS2, D.G0c
     lf, FR, PM = D.lf, D.FR, D.PM
     XH, HG, HABS = F.XH, F.HG, F.HABS
@@ -721,7 +725,7 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
                 crossed = False
                 if first:
                     # exact value from the state, so the switch just made reads 0
-                    g = EVC[st, e] + EVZ[st, e] * ZH * sw
+                    g = EVC[st, e] + EVZ[st, e] * ZH * sw + EVZV[st, e] * ZH * omega * cw
                     for c in range(4):
                         g += EVL[st, e, c] * x[c]
                     crossed = g == 0.0
@@ -847,7 +851,7 @@ def advance(D, F, st, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, stats
             return st, j, OK, t
         st_new = _transition(st, ev, x, t, omega, ZH, lf, FR)
         if want_phi:
-            _saltation(st, st_new, x, t, omega, ZH, A, b, B, EVL, ev, phi, fm, fp, nphi)
+            _saltation(st, st_new, x, t, omega, ZH, A, b, B, BV, EVL, ev, phi, fm, fp, nphi)
         if st_new == ST_S:
             stats[S_STICKS] += 1
         if creep >= 0:
