@@ -565,8 +565,6 @@ def chain_3000(tmp_path_factory):
     return path
 
 
-@pytest.mark.xfail(strict=False, reason="flaky: in 1 of 2 fresh-clone runs the reduce did "
-                   "not answer Ctrl-C within 60 s (a long call holding the GIL; not found)")
 def test_ctrl_c_during_structure_reduce_is_answered_within_a_second(chain_3000, tmp_path):
     proc, lines = _start(["structure", "reduce", str(chain_3000), "--modes", "10", "--out",
                           "r.npz"], tmp_path)
@@ -580,6 +578,28 @@ def test_ctrl_c_during_structure_reduce_is_answered_within_a_second(chain_3000, 
     assert rc == 130 and lines == ["interrupted"], (rc, lines)
     assert elapsed < 1.5, f"{elapsed:.1f} s from Ctrl-C to exit"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_worker_left_on_ctrl_c_counts_as_computing_until_its_call_returns(monkeypatch):
+    """An interrupted ``Thread.join`` marks the thread as stopped while it still runs
+    (CPython before 3.13): the reduce above then let the interpreter exit under a LAPACK
+    call, and OpenBLAS's exit handler hung (about 1 run in 2-6)."""
+    import clampband.cli as cli
+
+    monkeypatch.setattr(cli, "_ABANDONED", [])
+    release = threading.Event()
+    threading.Timer(0.3, _ctrl_c).start()
+    with pytest.raises(KeyboardInterrupt):
+        cli.in_worker(release.wait, 30)
+    assert cli._still_computing()
+    release.set()
+    t0 = time.perf_counter()
+    while cli._still_computing() and time.perf_counter() - t0 < 10:
+        time.sleep(0.01)
+    assert not cli._still_computing()
+    assert cli.in_worker(lambda x: 2 * x, 21) == 42  # a call that returns: its value
+    with pytest.raises(ZeroDivisionError):  # and what it raises, in the caller's thread
+        cli.in_worker(lambda: 1 / 0)
 
 
 def test_a_ctrl_c_that_a_library_caught_still_interrupts(monkeypatch, capsys, tmp_path):

@@ -154,8 +154,48 @@ class _Sigint:
         exec("pass")
 
 
-#: worker threads left computing when their caller was interrupted (see :func:`main`)
-_ABANDONED: list[threading.Thread] = []
+class _Work:
+    """One call of :func:`in_worker`: run in a worker thread, waited for by the caller.
+
+    Whether it has returned is this object's own flag, set by the worker, not
+    ``Thread.is_alive()``: a KeyboardInterrupt raised while ``Thread.join`` waits makes
+    CPython before 3.13 release the worker's thread-state lock and mark the thread as
+    stopped (its clean-up for an interrupted join), although the worker is still inside
+    LAPACK. The end is signalled by a lock of its own, which an interrupted wait leaves
+    as it was.
+    """
+
+    def __init__(self, fn, args, kwargs):
+        self._call = (fn, args, kwargs)
+        self.value = None
+        self.error: BaseException | None = None
+        self.returned = False
+        self._end = threading.Lock()
+        self._end.acquire()  # released by the worker when the call has returned
+
+    def run(self) -> None:
+        fn, args, kwargs = self._call
+        try:
+            self.value = fn(*args, **kwargs)
+        except BaseException as exc:  # noqa: BLE001  (raised again in the caller's thread)
+            self.error = exc
+        finally:
+            self.returned = True
+            self._end.release()
+
+    def wait(self, timeout: float) -> bool:
+        """Has the call returned, waiting at most ``timeout`` s? (Ctrl-C interrupts.)"""
+        return self.returned or self._end.acquire(timeout=timeout)
+
+
+#: calls left computing in their worker thread when their caller was interrupted (see
+#: :func:`main`)
+_ABANDONED: list[_Work] = []
+
+
+def _still_computing() -> bool:
+    """Is a worker that its caller left on Ctrl-C still inside its call?"""
+    return any(not work.returned for work in _ABANDONED)
 
 
 def in_worker(fn, *args, **kwargs):
@@ -166,28 +206,32 @@ def in_worker(fn, *args, **kwargs):
     the call returns, seconds later. Waiting here, the main thread runs it at once; the
     worker is a daemon thread, so that the process does not wait for it to end. For
     computing only: what it returns is written (if at all) by the caller.
+
+    Parameters
+    ----------
+    fn : callable
+        The computation.
+    *args, **kwargs
+        Its arguments.
+
+    Returns
+    -------
+    object
+        What ``fn`` returns; what it raises is raised here.
     """
     if threading.current_thread() is not threading.main_thread():
         return fn(*args, **kwargs)
-    box: dict = {}
-
-    def run():
-        try:
-            box["value"] = fn(*args, **kwargs)
-        except BaseException as exc:  # noqa: BLE001  (raised again in the caller's thread)
-            box["error"] = exc
-
-    worker = threading.Thread(target=run, name="clampband-worker", daemon=True)
-    worker.start()
+    work = _Work(fn, args, kwargs)
     try:
-        while worker.is_alive():
-            worker.join(0.1)  # the signal handler runs between the waits
+        threading.Thread(target=work.run, name="clampband-worker", daemon=True).start()
+        while not work.wait(0.1):  # the signal handler runs between the waits
+            pass
     except BaseException:
-        _ABANDONED.append(worker)  # still computing: the program does not wait for it
+        _ABANDONED.append(work)  # perhaps still computing: main() then leaves at once
         raise
-    if "error" in box:
-        raise box["error"]
-    return box["value"]
+    if work.error is not None:
+        raise work.error
+    return work.value
 
 
 def _invoke(argv):
@@ -269,10 +313,11 @@ def main(argv: list[str] | None = None) -> int:
             if sigint.hit or not isinstance(exc, click.exceptions.Exit):
                 outputs.discard()
                 code = _exit_code(exc, sigint.hit)
-                if argv is None and any(t.is_alive() for t in _ABANDONED):
+                if argv is None and _still_computing():
                     # a worker is still inside a long LAPACK call: the interpreter's exit
-                    # would wait for it (OpenBLAS's shutdown joins its threads, minutes
-                    # with older builds). Nothing is left to write: leave now.
+                    # runs OpenBLAS's exit handler, which joins its threads while the worker
+                    # uses them and can hang there for good (seen: more than 60 s). Nothing
+                    # is left to write: leave now.
                     from ..io import remove_own_temps
 
                     remove_own_temps()
