@@ -254,13 +254,19 @@ def test_bad_input_names_the_thing(eq22):
 # --- continuation ---------------------------------------------------------------------------
 
 def test_continuation_of_an_assembly_finds_eq22s_period_doublings():
-    """``paper_system`` continued (condensed) doubles where Eq. (22) does (~214.7, ~302.0 Hz)."""
+    """``paper_system`` continued (condensed) doubles where Eq. (22) does: the balance's own
+    doublings (~214.7, ~302.0 Hz at H = 10) as the packed Eq. (22)'s, and, located again by
+    shooting on the assembly's exact map, where the packed Eq. (22)'s shooting has them."""
     from clampband.analysis.branches import frequency_response_branches
 
     bs = frequency_response_branches(None, 200.0, 312.0, "hbm", 10, system=paper_system(P0),
                                      excitation=PAPER_AMPLITUDE_M, condense=True)
     pds = bs.period_doublings_hz
-    assert len(pds) == 2 and abs(pds[0] - 214.658) < 0.05 and abs(pds[1] - 301.99) < 0.05, pds
+    own = [p.hbm_value for b in bs.branches for p in b.special if p.kind == "period_doubling"]
+    assert len(own) == 2 and abs(own[0] - 214.658) < 0.05 and abs(own[1] - 301.99) < 0.05, own
+    exact = frequency_response_branches(P0, 200.0, 312.0, "shooting").period_doublings_hz
+    assert len(pds) == len(exact) == 2
+    assert np.all(np.abs(np.array(pds) - np.array(exact)) < 0.05), (pds, exact)
     k2 = [b for b in bs.branches if b.period_multiple == 2]
     assert k2 and "reconnected" in k2[0].end_reason
     assert bs.to_xarray().attrs["method"] == "hbm"

@@ -110,11 +110,15 @@ def test_continuation_of_eq22_keeps_its_doublings_folds_and_stability():
     from clampband.analysis.branches import frequency_response_branches
 
     bs = frequency_response_branches(P0.replace(mu=0.0), 190.0, 320.0, "hbm", 10,
-                                     stability_method="hill")
+                                     stability_method="hill", refine=False)
     assert np.allclose(bs.period_doublings_hz, [213.0345404555448, 301.35072574922236],
                        rtol=1e-7)
-    assert np.allclose(bs.folds_hz, [213.04519862655286, 301.98237626354467], rtol=1e-7)
     main, k2 = bs.branches
+    # the period-2 branch's turns where it meets the period-1 branch: branch points
+    turns = [p for p in k2.special if p.kind == "fold"]
+    assert np.allclose([p.value for p in turns], [301.98237626354467, 213.04519862655286],
+                       rtol=1e-7)
+    assert [p.refined for p in turns] == ["branch point"] * 2 and bs.folds_hz == []
     assert len(main.value) == 14 and len(k2.value) == 148
     changes = main.value[np.nonzero(np.diff(main.stable.astype(int)))[0]]
     assert np.allclose(changes, [212.65316273254714, 285.2318368221533], rtol=1e-7)

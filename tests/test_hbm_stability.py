@@ -123,24 +123,49 @@ def test_the_assembly_gives_eq22s_multipliers():
 
 
 def test_period_doublings_by_the_exact_map():
-    """190-320 Hz, mu = 0: the doublings the exact map locates (see hbm_stability), between
-    Hill's and the exact solver's; the period-2 branch is followed as with Hill."""
+    """190-320 Hz, mu = 0: the balance's doublings (stability by the exact map from its
+    truncated orbit, see hbm_stability) are located again by shooting, and agree with the
+    shooting continuation's; the period-2 branch is followed as with Hill."""
     from clampband.analysis.branches import frequency_response_branches
 
     bs = frequency_response_branches(P0, 190.0, 320.0, "hbm", 10)
     assert [b.extra["stability_method"] for b in bs.branches] == ["monodromy"] * 2
     pd = bs.period_doublings_hz
-    assert len(pd) == 2
-    # within 0.5 Hz of the exact solver's own doublings (shooting on the exact map, here
-    # 213.08 / 301.60 Hz), and where they were measured when this method came (a
-    # regression pin: 212.85 / 301.95 Hz)
     exact = frequency_response_branches(P0, 190.0, 320.0, "shooting").period_doublings_hz
-    assert len(exact) == 2
-    assert np.all(np.abs(np.array(pd) - np.array(exact)) < 0.5), (pd, exact)
-    assert abs(pd[0] - 212.85) < 0.05 and abs(pd[1] - 301.95) < 0.05, pd
+    assert len(pd) == len(exact) == 2
+    # both located to the continuation's tolerance (1e-4 relative) on the same map
+    assert np.all(np.abs(np.array(pd) - np.array(exact)) < 0.05), (pd, exact)
     main, k2 = bs.branches
+    # the balance's own values, 0.2-0.4 Hz off at H = 10 (a regression pin: 212.85 /
+    # 301.95 Hz), are kept beside them
+    own = [p.hbm_value for p in main.special if p.kind == "period_doubling"]
+    assert all(p.refined == "shooting" for p in main.special)
+    assert abs(own[0] - 212.85) < 0.05 and abs(own[1] - 301.95) < 0.05, own
+    assert np.all(np.abs(np.array(own) - np.array(exact)) > 0.1)
     assert k2.period_multiple == 2 and k2.stable.mean() > 0.9
     assert "reconnected" in k2.end_reason
+    # the period-2 branch's ends at the doublings are branch points, not folds
+    assert [p.refined for p in k2.special if p.kind == "fold"] == ["branch point"] * 2
+    assert bs.folds_hz == []
+
+
+def test_a_branch_point_is_not_a_fold():
+    """A fold of a period-2 branch at its parent's doubling is marked, and left out of
+    the summaries; one elsewhere stays a fold."""
+    from clampband.analysis.continuation import Branch, SpecialPoint, mark_branch_points
+
+    def branch(k, points):
+        z = np.zeros(3)
+        return Branch("frequency_hz", k, z, z, np.zeros((3, 1)), z, np.ones(3, bool), z, [],
+                      special=[SpecialPoint(kind, v / 100, v, 1, np.zeros(1))
+                               for kind, v in points])
+
+    b1 = branch(1, [("period_doubling", 213.08)])
+    b2 = branch(2, [("fold", 213.10), ("fold", 297.52)])
+    mark_branch_points([b1, b2])
+    assert [p.refined for p in b2.special] == ["branch point", ""]
+    assert [p.confirmed for p in b2.special] == [False, True]
+    assert b1.special[0].confirmed
 
 
 def _pattern_system(n, jd, H, rng):

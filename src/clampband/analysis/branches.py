@@ -42,6 +42,7 @@ from .continuation import (
     Problem,
     ReturnMapProblem,
     continue_branch,
+    mark_branch_points,
 )
 
 F_SCALE = 100.0  # Hz per unit of the scaled frequency (arclength weight of f)
@@ -605,7 +606,8 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                                 max_branches: int = 6, *, system=None, excitation=None,
                                 condense: bool = False,
                                 hill_modes: int | None = None,
-                                stability_method: str = "auto") -> BranchSet:
+                                stability_method: str = "auto",
+                                refine: bool = True) -> BranchSet:
     """Period-1 branch over ``[f_from, f_to]`` and the subharmonic branches from its doublings.
 
     Parameters
@@ -627,6 +629,8 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
         Craig-Bampton reduction (see :class:`~clampband.solvers.hbm.HarmonicBalance`)
     stability_method : HBM's stability: ``auto`` (default: the exact one-period map where
         the balance's law is the exact solver's, else Hill), ``hill`` or ``monodromy``
+    refine : HBM: locate every special point again by shooting on the exact return map
+        (:func:`refine_by_shooting`); the summaries list the confirmed points only
 
     Returns
     -------
@@ -702,15 +706,109 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                 _note_stability(nb, p2)
                 branches.append(nb)
                 queue.append(nb)
+        mark_branch_points(branches)
+        if method == "hbm" and refine:
+            notes.extend(refine_by_shooting(branches, params, H, model, excitation,
+                                            solver_settings))
     fset = BranchSet(params=params, method=method, harmonics=H, f_range=(f_from, f_to),
                      branches=branches, notes=notes, excitation=harmonic(excitation))
-    fset.folds_hz = sorted(p.value for b in branches for p in b.special if p.kind == "fold")
-    fset.period_doublings_hz = sorted(
-        p.value for b in branches for p in b.special if p.kind == "period_doubling")
-    fset.neimark_sacker_hz = sorted(
-        p.value for b in branches for p in b.special if p.kind == "neimark_sacker")
+
+    def listed(kind):
+        return sorted(p.value for b in branches for p in b.special
+                      if p.kind == kind and p.confirmed)
+
+    fset.folds_hz = listed("fold")
+    fset.period_doublings_hz = listed("period_doubling")
+    fset.neimark_sacker_hz = listed("neimark_sacker")
     fset.wall_time_s = time.perf_counter() - t0
     return fset
+
+
+#: half-width (Hz, at least; 1 % of the frequency above 200 Hz) of the window in which a
+#: harmonic-balance special point is located again by shooting: the balance's doublings
+#: lie 0.2-1 Hz from the exact map's at H = 10 and do not converge in H (the non-smooth
+#: law's harmonics decay slowly), so the exact map's value is the one reported
+REFINE_WINDOW_HZ = 2.0
+
+
+def refine_by_shooting(branches, params, harmonics, model=None, excitation=None,
+                       solver_settings=None) -> list[str]:
+    """Locate each special point of harmonic-balance ``branches`` again on the exact map.
+
+    From the branch's corrected point next to the special point (its phase-0 state, the
+    exact solver's start), the same-period orbit is continued by shooting both ways
+    across a window of :data:`REFINE_WINDOW_HZ` around it. A point of the same kind found
+    there replaces the balance's value and bracket (``refined = "shooting"``, the
+    balance's value kept as ``hbm_value``); none, on a window crossed from end to end,
+    marks it ``"unconfirmed"`` (a truncation artefact). Where the exact map fails (too
+    many switches, grazing) the point is left as the balance found it, with a note.
+    Returns the notes.
+    """
+    from ..solvers.hbm_stability import phase_zero_state
+
+    notes = []
+    for b in branches:
+        if not b.special:
+            continue
+        k = b.period_multiple
+        try:
+            hp = make_problem("hbm", params, k, harmonics, model=model,
+                              stability_method="hill", excitation=None
+                              if model is not None else excitation)
+            sp_prob = make_problem("shooting", params, k, settings=solver_settings,
+                                   model=model, excitation=None if model is not None
+                                   else excitation)
+        except Exception as exc:  # noqa: BLE001  (the exact map does not apply: a note)
+            notes.append(f"the period-{k} branch's special points were not checked by "
+                         f"shooting: {exc}")
+            continue
+        cs = default_settings("shooting")
+        n = hp.hb.n_dofs
+        for sp in b.special:
+            if sp.refined:
+                continue  # a branch point: no fold to locate
+            half = max(REFINE_WINDOW_HZ, 0.01 * sp.value)
+            bounds = (sp_prob.scaled(sp.value - half), sp_prob.scaled(sp.value + half))
+            # starts: the located point itself, then the corrected points around it (at a
+            # fold the exact map's own fold may lie just beyond the balance's)
+            j = min(max(sp.index, 0), len(b.value) - 1)
+            starts = [(sp.y[:hp.n], sp.value)] + [
+                (b.y[i], float(b.value[i])) for i in (j, j + 1) if i < len(b.value)
+                and abs(b.value[i] - sp.value) < half]
+            found, crossed = [], True
+            try:
+                for y_h, f_s in starts:
+                    Q = np.ascontiguousarray(hp.hb.full(y_h * hp.y_scale, f_s), float).ravel()
+                    H = (Q.size // n - 1) // 2
+                    x0 = phase_zero_state(Q, n, H, 2.0 * math.pi * f_s / k, np.empty(2 * n))
+                    runs = [continue_branch(sp_prob, x0 / sp_prob.scale, sp_prob.scaled(f_s),
+                                            bounds, cs, d, method="shooting") for d in (1, -1)]
+                    if any(len(r.value) for r in runs):
+                        break
+                for br in runs:
+                    found += [q for q in br.special if q.kind == sp.kind]
+                    crossed = crossed and br.end_reason.startswith("reached the bound")
+            except Exception as exc:  # noqa: BLE001  (a failed check is a note)
+                notes.append(f"the {sp.kind.replace('_', ' ')} at {sp.value:.6g} Hz was not "
+                             f"checked by shooting: {exc}")
+                continue
+            sp.hbm_value = sp.value
+            if found:
+                q = min(found, key=lambda q: abs(q.value - sp.value))
+                sp.value, sp.lam, sp.bracket = q.value, q.lam, q.bracket
+                sp.multipliers = q.multipliers
+                sp.refined = "shooting"
+            elif crossed:
+                sp.refined = "unconfirmed"
+                notes.append(f"the balance's {sp.kind.replace('_', ' ')} at "
+                             f"{sp.hbm_value:.6g} Hz (period {k}) is not on the exact map "
+                             f"within {half:g} Hz: a truncation artefact, left out of the "
+                             "summaries")
+            else:
+                sp.hbm_value = math.nan
+                notes.append(f"the {sp.kind.replace('_', ' ')} at {sp.value:.6g} Hz was not "
+                             "checked by shooting: its continuation ended early")
+    return notes
 
 
 def _note_stability(branch: Branch, problem) -> None:

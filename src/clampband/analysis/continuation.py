@@ -187,10 +187,25 @@ class SpecialPoint:
     multipliers: np.ndarray | None = None
     smooth: bool = True
     bracket: tuple[float, float] = (math.nan, math.nan)
+    #: how the point was checked: "" (not), "shooting" (located again on the exact return
+    #: map: ``value`` and ``bracket`` are its), "unconfirmed" (the exact map has no such
+    #: point nearby: a truncation artefact of the balance), "branch point" (a multiplier
+    #: +1 of a period-2k branch where it meets its parent's doubling: the period-2k orbit
+    #: is the period-k one twice there, not a fold)
+    refined: str = ""
+    hbm_value: float = math.nan  # the harmonic balance's own value, where refined
+
+    @property
+    def confirmed(self) -> bool:
+        return self.refined not in ("unconfirmed", "branch point")
 
     def to_json(self) -> dict:
-        return {"kind": self.kind, "value": self.value, "index": self.index,
-                "smooth": self.smooth, "bracket": list(self.bracket)}
+        out = {"kind": self.kind, "value": self.value, "index": self.index,
+               "smooth": self.smooth, "bracket": list(self.bracket)}
+        if self.refined:
+            out["refined"] = self.refined
+            out["hbm_value"] = self.hbm_value
+        return out
 
 
 @dataclass
@@ -237,6 +252,40 @@ class Branch:
                 "end_reason": self.end_reason, "ended_early": self.ended_early,
                 "method": self.method, "harmonics": self.harmonics,
                 **{k: v for k, v in self.extra.items() if isinstance(v, int | float | str)}}
+
+
+#: a fold of a period-2k branch this close (Hz, or 0.1 % of the frequency) to a doubling
+#: of its parent is the branch point (the continuation's locate tolerance is 0.01 %)
+BRANCH_POINT_HZ = 0.1
+
+
+def mark_branch_points(branches) -> None:
+    """Mark the folds of period-2k branches that are their parent's doublings.
+
+    Where a period-2k branch meets the period-k branch it was born from, the period-2k
+    orbit is the period-k one traversed twice, and the doubling's multiplier -1 is a
+    multiplier +1 of the 2k map: the test function of a fold changes sign there without a
+    fold (a truncated balance even turns the branch a little). Such a point is
+    ``refined = "branch point"``, on the branch, and not in the summaries.
+    """
+    doublings = {}
+    for b in branches:
+        doublings.setdefault(b.period_multiple, []).extend(
+            v for p in b.special if p.kind == "period_doubling"
+            for v in (p.value, p.hbm_value) if math.isfinite(v))
+    for b in branches:
+        if b.period_multiple % 2:
+            continue
+        # the parent's doublings, and where this branch was born and reconnected (a
+        # truncated balance's branch meets its parent where its own orbit does)
+        parent = list(doublings.get(b.period_multiple // 2, []))
+        parent += [b.extra["born_at_hz"]] if "born_at_hz" in b.extra else []
+        parent += [float(b.value[-1])] if "reconnected" in b.end_reason and len(b.value) \
+            else []
+        for sp in b.special:
+            if sp.kind == "fold" and any(abs(sp.value - v) < max(BRANCH_POINT_HZ, 1e-3 * v)
+                                         for v in parent):
+                sp.refined = "branch point"
 
 
 def branch_tangent(Jy, Rl, t_prev):

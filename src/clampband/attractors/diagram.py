@@ -29,7 +29,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validation as V
-from ..analysis.continuation import Branch, ContinuationSettings, continue_branch
+from ..analysis.continuation import (
+    Branch,
+    ContinuationSettings,
+    continue_branch,
+    mark_branch_points,
+)
 from ..analysis.joint_margins import JointLimits, JointMargins, frequency_ranges
 from ..errors import InputError
 from .model import OrbitModel
@@ -439,11 +444,14 @@ def attractor_diagram(model: OrbitModel, freqs, samples: int = 64, kmax: int = 6
     if continue_branches:
         _continue_all(model, diagram, settings)
     bs = diagram.branches
-    diagram.folds_hz = sorted(p.value for b in bs for p in b.special if p.kind == "fold")
-    diagram.period_doublings_hz = sorted(p.value for b in bs for p in b.special
-                                         if p.kind == "period_doubling")
-    diagram.neimark_sacker_hz = sorted(p.value for b in bs for p in b.special
-                                       if p.kind == "neimark_sacker")
+    mark_branch_points(bs)
+
+    def listed(kind):
+        return sorted(p.value for b in bs for p in b.special if p.kind == kind and p.confirmed)
+
+    diagram.folds_hz = listed("fold")
+    diagram.period_doublings_hz = listed("period_doubling")
+    diagram.neimark_sacker_hz = listed("neimark_sacker")
     diagram.continuation_time_s = time.perf_counter() - t0 - t_search
     diagram.wall_time_s = time.perf_counter() - t0
     return diagram

@@ -38,7 +38,7 @@ def draw_branch(ax, b, labelled: set) -> None:
         ax.plot(b.value[i0:i1], b.amplitude[i0:i1] * 1e3, color=c, ls="-" if st else "--",
                 lw=1.4 if st else 1.0, label=lab)
     for p in b.special:
-        if p.kind in ("fold", "period_doubling", "neimark_sacker"):
+        if p.kind in ("fold", "period_doubling", "neimark_sacker") and p.confirmed:
             j = int(np.clip(p.index, 0, len(b.value) - 1))
             ax.plot(p.value, b.amplitude[j] * 1e3, "o" if p.kind == "fold" else "s",
                     mfc="none", color="k", ms=6)

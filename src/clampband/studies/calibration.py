@@ -104,8 +104,8 @@ def stable_ends(branches, kinds=("fold", "period_doubling", "neimark_sacker")) -
     for ib, b in enumerate(branches):
         n = len(b.value)
         for p in b.special:
-            if p.kind not in kinds or n < 2:
-                continue
+            if p.kind not in kinds or n < 2 or not p.confirmed:
+                continue  # (a branch point or a balance's artefact: no jump there)
             # the stability change nearest the located point (its index may be off by
             # one or two: the point is located between the tested ones)
             st = np.asarray(b.stable, bool)
