@@ -10,8 +10,9 @@ import json
 import numpy as np
 import pytest
 
-from clampband import presets
+from clampband import JointParameters, presets
 from clampband.cli import main
+from clampband.errors import InputError
 
 P = ["--preset", "paper-calibrated"]
 FOLD_HZ = 461.17  # upper fold of the k = 3 isola (continuation, the lead's measurement)
@@ -185,3 +186,17 @@ def test_sine_worst_case_margins(capsys, tmp_path):
         assert j[f"min_{key}"] == pytest.approx(float(wc.min()))
         assert j[f"min_{key}"] < plain[f"min_{key}"]
     assert 3 in w["period_multiple"]
+
+
+def test_a_frequency_after_one_without_attractors_is_searched_from_no_seeds():
+    """The diagram seeds each frequency with the previous one's attractors: where there
+    were none, the seeds are an empty array (it gave the solver an empty start state)."""
+    from clampband.attractors import JointModel
+    from clampband.attractors.search import find_attractors
+
+    model = JointModel(JointParameters())
+    none = find_attractors(model, 150.0, samples=4, kmax=2)
+    empty = find_attractors(model, 150.0, samples=4, kmax=2, seed_states=np.array([]))
+    assert len(empty.attractors) == len(none.attractors) >= 1
+    with pytest.raises(InputError, match=r"seed_states: expected finite states of shape"):
+        find_attractors(model, 150.0, samples=4, kmax=2, seed_states=np.zeros((1, 3)))

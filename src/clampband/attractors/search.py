@@ -638,7 +638,12 @@ def find_attractors(model: OrbitModel, frequency_hz: float, samples: int = 256, 
     from_rest = None
     if rest.ok:
         from_rest = _insert(known, Attractor.from_steady_state(model, rest, "rest"), scale)
-    for xs in ([] if seed_states is None else np.atleast_2d(np.asarray(seed_states, float))):
+    seeds = np.empty((0, model.n))
+    if seed_states is not None and np.size(seed_states):  # (none: no attractor before)
+        seeds = np.atleast_2d(np.asarray(seed_states, float))
+        if seeds.ndim != 2 or seeds.shape[1] != model.n or not np.all(np.isfinite(seeds)):
+            raise InputError(f"seed_states: expected finite states of shape (m, {model.n})")
+    for xs in seeds:
         ss = model.steady_state(f, xs, kmax)
         if ss.ok:
             _insert(known, Attractor.from_steady_state(model, ss, "seed"), scale)
