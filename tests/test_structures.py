@@ -339,3 +339,18 @@ def test_craig_bampton_of_a_planar_beam_keeps_its_interface_rotation():
         return np.sqrt(eigh(K, M, eigvals_only=True)[:2]) / (2 * np.pi)
 
     np.testing.assert_allclose(first_hz(red), first_hz(full), rtol=1e-6)
+
+
+def test_hbm_start_at_a_small_friction_smoothing_is_corrected_through_coarser_ones():
+    """At eps = 1e-6 m/s and H = 5 the balance's Newton stalls from the time solver's
+    orbit (residual 1e-3): corrected at 1e-4, then 1e-5 m/s first, the branch starts at
+    the system's own smoothing, and agrees with the exact solver (no smoothing)."""
+    from clampband import api
+
+    p = P.replace(eps=1e-6)
+    bs = api.branches(p, 100.0, 102.0, "hbm", 5, follow_subharmonics=False,
+                      payload="two-mass")
+    b = bs.branches[0]
+    assert not b.ended_early and b.end_reason.startswith("reached the bound"), b.end_reason
+    ex = coupled_sweep(p, [float(b.value[0])], payload="two-mass", method="exact").sweeps[0]
+    assert b.amplitude[0] == pytest.approx(ex.displacement_m[0, 0], rel=2e-2)

@@ -664,6 +664,9 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                             stability_method=stability_method,
                             excitation=excitation if model is None else None)
         y0 = hbm_start(prob, ss) if method == "hbm" else ss.x0 / prob.scale
+        if method == "hbm" and model is not None:
+            y0 = _start_through_smoothing(prob, y0, f_from, model, H, stability_method,
+                                          cs)
         bounds = (f_from / prob.p_scale, f_to / prob.p_scale)
         main = continue_branch(prob, y0, f_from / prob.p_scale, bounds, cs, +1,
                                method=method, harmonics=H)
@@ -809,6 +812,45 @@ def refine_by_shooting(branches, params, harmonics, model=None, excitation=None,
                 notes.append(f"the {sp.kind.replace('_', ' ')} at {sp.value:.6g} Hz was not "
                              "checked by shooting: its continuation ended early")
     return notes
+
+
+#: the friction smoothings (m/s) a balance's start is corrected through, coarse to fine,
+#: where it does not converge at the system's own
+START_SMOOTHINGS = (1e-4, 1e-5)
+
+
+def _start_through_smoothing(prob, y0, f_hz, model, H, stability_method, cs):
+    """The balance's start ``y0``, corrected through coarser friction smoothings first
+    where it does not converge at the system's own.
+
+    At a small ``eps`` (a flexible payload's ``eps_structure``, 1e-6 m/s) the friction
+    law is nearly a step, and a low-H balance's Newton stalls from the time solver's
+    orbit (two-mass payload, H = 5: residual 1e-3). Corrected at 1e-4, then 1e-5 m/s,
+    each from the last, it converges at the system's own. Returns the start (the input
+    where no coarser smoothing helps: the continuation then says so).
+    """
+    import dataclasses
+
+    from .continuation import _correct_fixed
+
+    lam0 = f_hz / prob.p_scale
+    ok, y, _ = _correct_fixed(prob, np.array(y0, float), lam0, cs)
+    if ok:
+        return y
+    system, excitation, condense, hill_modes = model
+    own = min(j.eps for j in system.joints)
+    y = np.array(y0, float)
+    for eps in [e for e in START_SMOOTHINGS if e > own]:
+        coarse = dataclasses.replace(system, joints=tuple(
+            dataclasses.replace(j, eps=max(j.eps, eps)) for j in system.joints))
+        p_eps = make_problem("hbm", None, 1, H, model=(coarse, excitation, condense,
+                                                       hill_modes),
+                             stability_method=stability_method)
+        ok, y_eps, _ = _correct_fixed(p_eps, y, lam0, cs)
+        if ok:
+            y = y_eps
+    ok, y_own, _ = _correct_fixed(prob, y, lam0, cs)
+    return y_own if ok else np.array(y0, float)
 
 
 def _note_stability(branch: Branch, problem) -> None:

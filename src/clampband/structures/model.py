@@ -132,7 +132,8 @@ class StructureModel:
     def output_map(self) -> dict:
         """Name -> row vector over this model's DOFs, for every DOF that can be reported: its
         own (unit rows) and, for a reduced model, the recovered physical DOFs."""
-        out = {nm: np.eye(self.n_dofs)[j] for j, nm in enumerate(self.dof_names)}
+        eye = np.eye(self.n_dofs)  # one identity: each row a view of it (one per DOF: n^3)
+        out = {nm: eye[j] for j, nm in enumerate(self.dof_names)}
         if self.recovery is not None:
             for nm, row in zip(self.recovery_names, self.recovery):
                 out.setdefault(nm, row)
