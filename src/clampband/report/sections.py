@@ -889,6 +889,9 @@ def calibration(ctx: ReportContext) -> Section:
                 "" if isinstance(t["residual_rel"], str) else f"{t['residual_rel']:+.2%}",
                 "met" if t["met"] else "not met")
                for k, t in prov["targets"].items()]
+    folds = prov.get("branch_folds", "no") != "no"  # jumps matched to stable ends too
+    fit = "the fit (from-rest sweeps and stable branches' folds)" if folds else \
+        "the from-rest sweeps the fit used"
     conflicts = "".join(f"<li>{html.escape(c)}</li>" for c in prov.get("conflicts", []))
     notes = "".join(f"<li>{html.escape(n)}</li>" for n in prov.get("notes", []))
     every = ctx.cache.get("coexisting", {}).get("paper-calibrated")
@@ -898,7 +901,7 @@ def calibration(ctx: ReportContext) -> Section:
                 else "no from-rest jump")
         ours = t["achieved"] if not isinstance(t["achieved"], str) else rest
         verdict = "agrees" if t["met"] else "differs"
-        reason = "" if t["met"] else "not met by the from-rest sweeps the fit used"
+        reason = "" if t["met"] else f"not met by {fit}"
         if t["feature"] == "jump" and not t["met"]:
             # the fit saw only the from-rest sweeps: every branch decides the verdict
             v = next((v for v in every["jumps"] if v["target"] == t["target"]), None) \
@@ -914,9 +917,14 @@ def calibration(ctx: ReportContext) -> Section:
         ctx.find(f"calibration target {_target_label(k, t)} (paper-calibrated preset)",
                  t["target"], ours, "Hz", verdict=verdict, reason=reason,
                  tol=t.get("tolerance_rel", PA.AGREE_TOL))
-    body = ("<p>Bounded least squares of R2, R3, t0 and an effective l_s to the paper's "
+    unknowns = ", ".join("an effective l_s" if u == "l_s" else u
+                         for u in prov.get("unknowns", ["R2", "R3", "t0", "l_s"]))
+    body = (f"<p>Bounded least squares of {html.escape(unknowns)} to the paper's "
             "reported frequencies (<code>clampband calibrate</code>; "
-            f"{prov.get('evaluations', '?')} evaluations, method {prov.get('method', '?')}). "
+            f"{prov.get('evaluations', '?')} evaluations, method {prov.get('method', '?')}"
+            + ("; a jump target matches a jump of the from-rest sweeps or the fold that "
+               "ends a stable branch, <code>--branch-folds</code>" if folds else "")
+            + "). "
             "Run this report with <code>--preset paper-calibrated</code> to see every "
             "figure with the fitted values.</p>"
             + _table(fitted, ["unknown", "fitted", "start", "bounds"])
@@ -929,7 +937,7 @@ def calibration(ctx: ReportContext) -> Section:
                          f"{P.number('linear_resonance').text()} needs an effective shell "
                          "length.",
                    body=body, verdict=f"{met} of {len(prov['targets'])} targets met together "
-                   "by the from-rest sweeps; " + (", ".join(
+                   f"by {fit}; " + (", ".join(
                        f"{k}: {v['verdict']} with a stable branch's end ({v['text']})"
                        if v else f"{k}: no stable branch ends near it"
                        for k, v in on_branch.items()) if every else

@@ -323,6 +323,7 @@ class CalibrationResult:
             "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
             "method": self.method,
             "sweep_settings": str(self.settings),
+            "branch_folds": str(self.extra.get("branch_folds", "no")),
             "unknowns": self.unknowns,
             "evaluations": self.evaluations,
             "all_targets_met": self.all_met,
@@ -546,7 +547,9 @@ def calibrate(targets=PAPER_TARGETS, unknowns=DEFAULT_UNKNOWNS,
 
     extra = {"linear_resonance_paper_hz": float(feats["linear_resonance_paper_hz"])
              if feats else float("nan"),
-             "gap_at_zero_load_m": float(zero_load_state(obj.params(u)))}
+             "gap_at_zero_load_m": float(zero_load_state(obj.params(u))),
+             # a jump target matched the folds of every stable branch too, or jumps only
+             "branch_folds": str(folds) if folds else "no"}
     return CalibrationResult(
         extra=extra,
         unknowns=unknowns, bounds=bnds, start=start_vals, fitted=fitted,
