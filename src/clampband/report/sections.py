@@ -884,14 +884,14 @@ def calibration(ctx: ReportContext) -> Section:
     prov = doc["provenance"]
     fitted = [(k, f"{v['value']:.6g} {v['unit']}", f"{v['start']:.4g}",
                f"[{v['low']:.4g}, {v['high']:.4g}]") for k, v in prov["fitted"].items()]
-    targets = [(_target_label(k, t), f"{t['target']:g}", "not shown by the from-rest sweeps"
+    folds = prov.get("branch_folds", "no") != "no"  # jumps matched to stable ends too
+    fit = "the fit (from-rest sweeps and stable branches' folds)" if folds else \
+        "the from-rest sweeps the fit used"
+    targets = [(_target_label(k, t), f"{t['target']:g}", f"not shown by {fit}"
                 if isinstance(t["achieved"], str) else f"{t['achieved']:.5g}",
                 "" if isinstance(t["residual_rel"], str) else f"{t['residual_rel']:+.2%}",
                 "met" if t["met"] else "not met")
                for k, t in prov["targets"].items()]
-    folds = prov.get("branch_folds", "no") != "no"  # jumps matched to stable ends too
-    fit = "the fit (from-rest sweeps and stable branches' folds)" if folds else \
-        "the from-rest sweeps the fit used"
     conflicts = "".join(f"<li>{html.escape(c)}</li>" for c in prov.get("conflicts", []))
     notes = "".join(f"<li>{html.escape(n)}</li>" for n in prov.get("notes", []))
     every = ctx.cache.get("coexisting", {}).get("paper-calibrated")
