@@ -41,6 +41,7 @@ from .continuation import (
     ContinuationSettings,
     Problem,
     ReturnMapProblem,
+    confirmed_points,
     continue_branch,
     mark_branch_points,
 )
@@ -715,14 +716,9 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
                                             solver_settings))
     fset = BranchSet(params=params, method=method, harmonics=H, f_range=(f_from, f_to),
                      branches=branches, notes=notes, excitation=harmonic(excitation))
-
-    def listed(kind):
-        return sorted(p.value for b in branches for p in b.special
-                      if p.kind == kind and p.confirmed)
-
-    fset.folds_hz = listed("fold")
-    fset.period_doublings_hz = listed("period_doubling")
-    fset.neimark_sacker_hz = listed("neimark_sacker")
+    fset.folds_hz = confirmed_points(branches, "fold")
+    fset.period_doublings_hz = confirmed_points(branches, "period_doubling")
+    fset.neimark_sacker_hz = confirmed_points(branches, "neimark_sacker")
     fset.wall_time_s = time.perf_counter() - t0
     return fset
 
@@ -738,8 +734,9 @@ def refine_by_shooting(branches, params, harmonics, model=None, excitation=None,
                        solver_settings=None) -> list[str]:
     """Locate each special point of harmonic-balance ``branches`` again on the exact map.
 
-    From the branch's corrected point next to the special point (its phase-0 state, the
-    exact solver's start), the same-period orbit is continued by shooting both ways
+    From the balance's located point (its phase-0 state, the exact solver's start; else
+    the branch's corrected points beside it), the same-period orbit is continued by
+    shooting both ways
     across a window of :data:`REFINE_WINDOW_HZ` around it. A point of the same kind found
     there replaces the balance's value and bracket (``refined = "shooting"``, the
     balance's value kept as ``hbm_value``); none, on a window crossed from end to end,
@@ -823,11 +820,12 @@ def _start_through_smoothing(prob, y0, f_hz, model, H, stability_method, cs):
     """The balance's start ``y0``, corrected through coarser friction smoothings first
     where it does not converge at the system's own.
 
-    At a small ``eps`` (a flexible payload's ``eps_structure``, 1e-6 m/s) the friction
-    law is nearly a step, and a low-H balance's Newton stalls from the time solver's
-    orbit (two-mass payload, H = 5: residual 1e-3). Corrected at 1e-4, then 1e-5 m/s,
-    each from the last, it converges at the system's own. Returns the start (the input
-    where no coarser smoothing helps: the continuation then says so).
+    At a small ``eps`` (e.g. ``--set eps=1e-6``, which a flexible payload's accuracy asks
+    for, docs/structures.md) the friction law is nearly a step, and a low-H balance's
+    Newton stalls from the time solver's orbit (two-mass payload, H = 5: residual 1e-3).
+    Corrected at 1e-4, then 1e-5 m/s, each from the last, it converges at the system's
+    own. Returns the start (the input where no coarser smoothing helps: the continuation
+    then says so).
     """
     import dataclasses
 

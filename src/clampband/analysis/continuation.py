@@ -259,6 +259,13 @@ class Branch:
 BRANCH_POINT_HZ = 0.1
 
 
+def confirmed_points(branches, kind: str) -> list[float]:
+    """The values of the confirmed special points of ``kind`` on ``branches``, sorted
+    (branch points and a balance's unconfirmed points left out)."""
+    return sorted(p.value for b in branches for p in b.special
+                  if p.kind == kind and p.confirmed)
+
+
 def mark_branch_points(branches) -> None:
     """Mark the folds of period-2k branches that are their parent's doublings.
 

@@ -32,6 +32,7 @@ from .. import validation as V
 from ..analysis.continuation import (
     Branch,
     ContinuationSettings,
+    confirmed_points,
     continue_branch,
     mark_branch_points,
 )
@@ -445,13 +446,9 @@ def attractor_diagram(model: OrbitModel, freqs, samples: int = 64, kmax: int = 6
         _continue_all(model, diagram, settings)
     bs = diagram.branches
     mark_branch_points(bs)
-
-    def listed(kind):
-        return sorted(p.value for b in bs for p in b.special if p.kind == kind and p.confirmed)
-
-    diagram.folds_hz = listed("fold")
-    diagram.period_doublings_hz = listed("period_doubling")
-    diagram.neimark_sacker_hz = listed("neimark_sacker")
+    diagram.folds_hz = confirmed_points(bs, "fold")
+    diagram.period_doublings_hz = confirmed_points(bs, "period_doubling")
+    diagram.neimark_sacker_hz = confirmed_points(bs, "neimark_sacker")
     diagram.continuation_time_s = time.perf_counter() - t0 - t_search
     diagram.wall_time_s = time.perf_counter() - t0
     return diagram
