@@ -308,3 +308,21 @@ def test_docs_are_the_projects_own():
         else:  # pragma: no cover
             raise AssertionError(name)
     assert sys.modules.get("clampband")
+
+
+def test_without_the_fe_extra_the_main_job_succeeds(tmp_path, monkeypatch, capsys):
+    """The README's first command installs no extras: without gmsh the FE section is
+    "not run" (what to install), not failed, and the main job exits 0."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "gmsh" else real(name, *a))
+    monkeypatch.setattr("shutil.which", lambda name, *a, **k: "/usr/bin/ccx")  # ccx there
+    monkeypatch.setattr(S, "SECTIONS", [S.self_lock, S.fe_identification])
+    code = main(["reproduce", "--quick", "--out", str(tmp_path / "r"), "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    fe = [s for s in json.loads(out)["sections"] if s["key"] == "fe"][0]
+    assert not fe["failed"] and fe["not_run"] == "not run: " + S.GMSH_MISSING
+    assert "pip install" in fe["not_run"] and "section failed" not in err

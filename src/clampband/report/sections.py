@@ -956,9 +956,13 @@ def _target_label(name: str, target: dict) -> str:
 def fe_identification(ctx: ReportContext) -> Section:
     """Figs. 7-8 from a real CalculiX run, k_p against Eq. (14), and the FRF with both laws."""
     import shutil
+    from importlib.util import find_spec
 
-    if shutil.which("ccx") is None:  # an optional tool: the section is "not run", not failed
+    # optional tools: the section is "not run", not failed
+    if shutil.which("ccx") is None:
         raise SectionSkipped("fe", FE_TITLE, CCX_MISSING)
+    if find_spec("gmsh") is None:
+        raise SectionSkipped("fe", FE_TITLE, GMSH_MISSING)
     from ..fe.geometry import FEGeometry
     from ..fe.identify import default_program, identify
     from ..plotting.fe import plot_fe_identification
@@ -1024,6 +1028,7 @@ def fe_identification(ctx: ReportContext) -> Section:
 
 FE_TITLE = "Parameter identification by nonlinear FE (Sec. 3, Figs. 7-8)"
 CCX_MISSING = "CalculiX not installed (apt-get install calculix-ccx)"
+GMSH_MISSING = "gmsh not installed (the fe extra: pip install -e \".[fe]\")"
 
 #: label (with unit) and scale of each number of the FE summary
 FE_LABELS = {
