@@ -659,3 +659,32 @@ def test_a_program_whose_ctrl_c_is_caught_leaves_after_the_grace_time():
     elapsed = time.perf_counter() - t0
     assert r.returncode == 130 and r.stderr == "interrupted\n", (r.returncode, r.stderr)
     assert "not reached" not in r.stdout and elapsed < 30
+
+
+def test_a_ctrl_c_landing_in_a_callback_prints_no_traceback(monkeypatch):
+    """The KeyboardInterrupt of a Ctrl-C can be raised inside a callback the interpreter
+    runs itself (a weakref's): it then prints "Exception ignored in" and a traceback (seen
+    once under CI). That interrupt is already noted; other unraisables still print."""
+    import types
+
+    from clampband.cli import _Sigint
+
+    def args(exc):
+        return types.SimpleNamespace(exc_type=type(exc), exc_value=exc, exc_traceback=None,
+                                     err_msg="Exception ignored in", object=None)
+
+    seen = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda a: seen.append(a.exc_type))
+    handler = signal.getsignal(signal.SIGINT)  # the program's end ignores SIGINT after
+    previous = sys.unraisablehook  # the one that prints (here: records)
+    try:
+        with _Sigint(program=True) as sigint:
+            sigint.hit = True
+            sys.unraisablehook(args(KeyboardInterrupt()))
+            assert seen == []
+            sys.unraisablehook(args(ValueError("other")))
+            assert seen == [ValueError]
+            sigint.done()
+        assert sys.unraisablehook is previous
+    finally:
+        signal.signal(signal.SIGINT, handler)

@@ -132,10 +132,21 @@ class _Sigint:
         """The command has returned: from now on Ctrl-C interrupts nothing."""
         self._done = True
 
+    def _unraisable(self, args) -> None:
+        # the KeyboardInterrupt raised above can land in a callback the interpreter runs
+        # on its own (a weakref's, a __del__), which prints "Exception ignored in" and a
+        # traceback and drops it: it is this Ctrl-C, already noted (``hit``, the watchdog)
+        if self.hit and args.exc_type is KeyboardInterrupt:
+            return
+        self._previous_unraisable(args)
+
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGINT, self._handler)
             self._installed = True
+            if self._program:
+                self._previous_unraisable = sys.unraisablehook
+                sys.unraisablehook = self._unraisable
         return self
 
     def __exit__(self, *exc):
@@ -146,6 +157,7 @@ class _Sigint:
                           else signal.default_int_handler)
             return
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        sys.unraisablehook = self._previous_unraisable
         # A Ctrl-C that interrupted an exec() of a string (libraries make code that way)
         # marks the interpreter as ended by an uncaught KeyboardInterrupt, even though it
         # was caught; under ``python -m`` the process then kills itself with SIGINT at
