@@ -58,8 +58,18 @@ from .static import load_cycle
 __all__ = ["Coefficients", "FIELDS", "JointParameters", "ParameterError", "attractor_map",
            "basin_map", "bending_sine", "bending_sweep", "branches", "calibrate",
            "capacity_envelope", "coupled_sweep", "damping_comparison", "derive",
-           "find_attractors", "harmonic_balance", "jump", "line_load_distribution", "load_cycle",
-           "load_structure", "notch", "preload_study", "presets", "reduce_structure",
-           "rocking_vs_level", "simulate", "steady_state", "stepped_sine", "sweep", "swept_sine",
-           "wedge_study", "worst_case_sine"]
+           "find_attractors", "harmonic_balance", "identify", "jump", "line_load_distribution",
+           "load_cycle", "load_structure", "notch", "preload_study", "presets",
+           "reduce_structure", "rocking_vs_level", "simulate", "steady_state", "stepped_sine",
+           "sweep", "swept_sine", "wedge_study", "worst_case_sine"]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    # identify is loaded on first use: its package imports the solvers (numba, scipy),
+    # which ``clampband params`` and the other light commands must not pay for
+    if name == "identify":
+        from .identification import identify
+
+        return identify
+    raise AttributeError(f"module 'clampband' has no attribute {name!r}")

@@ -143,6 +143,8 @@ class SweepResult:
             return np.array([np.nan if v is None else v for v in vals], dtype=float)
         if name in ("status", "message"):
             return np.array(vals, dtype=str)
+        if name == "fundamental_z":
+            return np.array(vals, dtype=complex)
         return np.array(vals, dtype=float if name != "period_multiple" else int)
 
     @property
@@ -223,6 +225,33 @@ class FrequencyResponse:
         sw = self.up if direction == "up" else self.down
         a = sw.converged if name == "converged_mask" else sw.array(name)
         return a if direction == "up" else a[::-1]
+
+    def transmissibility(self, direction: str) -> np.ndarray:
+        """The complex transmissibility ``A_out / A_in`` of a sweep on the ascending grid:
+        the payload's acceleration at the excitation frequency over the base's (the
+        displacements' ratio, ``A_z / (-i Z_H)`` for ``z_H = Z_H sin(w t)``), as a test's
+        tracking filter measures it; NaN where a point did not converge."""
+        return self.ascending(direction, "fundamental_z") / (-1j * self.excitation.amplitude_m)
+
+    def measured_frfs(self, channel: str = "payload") -> list:
+        """The sweeps as :class:`~clampband.testdata.MeasuredFRF` records (one per
+        direction, converged points only, constant base displacement ``Z_H``): what
+        ``frf --out model.uff`` writes, to overlay on a test's FRFs."""
+        from ..testdata import MeasuredFRF
+
+        out = []
+        for d in ("up", "down"):
+            if getattr(self, d) is None:
+                continue
+            h = self.transmissibility(d)
+            ok = np.isfinite(h)
+            if ok.sum() < 2:
+                continue
+            out.append(MeasuredFRF(frequency_hz=self.frequency_hz[ok], response=h[ok],
+                                   level_g=None, displacement_m=self.excitation.amplitude_m,
+                                   direction=d, channel=channel,
+                                   source=f"clampband frf ({self.method} solver)"))
+        return out
 
     def primary_resonance(self, direction: str = "up") -> tuple[float, float]:
         """Frequency (Hz) and amplitude (m) of the largest converged response of a sweep.
@@ -356,6 +385,12 @@ class FrequencyResponse:
         for name, (_dims, _a, attrs) in per_dir[0].items():
             data[name] = (("direction", "frequency"), np.stack([v[name][1] for v in per_dir]),
                           attrs)
+        h = np.stack([self.transmissibility(d) for d in dirs])
+        data["transmissibility"] = (("direction", "frequency"), np.abs(h), {
+            "units": "1", "long_name": "|A_out / A_in|: payload over base acceleration at "
+                                       "the excitation frequency"})
+        data["phase_deg"] = (("direction", "frequency"), np.degrees(np.angle(h)), {
+            "units": "deg", "long_name": "phase of A_out / A_in (e^{+i w t})"})
         data["opening_max"] = (("direction", "frequency"),
                                np.stack([self.ascending(d, "opening_max") for d in dirs]),
                                {"units": "m", "long_name": "largest joint opening Z_R"})

@@ -78,6 +78,8 @@ class ResponseSummary:
     # the joint's loads, set by the sweep that knows the system (NaN: not computed)
     line_load_max: float = float("nan")  # N/m, per unit length of 2 pi R0
     opening_max: float = float("nan")  # largest Z_R = 2 z_r (m)
+    # complex amplitude A of z at the excitation frequency (z ~ Re(A e^{i w t}), m)
+    fundamental_z: complex = complex(float("nan"), float("nan"))
 
     @property
     def converged(self) -> bool:
@@ -145,4 +147,12 @@ def summarise(ss: SteadyState, max_order: float = 10.0,
         floquet_max_abs=ss.floquet_max_abs,
         line_load_max=loads[0],
         opening_max=loads[1],
+        fundamental_z=fundamental(z, k),
     )
+
+
+def fundamental(x: np.ndarray, k: int) -> complex:
+    """The complex amplitude ``A`` of a ``k``-periodic record ``x`` (uniform samples from
+    phase 0) at the excitation frequency, ``x ~ Re(A e^{i w t})``: FFT line ``k``."""
+    n = len(x)
+    return complex(2.0 * np.fft.rfft(x)[k] / n) if n > 2 * k else complex("nan")

@@ -37,6 +37,7 @@ COMMAND_MODULES = (
     "study_cmd",
     "fe_cmd",
     "sine_cmd",
+    "identify_cmd",
     "reproduce_cmd",
 )
 

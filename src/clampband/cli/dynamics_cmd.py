@@ -14,6 +14,7 @@ from .options import (
     announce_kernels,
     base_amplitude,
     check_outputs,
+    check_writable,
     emit_json,
     exit_if_failed,
     info,
@@ -23,6 +24,8 @@ from .options import (
     show_progress,
     structure_options,
 )
+
+UFF_SUFFIXES = (".uff", ".unv")
 
 
 def _method_option(fn):
@@ -312,7 +315,8 @@ def simulate_command(params, as_json, quiet, freq, method, rtol, tol, budget, co
 @_contact_option
 @click.option("--serial", is_flag=True, help="Run up and down sweeps in this process.")
 @click.option("--out", "out_path", type=PathType(dir_okay=False),
-              help="Write the sweep as data (.nc, .csv or .json).")
+              help="Write the sweep as data (.nc, .csv or .json), or the payload "
+                   "transmissibility as UFF 58 records (.uff or .unv: axisymmetric model).")
 @click.option("--plot", "plot_path", type=PathType(dir_okay=False),
               help="Write the Fig. 13 analogue.")
 @click.option("--linear-scale", is_flag=True, help="Linear amplitude axis in the plot.")
@@ -338,7 +342,17 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
     method = default_method(method, sectors=sectors, input_axes=input_axes, accel_g=accel_g,
                             structures=bool(payload or adapter or outputs))
     _check_method(method)
-    check_outputs(out_path, plot_path)
+    uff_out = bool(out_path) and out_path.lower().endswith(UFF_SUFFIXES)
+    if uff_out and (payload or adapter or outputs or input_axes != "axial" or sectors != 1
+                    or accel_g is not None or start_k is not None
+                    or start_attractor is not None):
+        raise click.BadParameter(f"--out {out_path}: UFF 58 holds the axisymmetric model's "
+                                 "payload transmissibility (frf without --sectors, --input, "
+                                 "--accel, --payload, --adapter, --start-*); use .nc, .csv "
+                                 "or .json here")
+    check_outputs(None if uff_out else out_path, plot_path)
+    if uff_out:
+        check_writable(out_path, "--out")
     settings = _settings(rtol, tol, method, budget)  # bad options: before any compiling
     if payload or adapter or outputs:
         if start_k is not None or start_attractor is not None:
@@ -390,7 +404,11 @@ def frf_command(params, as_json, quiet, freqs, direction, method, rtol, tol, bud
         info(quiet, f"note: ... and {len(failed) - 10} more points that did not converge")
     for d, pt in frf.not_periodic_points()[:10]:
         info(quiet, f"note: {d} sweep at {pt.frequency_hz:g} Hz: {pt.message}")
-    if out_path:
+    if uff_out:
+        from ..testdata import write_uff
+
+        write_uff(out_path, frf.measured_frfs())
+    elif out_path:
         save_dataset(frf.to_xarray(), out_path)
     if plot_path:
         _matplotlib()

@@ -19,7 +19,15 @@ from .options import PathType, announce_kernels, emit_json, info, parameter_opti
 @click.option("--force", is_flag=True,
               help="Write the report's files into an --out folder that is not a previous "
                    "report (its other files are kept); without it such a folder is refused.")
-def reproduce_command(params, as_json, quiet, out_dir, quick, method, force):
+@click.option("--data", "data", multiple=True, metavar="FILE[@LEVEL[,DIR]]",
+              help="Measured sweeps of a sine test (UFF 58, CSV or NetCDF; repeatable, as "
+                   "for 'clampband identify'): the report gains the section 'Identified "
+                   "from the test'.")
+@click.option("--unknowns", default="S,xi", show_default=True, metavar="SYM,SYM,...",
+              help="With --data: the parameters to identify.")
+@click.option("--channel", default=None, help="With --data: the response channel.")
+def reproduce_command(params, as_json, quiet, out_dir, quick, method, force, data, unknowns,
+                      channel):
     """Run every paper item and write DIR/index.html with figures, data and a summary.
 
     A section that needs a tool this machine lacks (CalculiX for the FE section) is
@@ -44,6 +52,16 @@ def reproduce_command(params, as_json, quiet, out_dir, quick, method, force):
     # the report is built beside DIR, then renamed to it
     check_writable(os.path.dirname(os.path.abspath(out_dir)), "--out", folder=True)
     check_report_folder(out_dir, force)  # before any computing
+    test_data = ()
+    if data:  # read and checked before any computing too
+        from ..identification.forward import check_unknowns
+        from ..testdata import read_data, select
+
+        check_unknowns(unknowns)
+        frfs = []
+        for text in data:
+            frfs += read_data(text)
+        test_data = tuple(select(frfs, channel))
     ctx = click.get_current_context()
     preset = ctx.params.get("preset", "baseline")
 
@@ -52,7 +70,8 @@ def reproduce_command(params, as_json, quiet, out_dir, quick, method, force):
 
     announce_kernels(quiet, "time", "exact", "hbm")
     result = reproduce(params, out_dir, preset=preset, quick=quick, method=method,
-                       progress=progress, force=force)
+                       progress=progress, force=force, test_data=test_data,
+                       identify_options={"unknowns": unknowns})
     failed = result.failed
     if as_json:
         emit_json({"index": str(result.index), "seconds": result.seconds,

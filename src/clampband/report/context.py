@@ -63,6 +63,8 @@ class ReportContext:
     method: str = "exact"
     findings: list[Finding] = field(default_factory=list)
     cache: dict = field(default_factory=dict)  # results shared between sections
+    test_data: tuple = ()  # measured sweeps (MeasuredFRF or --data texts) to identify from
+    identify_options: dict = field(default_factory=dict)  # unknowns, walkers, steps, ...
 
     @property
     def figures(self) -> Path:

@@ -172,7 +172,8 @@ def _make_temp_folder(out: Path) -> Path:
 
 def reproduce(params: JointParameters, out: str | Path = "report", preset: str = "baseline",
               quick: bool = False, method: str = "exact", sections=None,
-              progress=None, force: bool = False) -> ReportResult:
+              progress=None, force: bool = False, test_data=(),
+              identify_options: dict | None = None) -> ReportResult:
     """Run the report's sections and write ``out/index.html`` atomically.
 
     ``progress(i, n, title)`` is called before each section when given. The report is
@@ -180,7 +181,12 @@ def reproduce(params: JointParameters, out: str | Path = "report", preset: str =
     Ctrl-C at any moment, a second Ctrl-C during the cleanup) removes that folder and
     leaves ``out`` as it was, unless the report was already being moved into place: that
     move finishes first (Ctrl-C is held back for its few renames).
+
+    With ``test_data`` (measured sweeps, or ``--data`` texts) the report gains the
+    section "Identified from the test" (:mod:`.identified`), run with
+    ``identify_options`` (``unknowns``, ``walkers``, ``steps``, ``channel``, ...).
     """
+    from .identified import identified_from_test
     from .sections import SECTIONS
 
     check_report_folder(out, force)
@@ -189,11 +195,15 @@ def reproduce(params: JointParameters, out: str | Path = "report", preset: str =
     t0 = time.perf_counter()
     done: list[Section] = []
     todo = list(sections or SECTIONS)
+    if test_data and identified_from_test not in todo:
+        todo.append(identified_from_test)
     tmp = None
     try:
         with interrupts_deferred():  # made and known here, or not made
             tmp = _make_temp_folder(out)
-        ctx = ReportContext(params=params, preset=preset, out=tmp, quick=quick, method=method)
+        ctx = ReportContext(params=params, preset=preset, out=tmp, quick=quick, method=method,
+                            test_data=tuple(test_data),
+                            identify_options=dict(identify_options or {}))
         with writes_in_place():  # inside our own folder, the whole of which is the output
             for i, fn in enumerate(todo):
                 name = fn.__name__.replace("_", " ")

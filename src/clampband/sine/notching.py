@@ -35,6 +35,7 @@ from ..parameters import JointParameters
 from ..progress import Progress
 from .spec import G0_M_S2, Band, SineSpec, SpecError
 from .stepped import (
+    POINT_QUANTITIES,
     SineResponse,
     add_margins,
     default_grid,
@@ -395,8 +396,7 @@ def notch(params: JointParameters | DynamicSystem, spec: SineSpec, limits: Limit
     factor = np.array([r[0] for r in rows])
     pts = [r[1] for r in rows]
     arr = {name: np.array([getattr(p, name) for p in pts], float)
-           for name in ("input_g", "payload_g", "payload_fundamental_g", "interface_force_N",
-                        "tension_max_N", "compression_max_N", "zr_max_m")}
+           for name in POINT_QUANTITIES}
     arr["input_g"][~np.isfinite(factor)] = np.nan  # the notched level is not known there
     caps = joint_capacities(system)
     resp = SineResponse("stepped", direction, f, add_margins(arr, caps), caps,

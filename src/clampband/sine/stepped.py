@@ -26,7 +26,10 @@ Outputs are in the units of a test report (SI inside, converted at the edges):
   slip-out, and the flags ``beyond_capacity`` (above slip-out: the V-segment slides out)
   and ``beyond_small_displacement`` (the opening ``Z_R = 2 z_r`` above the flank limit).
   The levels in N above are the same ones times ``2 pi R0`` (:class:`JointCapacities`);
-* amplification ``payload_g / input_g``.
+* amplification ``payload_g / input_g``;
+* transmissibility ``|A_out / A_in|`` and its phase ``phase_deg``: the payload
+  acceleration's component at the excitation frequency over the base acceleration's
+  (complex amplitudes, ``e^{+i w t}``), as a test's tracking filter measures it.
 """
 
 from __future__ import annotations
@@ -62,6 +65,8 @@ QUANTITIES = {
     "payload_g": "g",
     "payload_fundamental_g": "g",
     "amplification": "1",
+    "transmissibility": "1",
+    "phase_deg": "deg",
     "interface_force_N": "N",
     "tension_max_N": "N",
     "compression_max_N": "N",
@@ -75,6 +80,10 @@ LONG_NAMES = {
     "payload_g": "payload acceleration, peak of |z''|",
     "payload_fundamental_g": "payload acceleration, component at the excitation frequency",
     "amplification": "payload_g / input_g",
+    "transmissibility": "|A_out / A_in|, the payload acceleration's component at the "
+                        "excitation frequency over the base acceleration's (a test's "
+                        "tracking-filter FRF)",
+    "phase_deg": "phase of A_out / A_in (complex amplitudes, e^{+i w t}), in (-180, 180]",
     "interface_force_N": "interface axial load, peak of |T|, "
                          "T = 2 pi Rbar k_s ((z - z_H)/2 - z_r)",
     "tension_max_N": "largest interface tension max(T)",
@@ -211,6 +220,8 @@ class PointResponse:
     period_multiple: int
     x0: np.ndarray
     message: str = ""
+    transmissibility: float = float("nan")  # |A_out / A_in| at the excitation frequency
+    phase_deg: float = float("nan")  # its phase (deg), e^{+i w t} convention
 
     @property
     def amplification(self) -> float:
@@ -252,15 +263,20 @@ def response_of(sysz: DynamicSystem, frequency_hz: float, displacement_m: float,
     T = interface_force(sysz, ss.x, zh)
     k = max(int(ss.period_multiple), 1)
     n = len(acc)
-    # fundamental: FFT line k of a k-periodic record (line j sits at j f / k)
-    fund = 2.0 * abs(np.fft.rfft(acc)[k]) / n if n > 2 * k else float("nan")
+    # fundamental: FFT line k of a k-periodic record (line j sits at j f / k); its complex
+    # amplitude A (signal Re(A e^{i w t})) over the base acceleration's, -Z w^2 sin(w t),
+    # whose amplitude is i Z w^2: the transmissibility a test's tracking filter measures
+    line = 2.0 * np.fft.rfft(acc)[k] / n if n > 2 * k else complex("nan")
+    fund = abs(line)
+    h = line / (1j * displacement_m * w * w) if displacement_m > 0 else complex("nan")
     return PointResponse(
         frequency_hz=float(frequency_hz), input_g=inp,
         payload_g=float(np.max(np.abs(acc))) / G0_M_S2, payload_fundamental_g=fund / G0_M_S2,
         interface_force_N=float(np.max(np.abs(T))), tension_max_N=float(np.max(T)),
         compression_max_N=float(np.max(-T)), zr_max_m=float(np.max(ss.x[:, 1])),
         status=ss.status.value, period_multiple=int(ss.period_multiple), x0=ss.x0.copy(),
-        message=ss.message)
+        message=ss.message, transmissibility=float(abs(h)),
+        phase_deg=float(np.degrees(np.angle(h))))
 
 
 @dataclass
@@ -464,11 +480,16 @@ def quantity_variables(r: SineResponse, label: str, dim: str = "frequency",
     return out
 
 
+#: the arrays a stepped response takes from its points (:class:`PointResponse`)
+POINT_QUANTITIES = ("input_g", "payload_g", "payload_fundamental_g", "transmissibility",
+                    "phase_deg", "interface_force_N", "tension_max_N", "compression_max_N",
+                    "zr_max_m")
+
+
 def _finish(freqs, pts, direction):
     order = np.argsort(freqs)
     arr = {name: np.array([getattr(p, name) for p in pts], float)[order]
-           for name in ("input_g", "payload_g", "payload_fundamental_g", "interface_force_N",
-                        "tension_max_N", "compression_max_N", "zr_max_m")}
+           for name in POINT_QUANTITIES}
     status = np.array([p.status for p in pts])[order]
     messages = np.array([p.message for p in pts])[order]
     return np.asarray(freqs, float)[order], arr, status, messages
@@ -551,6 +572,7 @@ def stepped_sine(params: JointParameters | DynamicSystem, spec: SineSpec, freqs=
             pts.append(response_of(system.with_amplitude(Z[fi]), fi, Z[fi], ss))
             bar.update(1)
     freqs_asc, data, status, messages = _finish(f, pts, direction)
+    data["period_multiple"] = np.array([p.period_multiple for p in pts], float)[np.argsort(f)]
     caps = joint_capacities(system)
     x0s = np.array([p.x0 for p in pts], float)[np.argsort(f)]
     return SineResponse("stepped", direction, freqs_asc, add_margins(data, caps), caps,

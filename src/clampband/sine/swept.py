@@ -88,7 +88,8 @@ class _Reducer:
 
     def __init__(self):
         self.parts: dict[str, list] = {k: [] for k in (
-            "cycle", "payload_g", "payload_fundamental_g", "interface_force_N",
+            "cycle", "payload_g", "payload_fundamental_g", "fundamental_re",
+            "fundamental_im", "interface_force_N",
             "tension_max_N", "compression_max_N", "zr_max_m")}
 
     def add(self, system, spec, t, x, f0, r, k_first, n_cycles):
@@ -117,6 +118,8 @@ class _Reducer:
                 G[:, i, j] = G[:, j, i] = np.add.reduceat(cols[i] * cols[j], start)
         coef = np.linalg.solve(G, rhs[..., None])[..., 0]
         red["payload_fundamental_g"] = np.hypot(coef[:, 1], coef[:, 2]) / G0_M_S2
+        # b sin + c cos = Re((c - i b) e^{i ph}): the cycle's complex amplitude (m/s^2)
+        red["fundamental_re"], red["fundamental_im"] = coef[:, 2], -coef[:, 1]
         self.parts["cycle"].append(ks)
         for key, val in red.items():
             self.parts[key].append(val)
@@ -195,6 +198,10 @@ def swept_sine(params: JointParameters | DynamicSystem, spec: SineSpec,
     freq = freq[order]
     data = {key: val[order] for key, val in arr.items()}
     data["input_g"] = np.asarray(spec.acceleration_g(freq), float)
+    # the base acceleration -Z w^2 sin(ph) has the complex amplitude i Z w^2 (per cycle)
+    h = (data.pop("fundamental_re") + 1j * data.pop("fundamental_im")) / (
+        1j * data["input_g"] * G0_M_S2)
+    data["transmissibility"], data["phase_deg"] = np.abs(h), np.degrees(np.angle(h))
     caps = joint_capacities(base)
     return SineResponse("swept", direction, freq, add_margins(data, caps), caps,
                         attrs={"rate_oct_per_min": float(rate_oct_per_min),

@@ -111,7 +111,7 @@ import math
 import numpy as np
 
 from .. import validation as V
-from ..dynamics import DynamicSystem
+from ..dynamics import I_ZH, DynamicSystem
 from . import _exact_kernels as K
 from .base import (
     InputError,
@@ -187,12 +187,29 @@ class ExactModel:
 
     @classmethod
     def of(cls, system: DynamicSystem) -> ExactModel:
-        key = system.P.tobytes()
+        """The model of ``system``, from the cache when one of the same coefficients was
+        built. The modal data do not depend on the base amplitude ``Z_H`` (it enters the
+        forcing, and the scales, by ``ZH`` alone): a model of another amplitude is the
+        cached one with its ``ZH`` replaced (a stepped sine at constant acceleration has
+        a new ``Z_H`` at every frequency)."""
+        P0 = system.P.copy()
+        P0[I_ZH] = 0.0
+        key = P0.tobytes()
         m = cls._cache.get(key)
         if m is None:
             if len(cls._cache) > 64:
                 cls._cache.clear()
             m = cls._cache[key] = cls(system)
+        return m if m.sd["ZH"] == system.P[I_ZH] else m._at_amplitude(system)
+
+    def _at_amplitude(self, system: DynamicSystem) -> ExactModel:
+        """This model for ``system``, which differs from its own only in ``Z_H``."""
+        m = object.__new__(type(self))
+        zh = float(system.P[I_ZH])
+        m.system = system
+        m.sd = {**self.sd, "ZH": zh, "P": system.P}
+        m.rest = self.rest
+        m.D = self.D._replace(ZH=zh)
         return m
 
     def freq(self, f_hz: float):
