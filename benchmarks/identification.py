@@ -67,7 +67,7 @@ def coverage(seeds: int, walkers: int, steps: int) -> None:
     lo, hi = seeds * 0.9 - 2 * sd, min(seeds, seeds * 0.9 + 2 * sd)
     for name, n in hits.items():
         verdict = "within" if lo <= n <= hi else "OUTSIDE"
-        print(f"{name}: {n}/{seeds} intervals hold the truth ({n / seeds:.0%}); binomial "
+        print(f"{name}: {n}/{seeds} intervals hold the truth ({100 * n / seeds:.0f} %); binomial "
               f"90 % +/- 2 sd: {lo:.1f}-{hi:.1f}: {verdict}")
     print(f"coverage: {time.perf_counter() - t0:.0f} s")
 

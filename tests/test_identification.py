@@ -319,3 +319,17 @@ def test_cli_bad_test_files_exit_2_in_one_line(capsys, tmp_path, kind, extra, te
     assert code == 2, err
     assert text in err and len(err.strip().splitlines()) == 1, err
     assert not out
+
+
+def test_dask_processes_give_the_chain_of_the_threads(data):
+    """The sampler's evaluations on a local Dask cluster (the study backend, processes)
+    give the same chain as on threads, bit for bit (same seed, ordered map)."""
+    pytest.importorskip("distributed")
+    from clampband.studies.backends import DaskBackend
+
+    with DaskBackend(n_workers=2) as be:
+        dask = identify(data, ["S", "xi"], BASE, walkers=4, steps=3, draws=2, backend=be)
+    threads = identify(data, ["S", "xi"], BASE, walkers=4, steps=3, draws=2)
+    np.testing.assert_array_equal(dask.chain.samples, threads.chain.samples)
+    np.testing.assert_array_equal(dask.predictive.quantiles.quantiles,
+                                  threads.predictive.quantiles.quantiles)

@@ -24,7 +24,9 @@ def plot_identified(curves, ax=None, path=None):
         f, band = np.asarray(c["frequency_hz"]), np.asarray(c["band"])
         ls = "-" if c["direction"] != "down" else "--"
         tag = "" if c["measured"] is not None else " (predicted)"
-        ax.fill_between(f, band[0], band[2], color=col, alpha=0.18, lw=0)
+        # where given: matplotlib 3.6.0 fails on a scalar mask of unmasked inputs
+        ax.fill_between(f, band[0], band[2], where=np.isfinite(band[0] + band[2]),
+                        color=col, alpha=0.18, lw=0)
         ax.plot(f, band[1], ls, color=col, lw=1.2,
                 label=f"model {c['level']} {c['direction']}{tag}")
         if c["measured"] is not None:
