@@ -10,9 +10,10 @@ Run by hand: ``python benchmarks/identification.py [--part coverage,speed] [--se
 * ``speed``: two levels x 200 frequencies (80-220 Hz), one model evaluation timed
   (median of 5), then a sampler run of ``--speed-walkers`` x ``--speed-steps`` on 2
   threads; prints the model evaluations per second, the effective samples per minute,
-  and the time 20000 evaluations would take (the goal: under 10 minutes on 2 cores).
-  The reference in the same run is one evaluation of the same sweeps on a single
-  thread (the ratio says what the threads give).
+  and the time 20000 evaluations would take (the goal: under 10 minutes on 2 cores), on
+  2 threads and on a local Dask cluster of 2 processes. The reference in the same run
+  is one evaluation of the same sweeps on a single thread (the ratio says what the
+  parallel evaluation gives).
 """
 
 from __future__ import annotations
@@ -84,22 +85,26 @@ def speed(walkers: int, steps: int) -> None:
         model(theta)
         times.append(time.perf_counter() - t)
     one = statistics.median(times)
-    t = time.perf_counter()
-    res = identify(data, ["S", "xi"], BASE, walkers=walkers, steps=steps, workers=2,
-                   draws=1, max_nfev=20)
-    wall = time.perf_counter() - t
-    n_eval = res.chain.n_calls or walkers * steps
-    sample_s = res.extra["sample_s"]
-    d = res.diagnostics()
-    ess = min(d["ess"])
     print(f"one evaluation (2 levels x 200 frequencies, one thread): {one:.3f} s "
           f"({1 / one:.1f} per s)")
-    print(f"identify: {n_eval} sampler evaluations, {wall:.0f} s in all "
-          f"({n_eval / sample_s:.1f} evaluations per s on 2 threads, "
-          f"{n_eval / sample_s * one:.2f}x one thread)")
-    print(f"effective samples per minute: {ess / (sample_s / 60):.1f} (smallest ESS {ess:.0f})")
-    print(f"20000 evaluations: about {20000 / (n_eval / sample_s) / 60:.1f} min "
-          f"(goal: under 10 min)")
+    from clampband.studies.backends import DaskBackend
+
+    for label in ("2 threads", "Dask, 2 processes"):
+        if label.startswith("Dask"):
+            with DaskBackend(n_workers=2) as be:
+                res = identify(data, ["S", "xi"], BASE, walkers=walkers, steps=steps,
+                               backend=be, draws=1, max_nfev=20)
+        else:
+            res = identify(data, ["S", "xi"], BASE, walkers=walkers, steps=steps,
+                           workers=2, draws=1, max_nfev=20)
+        n_eval = res.chain.n_calls or walkers * steps
+        sample_s = res.extra["sample_s"]
+        rate = n_eval / sample_s
+        ess = min(res.diagnostics()["ess"])
+        print(f"{label}: {n_eval} sampler evaluations in {sample_s:.0f} s: {rate:.1f} per s "
+              f"({rate * one:.2f}x one thread); effective samples per minute "
+              f"{ess / (sample_s / 60):.1f} (smallest ESS {ess:.0f}); 20000 evaluations: "
+              f"about {20000 / rate / 60:.1f} min (goal: under 10 min)")
 
 
 def main() -> None:

@@ -106,7 +106,7 @@ class IdentificationResult:
                 "values": "posterior median" if self.chain is not None
                 else "least-squares estimate",
                 "sources": sorted({d.source for d in self.data if d.source}),
-                "levels": sorted({level_text(d) for d in self.data}),
+                "levels": levels_text(self.data),
                 "table": [{k: v for k, v in r.items() if v is not None}
                           for r in self.table()]}
 
@@ -124,7 +124,7 @@ class IdentificationResult:
     def summary_lines(self) -> list[str]:
         out = [f"identified from {len(self.data)} measured sweeps "
                f"({sum(d.frequency_hz.size for d in self.data)} points; levels "
-               f"{', '.join(sorted({level_text(d) for d in self.data}))}), "
+               f"{', '.join(levels_text(self.data))}), "
                f"{self.method} solver, {self.wall_time_s:.0f} s"]
         noise = ", ".join(f"{ch} {s * 100:.2g} %" for ch, s in self.lsq.sigma.items())
         out.append(f"noise ({'estimated' if self.noise.estimated else 'given'}): {noise}")
@@ -283,6 +283,15 @@ def level_text(d) -> str:
     """A sweep's input as text: ``"0.5 g"`` or ``"1 mm"``."""
     disp = getattr(d, "displacement_m", None)
     return f"{disp * 1e3:g} mm" if disp is not None else f"{float(d.level_g):g} g"
+
+
+def levels_text(sweeps) -> list[str]:
+    """The distinct inputs of ``sweeps`` as text, accelerations then displacements, each
+    ascending."""
+    keys = {(getattr(d, "displacement_m", None) is not None,
+             float(getattr(d, "displacement_m", None) or d.level_g)): level_text(d)
+            for d in sweeps}
+    return [keys[k] for k in sorted(keys)]
 
 
 def _number(v):

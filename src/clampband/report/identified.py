@@ -5,7 +5,7 @@ measured sweeps (``--data``), it identifies the joint's parameters from them
 from __future__ import annotations
 
 from ..identification import identify
-from ..identification.result import level_text
+from ..identification.result import levels_text
 from ..io import dumps
 from .context import ReportContext, Section
 from .templating import paragraph, table
@@ -65,7 +65,7 @@ def identified_from_test(ctx: ReportContext) -> Section:
                      "the posterior (corner plot; the least-squares estimate marked)"))
     (ctx.data / "identified.json").write_text(dumps(res.to_json()))
     data = ["data/identified.json", ctx.save_data(res.to_xarray(), "identified")]
-    levels = sorted({level_text(d) for d in res.data})
+    levels = levels_text(res.data)
     body = (paragraph(
         f"{len(res.data)} measured sweeps ({sum(d.frequency_hz.size for d in res.data)} "
         f"points; levels {', '.join(levels)}) fitted at once: "
