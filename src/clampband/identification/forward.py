@@ -25,7 +25,7 @@ from ..dynamics import DynamicSystem
 from ..errors import InputError
 from ..parameters import FIELDS, JointParameters
 from ..sine.spec import G0_M_S2
-from ..sine.stepped import payload_acceleration
+from ..sine.stepped import payload_acceleration, transmissibility_of
 from ..solvers.base import get_solver
 
 #: the parameters an identification may take as unknowns (symbols of Table 1 and of
@@ -154,8 +154,7 @@ def transmissibility_sweep(system: DynamicSystem, cls, freqs: np.ndarray, level:
         acc = payload_acceleration(system.with_amplitude(amps[i]), ss.x, zh,
                                    amps[i] * w[i] * np.cos(w[i] * ss.t))
         k[i] = max(int(ss.period_multiple), 1)
-        # A / (i Z w^2): the base acceleration -Z w^2 sin(w t) has the amplitude i Z w^2
-        h[i] = fundamental(acc, k[i]) / (1j * amps[i] * w[i] ** 2)
+        h[i] = transmissibility_of(fundamental(acc, k[i]), amps[i], w[i])
     return h, k
 
 

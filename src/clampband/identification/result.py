@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..io import to_jsonable
 from ..parameters import FIELDS
 
 IDENTIFIED_RATIO = 0.5
@@ -162,8 +163,8 @@ class IdentificationResult:
     def to_json(self) -> dict:
         out = {"unknowns": list(self.names), "table": self.table(),
                "least_squares": self.lsq.to_json(),
-               "correlation": _listed(self.correlation()),
-               "diagnostics": _jsonable(self.diagnostics()),
+               "correlation": to_jsonable(self.correlation()),
+               "diagnostics": to_jsonable(self.diagnostics()),
                "method": self.method, "wall_time_s": self.wall_time_s,
                "noise": {"estimated": self.noise.estimated, "sigma": self.lsq.sigma},
                "use_phase": self.use_phase, "use_jumps": self.use_jumps,
@@ -174,11 +175,11 @@ class IdentificationResult:
                      "displacement_m": _number(getattr(s, "displacement_m", None)),
                      "direction": s.direction,
                      "channel": s.channel, "measured": i < self.predictive.n_measured,
-                     "frequency_hz": _listed(s.frequency_hz),
-                     "model_q05": _listed(b[0]), "model_q50": _listed(b[1]),
-                     "model_q95": _listed(b[2])}
+                     "frequency_hz": to_jsonable(s.frequency_hz),
+                     "model_q05": to_jsonable(b[0]), "model_q50": to_jsonable(b[1]),
+                     "model_q95": to_jsonable(b[2])}
             if i < self.predictive.n_measured:
-                entry["measured_magnitude"] = _listed(np.abs(s.response))
+                entry["measured_magnitude"] = to_jsonable(np.abs(s.response))
             out["sweeps"].append(entry)
         if self.chain is not None:
             out["sampler"] = {"walkers": int(self.chain.samples.shape[1]),
@@ -302,22 +303,3 @@ def _finite(v):
     v = float(v)
     return v if math.isfinite(v) else None
 
-
-def _listed(a):
-    a = np.asarray(a, float)
-    return [[None if not math.isfinite(x) else float(x) for x in row] for row in a] \
-        if a.ndim == 2 else [None if not math.isfinite(x) else float(x) for x in a]
-
-
-def _jsonable(d: dict) -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, np.ndarray):
-            out[k] = _listed(v)
-        elif isinstance(v, np.generic):
-            out[k] = v.item()
-        elif isinstance(v, list | tuple):
-            out[k] = [x.item() if isinstance(x, np.generic) else x for x in v]
-        else:
-            out[k] = v
-    return out

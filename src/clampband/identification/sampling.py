@@ -21,6 +21,7 @@ the likelihood).
 
 from __future__ import annotations
 
+import abc
 import contextlib
 import json
 import logging
@@ -71,7 +72,7 @@ def _result(x: np.ndarray, values: np.ndarray):
     return float(values) if np.ndim(x) == 0 else values
 
 
-class Prior:
+class Prior(abc.ABC):
     """The interface of every prior: a density of one unknown in physical units.
 
     Subclasses are frozen dataclasses with ``logpdf(x)`` (``-inf`` outside the
@@ -84,9 +85,9 @@ class Prior:
     name: str
 
     @property
+    @abc.abstractmethod
     def bounds(self) -> tuple[float, float]:
         """``(low, high)``: the support (``-inf``/``inf`` where unbounded)."""
-        raise NotImplementedError
 
     @property
     def width(self) -> float:
@@ -97,25 +98,25 @@ class Prior:
             return hi - lo
         return float(self.ppf(_CENTRAL[1]) - self.ppf(_CENTRAL[0]))
 
+    @abc.abstractmethod
     def logpdf(self, x):
         """The log density at ``x`` (a float or an array), ``-inf`` outside the support."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def cdf(self, x):
         """The cumulative probability at ``x``."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def ppf(self, u):
         """The quantile at probability ``u`` in [0, 1] (the inverse of :meth:`cdf`)."""
-        raise NotImplementedError
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` independent draws (inverse-CDF sampling with ``rng``)."""
         return np.asarray(self.ppf(rng.uniform(size=int(n))), dtype=float)
 
+    @abc.abstractmethod
     def describe(self) -> str:
         """One line: the kind and its numbers, e.g. ``uniform(0.29, 0.31)``."""
-        raise NotImplementedError
 
     def named(self, name: str) -> Prior:
         """The same prior naming the unknown ``name``."""

@@ -42,6 +42,7 @@ import numpy as np
 
 from .. import validation as V
 from ..analysis import stepping
+from ..analysis.harmonics import fundamental
 from ..analysis.joint_margins import JointLimits, JointMargins, frequency_ranges, summary_lines
 from ..analysis.stepping import carried_state
 from ..coefficients import dynamic_circumference, static_line_load
@@ -262,13 +263,9 @@ def response_of(sysz: DynamicSystem, frequency_hz: float, displacement_m: float,
     acc = payload_acceleration(sysz, ss.x, zh, displacement_m * w * np.cos(w * ss.t))
     T = interface_force(sysz, ss.x, zh)
     k = max(int(ss.period_multiple), 1)
-    n = len(acc)
-    # fundamental: FFT line k of a k-periodic record (line j sits at j f / k); its complex
-    # amplitude A (signal Re(A e^{i w t})) over the base acceleration's, -Z w^2 sin(w t),
-    # whose amplitude is i Z w^2: the transmissibility a test's tracking filter measures
-    line = 2.0 * np.fft.rfft(acc)[k] / n if n > 2 * k else complex("nan")
+    line = fundamental(acc, k)
     fund = abs(line)
-    h = line / (1j * displacement_m * w * w) if displacement_m > 0 else complex("nan")
+    h = transmissibility_of(line, displacement_m, w)
     return PointResponse(
         frequency_hz=float(frequency_hz), input_g=inp,
         payload_g=float(np.max(np.abs(acc))) / G0_M_S2, payload_fundamental_g=fund / G0_M_S2,
@@ -277,6 +274,14 @@ def response_of(sysz: DynamicSystem, frequency_hz: float, displacement_m: float,
         status=ss.status.value, period_multiple=int(ss.period_multiple), x0=ss.x0.copy(),
         message=ss.message, transmissibility=float(abs(h)),
         phase_deg=float(np.degrees(np.angle(h))))
+
+
+def transmissibility_of(line: complex, displacement_m: float, w: float) -> complex:
+    """``A_out / A_in``: the payload acceleration's complex amplitude at the excitation
+    frequency ``line`` (signal ``Re(A e^{i w t})``, :func:`~..analysis.harmonics.fundamental`)
+    over the base acceleration's; ``-Z w^2 sin(w t)`` has the amplitude ``i Z w^2``. The
+    transmissibility a test's tracking filter measures (NaN without a base motion)."""
+    return line / (1j * displacement_m * w * w) if displacement_m > 0 else complex("nan")
 
 
 @dataclass
