@@ -71,9 +71,9 @@ def check_unknowns(unknowns) -> tuple[str, ...]:
         raise InputError(f"unknowns = {list(names)!r}: name one or more of {allowed}")
     for n in names:
         if n not in IDENTIFIABLE:
-            what = "a parameter" if n in FIELDS else "not a parameter"
-            raise InputError(f"unknown {n!r} is {what} the identification takes; "
-                             f"choose among {allowed}")
+            what = ("a parameter the identification does not take" if n in FIELDS
+                    else "not a parameter")
+            raise InputError(f"unknown {n!r} is {what}; choose among {allowed}")
     if len(set(names)) != len(names):
         raise InputError(f"unknowns = {','.join(names)}: a parameter is named twice")
     return names
