@@ -9,7 +9,7 @@ import clampband
 from clampband import JointParameters, presets
 from clampband.dynamics import DynamicSystem
 from clampband.errors import InputError
-from clampband.solvers import exact
+from clampband.solvers.base import get_solver
 
 
 def test_exported_from_the_package():
@@ -18,12 +18,15 @@ def test_exported_from_the_package():
         assert name in clampband.__all__ and callable(getattr(clampband, name))
 
 
-def test_steady_state_is_the_exact_solver_from_rest():
+def test_steady_state_agrees_with_the_time_integration():
+    # two methods: the exact piecewise solution (the front door's default) and the time
+    # integration of the smoothed law; past the period doubling at 300 Hz both give the
+    # 1/2 subharmonic, amplitudes 1.7e-5 apart (measured)
     p = JointParameters()
     r = clampband.steady_state(p, 300.0)
-    ss = exact.steady_state(DynamicSystem.from_params(p), 300.0)
-    assert r.steady.period_multiple == ss.period_multiple == 2
-    np.testing.assert_allclose(r.steady.x0, ss.x0, rtol=0, atol=1e-15)
+    ts = get_solver("time")(DynamicSystem.from_params(p)).solve(300.0)
+    assert r.steady.period_multiple == ts.period_multiple == 2
+    assert r.summary.amplitude == pytest.approx(0.5 * np.ptp(ts.x[:, 0]), rel=1e-4)
     # a preset name is the same parameter set
     r2 = clampband.steady_state("baseline", 300.0)
     assert r2.summary.amplitude == r.summary.amplitude
@@ -78,14 +81,17 @@ def test_time_history_labelled_data_and_plot(tmp_path):
     assert out.stat().st_size > 1000 and fig is not None
 
 
-def test_attractors_front_door_matches_the_search():
-    from clampband.attractors import JointModel, find_attractors
-
+def test_attractors_front_door_finds_what_the_time_integration_keeps():
+    # at 412 Hz the calibrated joint has two coexisting stable orbits (period 1 and 3);
+    # the time integration of the smoothed law, started on each, stays on it
+    p = presets.get("paper-calibrated")
     a = clampband.find_attractors("paper-calibrated", 412.0, samples=12)
-    b = find_attractors(JointModel(presets.get("paper-calibrated")), 412.0, samples=12)
-    assert [x.period_multiple for x in a.attractors] == [x.period_multiple
-                                                         for x in b.attractors]
-    assert np.array_equal(a.labels, b.labels)
+    assert sorted(x.period_multiple for x in a.attractors) == [1, 3]
+    assert len(a.labels) == 12
+    for x in a.attractors:
+        ts = get_solver("time")(DynamicSystem.from_params(p)).solve(412.0, x0=x.points[0])
+        assert ts.period_multiple == x.period_multiple
+        assert x.amplitude == pytest.approx(0.5 * np.ptp(ts.x[:, 0]), rel=1e-3)
 
 
 def test_sweep_front_door():
@@ -106,3 +112,26 @@ def test_attractor_set_has_the_two_methods(tmp_path):
     out = tmp_path / "a.png"
     res.plot(path=str(out))
     assert out.stat().st_size > 1000
+
+
+def test_a_registered_solver_is_taken_by_the_front_door():
+    # a solver added with @register is a method of the front door like the built-in ones
+    from clampband.solvers.base import REGISTRY, register
+    from clampband.solvers.time_integration import TimeIntegrationSolver
+
+    @register
+    class TightTime(TimeIntegrationSolver):
+        name = "time-tight"
+        DEFAULTS = {**TimeIntegrationSolver.DEFAULTS, "rtol": 3e-6, "atol": 3e-6}
+
+    try:
+        r = clampband.steady_state("baseline", 122.0, method="time-tight")
+        loose = clampband.steady_state("baseline", 122.0, method="time")
+        assert r.steady.ok and r.summary.amplitude != loose.summary.amplitude
+        assert r.summary.amplitude == pytest.approx(loose.summary.amplitude, rel=1e-3)
+        fr = clampband.sweep("baseline", [120.0, 122.0], direction="up", method="time-tight")
+        assert fr.method == "time-tight"
+    finally:
+        REGISTRY.pop("time-tight", None)
+    with pytest.raises(InputError, match="method = 'time-tight' is not known"):
+        clampband.steady_state("baseline", 122.0, method="time-tight")

@@ -271,3 +271,44 @@ def test_reference_a_folds_by_independent_methods():
     assert len(hb) >= 2
     assert min(abs(v - A_FOLDS[1]) for v in hb) < 0.01 * A_FOLDS[1]
     assert min(abs(v - A_FOLDS[0]) for v in hb) < 0.01 * A_FOLDS[0]
+
+
+# --- the reference numbers against an independent integrator -----------------------------
+
+def _settled(rhs, f, x0, periods, k):
+    """Half peak-to-peak of x over the last ``k`` periods of ``periods``, and the distance
+    between the phase-0 states one period and ``k`` periods apart (scipy's DOP853)."""
+    from scipy.integrate import solve_ivp
+
+    T = 1.0 / f
+    sol = solve_ivp(rhs, (0.0, periods * T), x0, method="DOP853", rtol=1e-10, atol=1e-12,
+                    dense_output=True)
+    x = sol.sol(np.linspace((periods - k) * T, periods * T, 4000))[0]
+    end = sol.sol(periods * T)
+    return (0.5 * np.ptp(x), np.linalg.norm(end - sol.sol((periods - 1) * T)),
+            np.linalg.norm(end - sol.sol((periods - k) * T)))
+
+
+def test_reference_numbers_are_those_of_scipy():
+    # (a): from rest, the small response; from (-3, 0), the large one (both period 1)
+    w = 2.0 * np.pi * A_FREQ
+    a = DUFFING_A
+
+    def duffing_a(t, y):
+        return [y[1], a["F"] * np.cos(w * t) - a["c"] * y[1] - a["k"] * y[0]
+                - a["k3"] * y[0] ** 3]
+
+    for x0, amp in (((0.0, 0.0), A_AMPLITUDES[1]), ((-3.0, 0.0), A_AMPLITUDES[0])):
+        got, one, _ = _settled(duffing_a, A_FREQ, x0, 300, 1)
+        assert one < 1e-8 and got == pytest.approx(amp, abs=5e-6)  # the table has 6 digits
+    # (b): from rest, the 1/3 subharmonic (period 3, not 1)
+    b = BILINEAR_B
+    wb = 2.0 * np.pi * B_FREQ
+
+    def bilinear_b(t, y):
+        k = b["k1"] if y[0] < 0.0 else b["k2"]
+        return [y[1], b["F"] * np.cos(wb * t) - b["c"] * y[1] - k * y[0]]
+
+    got, one, three = _settled(bilinear_b, B_FREQ, (0.0, 0.0), 1500, 3)
+    assert one > 1e-2 and three < 1e-7
+    assert got == pytest.approx(B_SUB_AMPLITUDE, abs=5e-6)

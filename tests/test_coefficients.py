@@ -26,17 +26,30 @@ def _quad_section(p, f):
 @pytest.mark.parametrize("alpha", [10.0, 15.0, 20.0])
 def test_section_integrals_against_quadrature(alpha):
     p = JointParameters(alpha=alpha)
-    assert section.area(p) == pytest.approx(_quad_section(p, lambda r, z: 1.0), rel=1e-9)
-    assert section.second_moment_Ir(p) == pytest.approx(
+    sec = section.flange_section(p)
+    assert sec.area == pytest.approx(_quad_section(p, lambda r, z: 1.0), rel=1e-9)
+    assert sec.I_r == pytest.approx(
         _quad_section(p, lambda r, z: z * z), rel=1e-8)
-    assert section.polar_moment_Ip(p) == pytest.approx(
+    assert sec.I_p == pytest.approx(
         _quad_section(p, lambda r, z: (p.R1 - r) ** 2 + z * z), rel=1e-8)
 
 
 def test_thickness_profile(p):
     assert section.flange_thickness(p.R3, p) == p.t0
-    assert section.thickness_at_wedge_head(p) == pytest.approx(
+    assert section.flange_section(p).t_f == pytest.approx(
         p.t0 - 2 * (p.Rf0 - p.R2) * math.tan(math.radians(7.5)))
+
+
+def test_the_section_is_computed_once_for_all_coefficients(p, monkeypatch):
+    # derive() integrates the flange section once and hands it to each coefficient
+    calls = []
+    real = co.flange_section
+    monkeypatch.setattr(co, "flange_section", lambda q: calls.append(q) or real(q))
+    d = co.derive(p)
+    assert len(calls) == 1
+    # the coefficients alone (computing the section themselves) are the same numbers
+    assert d.k_r == co.flange_stiffness_k_r(p) and d.r0 == co.lever_r0(p)
+    assert d.c_r_closed == co.damping_c_r(p, True) and d.m_r == co.flange_mass_m_r(p)
 
 
 def test_beta_has_units_of_inverse_length(p):

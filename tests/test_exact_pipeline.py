@@ -4,7 +4,10 @@ The reference numbers below were produced by the previous implementation
 (per-point orchestration in Python, commit 2e82b28) on a stepped sweep through
 both period-doubling regions of the baseline; the compiled pipeline must give
 the same period multiples, statuses and periods integrated, and amplitudes to
-1e-9 (it reproduces them to ~1e-12).
+1e-9 (it reproduces them to ~1e-12). That table is a regression guard, not
+evidence: the orbits themselves are checked against an independent method, the
+time integration of the smoothed law started on them
+(:func:`test_orbits_are_those_of_the_time_integration`).
 """
 
 from __future__ import annotations
@@ -101,6 +104,28 @@ def test_sweep_matches_previous_implementation(sweep):
         assert (ss.period_multiple, ss.status.name, ss.periods_used) == (k, status, periods), f
         assert 0.5 * np.ptp(ss.x[:, 0]) == pytest.approx(amp, rel=1e-9), f
         assert np.all(np.isfinite(ss.x))
+
+
+def test_orbits_are_those_of_the_time_integration(baseline, sweep):
+    # each stable orbit of the sweep, given to the time solver (another integrator, the
+    # arc-tangent law with eps = 1e-4 m/s) as its start, is the orbit it settles on:
+    # same period multiple, amplitude within 1e-3 (measured: below 5e-4), 3e-3 beside a
+    # period doubling (|multiplier| > 0.95: 1.5e-3 at 302 and 214 Hz, where the
+    # smoothing moves the bifurcation)
+    from clampband.solvers.base import get_solver
+
+    time = get_solver("time")(baseline)
+    checked = 0
+    for ss in sweep:
+        if not (ss.ok and ss.stable):
+            continue
+        ts = time.solve(ss.frequency_hz, x0=ss.x0)
+        assert ts.period_multiple == ss.period_multiple, ss.frequency_hz
+        amp = 0.5 * np.ptp(ss.x[:, 0])
+        rel = 3e-3 if ss.floquet_max_abs > 0.95 else 1e-3
+        assert 0.5 * np.ptp(ts.x[:, 0]) == pytest.approx(amp, rel=rel), ss.frequency_hz
+        checked += 1
+    assert checked >= 18
 
 
 def test_failure_messages_and_flags(sweep):

@@ -107,12 +107,6 @@ def test_added_functions_are_exported_and_documented(name):
     assert len(doc.splitlines()) >= 3, f"{name}: no docstring"
 
 
-def test_state_names_are_those_of_the_attractor_model():
-    from clampband.attractors.model import JointModel
-
-    assert api.STATE_NAMES == JointModel.state_names
-
-
 @pytest.mark.parametrize("call, needle", [
     (lambda: api.solver("rk4"), "rk4"),
     (lambda: api.parse_frequencies("600:20:1"), "reversed"),

@@ -5,7 +5,10 @@ Eq. (22) as it was before it took assemblies (the packed-coefficient kernel of
 ``DynamicSystem.P``), at the baseline ``JointParameters()``, H = 10 (H = 20, k = 2
 for the period-2 point at 250 Hz), with ``get_solver("hbm")(system, harmonics=10)
 .solve(f)`` from rest: the payload amplitude (half peak-to-peak of ``z``, m) and the
-moduli of the four Hill multipliers, ascending.
+moduli of the four Hill multipliers, ascending. They guard the refactoring (the
+assembled form must reproduce the packed one); that these numbers are right is shown
+elsewhere, by independent methods: the convergence in H towards the time integration
+(``tests/test_hbm_convergence.py``), and here by :func:`test_reference_is_near_the_exact_solution`.
 """
 
 import numpy as np
@@ -33,6 +36,22 @@ REFERENCE = {  # f (Hz) or "250k2": (amplitude (m), sorted |multipliers|)
     "250k2": (0.0031471012450633544, (3.2036905500822256e-08, 3.2036905500822256e-08,
                                       0.6450178458755437, 0.6450178458755437)),
 }
+
+
+def test_reference_is_near_the_exact_solution():
+    # H = 10 truncates: the amplitudes are those of the exact piecewise solution to
+    # within 2e-3 away from the doubling (measured: 5.4e-4 at 100 Hz, 1.8e-3 at 122 Hz,
+    # 5.3e-4 at 400 Hz, 7.8e-4 for the period-2 orbit at 250 Hz)
+    system = DynamicSystem.from_params(P0)
+    exact = get_solver("exact")(system)
+    for key, (amp, _mu) in REFERENCE.items():
+        f = 250.0 if key == "250k2" else key
+        if f == 300.0:  # the harmonic balance's period-1 orbit there is unstable (the
+            # stable response is the 1/2 subharmonic)
+            continue
+        ss = exact.solve(f)
+        assert ss.period_multiple == (2 if key == "250k2" else 1)
+        assert amp == pytest.approx(0.5 * np.ptp(ss.x[:, 0]), rel=2e-3), key
 
 
 def _close_multipliers(mu, ref, rtol=1e-8):

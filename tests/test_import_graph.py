@@ -2,9 +2,10 @@
 
 Every ``import`` statement of every module under ``src/clampband`` is read with
 :mod:`ast`, those inside functions included (the lazy ones), and resolved to
-the clampband module it names. The nodes of the cycle check are the top-level
-subpackages and modules (``analysis``, ``solvers``, ``contact``, ...); imports
-inside one subpackage are not edges.
+the clampband module it names. There are no import cycles at all, with no allow-list:
+neither between the top-level subpackages and modules (``analysis``, ``solvers``,
+``contact``, ...) nor between the modules themselves (inside one subpackage
+included), lazy imports counted like the others.
 """
 
 from __future__ import annotations
@@ -21,14 +22,6 @@ SRC = Path(clampband.__file__).parent
 # The CLI and the report sit on top: only they (and ``python -m clampband``) may
 # import them.
 TOP_LAYERS = {"report", "cli", "__main__"}
-
-# Arrows that close a cycle today, each to be removed as its comment says; the
-# cycle check ignores exactly these directed arrows (importer -> imported), nothing else.
-KNOWN_BACK_ARROWS = {
-    # validation.joint_parameters imports JointParameters for its isinstance check
-    # (to go when the parameters are checked where they are defined).
-    ("validation", "parameters"): "validation.joint_parameters imports parameters",
-}
 
 
 def module_names(src: Path) -> dict[str, bool]:
@@ -90,13 +83,20 @@ def plotting_imports(src: Path) -> list[str]:
             if top(a) == "plotting" and top(b) != "plotting"]
 
 
-def arrows(src: Path) -> dict[tuple[str, str], str]:
-    """Top-level arrows ``(importer, imported)`` -> one import that makes it."""
+def arrows(src: Path, node=top) -> dict[tuple[str, str], str]:
+    """Arrows ``(importer, imported)`` between the ``node`` of each module -> one import
+    that makes it (``node``: :func:`top` for the top-level parts, the identity for the
+    modules)."""
     out = {}
     for a, b, n in imports(src):
-        if top(a) != top(b):
-            out.setdefault((top(a), top(b)), f"{a}:{n} imports {b}")
+        if node(a) != node(b):
+            out.setdefault((node(a), node(b)), f"{a}:{n} imports {b}")
     return out
+
+
+def module(name: str) -> str:
+    """A module's own dotted name (the nodes of the module-level cycle check)."""
+    return name
 
 
 def find_cycle(edges) -> list[str] | None:
@@ -125,9 +125,9 @@ def find_cycle(edges) -> list[str] | None:
     return None
 
 
-def cycle_text(src: Path, known=KNOWN_BACK_ARROWS) -> str | None:
-    """The first cycle between top-level parts outside ``known``, with an import per arrow."""
-    a = {k: v for k, v in arrows(src).items() if k not in known}
+def cycle_text(src: Path, node=top) -> str | None:
+    """The first cycle between the ``node`` of each module, with an import per arrow."""
+    a = arrows(src, node)
     c = find_cycle(a)
     if c is None:
         return None
@@ -160,10 +160,9 @@ def test_no_import_cycle_between_top_level_parts():
     assert text is None, f"import cycle between top-level parts: {text}"
 
 
-def test_each_known_back_arrow_still_exists():
-    # one that is gone must leave the list, so that it cannot come back unnoticed
-    gone = sorted(set(KNOWN_BACK_ARROWS) - set(arrows(SRC)))
-    assert not gone, f"no longer imported, remove from KNOWN_BACK_ARROWS: {gone}"
+def test_no_import_cycle_between_modules():
+    text = cycle_text(SRC, node=module)
+    assert text is None, f"import cycle between modules: {text}"
 
 
 # --- the checks themselves, on a made-up tree --------------------------------------------
@@ -197,10 +196,22 @@ def test_the_checks_fail_on_a_tree_that_breaks_them(bad_tree):
                                         "clampband.report.sections"]
     assert plotting_imports(bad_tree) == ["clampband.plotting.frf:4 imports "
                                           "clampband.analysis.frf"]
-    text = cycle_text(bad_tree, known={})
+    text = cycle_text(bad_tree)
     assert text.splitlines()[0] == "analysis -> report -> analysis"
-    text = cycle_text(bad_tree, known={("analysis", "report"): ""})
-    assert text.splitlines()[0] == "analysis -> solvers -> analysis"
-    assert "clampband.solvers.exact:1 imports clampband.analysis" in text
-    assert cycle_text(bad_tree, known={("analysis", "report"): "",
-                                       ("solvers", "analysis"): ""}) is None
+    assert "clampband.analysis.frf:2 imports clampband.report.sections" in text
+
+
+def test_the_module_check_sees_a_cycle_inside_one_part(tmp_path):
+    # a lazy import back from one module to another of the same subpackage
+    src = _tree(tmp_path, {
+        "solvers/__init__.py": "",
+        "solvers/exact.py": "def f():\n    from .assembled import g\n",
+        "solvers/assembled.py": "from .exact import f\n",
+        "solvers/shared.py": "",
+    })
+    assert cycle_text(src) is None  # one top-level part: no arrow between parts
+    text = cycle_text(src, node=module)
+    assert text.splitlines()[0] == ("clampband.solvers.assembled -> clampband.solvers.exact"
+                                    " -> clampband.solvers.assembled")
+    (src / "solvers" / "exact.py").write_text("def f():\n    from .shared import g\n")
+    assert cycle_text(src, node=module) is None

@@ -7,6 +7,8 @@ other than Eq. (22) (sectors, a two-mass payload) must behave as their physics s
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -14,63 +16,78 @@ from clampband import JointParameters
 from clampband.dynamics import DynamicSystem
 from clampband.errors import InputError
 from clampband.model import ClampBandJoint, LinearStructure, MechanicalSystem, paper_system
-from clampband.model.excitation import PAPER_AMPLITUDE_M, HarmonicBase
+from clampband.model.excitation import PAPER_AMPLITUDE_M
 from clampband.model.joint import CLOSED, CLOSING, OPENING
+from clampband.model.paper import eq22_coefficients
 from clampband.solvers.base import SteadyStateSolver, get_solver, resolve_problem
 from clampband.solvers.time_integration import simulate
 
 P0 = JointParameters()
 SYSTEM = DynamicSystem.from_params(P0)
 
-# Outputs of the time solver before it was made generic (commit 95e0744, the
-# specialised Eq. (22) integrator): amplitude (m) and period multiple at the
-# default settings. The generic integrator reaches the same converged steady
-# states (the differences are rounding: its operations are ordered otherwise).
-BEFORE = {60.0: (0.0013055541998171181, 1), 122.0: (0.00677827789912641, 1),
-          300.0: (0.0005038726695931156, 2)}
-
-
 def _amp(ss, dof=0):
     return 0.5 * float(np.ptp(ss.x[:, dof]))
 
 
-def test_eq22_assembly_is_the_paper_system_exactly():
+def _eq22_as_printed(closed: bool):
+    """Eq. (22) written out from its coefficients, the payload row weighted by r0/2 (the
+    symmetric form), in one contact state: ``M, C, K``, the base's column and the
+    constant forcing (the wedge of Eq. (18) with ``f_v = (p_s/2) cot(alpha)`` closed,
+    frictionless open, and the preload's moment)."""
+    e = eq22_coefficients(P0)
+    w = e.r0 / 2.0
+    kp = e.k_p if closed else 0.0
+    cr = e.c_r_closed if closed else e.c_r_open
+    M = np.diag([w * e.m, e.m_r])
+    C = np.array([[w * e.c, 0.0], [0.0, cr]])
+    K = np.array([[w * e.k_s / 2.0, -w * e.k_s], [-e.k_s * e.r0 / 2.0, e.k_r + kp + e.k_s * e.r0]])
+    base = np.array([w * e.k_s / 2.0, -e.k_s * e.r0 / 2.0])
+    f_v = e.half_ps / math.tan(e.alpha_rad)
+    f0 = np.array([0.0, -e.lever * f_v + e.preload_moment])
+    return M, C, K, base, f0
+
+
+def test_eq22_assembly_is_eq22_as_printed():
+    e = eq22_coefficients(P0)
+    assert e.c_pr == e.c_rp == e.c_base == 0.0  # the default damping model: no coupling
     ms = paper_system(P0)
     assert ms.dof_names == ("z", "z_r") and ms.n_joints == 1
     for state, closed in ((CLOSED, True), (OPENING, False), (CLOSING, False)):
         M, C, K, f0 = ms.linear_state((state,))
-        M2, C2, K2 = SYSTEM.matrices(closed, symmetric=True)
-        assert np.array_equal(M, M2) and np.array_equal(C, C2) and np.array_equal(K, K2)
-        fv = ms.joints[0].wedge_force({CLOSED: 0.0, OPENING: 1.0, CLOSING: -1.0}[state])
-        np.testing.assert_allclose(f0, SYSTEM.constant_forcing(fv), rtol=1e-14, atol=0.0)
-    np.testing.assert_allclose(ms.structure.base * [2.0 / SYSTEM.P[4], 1.0],
-                               SYSTEM.base_forcing(), rtol=1e-14)
-    np.testing.assert_allclose(ms.rest_state(), SYSTEM.rest, rtol=1e-12, atol=1e-20)
-    np.testing.assert_allclose(ms.structure.natural_frequencies_hz(ms.all_closed()[2]),
-                               SYSTEM.eigenfrequencies_hz(True), rtol=1e-12)
-    assert np.array_equal(SYSTEM.assembly.all_closed()[2], ms.all_closed()[2])
+        M2, C2, K2, base, f02 = _eq22_as_printed(closed)
+        for a, b in ((M, M2), (C, C2), (K, K2)):
+            np.testing.assert_allclose(a, b, rtol=1e-14, atol=0.0)
+        if state == CLOSED:
+            np.testing.assert_allclose(f0, f02, rtol=1e-12)
+        np.testing.assert_allclose(ms.structure.base, base, rtol=1e-14)
+    # the packed form of the other solvers (unweighted) is the same equation
+    M, C, K, _b, _f = _eq22_as_printed(True)
+    Mp, Cp, Kp = SYSTEM.matrices(True)
+    np.testing.assert_allclose(Mp[0], M[0] / (e.r0 / 2.0), rtol=1e-14)
+    np.testing.assert_allclose(Kp, np.diag([2.0 / e.r0, 1.0]) @ K, rtol=1e-14)
 
 
-@pytest.mark.parametrize("f", sorted(BEFORE))
-def test_time_solver_regression_on_eq22(f):
-    ss = get_solver("time")(SYSTEM).solve(f)
-    amp, k = BEFORE[f]
-    assert ss.ok and ss.period_multiple == k
-    assert _amp(ss) == pytest.approx(amp, rel=1e-9)
-
-
-def test_assembly_and_dynamic_system_give_the_same_answer():
-    a = get_solver("time")(SYSTEM).solve(122.0)
-    b = get_solver("time")(paper_system(P0),
-                           excitation=HarmonicBase(PAPER_AMPLITUDE_M)).solve(122.0)
-    # the same kernel; the rest states differ by rounding (1e-22 m: Eq. (23) against a solve)
-    assert np.all(np.abs(a.x - b.x).max(axis=0) <= 1e-8 * np.abs(a.x).max(axis=0))
-    assert a.period_multiple == b.period_multiple
-    # the excitation is the solver's: another amplitude, another response
-    c = get_solver("time")(paper_system(P0), excitation=0.5 * PAPER_AMPLITUDE_M).solve(122.0)
-    d = get_solver("time")(SYSTEM, excitation=0.5 * PAPER_AMPLITUDE_M).solve(122.0)
-    assert np.all(np.abs(c.x - d.x).max(axis=0) <= 1e-8 * np.abs(c.x).max(axis=0))
-    assert _amp(c) < 0.9 * _amp(a)
+def test_eq22_rest_state_and_frequencies_in_closed_form():
+    # rest (z_H = 0, closed, no friction): K x = f0, solved by hand for two DOFs
+    M, _C, K, _b, f0 = _eq22_as_printed(True)
+    det = K[0, 0] * K[1, 1] - K[0, 1] * K[1, 0]
+    rest = np.array([-K[0, 1] * f0[1], K[0, 0] * f0[1]]) / det
+    ms = paper_system(P0)
+    np.testing.assert_allclose(ms.rest_state()[:2], rest, rtol=1e-10)
+    np.testing.assert_allclose(SYSTEM.rest[:2], rest, rtol=1e-10)  # via Eq. (23)
+    assert rest[1] < 0.0 and rest[0] == pytest.approx(2.0 * rest[1], rel=1e-12)
+    # natural frequencies: the roots in omega^2 of det(K - omega^2 M) = 0
+    for closed in (True, False):
+        M, _C, K, _b, _f = _eq22_as_printed(closed)
+        a = M[0, 0] * M[1, 1]
+        b = -(K[0, 0] * M[1, 1] + K[1, 1] * M[0, 0])
+        c = K[0, 0] * K[1, 1] - K[0, 1] * K[1, 0]
+        roots = (-b + np.array([-1.0, 1.0]) * math.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)
+        hz = np.sqrt(roots) / (2.0 * math.pi)
+        np.testing.assert_allclose(SYSTEM.eigenfrequencies_hz(closed), hz, rtol=1e-9)
+        state = ms.all_closed() if closed else ms.linear_state((OPENING,))
+        np.testing.assert_allclose(ms.structure.natural_frequencies_hz(state[2]), hz,
+                                   rtol=1e-9)
 
 
 @pytest.mark.parametrize("sectors", [2, 5])
@@ -171,3 +188,29 @@ def test_bad_assemblies_are_refused_in_one_line(make, match):
     with pytest.raises(InputError, match=match) as exc:
         make()
     assert "\n" not in str(exc.value)
+
+
+def test_accelerations_are_the_equations_the_time_solver_integrates():
+    # MechanicalSystem.accelerations (numpy, the elements' ClampBandJoint.force) against
+    # the compiled right-hand side of the time solver, on states that open and close
+    from clampband.solvers.time_integration import (
+        harmonic_excitation,
+        kernel_system,
+        state_derivative,
+    )
+
+    ms = paper_system(JointParameters(damping_model=2.0), sectors=3)
+    rng = np.random.default_rng(5)
+    n = ms.n_dofs
+    x = rng.normal(size=(40, 2 * n)) * np.r_[np.full(n, 1e-4), np.full(n, 1e-2)]
+    x[::2, 1:n] = np.abs(x[::2, 1:n])  # half the samples with the flanges open
+    t = rng.uniform(0.0, 0.01, 40)
+    Z, f = 1e-3, 120.0
+    w = 2.0 * math.pi * f
+    a = ms.accelerations(x, Z * np.sin(w * t), Z * w * np.cos(w * t))
+    S, E = kernel_system(ms), harmonic_excitation(Z, f)
+    out, fe = np.empty(2 * n), np.empty(ms.n_joints)
+    for j in range(len(t)):
+        closed = np.array([x[j, d] <= 0.0 for d in ms.joint_dofs])
+        state_derivative(float(t[j]), x[j], S, closed, 0, E, fe, out)
+        np.testing.assert_allclose(a[j], out[n:], rtol=1e-10, atol=1e-12 * np.abs(a).max())

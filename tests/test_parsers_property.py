@@ -8,17 +8,24 @@ Covered: ``parse_assignment`` / ``JointParameters.replace`` / ``from_mapping``,
 parsers (``SineSpec.from_bands``, ``spec_from_mapping``, ``load_spec``) and the
 limits file. Examples are derandomised (the same on every run, as CI needs) and
 no example database is written.
+
+Every example is checked: a refusal must be one clear line, an accepted input must
+give a well-formed result. And each property must see both: :func:`both_outcomes`
+fails a property whose examples were all accepted or all refused (its checks of the
+other outcome would then never have run).
 """
 
 from __future__ import annotations
 
 import datetime as dt
+import functools
 import math
+from collections import Counter
 
 import numpy as np
 import pytest
 import tomli_w
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from clampband import JointParameters
@@ -36,16 +43,34 @@ PROPS = settings(max_examples=100, deadline=None, derandomize=True, database=Non
 SYMBOLS = list(FIELDS)
 
 
+#: outcomes of the examples of the property running now: "accepted" / "refused"
+OUTCOMES: Counter = Counter()
+
+
+def both_outcomes(test):
+    """Run the property ``test`` and fail unless some example was accepted and some refused."""
+    @functools.wraps(test)
+    def run(*args, **kwargs):
+        OUTCOMES.clear()
+        test(*args, **kwargs)
+        missing = sorted({"accepted", "refused"} - set(OUTCOMES))
+        assert not missing, f"no example was {' or '.join(missing)}: add an @example"
+    return run
+
+
 def outcome(fn, *args, **kwargs):
     """Call ``fn``: its result, or the InputError it raised (checked to be one clear line)."""
     try:
-        return fn(*args, **kwargs)
+        out = fn(*args, **kwargs)
     except InputError as exc:
         msg = str(exc)
         assert msg.strip(), "empty message"
         assert "\n" not in msg and "\r" not in msg, msg
         assert "Traceback" not in msg
+        OUTCOMES["refused"] += 1
         return exc
+    OUTCOMES["accepted"] += 1
+    return out
 
 
 def check_params(p):
@@ -76,6 +101,7 @@ any_value = st.one_of(
 symbol_or_junk = st.one_of(st.sampled_from(SYMBOLS), st.text(max_size=8))
 
 
+@both_outcomes
 @PROPS
 @given(st.one_of(st.text(), st.builds(lambda s, v: f"{s}={v}", symbol_or_junk,
                                       st.one_of(st.text(max_size=12), st.floats().map(str))),
@@ -92,6 +118,7 @@ def test_parse_assignment_then_replace(text):
         assert str(p).startswith(f"parameter {name} = "), str(p)
 
 
+@both_outcomes
 @PROPS
 @given(st.sampled_from(SYMBOLS), any_value)
 def test_replace_one_value(name, value):
@@ -103,6 +130,7 @@ def test_replace_one_value(name, value):
         pytest.fail(f"{value!r} accepted as a number")
 
 
+@both_outcomes
 @PROPS
 @given(st.dictionaries(st.sampled_from(SYMBOLS), st.one_of(near_defaults, any_value),
                        max_size=5))
@@ -117,6 +145,7 @@ def test_replace_and_construct_many(changes):
     assert isinstance(p, InputError) == isinstance(q, InputError)
 
 
+@both_outcomes
 @PROPS
 @given(st.one_of(st.dictionaries(symbol_or_junk, any_value, max_size=4), any_value))
 def test_from_mapping(values):
@@ -137,6 +166,7 @@ toml_doc = st.dictionaries(
     st.one_of(toml_value, toml_table), max_size=5)
 
 
+@both_outcomes
 @PROPS
 @given(toml_doc)
 def test_load_toml_generated_documents(tmp_path, doc):
@@ -145,6 +175,7 @@ def test_load_toml_generated_documents(tmp_path, doc):
     check_params(outcome(load_toml, f))
 
 
+@both_outcomes
 @PROPS
 @given(st.one_of(st.binary(max_size=60), st.text(max_size=60).map(str.encode),
                  st.builds(lambda s, v: f"{s} = {v}\n".encode(), symbol_or_junk,
@@ -172,6 +203,7 @@ freq_text = st.one_of(
 )
 
 
+@both_outcomes
 @PROPS
 @given(freq_text)
 def test_parse_frequencies(text):
@@ -180,6 +212,7 @@ def test_parse_frequencies(text):
         assert r.ndim == 1 and r.size >= 1 and np.all(np.isfinite(r)) and np.all(r > 0)
 
 
+@both_outcomes
 @PROPS
 @given(st.one_of(any_value, st.lists(any_value, max_size=4),
                  st.lists(st.floats(), max_size=6).map(np.array),
@@ -191,6 +224,7 @@ def test_check_frequencies(values):
         assert r.ndim == 1 and r.size >= 1 and np.all(np.isfinite(r)) and np.all(r > 0)
 
 
+@both_outcomes
 @PROPS
 @given(st.sampled_from(SYMBOLS), freq_text)
 def test_parse_values(symbol, text):
@@ -209,11 +243,13 @@ edge = st.one_of(st.floats(0.5, 2000.0), st.floats(), st.integers(-5, 10**6), st
 band_row = st.tuples(edge, edge, level, units)
 
 
+@both_outcomes
 @PROPS
 @given(st.one_of(st.lists(band_row, max_size=4),
                  st.lists(st.one_of(band_row, st.tuples(edge), st.text(max_size=3),
                                     st.none()), max_size=3),
                  any_value))
+@example([(5.0, 100.0, 1.0, "g"), (100.0, 2000.0, 10.0, "m/s^2")])
 def test_spec_from_bands(rows):
     s = outcome(SineSpec.from_bands, rows)
     if not isinstance(s, InputError):
@@ -230,17 +266,27 @@ spec_doc = st.dictionaries(
               band_table), max_size=4)
 
 
+@both_outcomes
 @PROPS
 @given(spec_doc)
+@example({"name": "qualification", "band": [
+    {"f_lo_hz": 5.0, "f_hi_hz": 100.0, "level": 1.0, "unit": "g"},
+    {"f_lo_hz": 100.0, "f_hi_hz": 2000.0, "level": 2.0, "unit": "g"}]})
 def test_spec_from_mapping_and_toml(tmp_path, doc):
-    outcome(spec_from_mapping, doc)
+    s = outcome(spec_from_mapping, doc)
+    if not isinstance(s, InputError):
+        assert s.bands and all(b.level_si > 0 and b.f_hi_hz > b.f_lo_hz > 0 for b in s.bands)
     try:
         text = tomli_w.dumps(doc)
     except (TypeError, ValueError):  # not representable in TOML
         return
     f = tmp_path / "s.toml"
     f.write_text(text)
-    outcome(load_spec, f)
+    t = outcome(load_spec, f)
+    # the file says what the mapping says
+    assert isinstance(t, InputError) == isinstance(s, InputError)
+    if not isinstance(t, InputError):
+        assert t.bands == s.bands
 
 
 limits_doc = st.dictionaries(
@@ -252,15 +298,35 @@ limits_doc = st.dictionaries(
     max_size=4)
 
 
+@both_outcomes
 @PROPS
 @given(limits_doc)
+@example({"limits": {"payload_g": 1.5, "zr_max_m": 1e-4}})
 def test_limits_toml(tmp_path, doc):
     f = tmp_path / "l.toml"
     f.write_text(tomli_w.dumps(doc))
-    outcome(load_limits, f)
+    lim = outcome(load_limits, f)
+    if not isinstance(lim, InputError):
+        values = [lim.payload_g, lim.interface_force_N, lim.zr_max_m]
+        assert any(v is not None for v in values)
+        assert all(v is None or (math.isfinite(v) and v > 0) for v in values)
 
 
 def test_datetime_values_are_refused(tmp_path):
     f = tmp_path / "p.toml"
     f.write_text(tomli_w.dumps({"parameters": {"S": dt.datetime(2026, 1, 1)}}))
     assert "date/time" in str(outcome(load_toml, f))
+
+
+def test_a_property_that_never_accepts_fails():
+    def refuse(n):
+        raise InputError(f"n = {n} refused")
+
+    @both_outcomes
+    @settings(max_examples=5, deadline=None, derandomize=True, database=None)
+    @given(st.integers())
+    def one_sided(n):
+        outcome(refuse, n)
+
+    with pytest.raises(AssertionError, match="no example was accepted"):
+        one_sided()

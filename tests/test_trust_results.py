@@ -13,7 +13,7 @@ import sys
 import numpy as np
 import pytest
 import xarray as xr
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from clampband import JointParameters
@@ -28,6 +28,7 @@ from clampband.analysis.response import steady_response
 from clampband.cli import main
 from clampband.dynamics import DynamicSystem
 from clampband.errors import InputError
+from clampband.solvers import exact
 from clampband.solvers.base import Status, SteadyState, get_solver
 
 # xi = mu = 0: no damping at all, the exact solver finds no stable orbit (fast to fail)
@@ -143,17 +144,28 @@ def test_a_scalar_frequency_is_one_frequency():
           suppress_health_check=[HealthCheck.too_slow])
 @given(f=st.floats(20.0, 600.0), xi=st.sampled_from([0.0, 0.01, 0.05]),
        mu=st.sampled_from([0.0, 0.125]))
-def test_converged_points_have_numbers_failed_ones_none(f, xi, mu):
+@example(f=122.0, xi=0.05, mu=0.125)  # converges
+@example(f=122.0, xi=0.0, mu=0.0)  # no damping at all: fails
+def test_converged_points_are_orbits_failed_ones_say_why(f, xi, mu):
     p = JointParameters(xi=xi, mu=mu)
-    ss = get_solver("exact")(DynamicSystem.from_params(p), max_retries=0,
-                             retry_periods=1).solve(f)
+    system = DynamicSystem.from_params(p)
+    ss = get_solver("exact")(system, max_retries=0, retry_periods=1).solve(f)
     sm = summarise(ss)
     if ss.ok:
-        assert sm.converged and ss.period_multiple >= 1
-        assert np.all(np.isfinite(ss.x)) and np.isfinite(sm.amplitude)
-        assert ss.stable is not None
+        # an orbit: the exact trajectory from x0 (no Newton, no sampling of the solver)
+        # comes back to x0 after its k periods, and its amplitude is the one reported
+        k = ss.period_multiple
+        t, x, _ = exact.simulate(system, f, ss.x0, k / f, samples_per_period=64)
+        scale = np.abs(ss.x).max(axis=0)
+        assert np.abs((x[-1] - ss.x0) / scale).max() < 1e-6 * max(1.0, ss.floquet_max_abs)
+        assert sm.amplitude == pytest.approx(0.5 * np.ptp(x[:, 0]), rel=1e-3)
+        assert ss.stable == (ss.floquet_max_abs < 1.0)
     else:
-        assert not sm.converged and sm.period_multiple == 0
+        # no numbers, and a reason
+        assert ss.status in (Status.NO_CONVERGENCE, Status.DIVERGED, Status.NOT_PERIODIC,
+                             Status.TOO_MANY_SWITCHES, Status.QUASI_PERIODIC,
+                             Status.TRANSIENT), ss.status
+        assert ss.message.strip()
         assert np.isnan(sm.amplitude) and sm.harmonics_z == []
 
 

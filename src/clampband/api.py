@@ -39,11 +39,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import dynamics as _dynamics
 from . import validation as V
 from .errors import InputError
 from .parameters import JointParameters
 
+#: the built-in steady-state solvers (a solver added with ``@register`` is taken too)
 SOLVER_METHODS = ("exact", "time", "hbm")
+
+
+def _method(method) -> str:
+    """``method`` if it names a registered solver (built-in or added with
+    :func:`clampband.solvers.base.register`), else a one-line InputError naming them."""
+    from .solvers.base import get_solver
+
+    get_solver(method)
+    return method
 
 
 def _params(params) -> JointParameters:
@@ -83,7 +94,7 @@ def steady_state(params, frequency_hz: float, method: str = "exact", x0=None,
     """
     from .analysis.response import steady_response
 
-    V.choice("method", method, SOLVER_METHODS)
+    _method(method)
     return steady_response(_params(params), frequency_hz, method, settings, x0, contact,
                            excitation)
 
@@ -106,7 +117,7 @@ def sweep(params, freqs, direction: str = "both", method: str = "exact",
     """
     from .analysis.frf import frequency_sweep
 
-    V.choice("method", method, SOLVER_METHODS)
+    _method(method)
     return frequency_sweep(_params(params), freqs, direction, method, settings,
                            progress=progress, contact=contact, start_state=start_state,
                            parallel=V.flag("parallel", parallel), excitation=excitation)
@@ -229,7 +240,7 @@ def simulate(params, frequency_hz, duration_s: float | None = None, x0=None,
     from .dynamics import DynamicSystem
 
     p = _params(params)
-    V.choice("method", method, SOLVER_METHODS)
+    _method(method)
     spp = V.integer("samples_per_period", samples_per_period, 4, 100000)
     if np.ndim(frequency_hz) == 0:
         f = V.frequency("frequency_hz", frequency_hz)
@@ -313,7 +324,7 @@ def _model(params, box_factor, excitation=None):
 # called, so that ``import clampband`` (and ``clampband --help``) stays light.
 
 #: the state of Eq. (22) at phase 0, in this order (m, m, m/s, m/s)
-STATE_NAMES = ("z", "z_r", "dz", "dz_r")
+STATE_NAMES = _dynamics.STATE_NAMES
 
 
 def solver(method: str):

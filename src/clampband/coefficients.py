@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from . import section
 from .parameters import JointParameters
+from .section import FlangeSection, flange_section
 
 
 def mean_flange_radius(p: JointParameters) -> float:
@@ -74,49 +74,56 @@ def attenuation_beta(p: JointParameters) -> float:
     return (3.0 * (1.0 - p.nu**2) / (p.R0 * p.t_s) ** 2) ** 0.25
 
 
-def _shell_denominator(p: JointParameters) -> float:
+def _shell_denominator(p: JointParameters, sec: FlangeSection) -> float:
     """``2 beta^2 R0^2 A + 2 beta Rbar^2 t_s`` shared by Eqs. (6)-(8)."""
     b = attenuation_beta(p)
     Rbar = mean_flange_radius(p)
-    return 2.0 * b**2 * p.R0**2 * section.area(p) + 2.0 * b * Rbar**2 * p.t_s
+    return 2.0 * b**2 * p.R0**2 * sec.area + 2.0 * b * Rbar**2 * p.t_s
 
 
-def flange_mass_m_r(p: JointParameters) -> float:
+# The coefficients of the flange take its section (``sec``, :func:`flange_section`) when
+# the caller has it: :func:`derive` computes it once for them all.
+
+def flange_mass_m_r(p: JointParameters, sec: FlangeSection | None = None) -> float:
     """``m_r = rho I_p / Delta R`` (kg), Eq. (8)."""
-    return p.rho * section.polar_moment_Ip(p) / lever_arm(p)
+    sec = sec or flange_section(p)
+    return p.rho * sec.I_p / lever_arm(p)
 
 
-def flange_stiffness_k_r(p: JointParameters) -> float:
+def flange_stiffness_k_r(p: JointParameters, sec: FlangeSection | None = None) -> float:
     """Flange torsional stiffness in terms of ``z_r`` (N/m per unit circumference), Eq. (8).
 
     ``k_r = E I_r / (Rbar^2 DR) + E A t_s (2 + beta t0 + Rbar^2 t_s / (beta R0^2 A))
     / (4 beta^3 R0^2 DR A + 4 beta^2 Rbar^2 DR t_s)``.
     """
-    E, A, ts, t0 = p.E, section.area(p), p.t_s, p.t0
+    sec = sec or flange_section(p)
+    E, A, ts, t0 = p.E, sec.area, p.t_s, p.t0
     b = attenuation_beta(p)
     Rbar = mean_flange_radius(p)
     dR = lever_arm(p)
-    ring = E * section.second_moment_Ir(p) / (Rbar**2 * dR)
+    ring = E * sec.I_r / (Rbar**2 * dR)
     shell = (E * A * ts * (2.0 + b * t0 + Rbar**2 * ts / (b * p.R0**2 * A))
              / (4.0 * b**3 * p.R0**2 * dR * A + 4.0 * b**2 * Rbar**2 * dR * ts))
     return ring + shell
 
 
-def lever_r0(p: JointParameters) -> float:
+def lever_r0(p: JointParameters, sec: FlangeSection | None = None) -> float:
     """Lever ``r_0`` (m), Eq. (8).
 
     ``r_0 = R1 - R0 - nu R0 A (beta t0 + 1) / (2 beta^2 R0^2 A + 2 beta Rbar^2 t_s)``.
     """
+    sec = sec or flange_section(p)
     b = attenuation_beta(p)
-    A = section.area(p)
-    return p.R1 - p.R0 - p.nu * p.R0 * A * (b * p.t0 + 1.0) / _shell_denominator(p)
+    return (p.R1 - p.R0
+            - p.nu * p.R0 * sec.area * (b * p.t0 + 1.0) / _shell_denominator(p, sec))
 
 
-def lever_t_r(p: JointParameters) -> float:
+def lever_t_r(p: JointParameters, sec: FlangeSection | None = None) -> float:
     """``t_r = Rbar^2 t_s (beta t0 + 1) / (2 beta^2 R0^2 A + 2 beta Rbar^2 t_s)`` (m), Eq. (8)."""
+    sec = sec or flange_section(p)
     b = attenuation_beta(p)
     Rbar = mean_flange_radius(p)
-    return Rbar**2 * p.t_s * (b * p.t0 + 1.0) / _shell_denominator(p)
+    return Rbar**2 * p.t_s * (b * p.t0 + 1.0) / _shell_denominator(p, sec)
 
 
 def contact_stiffness_k_p(p: JointParameters) -> float:
@@ -169,15 +176,16 @@ def wedge_force_f_v(p: JointParameters, direction: float) -> float:
                              math.sin(a), p.mu))
 
 
-def damping_c_r(p: JointParameters, closed: bool) -> float:
+def damping_c_r(p: JointParameters, closed: bool, sec: FlangeSection | None = None) -> float:
     """Flange damping ``c_r = 2 xi sqrt((k_r + k_p + k_s r0) m_r)`` (N s/m), Eq. (21).
 
     ERRATA reading: ``k_p`` is that of the current contact state, so the open
     (``k_p = 0``) and closed values differ.
     """
+    sec = sec or flange_section(p)
     kp = contact_stiffness_k_p(p) if closed else 0.0
-    K = flange_stiffness_k_r(p) + kp + shell_stiffness_k_s(p) * lever_r0(p)
-    return 2.0 * p.xi * math.sqrt(K * flange_mass_m_r(p))
+    K = flange_stiffness_k_r(p, sec) + kp + shell_stiffness_k_s(p) * lever_r0(p, sec)
+    return 2.0 * p.xi * math.sqrt(K * flange_mass_m_r(p, sec))
 
 
 def self_lock_angle(mu: float) -> float:
@@ -252,25 +260,26 @@ def derive(p: JointParameters) -> Coefficients:
     >>> round(derive(JointParameters()).self_lock_angle_deg, 3)
     7.125
     """
+    sec = flange_section(p)
     return Coefficients(
-        A=section.area(p),
-        I_r=section.second_moment_Ir(p),
-        I_p=section.polar_moment_Ip(p),
+        A=sec.area,
+        I_r=sec.I_r,
+        I_p=sec.I_p,
         Rbar=mean_flange_radius(p),
         dR=lever_arm(p),
         beta=attenuation_beta(p),
-        t_f=section.thickness_at_wedge_head(p),
+        t_f=sec.t_f,
         m=payload_mass_per_length(p),
-        m_r=flange_mass_m_r(p),
+        m_r=flange_mass_m_r(p, sec),
         k_s=shell_stiffness_k_s(p),
-        k_r=flange_stiffness_k_r(p),
+        k_r=flange_stiffness_k_r(p, sec),
         k_p=contact_stiffness_k_p(p),
-        r0=lever_r0(p),
-        t_r=lever_t_r(p),
+        r0=lever_r0(p, sec),
+        t_r=lever_t_r(p, sec),
         p_s=belt_pressure_p_s(p),
         c=damping_c(p),
-        c_r_open=damping_c_r(p, closed=False),
-        c_r_closed=damping_c_r(p, closed=True),
+        c_r_open=damping_c_r(p, False, sec),
+        c_r_closed=damping_c_r(p, True, sec),
         f_v_closed=wedge_force_f_v(p, 0.0),
         f_v_opening=wedge_force_f_v(p, +1.0),
         f_v_closing=wedge_force_f_v(p, -1.0),

@@ -120,6 +120,18 @@ def normal_and_friction(z_r, v, p: JointParameters, regularisation: str = "atan"
     return f_n, s * p.mu * f_n
 
 
+def law_is_exact(mu, mode: int) -> bool:
+    """Whether the friction law under regularisation ``mode`` is the exact Coulomb law of
+    the exact solver: the sign law itself, or no friction (``mu = 0``, for one element or
+    an array of them: ``f_v`` of Eq. (18) then does not depend on the direction).
+
+    The one place that decides it: where it holds, the exact solver's steady states and
+    monodromy matrices are those of the harmonic balance's law too (its stability and
+    its start).
+    """
+    return int(mode) == SIGN or bool(np.all(np.asarray(mu, dtype=float) == 0.0))
+
+
 def _mode(regularisation: str) -> int:
     try:
         return REGULARISATIONS[regularisation]

@@ -38,6 +38,7 @@ from .coefficients import derive
 from .contact import REGULARISATIONS
 from .errors import InputError
 from .model.excitation import HarmonicBase, harmonic
+from .model.paper import eq22_coefficients, paper_assembly
 from .parameters import JointParameters
 
 # --- layout of the packed coefficient array P ---------------------------------
@@ -47,6 +48,10 @@ I_M, I_C, I_KS, I_MR, I_R0, I_KR, I_KP, I_CRO, I_CRC, I_A, I_FW, I_HPS, I_CA, I_
 # models "relative" and "modal", which damp the velocity relative to the base);
 # I_CPR, I_CRP: the payload row's damping on z_r' and the flange row's on z' ("modal")
 N_P = 21
+
+#: the state of Eq. (22), in this order, and its units
+STATE_NAMES = ("z", "z_r", "dz", "dz_r")
+STATE_UNITS = ("m", "m", "m/s", "m/s")
 
 
 @dataclass(frozen=True)
@@ -63,6 +68,9 @@ class DynamicSystem:
     rest: np.ndarray  # rest state with z_H = 0 (frictionless, as after preloading)
     contact: object = field(default=None, repr=False, compare=False)  # identified law
     excitation: HarmonicBase = field(default_factory=harmonic)  # z_H = Z_H sin(2 pi f t)
+    # what is built from the system once, shared by with_amplitude's systems (the same
+    # equations under another base amplitude): its assembly
+    _shared: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
         # P[I_ZH] is derived from the excitation: a system built by hand that disagrees
@@ -85,8 +93,6 @@ class DynamicSystem:
         ``excitation``: a :class:`~clampband.model.excitation.HarmonicBase` or an amplitude
         ``Z_H`` in m (default the paper's 1 mm, Sec. 5.1).
         """
-        from .model.paper import eq22_coefficients
-
         e = eq22_coefficients(p, contact)
         P = np.empty(N_P)
         P[I_M] = e.m
@@ -127,14 +133,25 @@ class DynamicSystem:
         P[I_ZH] = exc.amplitude_m
         P.setflags(write=False)
         return DynamicSystem(params=self.params, P=P, rest=self.rest, contact=self.contact,
-                             excitation=exc)
+                             excitation=exc, _shared=self._shared)
 
     @property
     def assembly(self):
-        """Eq. (22) as a :class:`~clampband.model.system.MechanicalSystem` (same coefficients)."""
-        from .model.paper import paper_system
+        """Eq. (22) as a :class:`~clampband.model.system.MechanicalSystem` (same coefficients;
+        built once, and shared with :meth:`with_amplitude`'s systems)."""
+        return self._assembled()[0]
 
-        return paper_system(self.params, self.contact)
+    @property
+    def band(self):
+        """The joint block of :attr:`assembly`: its line-load and opening rows
+        (:class:`~clampband.model.band_block.BandBlock`)."""
+        return self._assembled()[1]
+
+    def _assembled(self):
+        # the excitation is not part of the assembly: one for all amplitudes
+        if "assembly" not in self._shared:
+            self._shared["assembly"] = paper_assembly(self.params, self.contact)
+        return self._shared["assembly"]
 
     # --- linear pieces (one per contact state) --------------------------------
     def matrices(self, closed: bool, symmetric: bool = False):

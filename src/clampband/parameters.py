@@ -640,3 +640,11 @@ def save_toml(p: JointParameters, path: str | Path, provenance: str | None = Non
         doc["provenance"] = {"text": provenance}
     doc["parameters"] = p.to_dict()
     Path(path).write_text(tomli_w.dumps(doc))
+
+
+def check_joint_parameters(name: str, value) -> JointParameters:
+    """``value`` if it is a :class:`JointParameters`, else a one-line :class:`InputError`."""
+    if not isinstance(value, JointParameters):
+        raise InputError(f"{name} = {_short(value)} is not a JointParameters (make one with "
+                         f"clampband.JointParameters(...) or clampband.presets.get(name))")
+    return value

@@ -13,6 +13,7 @@ define the second moment of area ``int z^2 dz dr``, which is what is coded.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -34,44 +35,45 @@ def flange_thickness(r, p: JointParameters):
     return np.where(r <= p.R2, p.t0, t)
 
 
-def thickness_at_wedge_head(p: JointParameters) -> float:
-    """``t_f = t0 - 2 (R_f - R2) tan(alpha/2)`` at ``R_f = R_f0`` (m), Eq. (2)."""
-    return p.t0 - 2.0 * (p.Rf0 - p.R2) * taper_slope(p)
+@dataclass(frozen=True)
+class FlangeSection:
+    """The flange's radial cross-section, its integrals computed once (Sec. 2.2).
+
+    Attributes
+    ----------
+    area : ``A`` (m^2), Eqs. (4) and (6)
+    I_r : ``int int z^2 dz dr`` (m^4), Eq. (1)
+    I_p : ``int int [(R1 - r)^2 + z^2] dz dr`` about the outer edge C (m^4), Eq. (1)
+    t_f : thickness at the wedge head ``R_f0`` (m), Eq. (2)
+    """
+
+    area: float
+    I_r: float
+    I_p: float
+    t_f: float
 
 
-def _trapezoid(p: JointParameters):
+def flange_section(p: JointParameters) -> FlangeSection:
+    """The :class:`FlangeSection` of ``p``, in closed form.
+
+    ``A``: rectangle ``t0 (R2 - R3)`` plus taper ``t0 L - k L^2`` (``L = R1 - R2``,
+    ``k = tan(alpha/2)``). ``I_r``: rectangle ``t0^3 (R2 - R3) / 12`` plus taper
+    ``int t(r)^3/12 dr = (t0^4 - t_edge^4) / (96 k)``. ``I_p``: the rectangle's and the
+    taper's ``(R1 - r)^2`` moments (``u = R1 - r``, ``t = t_edge + 2 k u``) plus ``I_r``.
+    ``t_f = t0 - 2 (R_f0 - R2) tan(alpha/2)``.
+    """
     L = p.R1 - p.R2
     k = taper_slope(p)
     t_edge = p.t0 - 2.0 * k * L  # thickness at r = R1
-    return L, k, t_edge
-
-
-def area(p: JointParameters) -> float:
-    """Area ``A`` of the flange radial section (m^2), used in Eqs. (4) and (6)."""
-    L, k, _ = _trapezoid(p)
-    return p.t0 * (p.R2 - p.R3) + p.t0 * L - k * L**2
-
-
-def second_moment_Ir(p: JointParameters) -> float:
-    """``I_r = I_r1 + I_r2 = int int z^2 dz dr`` (m^4), Eq. (1).
-
-    Rectangle: ``t0^3 (R2 - R3) / 12``; taper: ``int t(r)^3/12 dr``.
-    """
-    L, k, t_edge = _trapezoid(p)
-    rect = p.t0**3 * (p.R2 - p.R3) / 12.0
-    if k == 0.0:
-        taper = p.t0**3 * L / 12.0
-    else:
-        taper = (p.t0**4 - t_edge**4) / (96.0 * k)
-    return rect + taper
-
-
-def polar_moment_Ip(p: JointParameters) -> float:
-    """``I_p = int int [(R1 - r)^2 + z^2] dz dr`` about the outer edge C (m^4), Eq. (1)."""
-    L, k, t_edge = _trapezoid(p)
+    rect_z2 = p.t0**3 * (p.R2 - p.R3) / 12.0
+    taper_z2 = p.t0**3 * L / 12.0 if k == 0.0 else (p.t0**4 - t_edge**4) / (96.0 * k)
     a = p.R1 - p.R3
-    rect = p.t0 * (a**3 - L**3) / 3.0 + p.t0**3 * (p.R2 - p.R3) / 12.0
-    # taper, with u = R1 - r in [0, L] and t = t_edge + 2 k u
+    rect_r2 = p.t0 * (a**3 - L**3) / 3.0
     taper_r2 = t_edge * L**3 / 3.0 + k * L**4 / 2.0
-    taper_z2 = second_moment_Ir(p) - p.t0**3 * (p.R2 - p.R3) / 12.0
-    return rect + taper_r2 + taper_z2
+    I_r = rect_z2 + taper_z2
+    return FlangeSection(
+        area=p.t0 * (p.R2 - p.R3) + p.t0 * L - k * L**2,
+        I_r=I_r,
+        I_p=rect_r2 + taper_r2 + I_r,
+        t_f=p.t0 - 2.0 * (p.Rf0 - p.R2) * k,
+    )

@@ -29,7 +29,7 @@ import numpy as np
 
 from . import validation as V
 from .coefficients import Coefficients, derive
-from .parameters import JointParameters
+from .parameters import JointParameters, check_joint_parameters
 
 PHASES = ("tension-loading", "tension-unloading", "compression-loading", "compression-unloading")
 
@@ -203,7 +203,7 @@ def load_cycle(
     >>> r.phase[0], r.phase[-1]
     ('tension-loading', 'compression-unloading')
     """
-    V.joint_parameters("p", p)
+    check_joint_parameters("p", p)
     load_max = V.number("load_max", load_max, low=0.0, unit="N")
     comp = load_max if compression_max is None else V.number(
         "compression_max", compression_max, low=0.0, low_inclusive=True, unit="N")

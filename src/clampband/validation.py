@@ -149,16 +149,6 @@ def _g(v: float) -> str:
     return f"{v:g}"
 
 
-def joint_parameters(name: str, value):
-    """``value`` if it is a :class:`~clampband.parameters.JointParameters`."""
-    from .parameters import JointParameters
-
-    if not isinstance(value, JointParameters):
-        raise InputError(f"{name} = {_short(value)} is not a JointParameters (make one with "
-                         f"clampband.JointParameters(...) or clampband.presets.get(name))")
-    return value
-
-
 def flag(name: str, value) -> bool:
     """``value`` if it is a bool (or NumPy bool)."""
     if not isinstance(value, bool | np.bool_):

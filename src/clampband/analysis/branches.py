@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validation as V
+from ..contact import ATAN, law_is_exact
 from ..dynamics import DynamicSystem
 from ..errors import InputError
 from ..model.excitation import EXCITATION_FIELDS, HarmonicBase, harmonic
-from ..parameters import JointParameters
+from ..parameters import JointParameters, check_joint_parameters
 from ..solvers.hbm import (
     DEFAULT_HARMONICS,
     HarmonicBalance,
@@ -394,7 +395,7 @@ def start_state(params: JointParameters, frequency_hz: float, method: str,
     from ..solvers.base import SolverError
     from ..solvers.exact import steady_state as exact_steady_state
 
-    if method == "shooting" or params.mu == 0.0:
+    if method == "shooting" or law_is_exact(params.mu, ATAN):
         try:
             ss = exact_steady_state(DynamicSystem.from_params(params, excitation=excitation),
                                     frequency_hz)
@@ -638,7 +639,7 @@ def frequency_response_branches(params: JointParameters, f_from: float, f_to: fl
     BranchSet
     """
     if system is None:
-        V.joint_parameters("params", params)
+        check_joint_parameters("params", params)
         model = None
     else:
         model = (system, excitation, V.flag("condense", condense), hill_modes)

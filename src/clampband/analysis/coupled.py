@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..coefficients import static_line_load
 from ..errors import InputError
 from ..model.excitation import PAPER_AMPLITUDE_M, amplitude_of, harmonic
 from ..parameters import JointParameters
@@ -207,7 +206,6 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     method : a solver that takes assembled systems
     """
     from ..progress import Progress
-    from ..solvers.time_integration import harmonic_excitation, kernel_system
     from ..structures.coupling import coupled_system
 
     freqs = check_sweep(direction, freqs)
@@ -225,13 +223,9 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
     announce_estimate(cls, ms, freqs.size * len(DIRECTIONS[direction]), "coupled sweep",
                       progress)
     amp_at = dict(zip(freqs.tolist(), amps.tolist()))
-    S = kernel_system(ms)
     n = ms.n_dofs
     ir = names.index("z_r")
-    from ..model.paper import eq22_coefficients
-
-    e = eq22_coefficients(params, contact)
-    L = params.M / e.m
+    circumference = 2.0 * math.pi * params.R0  # the line loads' length (static convention)
     bar = Progress(freqs.size * len(DIRECTIONS[direction]), "coupled sweep", enabled=progress)
     sweeps = []
     for d in DIRECTIONS[direction]:
@@ -248,7 +242,7 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
             k[i] = ss.period_multiple
             if ss.ok:
                 q = ss.x[:, :n]
-                a = _accelerations(ms, S, ss, harmonic_excitation(Z, float(fs[i])))
+                a = _accelerations(ms, ss, Z, float(fs[i]))
                 disp[i] = 0.5 * np.ptp(q, axis=0)
                 acc[i] = 0.5 * np.ptp(a, axis=0)
                 odisp[i] = 0.5 * np.ptp(q @ R.T, axis=0)
@@ -256,9 +250,9 @@ def coupled_sweep(params: JointParameters, freqs, payload=None, adapter=None,
                 zr = q[:, ir]
                 zmax[i] = 2.0 * zr.max()
                 fopen[i] = float((zr > 0.0).mean())
-                p_line = _shell_line_load(cm, e.k_s, q, ss.t, Z, float(fs[i]))
-                force[i] = 0.5 * L * np.ptp(p_line)
-                pmax[i] = static_line_load(params, p_line.max())
+                p_line = _shell_line_load(cm, q, ss.t, Z, float(fs[i]))
+                force[i] = 0.5 * circumference * np.ptp(p_line)
+                pmax[i] = p_line.max()
             bar.update()
         sweeps.append(CoupledSweep(direction=d, freqs=fs,
                                    base_amplitude_m=np.array([amp_at[f] for f in fs.tolist()]),
@@ -370,10 +364,7 @@ def coupled_steady_state(params: JointParameters, frequency_hz: float, payload=N
     R = np.array([rows[o] for o in outs])
     pmax = zmax = math.nan
     if ss.ok:
-        from ..model.paper import eq22_coefficients
-
-        k_s = eq22_coefficients(params).k_s
-        pmax = float(static_line_load(params, _shell_line_load(cm, k_s, q, ss.t, Z, f).max()))
+        pmax = float(_shell_line_load(cm, q, ss.t, Z, f).max())
         zmax = float(2.0 * q[:, cm.system.dof_names.index("z_r")].max())
     return CoupledSteadyState(params=params, frequency_hz=f, amplitude_m=Z,
                               status=ss.status.value, message=ss.message,
@@ -383,31 +374,24 @@ def coupled_steady_state(params: JointParameters, frequency_hz: float, payload=N
                               line_load_max=pmax, opening_max=zmax)
 
 
-def _shell_line_load(cm, k_s: float, q, t, Z: float, f: float) -> np.ndarray:
-    """The shells' tension per unit length of Eq. (22), ``(k_s/2)(z - u) - k_s z_r`` (N/m,
-    per ``2 pi Rbar``) over a steady period; ``u`` the adapter's interface, or the base
-    ``Z sin(2 pi f t)`` without an adapter."""
-    names = cm.system.dof_names
-    iu = next((names.index(s) for s in names if s.startswith("adapter.")), None)
-    u = q[:, iu] if iu is not None else Z * np.sin(2 * math.pi * f * np.asarray(t))
-    return k_s / 2.0 * (q[:, cm.interface] - u) - k_s * q[:, names.index("z_r")]
+def _shell_line_load(cm, q, t, Z: float, f: float) -> np.ndarray:
+    """The shells' tension line load (N/m, per unit length of ``2 pi R0``, the static
+    levels' convention) over a steady period under the base sine ``Z sin(2 pi f t)``: the
+    joint block's rows (:class:`~clampband.model.band_block.BandBlock`)."""
+    s = Z * np.sin(2.0 * math.pi * f * np.asarray(t, float))
+    band = cm.band
+    return (q @ band.line_load_rows.T + np.multiply.outer(s, band.line_load_base))[:, 0]
 
 
 # --- the sector model between structures (bending) --------------------------------------
 
-def _accelerations(ms, S, ss, E) -> np.ndarray:
-    """``q''`` at every sample of a steady period, from the equations of motion."""
-    from ..solvers.time_integration import state_derivative
-
-    n = ms.n_dofs
-    a = np.empty((ss.x.shape[0], n))
-    out = np.empty(2 * n)
-    fe = np.empty(ms.n_joints)
-    for j, (t, y) in enumerate(zip(ss.t, ss.x)):
-        closed = np.array([y[dd] <= 0.0 for dd in ms.joint_dofs])
-        state_derivative(float(t), y, S, closed, 0, E, fe, out)
-        a[j] = out[n:]
-    return a
+def _accelerations(ms, ss, Z: float, f: float) -> np.ndarray:
+    """``q''`` at every sample of a steady period under the base sine ``Z sin(2 pi f t)``,
+    from the equations of motion (:meth:`MechanicalSystem.accelerations`)."""
+    w = 2.0 * math.pi * f
+    t = np.asarray(ss.t, float)
+    return ms.accelerations(ss.x, Z * np.sin(w * t), Z * w * np.cos(w * t),
+                            -Z * w * w * np.sin(w * t))
 
 
 @dataclass
@@ -512,7 +496,6 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
     """
     from ..capacity import JointStatics
     from ..progress import Progress
-    from ..solvers.time_integration import harmonic_excitation, kernel_system
     from ..structures.coupling import coupled_bending_system
     from .bending import _amplitudes
 
@@ -532,7 +515,6 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
     n, N = ms.n_dofs, model.sectors
     cos = np.cos(model.theta - model.direction_rad)
     dL = 2.0 * math.pi * params.R0 / N
-    S = kernel_system(ms)
     solver = amplitude_solver(cls, ms, freqs, amps, options)
     announce_estimate(cls, ms, freqs.size * len(DIRECTIONS[direction]),
                       "coupled bending sweep", progress)
@@ -563,7 +545,7 @@ def coupled_bending_sweep(params: JointParameters, freqs, payload=None, adapter=
                 r1["mom"][i] = 0.5 * np.ptp(mom)
                 r2["pmax"][i], r2["pmin"][i] = p.max(axis=0), p.min(axis=0)
                 r2["zmax"][i], r2["open"][i] = Z.max(axis=0), (Z > 0.0).mean(axis=0)
-                a = _accelerations(ms, S, ss, harmonic_excitation(float(A[i]), float(fs[i])))
+                a = _accelerations(ms, ss, float(A[i]), float(fs[i]))
                 odisp[i] = 0.5 * np.ptp(q @ R.T, axis=0)
                 oacc[i] = 0.5 * np.ptp(a @ R.T, axis=0)
                 if r1["rock"][i] > best[0]:

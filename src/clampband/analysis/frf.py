@@ -22,7 +22,7 @@ from .. import validation as V
 from ..dynamics import DynamicSystem, linear_reference_amplitude
 from ..errors import InputError
 from ..model.excitation import HarmonicBase, harmonic
-from ..parameters import JointParameters
+from ..parameters import JointParameters, check_joint_parameters
 from ..progress import Progress
 from ..solvers.base import CLASSIFIED, Status, get_solver
 from .harmonics import ResponseSummary, summarise
@@ -605,7 +605,7 @@ def frequency_sweep(params: JointParameters | DynamicSystem, freqs, direction: s
         excitation = params.excitation if excitation is None else excitation
         params = params.params
     excitation = harmonic(excitation)
-    V.joint_parameters("params", params)
+    check_joint_parameters("params", params)
     V.choice("direction", direction, ("up", "down", "both"))
     solver_cls = get_solver(method)  # fail early on an unknown method
     freqs = np.sort(V.frequencies("freqs", freqs, MAX_POINTS))

@@ -7,7 +7,6 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..dynamics import I_KS
 from ..solvers.base import Status, SteadyState
 from .joint_margins import axisymmetric_loads
 
@@ -129,8 +128,7 @@ def summarise(ss: SteadyState, max_order: float = 10.0,
                                transient_time=ss.transient_time)
     z, zr = ss.x[:, 0], ss.x[:, 1]
     k = ss.period_multiple
-    loads = (nan, nan) if system is None else axisymmetric_loads(
-        ss, float(system.P[I_KS]), system.params, system.amplitude_m)
+    loads = (nan, nan) if system is None else axisymmetric_loads(ss, system)
     return ResponseSummary(
         frequency_hz=ss.frequency_hz,
         period_multiple=k,

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..capacity import JointStatics
-from ..coefficients import ROTATION_LIMIT_RAD, opening_limit, static_line_load
+from ..coefficients import ROTATION_LIMIT_RAD, opening_limit
 from ..parameters import JointParameters
 
 
@@ -239,17 +239,18 @@ def summary_lines(limits: JointLimits, parts) -> list[str]:
     return lines
 
 
-def axisymmetric_loads(ss, k_s: float, params: JointParameters, Z_H: float
-                       ) -> tuple[float, float]:
+def axisymmetric_loads(ss, system) -> tuple[float, float]:
     """Largest tension line load (N/m, per unit length of ``2 pi R0``) and largest
-    opening ``Z_R = 2 z_r`` (m) of a steady state of Eq. (22) under
-    ``z_H = Z_H sin(2 pi f t)``; NaN for a point without a steady state.
+    opening ``Z_R = 2 z_r`` (m) of a steady state of Eq. (22) (``system``, a
+    :class:`~clampband.dynamics.DynamicSystem`) under its base sine; NaN for a point
+    without a steady state.
 
     The line load is the shell's ``k_s ((z - z_H)/2 - z_r)`` of Eq. (22) (per
-    ``2 pi Rbar``), put into the static convention.
+    ``2 pi Rbar``), in the static convention: the joint block's rows.
     """
     if not ss.ok or len(ss.x) == 0 or not np.all(np.isfinite(ss.x[:, :2])):
         return math.nan, math.nan
-    zh = Z_H * np.sin(2.0 * math.pi * ss.frequency_hz * np.asarray(ss.t))
-    p = k_s * (0.5 * (ss.x[:, 0] - zh) - ss.x[:, 1])
-    return float(static_line_load(params, p.max())), float(2.0 * ss.x[:, 1].max())
+    zh = system.amplitude_m * np.sin(2.0 * math.pi * ss.frequency_hz * np.asarray(ss.t))
+    band = system.band
+    p = ss.x[:, :2] @ band.line_load_rows[0] + zh * band.line_load_base[0]
+    return float(p.max()), float((ss.x[:, :2] @ band.opening_rows[0]).max())

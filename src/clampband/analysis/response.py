@@ -12,7 +12,7 @@ from ..coefficients import derive, static_line_load
 from ..dynamics import DynamicSystem
 from ..errors import InputError
 from ..model.excitation import HarmonicBase, harmonic
-from ..parameters import JointParameters
+from ..parameters import JointParameters, check_joint_parameters
 from ..solvers.base import Status, SteadyState, get_solver
 from .harmonics import ResponseSummary, summarise
 from .joint_margins import JointLimits, summary_lines
@@ -113,7 +113,7 @@ def steady_response(params: JointParameters, frequency_hz: float, method: str = 
     ``contact``: an identified contact law (see ``DynamicSystem.from_params``);
     ``excitation``: a HarmonicBase or an amplitude ``Z_H`` (m), default the paper's 1 mm.
     """
-    V.joint_parameters("params", params)
+    check_joint_parameters("params", params)
     f = V.frequency("frequency_hz", frequency_hz)
     if x0 is not None:
         x0 = _initial_state(x0)
@@ -272,7 +272,7 @@ def jump_in_time(params: JointParameters, f1: float, f2: float, hold_s: float = 
     from ..model.excitation import FrequencySchedule
     from ..solvers.time_integration import simulate
 
-    V.joint_parameters("params", params)
+    check_joint_parameters("params", params)
     f1, f2 = V.frequency("f1", f1), V.frequency("f2", f2)
     if f2 == f1:  # no step: nothing could jump
         raise InputError(f"f2 = {f2:g} Hz equals f1; allowed: a frequency other than f1 "

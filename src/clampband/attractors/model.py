@@ -23,7 +23,9 @@ import math
 
 import numpy as np
 
+from ..dynamics import STATE_NAMES, STATE_UNITS
 from ..errors import InputError
+from ..parameters import check_joint_parameters
 from ..solvers.base import SteadyState
 
 
@@ -146,8 +148,8 @@ class JointModel(OrbitModel):
         The base's (default the paper's 1 mm, Sec. 5.1).
     """
 
-    state_names = ("z", "z_r", "dz", "dz_r")
-    state_units = ("m", "m", "m/s", "m/s")
+    state_names = STATE_NAMES
+    state_units = STATE_UNITS
     response = 0
 
     def __init__(self, params, settings: dict | None = None, box_factor: float = 5.0,
@@ -156,7 +158,7 @@ class JointModel(OrbitModel):
         from ..dynamics import DynamicSystem
         from ..solvers import exact
 
-        self.params = V.joint_parameters("params", params)
+        self.params = check_joint_parameters("params", params)
         check_dissipation(self.params)
         self.system = DynamicSystem.from_params(params, excitation=excitation)
         self.settings = exact.check_exact_settings(settings or {})
@@ -250,10 +252,8 @@ class JointModel(OrbitModel):
         and the largest ``Z_R = 2 z_r``
         (:func:`~clampband.analysis.joint_margins.axisymmetric_loads`); no rotation."""
         from ..analysis.joint_margins import axisymmetric_loads
-        from ..dynamics import I_KS
 
-        p, z = axisymmetric_loads(ss, float(self.system.P[I_KS]), self.params,
-                                  self.system.amplitude_m)
+        p, z = axisymmetric_loads(ss, self.system)
         return p, z, None
 
 

@@ -32,6 +32,7 @@ from .. import validation as V
 from ..analysis.continuation import ReturnMapProblem
 from ..errors import InputError, SolverError
 from ..model.excitation import PAPER_AMPLITUDE_M
+from ..parameters import check_joint_parameters
 from ..solvers.base import SteadyState
 from .model import OrbitModel, check_dissipation
 
@@ -65,7 +66,7 @@ class SectorModel(OrbitModel):
         from ..solvers.exact import ExactSolver
         from ..solvers.exact_assembled import MAX_ELEMENTS
 
-        self.params = V.joint_parameters("params", params)
+        self.params = check_joint_parameters("params", params)
         check_dissipation(self.params)
         self.bending = bending_system(self.params, sectors, input_axes, direction_deg)
         if self.bending.sectors > MAX_ELEMENTS:

@@ -119,10 +119,10 @@ def initial_delta_T(p: JointParameters, g: FEGeometry) -> float:
     compliance are corrected afterwards from the achieved belt force.
     """
     from ..coefficients import mean_flange_radius
-    from ..section import area
+    from ..section import flange_section
 
     A_b = g.belt_thickness * 2.0 * g.belt_half_width
-    u = (p.S / p.Rb / 2.0) * mean_flange_radius(p) ** 2 / (p.E * area(p))
+    u = (p.S / p.Rb / 2.0) * mean_flange_radius(p) ** 2 / (p.E * flange_section(p).area)
     strain = p.S / (g.E_belt * A_b) + u / p.Rb
     return -strain / g.expansion_belt
 

@@ -51,11 +51,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..coefficients import static_line_load
 from ..errors import InputError
 from ..parameters import JointParameters
-from .joint import ClampBandJoint
-from .paper import eq22_coefficients, modal_damping_matrix, paper_system
+from .band_block import add_clamp_band
+from .paper import eq22_coefficients, modal_damping_matrix, paper_assembly
 from .structure import LinearStructure
 from .system import MechanicalSystem
 
@@ -176,13 +175,11 @@ def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
         if lateral:
             raise InputError("input = lateral needs sectors >= 3 (one sector has no "
                              "rocking DOF); allowed with sectors = 1: axial")
-        ms = paper_system(p, contact)
-        to_R0 = static_line_load(p, 1.0)  # line loads per unit length of 2 pi R0
-        rows = np.array([[e.k_s / 2.0, -e.k_s]]) * to_R0
+        ms, block = paper_assembly(p, contact)
         return BendingModel(system=ms, sectors=1, theta=theta, direction_rad=psi,
-                            input_axes=input_axes, line_load_rows=rows,
-                            line_load_base=np.array([-e.k_s / 2.0]) * to_R0,
-                            opening_rows=np.array([[0.0, 2.0]]),
+                            input_axes=input_axes, line_load_rows=block.line_load_rows,
+                            line_load_base=block.line_load_base,
+                            opening_rows=block.opening_rows,
                             rocking_inertia=p.I_cg + p.M * p.h_cg ** 2)
     w = e.r0 / 2.0  # the payload rows' weight: symmetric matrices (as in paper_system)
     length = p.M / e.m  # 2 pi Rbar: the circumference of the paper's payload mass per length
@@ -193,25 +190,14 @@ def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
     Mm[0, 0] = w * e.m
     Mm[1, 1] = w * inertia / length
     ba[1] = lateral * w * p.M * p.h_cg / length
-    rows = np.zeros((N, n))
-    opening = np.zeros((N, n))
-    for i in range(N):
-        a = np.zeros(n)  # w_i = a . q: the payload's axial displacement at the sector
-        a[0], a[1] = 1.0, p.R0 * math.cos(theta[i] - psi)
-        r = 2 + i
-        er = np.zeros(n)
-        er[r] = 1.0
-        K += (w * e.k_s / 2.0 * np.outer(a, a) - w * e.k_s * (np.outer(a, er) + np.outer(er, a))
-              + (e.k_r + e.k_s * e.r0) * np.outer(er, er)) / N
-        C += (w * e.c * np.outer(a, a) + w * e.c_pr * np.outer(a, er) + e.c_rp * np.outer(er, a)
-              + e.c_r_open * np.outer(er, er)) / N
-        Mm[r, r] = e.m_r / N
-        b += axial * (w * e.k_s / 2.0 * a - w * e.k_s * er) / N
-        bv += axial * w * e.c_base * a / N
-        # the shell's tension per unit length of Eq. (22) (2 pi Rbar), given per unit
-        # length of 2 pi R0 (the static levels' convention: the same total force)
-        rows[i] = static_line_load(p, e.k_s / 2.0 * a - e.k_s * er)
-        opening[i, r] = 2.0
+    # the payload's axial displacement at sector i: z + R0 cos(theta_i - psi) phi
+    attach = np.zeros((N, n))
+    attach[:, 0] = 1.0
+    attach[:, 1] = p.R0 * np.cos(theta - psi)
+    names = ("z", "phi") + tuple(f"z_r{i}" for i in range(1, N + 1))
+    block = add_clamp_band(p, e, Mm, C, K, b, attach, np.full(N, -axial), range(2, n), names,
+                           smoothing_eps(p, input_axes), bv=bv, payload_damping=True,
+                           base_velocity=axial)
     if int(p.damping_model) == 3:
         # the ratio on every closed mode of the assembled system, the rocking mode too, on
         # the velocities relative to the base: the axial input's rigid motion is z = z_H
@@ -219,21 +205,13 @@ def bending_system(p: JointParameters, sectors: int, input_axes: str = "axial",
         C = modal_damping_matrix(Mm, K + np.diag(np.r_[0.0, 0.0, np.full(N, e.k_p / N)]),
                                  p.xi)
         bv = axial * C[:, 0]
-    names = ("z", "phi") + tuple(f"z_r{i}" for i in range(1, N + 1))
     structure = LinearStructure(M=Mm, C=C, K=K, base=b, base_velocity=bv, base_acceleration=ba,
                                 dof_names=names, name=f"bending structure ({N} sectors)")
-    joints = tuple(
-        ClampBandJoint(dof=names[2 + i], k_p=e.k_p / N,
-                       damping_closed=(e.c_r_closed - e.c_r_open) / N, lever=e.lever,
-                       half_ps=e.half_ps / N, alpha_rad=e.alpha_rad, mu=e.mu,
-                       eps=smoothing_eps(p, input_axes),
-                       preload_moment=e.preload_moment / N, name=f"clamp band sector {i + 1}")
-        for i in range(N))
-    ms = MechanicalSystem(structure, joints, name=f"bending model, {N} sectors")
+    ms = MechanicalSystem(structure, block.joints, name=f"bending model, {N} sectors")
     return BendingModel(system=ms, sectors=N, theta=theta, direction_rad=psi,
-                        input_axes=input_axes, line_load_rows=rows,
-                        line_load_base=static_line_load(p, np.full(N, -axial * e.k_s / 2.0)),
-                        opening_rows=opening, rocking_inertia=inertia)
+                        input_axes=input_axes, line_load_rows=block.line_load_rows,
+                        line_load_base=block.line_load_base,
+                        opening_rows=block.opening_rows, rocking_inertia=inertia)
 
 
 def linear_rocking_frequency_hz(p: JointParameters, contact=None) -> float:

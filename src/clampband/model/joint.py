@@ -109,6 +109,18 @@ class ClampBandJoint:
         raise InputError(f"state = {state!r}: the affine force is defined for the closed and "
                          "slipping states (0, 1, 2); stick (3) is a constraint")
 
+    def force(self, u, v):
+        """``f(u, u')`` for arrays of the opening ``u`` (m) and its rate ``u'`` (m/s), the
+        friction direction smoothed to ``(2/pi) arctan(u'/eps)`` (Sec. 3.3): the law the
+        time solver integrates, for quantities derived from a computed orbit."""
+        u, v = np.asarray(u, float), np.asarray(v, float)
+        s = (2.0 / math.pi) * np.arctan(v / self.eps)
+        ca, sa = math.cos(self.alpha_rad), math.sin(self.alpha_rad)
+        f_open = -self.lever * wedge_ratio(s, self.half_ps, ca, sa, self.mu)
+        f_closed = (-self.k_p * u - self.damping_closed * v
+                    - self.lever * self.half_ps * ca / sa)
+        return np.where(u <= 0.0, f_closed, f_open) + self.preload_moment
+
     def kernel_row(self) -> np.ndarray:
         """The element's parameters as one row of the compiled kernels (``J_*`` layout)."""
         r = np.empty(N_JP)

@@ -25,7 +25,7 @@ import numpy as np
 from ..coefficients import derive
 from ..errors import InputError
 from ..parameters import JointParameters
-from .joint import ClampBandJoint
+from .band_block import add_clamp_band
 from .structure import LinearStructure
 from .system import MechanicalSystem
 
@@ -159,40 +159,33 @@ def paper_system(p: JointParameters, contact=None, sectors: int = 1) -> Mechanic
     Eq. (22) exactly. The excitation ``z_H = Z_H sin(2 pi f t)`` is not part of
     it (the solver's ``excitation``). ``contact``: see :func:`eq22_coefficients`.
     """
+    return paper_assembly(p, contact, sectors)[0]
+
+
+def paper_assembly(p: JointParameters, contact=None, sectors: int = 1):
+    """``(MechanicalSystem, BandBlock)`` of :func:`paper_system`: the system and its
+    joint block's line-load and opening rows (:mod:`clampband.model.band_block`)."""
     if isinstance(sectors, bool) or not isinstance(sectors, int) or not 1 <= sectors <= 4096:
         raise InputError(f"sectors = {sectors!r}; allowed: an integer in 1..4096")
     e = eq22_coefficients(p, contact)
     N = sectors
     w = e.r0 / 2.0  # the payload row's weight: symmetric matrices
     n = 1 + N
-    M = [[0.0] * n for _ in range(n)]
-    C = [[0.0] * n for _ in range(n)]
-    K = [[0.0] * n for _ in range(n)]
-    base = [w * e.k_s / 2.0] + [-e.k_s * e.r0 / 2.0 / N] * N
-    base_velocity = [w * e.c_base] + [e.c_base_r / N] * N
-    M[0][0], C[0][0], K[0][0] = w * e.m, w * e.c, w * e.k_s / 2.0
-    for i in range(1, n):
-        M[i][i] = e.m_r / N
-        C[i][i] = e.c_r_open / N
-        C[0][i] = w * e.c_pr / N  # the modal model's coupling (else 0)
-        C[i][0] = e.c_rp / N
-        K[i][i] = (e.k_r + e.k_s * e.r0) / N
-        K[0][i] = -w * e.k_s / N
-        K[i][0] = -e.k_s * e.r0 / 2.0 / N
+    M, C, K = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    base, base_velocity = np.zeros(n), np.zeros(n)
+    M[0, 0] = w * e.m  # the rigid payload; every sector's shells hang from it
+    names = ("z", "z_r") if N == 1 else ("z",) + tuple(f"z_r{i}" for i in range(1, n))
+    attach = np.zeros((N, n))
+    attach[:, 0] = 1.0
+    block = add_clamp_band(p, e, M, C, K, base, attach, np.full(N, -1.0), range(1, n), names,
+                           e.eps, bv=base_velocity, payload_damping=True, base_velocity=1.0)
     if int(p.damping_model) == 3 and N > 1:
         # the ratio on every closed mode of the sectors' system (the sector-to-sector ones
         # too), on the velocities relative to the base (its rigid motion is z = z_H)
-        C = modal_damping_matrix(M, np.array(K) + np.diag([0.0] + [e.k_p / N] * N), p.xi)
+        C = modal_damping_matrix(M, K + np.diag([0.0] + [e.k_p / N] * N), p.xi)
         base_velocity = C[:, 0]
-    names = ("z", "z_r") if N == 1 else ("z",) + tuple(f"z_r{i}" for i in range(1, n))
     structure = LinearStructure(M=M, C=C, K=K, base=base, dof_names=names,
                                 base_velocity=base_velocity, name="Eq. (22) structure")
-    joints = tuple(
-        ClampBandJoint(dof=names[i], k_p=e.k_p / N, damping_closed=(e.c_r_closed
-                       - e.c_r_open) / N, lever=e.lever, half_ps=e.half_ps / N,
-                       alpha_rad=e.alpha_rad, mu=e.mu, eps=e.eps,
-                       preload_moment=e.preload_moment / N,
-                       name="clamp band" if N == 1 else f"clamp band sector {i}")
-        for i in range(1, n))
-    return MechanicalSystem(structure, joints, name="Eq. (22)" if N == 1
-                            else f"Eq. (22), {N} sectors")
+    ms = MechanicalSystem(structure, block.joints, name="Eq. (22)" if N == 1
+                          else f"Eq. (22), {N} sectors")
+    return ms, block

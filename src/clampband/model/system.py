@@ -109,6 +109,48 @@ class MechanicalSystem:
         raise InputError(f"{self.name}: no consistent contact state at rest (the joints' "
                          "contact alternates); check the structure's stiffness")
 
+    def accelerations(self, x, zh, zhd, zhdd=0.0, dofs=None) -> np.ndarray:
+        """``q''`` (n_samples, n) from the equations of motion at states ``x``
+        (n_samples, 2 n: ``q`` then ``q'``) under the base motion ``zh``, ``zhd``, ``zhdd``
+        (arrays of n_samples or numbers), the elements' forces by :meth:`ClampBandJoint.force`.
+
+        ``dofs``: only these DOFs' accelerations (n_samples, len(dofs)); an element whose
+        force does not reach them through ``M^-1`` is not evaluated (the payload of
+        Eq. (22): its row holds no joint force).
+        """
+        n = self.n_dofs
+        x = np.atleast_2d(np.asarray(x, float))
+        ns = x.shape[0]
+        A, a_b, a_v, a_a, a_0, reach = self._acceleration_rows(
+            tuple(range(n)) if dofs is None else tuple(int(d) for d in dofs))
+        out = a_0 - x[:, :2 * n] @ A.T
+        for values, row in ((zh, a_b), (zhd, a_v), (zhdd, a_a)):
+            if row is not None:
+                out += np.multiply.outer(np.broadcast_to(np.asarray(values, float), (ns,)), row)
+        for e, d, col in reach:
+            out += np.multiply.outer(e.force(x[:, d], x[:, n + d]), col)
+        return out
+
+    def _acceleration_rows(self, dofs: tuple[int, ...]):
+        """``M^-1`` applied to each term of the equations of motion, for the rows ``dofs``:
+        ``(M^-1 [K C], M^-1 b, M^-1 b_v, M^-1 b_a, M^-1 f0, elements that reach them)``;
+        once per system and selection (frozen: kept in the instance's dict)."""
+        cache = self.__dict__.setdefault("_acceleration_rows_cache", {})
+        if dofs not in cache:
+            s = self.structure
+            Minv = np.linalg.inv(s.M)[list(dofs)]
+
+            def term(v):
+                r = Minv @ v
+                return None if not np.any(r) else r
+
+            reach = tuple((e, d, Minv[:, d].copy()) for e, d in zip(self.joints, self.joint_dofs)
+                          if np.any(Minv[:, d] != 0.0))
+            cache[dofs] = (np.hstack([Minv @ s.K, Minv @ s.C]), term(s.base),
+                           term(s.base_velocity), term(s.base_acceleration),
+                           Minv @ s.constant_force, reach)
+        return cache[dofs]
+
     def kernel_data(self) -> dict:
         """Arrays for the compiled kernels: ``M, C, K, b, bv, ba, f0`` and the elements'
         DOFs ``jd`` and parameter rows ``jp`` (see :mod:`clampband.model.joint`)."""

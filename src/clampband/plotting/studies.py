@@ -150,7 +150,7 @@ def plot_calibration(res, ax=None):
 def plot_damping_comparison(cmp, ax=None):
     """The primary resonance amplitude and the 5 Hz interface load under each damping model.
 
-    ``cmp``: a :class:`~clampband.analysis.damping.DampingComparison`. With ``ax`` the
+    ``cmp``: a :class:`~clampband.studies.damping.DampingComparison`. With ``ax`` the
     interface loads are drawn there alone; without it a figure with both panels.
     """
     models = list(cmp.models)

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import validation as V
 from ..errors import InputError, SolverError
+from ..parameters import check_joint_parameters
 from .model import ReleaseModel
 from .profile import ReleaseProfile
 from .result import ReleaseResult
@@ -118,7 +118,7 @@ def prepare(params, *, release_time: float | None = None,
     """
     from ..resources import check_memory
 
-    p = V.joint_parameters("params", params)  # a preset name: clampband.release
+    p = check_joint_parameters("params", params)  # a preset name: clampband.release
     s = settings or ReleaseSettings()
     if not isinstance(s, ReleaseSettings):
         raise InputError(f"settings = {s!r}: expected ReleaseSettings")

@@ -46,9 +46,9 @@ from ..analysis.harmonics import fundamental
 from ..analysis.joint_margins import JointLimits, JointMargins, frequency_ranges, summary_lines
 from ..analysis.stepping import carried_state
 from ..coefficients import dynamic_circumference, static_line_load
-from ..dynamics import I_C, I_CB, I_CPR, I_KS, I_M, DynamicSystem
+from ..dynamics import DynamicSystem
 from ..errors import InputError
-from ..parameters import JointParameters
+from ..parameters import JointParameters, check_joint_parameters
 from ..progress import Progress
 from ..solvers.base import Status, get_solver
 from .spec import G0_M_S2, SineSpec
@@ -185,11 +185,9 @@ def verdict(freqs, values, threshold: float, worst: str, scale: float, unit: str
 
 def payload_acceleration(system: DynamicSystem, x, zh, zhd) -> np.ndarray:
     """``z''`` of Eq. (22) (m/s^2) at states ``x`` (n, 4), base displacements ``zh`` and
-    velocities ``zhd`` (these enter with the relative damping model only)."""
-    P = system.P
-    x = np.asarray(x, float)
-    return (0.5 * P[I_KS] * (zh - x[:, 0]) + P[I_KS] * x[:, 1] - P[I_C] * x[:, 2]
-            - P[I_CPR] * x[:, 3] + P[I_CB] * np.asarray(zhd, float)) / P[I_M]
+    velocities ``zhd`` (these enter with the relative and modal damping models only): the
+    payload's row of the equations of motion (it holds no joint force)."""
+    return system.assembly.accelerations(x, zh, zhd, dofs=(0,))[:, 0]
 
 
 def interface_force(system: DynamicSystem, x, zh) -> np.ndarray:
@@ -197,12 +195,13 @@ def interface_force(system: DynamicSystem, x, zh) -> np.ndarray:
 
     The shell's tension per unit length of Eq. (22) times the length the payload is
     spread over, so that ``T = -(M z'' + c 2 pi Rbar z')`` (the payload's own equation;
-    :func:`~clampband.coefficients.dynamic_circumference`).
+    :func:`~clampband.coefficients.dynamic_circumference`); computed as the joint block's
+    line load (per unit length of ``2 pi R0``) times ``2 pi R0``, the same total force.
     """
-    P = system.P
+    band = system.band
     x = np.asarray(x, float)
-    L = dynamic_circumference(system.params)
-    return L * P[I_KS] * (0.5 * (x[:, 0] - zh) - x[:, 1])
+    p_line = x[:, :2] @ band.line_load_rows[0] + np.asarray(zh, float) * band.line_load_base[0]
+    return 2.0 * math.pi * system.params.R0 * p_line
 
 
 @dataclass
@@ -554,7 +553,7 @@ def stepped_sine(params: JointParameters | DynamicSystem, spec: SineSpec, freqs=
     """
     V.choice("direction", direction, ("up", "down"))
     if not isinstance(params, DynamicSystem):
-        V.joint_parameters("params", params)
+        check_joint_parameters("params", params)
     if not isinstance(spec, SineSpec):
         raise InputError(f"spec = {spec!r} is not a SineSpec (read one with "
                          f"clampband.sine.read_spec or make one with SineSpec(...))")
@@ -608,7 +607,7 @@ def worst_case_sine(params: JointParameters | DynamicSystem, spec: SineSpec, fre
     if not isinstance(spec, SineSpec):
         raise InputError(f"spec = {spec!r} is not a SineSpec")
     system = params if isinstance(params, DynamicSystem) else DynamicSystem.from_params(
-        V.joint_parameters("params", params))
+        check_joint_parameters("params", params))
     f = default_grid(spec) if freqs is None else np.sort(V.frequencies("freqs", freqs))
     samples = V.integer("samples", samples, 1)
     kmax = V.integer("kmax", kmax, 1, 64)

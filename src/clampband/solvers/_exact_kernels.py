@@ -121,7 +121,8 @@ def build_system_data(system: DynamicSystem) -> dict:
 
     Built from :meth:`DynamicSystem.matrices`, :meth:`~DynamicSystem.base_forcing`
     and :meth:`~DynamicSystem.constant_forcing` so that the closed forms agree
-    with Eq. (22) as coded in :func:`clampband.dynamics.rhs_kernel`.
+    with Eq. (22) as the time solver integrates it
+    (:func:`clampband.solvers.time_integration.state_derivative`).
     """
     P = system.P
     fvc = P[I_HPS] * P[I_CA] / P[I_SA]

@@ -58,7 +58,8 @@ class SteadyState:
     frequency_hz : excitation frequency f (Hz)
     period_multiple : k, the response period is k / f (1: period-1, 2: 1/2 subharmonic)
     t : sample times over one response period, from 0, uniform, endpoint excluded (s)
-    x : states at ``t``, shape (len(t), 4): z, z_r, dz/dt, dz_r/dt
+    x : states at ``t``, shape (len(t), 2 n) for a system of n DOFs: the displacements,
+        then the velocities (the paper's model: z, z_r, dz/dt, dz_r/dt, in m and m/s)
     x0 : state at the start of the period (phase 0 of the excitation)
     status : :class:`Status`
     message : human-readable detail (reason of a failure)

@@ -45,7 +45,9 @@ period check and the failure sampling) runs compiled in one call,
 :func:`clampband.solvers._exact_kernels.steady_point`; this module checks the
 input, and turns the kernel's outcome codes into a :class:`SteadyState` and its
 messages. ``_map``, ``_newton``, ``_sample`` are thin wrappers of the same
-kernels (used by :mod:`clampband.analysis.bifurcations`).
+kernels, for the steps outside the pipeline: the flip search, the shooting of a
+given orbit (:meth:`ExactSolver.shoot`) and the naming of a response that is not
+periodic.
 
 Semantics of :func:`steady_state` are those of a stepped-sine test: from
 ``x0`` the exact trajectory is integrated for ``settle_periods`` periods, the
@@ -113,9 +115,19 @@ import numpy as np
 from .. import validation as V
 from ..dynamics import I_ZH, DynamicSystem
 from . import _exact_kernels as K
+from ._exact_shared import (  # noqa: F401  (KernelError and classified are used by others)
+    _ERR_STATUS,
+    FLIP_PUSHES,
+    FLIP_STEP_BUDGET,
+    KernelError,
+    _err_message,
+    _kernel_error,
+    _point_args,
+    classified,
+    repeat_tolerance,
+)
 from .base import (
     InputError,
-    SolverError,
     Status,
     SteadyState,
     SteadyStateSolver,
@@ -147,12 +159,6 @@ __all__ = ["DEFAULTS", "ExactModel", "periodic_map", "simulate", "steady_state",
 
 STATE_NAMES = K.STATE_NAMES
 
-_ERR_STATUS = {K.ERR_SWITCHES: Status.TOO_MANY_SWITCHES, K.ERR_STEPS: Status.NO_CONVERGENCE,
-               K.ERR_NONFINITE: Status.DIVERGED, K.ERR_BUDGET: Status.BUDGET_EXHAUSTED}
-
-
-class KernelError(SolverError):
-    """A failure inside the compiled integration (``status``: a :class:`Status`)."""
 
 
 def check_exact_settings(settings: dict | None) -> dict:
@@ -164,9 +170,6 @@ def check_exact_settings(settings: dict | None) -> dict:
     if settings is None:
         return dict(DEFAULTS)
     return check_settings("exact solver", settings, SETTINGS, DEFAULTS)
-
-
-_settings = check_exact_settings  # the name used by clampband.analysis
 
 
 class ExactModel:
@@ -250,33 +253,6 @@ class ExactModel:
         return int(st), starts
 
 
-def _err_message(err, s, t, t_stop, t_reached=None, frequency_hz=None):
-    if err == K.ERR_BUDGET:
-        where = f" at {frequency_hz:g} Hz" if frequency_hz is not None else ""
-        return (f"computation budget exhausted{where}: step budget of {s['max_steps']} "
-                f"bounded steps (setting max_steps) used up between t = {t:.6g} s and "
-                f"{t_stop:.6g} s; raise max_steps, or lower max_retries / retry_periods")
-    if err == K.ERR_SWITCHES:
-        return (f"more than {s['max_switches_per_period']} contact/friction switches per "
-                f"period between t = {t:.6g} s and {t_stop:.6g} s"
-                + (f", stopped at t = {t_reached:.9g} s" if t_reached is not None else "")
-                + " (Zeno-like accumulation, "
-                "chatter); raise max_switches_per_period to go on")
-    if err == K.ERR_STEPS:
-        return (f"more than {s['max_steps_per_period']} bounded steps per period between "
-                f"t = {t:.6g} s and {t_stop:.6g} s (persistent grazing)")
-    return f"state not finite between t = {t:.6g} s and {t_stop:.6g} s"
-
-
-def _kernel_error(err, s, frequency_hz=None):
-    """The :class:`KernelError` of a kernel error record ``(code, t, t_stop, t_reached)``."""
-    code = int(err[K.E_CODE])
-    tr = float(err[K.E_TREACHED])
-    return KernelError(_err_message(code, s, float(err[K.E_TA]), float(err[K.E_TB]),
-                                    None if math.isnan(tr) else tr, frequency_hz),
-                       _ERR_STATUS[code])
-
-
 def _limits(s):
     """Integration limits of the settings, typed for the kernels."""
     return (int(s["max_switches_per_period"]), float(s["t_tol"]), float(s["h_floor"]),
@@ -348,7 +324,7 @@ def periodic_map(system: DynamicSystem, frequency_hz: float, x0: np.ndarray, k: 
     >>> M.shape
     (4, 4)
     """
-    s = _settings(settings)
+    s = check_exact_settings(settings)
     model = ExactModel.of(system)
     fd = model.freq(float(frequency_hz))
     return _map(model, x0, int(k), fd, 1.0 / float(frequency_hz), s)
@@ -380,7 +356,7 @@ def simulate(system: DynamicSystem, frequency_hz, x0: np.ndarray | None, t_end: 
     state_codes : ndarray (n,) of int
         0 closed, 1 open-opening, 2 open-closing, 3 stick (:data:`STATE_NAMES`).
     """
-    s = _settings(settings)
+    s = check_exact_settings(settings)
     model = ExactModel.of(system)
     if np.ndim(frequency_hz) == 0:
         schedule = [(0.0, float(frequency_hz))]
@@ -481,15 +457,6 @@ def _orbit_extra(mult, st0, xs, codes, k) -> dict:
     )
 
 
-#: bounded steps the flip search may take in all (a converged point takes ~1e4 to 5e4)
-FLIP_STEP_BUDGET = 400_000
-#: sizes of the push off the unstable orbit along its flip eigenvector (in units of the
-#: state's scale): past a subcritical doubling the stable period-2k orbit lies far from
-#: the period-k one (0.63 of the scale at alpha = 10 deg, 218.75 Hz), where the
-#: trajectory would take ~600 periods to get to (the multiplier is -1.0095)
-FLIP_PUSHES = (1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0)
-
-
 def _flip_orbit(model, x, f, s, periods, deltas=FLIP_PUSHES):
     """The stable period-2k orbit beside an unstable period-k orbit that lost stability by a flip.
 
@@ -582,39 +549,6 @@ def _shoot_stable(model, y, k, f, s, scale, avoid, periods, stats):
 
 
 
-def classified(one_period, scales, x, T: float, status, message: str, extra: dict):
-    """``(status, message)`` of a point with no stable periodic orbit from ``x``.
-
-    Named by its evidence where :func:`clampband.solvers.nonperiodic.classify` settles
-    it (the evidence goes into ``extra``); else the given ones, with what the evidence
-    found (a recurrence) added to the message, or unchanged on a numerical failure while
-    following the trajectory. ``one_period(x) -> (P(x), M)``, ``scales(starts)`` the
-    state's scale over some period starts.
-    """
-    from .nonperiodic import classify
-
-    try:
-        scale = scales(np.vstack([x, one_period(x)[0]]))
-        kind, text, evidence = classify(one_period, x, scale, T)
-    except KernelError:
-        return status, message
-    if kind is None:
-        return status, message + (f"; {text}" if text else "")
-    extra.update(evidence)
-    return kind, text
-
-
-def repeat_tolerance(s) -> float:
-    """The scaled distance below which a sampled orbit repeats itself: the kernels' own
-    test of a minimal period (``_minimal_period``), for ``shoot``'s check.
-
-    Newton on the ``k T`` map also converges to an orbit of a shorter period run ``k/d``
-    times (past a period doubling, the period-2 branch's guess falls onto the period-1
-    orbit): such an orbit is not on the period-``k`` branch.
-    """
-    return max(K.MINIMAL_PERIOD_FACTOR * float(s["newton_tol"]), K.MINIMAL_PERIOD_FLOOR)
-
-
 def _check_x0(x0, model) -> np.ndarray:
     if x0 is None:
         return np.array(model.rest, dtype=float)
@@ -626,15 +560,6 @@ def _check_x0(x0, model) -> np.ndarray:
         raise V.InputError(f"x0 = {x0!r}: expected 4 finite numbers (z, z_r, dz/dt, dz_r/dt) "
                            "or None (rest)")
     return x
-
-
-def _point_args(s):
-    """The typed settings arguments of :func:`_exact_kernels.steady_point`."""
-    return (int(s["kmax"]), float(s["newton_tol"]), int(s["max_newton"]),
-            int(s["max_switches_per_period"]), int(s["samples_per_period"]),
-            int(s["settle_periods"]), float(s["detect_tol"]), int(s["retry_periods"]),
-            int(s["max_retries"]), float(s["t_tol"]), float(s["h_floor"]),
-            int(s["max_steps_per_period"]), int(s["max_steps"]))
 
 
 def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | None = None,

@@ -40,6 +40,15 @@ from ..errors import InputError, SolverError
 from ..model.joint import CLOSED, CLOSING, OPENING, STICK
 from . import _exact_assembled_kernels as G
 from . import _exact_kernels as K
+from ._exact_shared import (
+    FLIP_PUSHES,
+    FLIP_STEP_BUDGET,
+    KernelError,
+    _err_message,
+    _point_args,
+    classified,
+    repeat_tolerance,
+)
 from .base import Status, SteadyState
 from .blas import OneBlasThread
 
@@ -418,8 +427,6 @@ class AssembledExact:
         return x
 
     def _error(self, err, frequency_hz=None):
-        from .exact import KernelError, _err_message
-
         code = int(err[K.E_CODE])
         tr = float(err[K.E_TREACHED])
         return KernelError(_err_message(code, self.s, float(err[K.E_TA]), float(err[K.E_TB]),
@@ -487,8 +494,6 @@ class AssembledExact:
             return self._solve(frequency_hz, x0)
 
     def _solve(self, frequency_hz, x0):
-        from .exact import _point_args
-
         s = self.s
         f = V.frequency("frequency_hz", frequency_hz)
         T = 1.0 / f
@@ -534,8 +539,6 @@ class AssembledExact:
         extra = dict(state_codes=self._codes_out(codes), steps=int(stats[K.S_STEPS]),
                      diagnostic_samples=True)
         if outcome != K.PT_KERNEL_ERROR and s["classify"] and np.all(np.isfinite(xk)):
-            from .exact import classified
-
             st = _new_stats(s["max_steps"])
             status, message = classified(lambda y: self.map(y, 1, f, st),
                                          lambda starts: self.scales(starts, f), xk, T, status,
@@ -548,7 +551,6 @@ class AssembledExact:
 
     def _flip_orbit(self, x, f, periods):
         """The stable period-2k orbit beside an unstable period-k one (see exact._flip_orbit)."""
-        from .exact import FLIP_PUSHES, FLIP_STEP_BUDGET, KernelError
 
         s = self.s
         kmax = int(s["kmax"])
@@ -581,8 +583,6 @@ class AssembledExact:
         return None
 
     def _shoot_stable(self, y, k, f, scale, avoid, periods, stats):
-        from .exact import KernelError
-
         tol = float(self.s["newton_tol"])
         try:
             xk, _M, conv, its, res = self.newton(y, k, f, scale, stats)
@@ -621,8 +621,6 @@ class AssembledExact:
             return self._shoot(frequency_hz, x, k)
 
     def _shoot(self, frequency_hz, x, k):
-        from .exact import KernelError, repeat_tolerance
-
         f = float(frequency_hz)
         x = np.asarray(x, float)
         try:
@@ -644,7 +642,6 @@ class AssembledExact:
 
     def simulate(self, schedule, x0=None, samples_per_period: int = 64):
         """Exact time history under ``(frequency_hz, duration_s)`` steps (see the base)."""
-        from .exact import KernelError, _err_message
 
         s = self.s
         spp = V.integer("samples_per_period", samples_per_period, 2, 10**6)

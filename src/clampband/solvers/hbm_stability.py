@@ -41,7 +41,7 @@ import math
 import numba
 import numpy as np
 
-from ..contact import SIGN
+from ..contact import law_is_exact
 from ..dynamics import DynamicSystem
 from ..model.joint import J_MU
 from . import _exact_kernels as K
@@ -49,8 +49,9 @@ from .exact import ExactModel, KernelError, _kernel_error, _limits, _new_stats, 
 
 
 def exact_law(joint_rows: np.ndarray, mode: int) -> bool:
-    """The balance's law is the exact solver's: the sign law, or ``mu = 0`` everywhere."""
-    return int(mode) == SIGN or bool(np.all(np.asarray(joint_rows)[:, J_MU] == 0.0))
+    """The balance's law is the exact solver's (:func:`clampband.contact.law_is_exact` of
+    every element's ``mu``)."""
+    return law_is_exact(np.asarray(joint_rows)[:, J_MU], mode)
 
 
 @numba.njit(cache=True)

@@ -38,10 +38,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..coefficients import static_line_load
 from ..errors import InputError
+from ..model.band_block import add_clamp_band
 from ..model.bending import smoothing_eps
-from ..model.joint import ClampBandJoint
 from ..model.paper import eq22_coefficients
 from ..model.structure import LinearStructure, scaled_eigh
 from ..model.system import MechanicalSystem
@@ -67,6 +66,7 @@ class CoupledModel:
     interface: int
     payload: object = None
     adapter: object = None
+    band: object = None  # the joint block's rows (BandBlock; axisymmetric models)
 
     def dof(self, name: str) -> int:
         """Index of a DOF given as ``payload.<name>``, ``adapter.<name>`` or ``z_r``."""
@@ -155,7 +155,11 @@ def coupled_system(p: JointParameters, payload=None, adapter=None, contact=None
         (the rigid base of the paper)
     contact : an identified contact law (see :func:`clampband.model.paper.eq22_coefficients`)
     """
+    return _coupled_assembly(p, payload, adapter, contact)[0]
 
+
+def _coupled_assembly(p: JointParameters, payload, adapter, contact):
+    """``(CoupledModel, BandBlock)`` of :func:`coupled_system`."""
     e = eq22_coefficients(p, contact)
     model = int(p.damping_model)
     pay, ada = _payload_and_adapter(p, payload, adapter, lambda: rigid_payload(p, contact))
@@ -196,26 +200,15 @@ def coupled_system(p: JointParameters, payload=None, adapter=None, contact=None
         bv[sa] += w * ba_C / L
         ba[sa] += w * ba_M / L
     # the shells and the flange: V(z - u, z_r); without an adapter u is z_H (base input)
-    M[ir, ir] = e.m_r
-    C[ir, ir] = e.c_r_open
-    K[iz, iz] += w * e.k_s / 2.0
-    K[iz, ir] += -w * e.k_s
-    K[ir, iz] += -w * e.k_s
-    K[ir, ir] += e.k_r + e.k_s * e.r0
-    if iu is None:
-        b[iz] += w * e.k_s / 2.0
-        b[ir] += -w * e.k_s
-    else:
-        K[iu, iu] += w * e.k_s / 2.0
-        K[iz, iu] += -w * e.k_s / 2.0
-        K[iu, iz] += -w * e.k_s / 2.0
-        K[iu, ir] += w * e.k_s
-        K[ir, iu] += w * e.k_s
+    attach = np.zeros((1, n))
+    attach[0, iz] = 1.0
+    if iu is not None:
+        attach[0, iu] = -1.0
+    block = add_clamp_band(p, e, M, C, K, b, attach, [0.0 if iu is not None else -1.0], [ir],
+                           names, e.eps)
     structure = LinearStructure(M=M, C=C, K=K, base=b, base_velocity=bv, base_acceleration=ba,
                                 dof_names=tuple(names), name="coupled structure")
-    joint = ClampBandJoint(dof="z_r", k_p=e.k_p, damping_closed=e.c_r_closed - e.c_r_open,
-                           lever=e.lever, half_ps=e.half_ps, alpha_rad=e.alpha_rad, mu=e.mu,
-                           eps=e.eps, preload_moment=e.preload_moment)
+    joint, = block.joints
     system = MechanicalSystem(structure, (joint,), name="payload, clamp band and adapter"
                               if ada is not None else "payload on the clamp band")
     Mc, Cc, Kc, _ = system.all_closed()
@@ -229,7 +222,7 @@ def coupled_system(p: JointParameters, payload=None, adapter=None, contact=None
                                       else nm))
         for j, nm in enumerate(ada.dof_names) if j not in ada.base}
     return CoupledModel(system=system, payload_dofs=pay_map, adapter_dofs=ada_map,
-                        interface=iz, payload=pay, adapter=ada)
+                        interface=iz, payload=pay, adapter=ada, band=block), block
 
 
 # --- the sector model between structures ------------------------------------------------
@@ -403,26 +396,13 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
         if lateral:
             raise InputError("input = lateral needs sectors >= 3 (one sector has no "
                              "rocking DOF); allowed with sectors = 1: axial")
-        cm = coupled_system(p, payload, adapter, contact)
-        n = cm.system.n_dofs
-        names = cm.system.dof_names
-        ir = names.index("z_r")
-        iu = next((j for j, s in enumerate(names) if s.startswith("adapter.")), None)
-        row = np.zeros(n)
-        row[cm.interface] += e.k_s / 2.0
-        if iu is not None:
-            row[iu] -= e.k_s / 2.0
-        row[ir] -= e.k_s
-        opening = np.zeros((1, n))
-        opening[0, ir] = 2.0
+        cm, block = _coupled_assembly(p, payload, adapter, contact)
         return CoupledBendingModel(
             system=cm.system, payload_dofs=cm.payload_dofs, adapter_dofs=cm.adapter_dofs,
             interface=cm.interface, payload=cm.payload, adapter=cm.adapter, sectors=1,
             theta=theta, direction_rad=psi, input_axes=input_axes,
-            line_load_rows=static_line_load(p, row[None, :]),  # per unit length of 2 pi R0
-            line_load_base=static_line_load(p, np.array([0.0 if iu is not None
-                                                         else -e.k_s / 2.0])),
-            opening_rows=opening, rotation=None, interface_dofs={})
+            line_load_rows=block.line_load_rows, line_load_base=block.line_load_base,
+            opening_rows=block.opening_rows, rotation=None, interface_dofs={})
     pay, ada = _payload_and_adapter(p, payload, adapter,
                                     lambda: rigid_rocking_payload(p, contact))
     node_p = _interface_node(pay, payload_dofs, "payload")
@@ -513,8 +493,7 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
         bv[:n_s] += T.T @ Cp @ r
     # the sectors: s_i = g_i . full + h_i (base sine)
     cos = np.cos(theta - psi)
-    rows, opening = np.zeros((N, n)), np.zeros((N, n))
-    base_rows = np.zeros(N)
+    attach, offsets = np.zeros((N, n)), np.zeros(N)
     for i in range(N):
         g = np.zeros(n_full)
         g[node_p["axial"][0]] += 1.0
@@ -524,32 +503,15 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
             g[n_p + node_a["axial"][0]] -= 1.0
             if node_a["rotation"] is not None:
                 g[n_p + node_a["rotation"]] -= ROTATION_SIGN * p.R0 * cos[i]
-        a = np.zeros(n)
-        a[:n_s] = T.T @ g
-        h = float(g @ d) - (axial if ada is None else 0.0)
-        r_i = n_s + i
-        er = np.zeros(n)
-        er[r_i] = 1.0
-        K += (w * e.k_s / 2.0 * np.outer(a, a) - w * e.k_s * (np.outer(a, er) + np.outer(er, a))
-              + (e.k_r + e.k_s * e.r0) * np.outer(er, er)) / N
-        C[r_i, r_i] += e.c_r_open / N
-        M[r_i, r_i] = e.m_r / N
-        b += -h * (w * e.k_s / 2.0 * a - w * e.k_s * er) / N
-        # per unit length of 2 pi R0 (the static levels' convention, the same total force)
-        rows[i] = static_line_load(p, e.k_s / 2.0 * a - e.k_s * er)
-        base_rows[i] = static_line_load(p, e.k_s / 2.0 * h)
-        opening[i, r_i] = 2.0
+        attach[i, :n_s] = T.T @ g
+        offsets[i] = float(g @ d) - (axial if ada is None else 0.0)
     names += [f"z_r{i}" for i in range(1, N + 1)]
+    block = add_clamp_band(p, e, M, C, K, b, attach, offsets, range(n_s, n), names,
+                           smoothing_eps(p, input_axes))
     structure = LinearStructure(M=M, C=C, K=K, base=b, base_velocity=bv, base_acceleration=ba,
                                 dof_names=tuple(names),
                                 name=f"coupled bending structure ({N} sectors)")
-    joints = tuple(
-        ClampBandJoint(dof=f"z_r{i + 1}", k_p=e.k_p / N,
-                       damping_closed=(e.c_r_closed - e.c_r_open) / N, lever=e.lever,
-                       half_ps=e.half_ps / N, alpha_rad=e.alpha_rad, mu=e.mu,
-                       eps=smoothing_eps(p, input_axes), preload_moment=e.preload_moment / N,
-                       name=f"clamp band sector {i + 1}")
-        for i in range(N))
+    joints = block.joints
     system = MechanicalSystem(structure, joints, name=f"structures on the joint, {N} sectors")
     Kc = system.all_closed()[2]
     if scaled_eigh(Kc, eigvals_only=True).min() <= 1e-12 * np.abs(Kc).max():
@@ -566,5 +528,6 @@ def coupled_bending_system(p: JointParameters, payload=None, adapter=None, secto
     return CoupledBendingModel(
         system=system, payload_dofs=pay_map, adapter_dofs=ada_map, interface=0, payload=pay,
         adapter=ada, sectors=N, theta=theta, direction_rad=psi, input_axes=input_axes,
-        line_load_rows=rows, line_load_base=base_rows, opening_rows=opening, rotation=rot,
+        line_load_rows=block.line_load_rows, line_load_base=block.line_load_base,
+        opening_rows=block.opening_rows, rotation=rot,
         interface_dofs=used)

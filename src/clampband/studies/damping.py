@@ -13,8 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import validation as V
-from ..parameters import DAMPING_MODELS, JointParameters
+from ..parameters import DAMPING_MODELS, JointParameters, check_joint_parameters
 
 
 @dataclass
@@ -85,7 +84,7 @@ def damping_comparison(params: JointParameters, freqs=None, models=DAMPING_MODEL
     from ..sine.spec import G0_M_S2
     from ..sine.stepped import point_response
 
-    V.joint_parameters("params", params)
+    check_joint_parameters("params", params)
     freqs = np.arange(20.0, 600.0 + 1e-9, 2.0) if freqs is None else np.asarray(freqs, float)
     models = [str(m) for m in models]
     n = len(models)

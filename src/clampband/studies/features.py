@@ -104,6 +104,9 @@ class StudyError(InputError):
 
 #: Hill modes of the branch analysis on structures (as ``clampband branch --payload``)
 BRANCH_HILL_MODES = 4
+#: the features a UQ study summarises (histograms, Sobol indices) by default
+UQ_FEATURES = ("resonance_hz", "resonance_amplitude_m", "subharmonic_peak_hz", "gap_max_m",
+               "slip_margin_N")
 STATIC_WITH_STRUCTURES = ("analysis static with --payload/--adapter: the Eq. (23) load cycle "
                           "is the joint's alone (no structure enters it); allowed with "
                           "structures: sweep, steady, branch")

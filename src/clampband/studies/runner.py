@@ -55,6 +55,7 @@ from .cache import CaseCache, case_key, default_dir
 from .features import (
     FEATURES_VERSION,
     STATIC_WITH_STRUCTURES,
+    UQ_FEATURES,
     StudyError,
     evaluate,
     feature_schema,
@@ -445,7 +446,6 @@ class StudyResult:
         """
         from ..plotting.common import finish
         from ..plotting.studies import plot_study
-        from .uq import UQ_FEATURES
 
         return finish(plot_study(self.dataset, ax=ax, uq_features=UQ_FEATURES), path)
 

@@ -38,7 +38,7 @@ import numpy as np
 
 from ..model.excitation import EXCITATION_FIELDS, check_amplitude
 from ..parameters import JointParameters, ParameterError
-from .features import StudyError
+from .features import UQ_FEATURES, StudyError
 from .runner import Study, check_symbol, symbol_info
 
 KINDS = {"normal": ("mean", "std"), "uniform": ("low", "high"),
@@ -71,8 +71,6 @@ sigma = 0.1
 
 UQ_SETTINGS = {"f_min": 40.0, "f_max": 400.0, "step": 5.0, "refine_step": 0.5,
                "direction": "up"}
-UQ_FEATURES = ("resonance_hz", "resonance_amplitude_m", "subharmonic_peak_hz", "gap_max_m",
-               "slip_margin_N")
 
 
 @dataclass(frozen=True)
