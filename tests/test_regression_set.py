@@ -3,8 +3,13 @@
 ``tests/regression/record.py`` wrote it before the assemblies became one function (see
 its docstring for what it holds). The assembled arrays must be the same to 1e-12 of
 each array's largest entry, the amplitudes to 1e-9 relative and the bifurcation points
-to 1e-8 Hz. (On the machine that recorded them they agree to rounding; the margins
-are for another CPU's compiled kernels, whose sums may be ordered otherwise.)
+to 1e-8 Hz. The damping matrices (and the base-velocity columns, ``C`` applied to the
+base's rigid motion) are held to 1e-6 of the damping's largest entry: modal damping
+comes from eigenvectors (``scipy.linalg.eigh``, of the structures and of the modal
+model), which another LAPACK build or BLAS kernel gives otherwise (measured: up to 2e-8
+of the largest entry, a planar payload on an adapter, with OpenBLAS's Haswell kernels
+and the lowest allowed NumPy and SciPy, ``.ci/lowest``; every other array to 1e-16).
+On the machine that recorded them all agree to rounding.
 
 A guard, not evidence: these numbers are the project's own. The suite's independent
 checks (closed forms, scipy's integrators, the other solvers) say whether they are right.
@@ -19,6 +24,8 @@ import pytest
 from regression import record
 
 RECORDED = np.load(record.ASSEMBLIES)
+#: the damping's tolerance (of its largest entry): modal damping is built from eigenvectors
+EIGEN_BASED_TOL = 1e-6
 CASES = sorted({k.rsplit("/", 1)[0] for k in RECORDED.files})
 
 
@@ -47,7 +54,10 @@ def test_assembly_unchanged(case, now):
             assert old.tolist() == new.tolist(), case
             continue
         scale = max(float(np.abs(old).max(initial=0.0)), 1e-300)
-        np.testing.assert_allclose(new, old, rtol=0, atol=1e-12 * scale,
+        if key == "bv":  # C applied to the base's rigid motion: C's error, C's scale
+            scale = max(scale, float(np.abs(RECORDED[f"{case}/C"]).max()))
+        tol = EIGEN_BASED_TOL if key in ("C", "bv") else 1e-12
+        np.testing.assert_allclose(new, old, rtol=0, atol=tol * scale,
                                    err_msg=f"{case}/{key}")
 
 
