@@ -28,12 +28,17 @@ def _replace_run(work: Path, final: Path) -> None:
     named in the error (one line, exit 1)."""
     old = None
     if final.exists() or final.is_symlink():
-        if not _is_own_run(final):
-            raise OSError(f"{final}: replaced during the run by something that is not a run "
+        refused = OSError(f"{final}: replaced during the run by something that is not a run "
                           f"of clampband fe identify; left as it is, this run is in {work}")
-        # a fresh empty folder of a name nobody else has, replaced by the rename
+        if final.is_symlink() or not final.is_dir():
+            raise refused
+        # a folder: moved aside first, checked after, so that the check is of the very
+        # folder that would be removed (no moment between them for a swap)
         old = Path(tempfile.mkdtemp(prefix=".old-ccx-", dir=final.parent))
         final.rename(old)
+        if not _is_own_run(old):
+            old.rename(final)
+            raise refused
     work.rename(final)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)  # the previous run of ours, moved aside
