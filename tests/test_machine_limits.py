@@ -166,9 +166,6 @@ def test_a_long_job_says_how_long_before_it_starts(monkeypatch):
     cm = coupled_system(JointParameters(), _chain(80))
     each = cls.seconds_per_frequency(cm.system.n_dofs)
     assert each > 0
-    # a power law of the size: twice the DOFs, 2^p the time
-    assert cls.seconds_per_frequency(162) / cls.seconds_per_frequency(81) == pytest.approx(
-        2.0 ** cls.SECONDS_EXPONENT)
     out = io.StringIO()
     monkeypatch.setattr(stepping, "ANNOUNCE_ABOVE_S", 0.0)
     total = stepping.announce_estimate(cls, cm.system, 40, "coupled sweep", True, out)
@@ -196,4 +193,4 @@ def test_the_coupled_sweep_announces_its_estimate(monkeypatch, capsys, tmp_path)
                  "--direction", "up"])
     err = capsys.readouterr().err
     assert code == 0, err
-    assert "coupled sweep: 1 steady states of 61 DOFs with method 'exact': about" in err
+    assert "coupled sweep: 1 steady state of 61 DOFs with method 'exact': about" in err

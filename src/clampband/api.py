@@ -44,9 +44,6 @@ from . import validation as V
 from .errors import InputError
 from .parameters import JointParameters
 
-#: the built-in steady-state solvers (a solver added with ``@register`` is taken too)
-SOLVER_METHODS = ("exact", "time", "hbm")
-
 
 def _method(method) -> str:
     """``method`` if it names a registered solver (built-in or added with

@@ -101,7 +101,8 @@ def announce_estimate(cls, system, n_points: int, what: str, enabled: bool,
         return None
     total = each * n_points
     if enabled and total > ANNOUNCE_ABOVE_S:
-        print(f"{what}: {n_points} steady states of {n} DOFs with method '{cls.name}': "
+        states = "steady state" if n_points == 1 else "steady states"
+        print(f"{what}: {n_points} {states} of {n} DOFs with method '{cls.name}': "
               f"about {duration_text(total)} ({duration_text(each)} each, estimated from "
               "the size; reduce the structure to go faster: clampband structure reduce)",
               file=stream or sys.stderr, flush=True)

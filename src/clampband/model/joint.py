@@ -114,7 +114,7 @@ class ClampBandJoint:
         friction direction smoothed to ``(2/pi) arctan(u'/eps)`` (Sec. 3.3): the law the
         time solver integrates, for quantities derived from a computed orbit."""
         u, v = np.asarray(u, float), np.asarray(v, float)
-        s = (2.0 / math.pi) * np.arctan(v / self.eps)
+        s = (2.0 / math.pi) * np.arctan(v / self.eps)  # contact.py's ATAN direction
         ca, sa = math.cos(self.alpha_rad), math.sin(self.alpha_rad)
         f_open = -self.lever * wedge_ratio(s, self.half_ps, ca, sa, self.mu)
         f_closed = (-self.k_p * u - self.damping_closed * v

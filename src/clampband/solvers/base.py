@@ -266,7 +266,7 @@ class SteadyStateSolver:
     def seconds_per_frequency(cls, n_dofs: int) -> float | None:
         """Estimated time of one steady state of an assembled system of ``n_dofs`` DOFs (s):
         ``SECONDS_AT_300 (n / 300)^SECONDS_EXPONENT``, measured on the reference machine
-        (``benchmarks/exact_assembled.py``), times :func:`~clampband.resources.
+        (``benchmarks/size_scaling.py``), times :func:`~clampband.resources.
         machine_speed_factor` (this machine's dense linear algebra against it). An order of
         magnitude, to say before a long job starts how long it will take; None when the
         method's cost was not measured."""
