@@ -378,9 +378,7 @@ def _shell_line_load(cm, q, t, Z: float, f: float) -> np.ndarray:
     """The shells' tension line load (N/m, per unit length of ``2 pi R0``, the static
     levels' convention) over a steady period under the base sine ``Z sin(2 pi f t)``: the
     joint block's rows (:class:`~clampband.model.band_block.BandBlock`)."""
-    s = Z * np.sin(2.0 * math.pi * f * np.asarray(t, float))
-    band = cm.band
-    return (q @ band.line_load_rows.T + np.multiply.outer(s, band.line_load_base))[:, 0]
+    return cm.band.line_loads(q, Z * np.sin(2.0 * math.pi * f * np.asarray(t, float)))[:, 0]
 
 
 # --- the sector model between structures (bending) --------------------------------------

@@ -251,6 +251,5 @@ def axisymmetric_loads(ss, system) -> tuple[float, float]:
     if not ss.ok or len(ss.x) == 0 or not np.all(np.isfinite(ss.x[:, :2])):
         return math.nan, math.nan
     zh = system.amplitude_m * np.sin(2.0 * math.pi * ss.frequency_hz * np.asarray(ss.t))
-    band = system.band
-    p = ss.x[:, :2] @ band.line_load_rows[0] + zh * band.line_load_base[0]
-    return float(p.max()), float((ss.x[:, :2] @ band.opening_rows[0]).max())
+    q = ss.x[:, :2]
+    return float(system.band.line_loads(q, zh).max()), float(system.band.openings(q).max())

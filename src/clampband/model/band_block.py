@@ -31,6 +31,12 @@ from ..parameters import JointParameters
 from .joint import ClampBandJoint
 
 
+def line_loads(rows: np.ndarray, base: np.ndarray, q, s) -> np.ndarray:
+    """The sectors' tension line loads (N/m), ``(..., N)``: ``rows @ q + base * s`` for
+    states ``q`` ``(..., n)`` and the base sine ``s`` (the one place it is evaluated)."""
+    return np.asarray(q, float) @ rows.T + np.multiply.outer(np.asarray(s, float), base)
+
+
 @dataclass(frozen=True)
 class BandBlock:
     """What :func:`add_clamp_band` returns besides the matrices it added to.
@@ -49,6 +55,14 @@ class BandBlock:
     line_load_rows: np.ndarray
     line_load_base: np.ndarray
     opening_rows: np.ndarray
+
+    def line_loads(self, q, s) -> np.ndarray:
+        """Line loads (N/m) of every sector, ``(..., N)`` (:func:`line_loads`)."""
+        return line_loads(self.line_load_rows, self.line_load_base, q, s)
+
+    def openings(self, q) -> np.ndarray:
+        """``Z_R`` (m) of every sector, ``(..., N)``."""
+        return np.asarray(q, float) @ self.opening_rows.T
 
 
 def add_clamp_band(p: JointParameters, e, M, C, K, b, attach, offsets, flanges, names,

@@ -53,7 +53,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..parameters import JointParameters
-from .band_block import add_clamp_band
+from .band_block import add_clamp_band, line_loads
 from .paper import eq22_coefficients, modal_damping_matrix, paper_assembly
 from .structure import LinearStructure
 from .system import MechanicalSystem
@@ -132,9 +132,7 @@ class BendingModel:
 
     def line_loads(self, q: np.ndarray, z_H) -> np.ndarray:
         """Line loads (N/m) of every sector, ``(..., N)``, for states ``q`` ``(..., n)``."""
-        q = np.asarray(q, float)
-        return q @ self.line_load_rows.T + np.multiply.outer(np.asarray(z_H, float),
-                                                             self.line_load_base)
+        return line_loads(self.line_load_rows, self.line_load_base, q, z_H)
 
     def openings(self, q: np.ndarray) -> np.ndarray:
         """``Z_R`` (m) of every sector, ``(..., N)``."""

@@ -198,9 +198,7 @@ def interface_force(system: DynamicSystem, x, zh) -> np.ndarray:
     :func:`~clampband.coefficients.dynamic_circumference`); computed as the joint block's
     line load (per unit length of ``2 pi R0``) times ``2 pi R0``, the same total force.
     """
-    band = system.band
-    x = np.asarray(x, float)
-    p_line = x[:, :2] @ band.line_load_rows[0] + np.asarray(zh, float) * band.line_load_base[0]
+    p_line = system.band.line_loads(np.asarray(x, float)[:, :2], zh)[:, 0]
     return 2.0 * math.pi * system.params.R0 * p_line
 
 

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..model.band_block import add_clamp_band
+from ..model.band_block import add_clamp_band, line_loads
 from ..model.bending import smoothing_eps
 from ..model.paper import eq22_coefficients
 from ..model.structure import LinearStructure, scaled_eigh
@@ -260,9 +260,7 @@ class CoupledBendingModel(CoupledModel):
     def line_loads(self, q: np.ndarray, s) -> np.ndarray:
         """Line loads (N/m) of every sector, ``(..., N)``, for states ``q`` ``(..., n)`` and
         the base sine ``s``."""
-        q = np.asarray(q, float)
-        return q @ self.line_load_rows.T + np.multiply.outer(np.asarray(s, float),
-                                                             self.line_load_base)
+        return line_loads(self.line_load_rows, self.line_load_base, q, s)
 
     def openings(self, q: np.ndarray) -> np.ndarray:
         """``Z_R`` (m) of every sector, ``(..., N)``."""
