@@ -13,7 +13,14 @@ from collections.abc import Iterable, Iterator
 import numpy as np
 
 from ..errors import InputError
-from ..solvers.base import Status, SteadyState, SteadyStateSolver, get_solver, solver_names
+from ..solvers.base import (
+    Status,
+    SteadyState,
+    SteadyStateSolver,
+    carried_state,
+    get_solver,
+    solver_names,
+)
 
 #: the directions of a stepped sweep and the passes each makes
 DIRECTIONS = {"up": ("up",), "down": ("down",), "both": ("up", "down")}
@@ -41,20 +48,6 @@ def assembly_solver(method: str, what: str):
     return cls
 
 
-def carried_state(ss: SteadyState) -> np.ndarray | None:
-    """The state a stepped sine carries to the next frequency, or None (restart from rest).
-
-    A converged point hands on its orbit's state at phase 0; a failed one the
-    last finite state of its trajectory, so the sweep goes on where the
-    response was (as a shaker would); a diverged one restarts from rest.
-    """
-    x = np.asarray(ss.x0, dtype=float)
-    if x.ndim == 1 and x.size >= 2 and np.all(np.isfinite(x)) \
-            and ss.status is not Status.DIVERGED:
-        return x
-    return None
-
-
 def stepped_sine(solver: SteadyStateSolver, freqs: Iterable[float], x0=None,
                  ) -> Iterator[SteadyState]:
     """Steady states over ``freqs`` in the order given, each from the last one's state.
@@ -74,11 +67,15 @@ def stepped_sine(solver: SteadyStateSolver, freqs: Iterable[float], x0=None,
         stepping goes on from its last finite state (see :func:`carried_state`).
     """
     at = (lambda f: solver) if hasattr(solver, "solve") else solver
-    x = x0
+    ss = earlier = None
     for f in freqs:
-        ss = at(float(f)).solve(float(f), x)
+        s = at(float(f))
+        if ss is None or not hasattr(s, "solve_after"):
+            new = s.solve(float(f), x0 if ss is None else carried_state(ss))
+        else:
+            new = s.solve_after(float(f), ss, earlier)
+        earlier, ss = ss, new
         yield ss
-        x = carried_state(ss)
 
 
 #: a job estimated longer than this (s) is announced before it starts
@@ -118,9 +115,10 @@ def amplitude_solver(cls, system, freqs, amplitudes_m, options=None):
     if np.all(amps == amps.flat[0]):
         return cls(system, float(amps.flat[0]), **opts)
     amp_at = dict(zip(np.asarray(freqs, dtype=float).tolist(), amps.tolist()))
+    first = cls(system, float(amps.flat[0]), **opts)
 
     def solver(f):
-        return cls(system, amp_at[f], **opts)
+        return first.at_excitation(amp_at[f])
 
     return solver
 

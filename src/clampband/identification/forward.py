@@ -20,12 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis import stepping
-from ..analysis.harmonics import fundamental
 from ..dynamics import DynamicSystem
 from ..errors import InputError
 from ..parameters import FIELDS, JointParameters
 from ..sine.spec import G0_M_S2
-from ..sine.stepped import payload_acceleration, transmissibility_of
+from ..sine.stepped import payload_line, transmissibility_of
 from ..solvers.base import get_solver
 
 #: the parameters an identification may take as unknowns (symbols of Table 1 and of
@@ -40,6 +39,12 @@ IDENTIFIABLE = {
     "xi": "damping ratio of the damping model: the peaks' height and the isolas' width",
     "alpha": "wedge angle: the wedge's stiffness and the slip threshold",
 }
+
+
+#: samples per period of the identification's steady states: the displacement's line
+#: is within 1.2e-7 of its 4096-sample value at 64 (baseline, 80-220 Hz, 1 and 4 g),
+#: far below a test's noise, at a quarter of the default's sampling cost
+SAMPLES_PER_PERIOD = 64
 
 
 @dataclass(frozen=True)
@@ -90,7 +95,9 @@ class ForwardModel:
         Symbols of :data:`IDENTIFIABLE`, in the order of the vector ``theta``.
     data : sequence of MeasuredFRF
     method : the steady-state solver (default ``exact``)
-    settings : solver settings
+    settings : solver settings; ``samples_per_period`` defaults to
+        :data:`SAMPLES_PER_PERIOD` here (the line at the excitation frequency is taken
+        from the displacement: :func:`~clampband.sine.stepped.payload_line`)
     """
 
     def __init__(self, base: JointParameters, unknowns, data, method: str = "exact",
@@ -101,7 +108,7 @@ class ForwardModel:
         if not self.data:
             raise InputError("no measured sweep to identify from")
         self.method = method
-        self.settings = dict(settings or {})
+        self.settings = {"samples_per_period": SAMPLES_PER_PERIOD, **(settings or {})}
         # one stepped sine per (level, direction): the sweeps that share them
         groups: dict[tuple[float, str, str], list[int]] = {}
         for i, d in enumerate(self.data):
@@ -144,17 +151,22 @@ def transmissibility_sweep(system: DynamicSystem, cls, freqs: np.ndarray, level:
     w = 2.0 * math.pi * freqs
     amps = level * G0_M_S2 / w**2 if unit == "g" else np.full(freqs.size, float(level))
     order = np.arange(freqs.size)[::-1] if direction == "down" else np.arange(freqs.size)
-    solver = stepping.amplitude_solver(cls, system, freqs, amps, settings)
     h = np.full(freqs.size, complex(math.nan, math.nan))
     k = np.zeros(freqs.size, int)
+    first = cls(system, float(amps[order[0]]), **(settings or {}))
+    if hasattr(first, "payload_lines"):  # the whole stepped sine in compiled code
+        lines, kk = first.payload_lines(freqs[order], amps[order])
+        for i, line, ki in zip(order, lines, kk):
+            if ki > 0:
+                k[i] = int(ki)
+                h[i] = transmissibility_of(line, amps[i], w[i])
+        return h, k
+    solver = stepping.amplitude_solver(cls, system, freqs, amps, settings)
     for i, ss in zip(order, stepping.stepped_sine(solver, freqs[order])):
         if not ss.ok or len(ss.x) == 0:
             continue
-        zh = amps[i] * np.sin(w[i] * ss.t)
-        acc = payload_acceleration(system.with_amplitude(amps[i]), ss.x, zh,
-                                   amps[i] * w[i] * np.cos(w[i] * ss.t))
         k[i] = max(int(ss.period_multiple), 1)
-        h[i] = transmissibility_of(fundamental(acc, k[i]), amps[i], w[i])
+        h[i] = transmissibility_of(payload_line(ss, w[i]), amps[i], w[i])
     return h, k
 
 

@@ -259,8 +259,7 @@ def response_of(sysz: DynamicSystem, frequency_hz: float, displacement_m: float,
     zh = displacement_m * np.sin(w * ss.t)
     acc = payload_acceleration(sysz, ss.x, zh, displacement_m * w * np.cos(w * ss.t))
     T = interface_force(sysz, ss.x, zh)
-    k = max(int(ss.period_multiple), 1)
-    line = fundamental(acc, k)
+    line = payload_line(ss, w)
     fund = abs(line)
     h = transmissibility_of(line, displacement_m, w)
     return PointResponse(
@@ -271,6 +270,20 @@ def response_of(sysz: DynamicSystem, frequency_hz: float, displacement_m: float,
         status=ss.status.value, period_multiple=int(ss.period_multiple), x0=ss.x0.copy(),
         message=ss.message, transmissibility=float(abs(h)),
         phase_deg=float(np.degrees(np.angle(h))))
+
+
+def payload_line(ss, w: float) -> complex:
+    """The payload acceleration's complex amplitude at the excitation frequency (m/s^2;
+    signal ``Re(A e^{i w t})``) of a steady state ``ss``: ``-w^2`` times its displacement's
+    (:func:`~..analysis.harmonics.fundamental` of ``z``).
+
+    The two are equal for a periodic displacement with a continuous velocity, and the
+    displacement's samples give it far more accurately: the acceleration jumps at each
+    contact switch, so its FFT line converges as ``1/n`` with the samples per period,
+    the displacement's as ``1/n^3`` (measured on the baseline, 80-220 Hz at 1 and 4 g:
+    1e-4 against 2e-9 at 256 samples, 5e-3 against 5e-6 at 32, each against 4096).
+    """
+    return -w * w * fundamental(np.asarray(ss.x)[:, 0], max(int(ss.period_multiple), 1))
 
 
 def transmissibility_of(line: complex, displacement_m: float, w: float) -> complex:

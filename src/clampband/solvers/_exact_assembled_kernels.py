@@ -1332,11 +1332,57 @@ def _minimal_period(xs, spp, k, scale, tol):
     return k
 
 
+@numba.njit(cache=True)
+def _predicted(D, T, F, x, k, Tp, omega, newton_tol, max_newton, max_sw_per_period, spp,
+               t_tol, h_floor, max_steps_per_period, stats, xk, M, scale, need):
+    """Newton on the ``k Tp`` map from the predictor ``x``, no settling (see
+    ``_exact_kernels._predicted``). Returns ``(found, residual, iterations, periods,
+    multipliers, monodromy, have_sample, ts, xs, codes, x_end, sample_stats, code)``;
+    ``code`` is OK or :data:`ERR_NEED_STATE` (any other kernel error is not found)."""
+    N = x.shape[0]
+    starts = _mat(_ONE, N)
+    for r in range(N):
+        starts[0, r] = x[r]
+    sc = scales(D, starts, omega)
+    _copy_vec(scale, sc)
+    err = _filled(4, np.nan)
+    mult = _cvec(N)
+    ts = _vec(_NONE)
+    xs = _mat(_NONE, N)
+    codes = np.empty((0, D.m), np.int64)
+    xend = _vec(N)
+    st0 = new_stats()
+    _copy_vec(xk, x)
+    nw, its, res, code = newton(D, T, F, xk, k, Tp, scale, stats, newton_tol, max_newton,
+                                max_sw_per_period, t_tol, h_floor, max_steps_per_period, xk, M,
+                                err, need)
+    periods = k * (its + 1)
+    if code != OK or nw == NW_FAIL:
+        return (False, res, its, periods, mult, M, False, ts, xs, codes, xend, st0,
+                ERR_NEED_STATE if code == ERR_NEED_STATE else OK)
+    have_sample = False
+    if nw == NW_UNVERIFIED:
+        ts, xs, codes, xend, M, code = sample(D, T, F, xk, k, Tp, spp, st0, _TRUE,
+                                              max_sw_per_period, t_tol, h_floor,
+                                              max_steps_per_period, err, need)
+        if code != OK:
+            return (False, res, its, periods, mult, M, False, ts, xs, codes, xend, st0,
+                    ERR_NEED_STATE if code == ERR_NEED_STATE else OK)
+        have_sample = True
+        res = _scaled_max(xend, xk, scale)
+        if not res < newton_tol:
+            return (False, res, its, periods, mult, M, False, ts, xs, codes, xend, st0, OK)
+    mult = multipliers(M)
+    found = _max_abs(mult) < 1.0
+    return found, res, its, periods, mult, M, found and have_sample, ts, xs, codes, xend, st0, OK
+
+
 @numba.njit(cache=True, nogil=True)
-def steady_point(D, T, nslots, omega, Tp, x0, kmax, newton_tol, max_newton, max_sw_per_period,
-                 spp, settle_periods, detect_tol, retry_periods, max_retries, t_tol, h_floor,
-                 max_steps_per_period, max_steps, need):
-    """The stepped-sine steady state of one frequency (see ``_exact_kernels.steady_point``).
+def steady_point(D, T, nslots, omega, Tp, x0, xp, k_hint, kmax, newton_tol, max_newton,
+                 max_sw_per_period, spp, settle_periods, detect_tol, retry_periods, max_retries,
+                 t_tol, h_floor, max_steps_per_period, max_steps, need):
+    """The stepped-sine steady state of one frequency (see ``_exact_kernels.steady_point``,
+    the predictor ``xp`` of period ``k_hint`` included).
 
     Same outputs; ``codes`` has one row of element states per sample. Outcome
     :data:`PT_NEED_STATE`: the state ``need[0]`` must be built, then call again.
@@ -1382,7 +1428,21 @@ def steady_point(D, T, nslots, omega, Tp, x0, kmax, newton_tol, max_newton, max_
         return (PT_NEED_STATE, k, x, mult, kres, nk, tried, ntried, periods, newton_its, res,
                 np.nan, scale, stats, st0, err, ts, xs, codes)
     n_settle = settle_periods
-    for _attempt in range(max_retries + 1):
+    if k_hint > 0 and k_hint <= kmax:
+        (found, res, newton_its, periods, mult, M, have_sample, ts, xs, codes, xend, st0,
+         code) = _predicted(D, T, F, xp, k_hint, Tp, omega, newton_tol, max_newton,
+                            max_sw_per_period, spp, t_tol, h_floor, max_steps_per_period,
+                            stats, xk, M, scale, need)
+        if code == ERR_NEED_STATE:
+            return (PT_NEED_STATE, k, x, mult, kres, nk, tried, ntried, periods, newton_its,
+                    res, np.nan, scale, stats, st0, err, ts, xs, codes)
+        if found:
+            k = k_hint
+        else:  # (the work counters keep the predictor's periods and iterations)
+            res = np.nan
+            for i in range(N):
+                mult[i] = 0.0
+    for _attempt in range(max_retries + 1 if not found else 0):
         starts = _mat(n_settle + 1, N)
         done, code = advance_periods(
             D, T, F, cs, x, 0.0, n_settle, Tp, starts, stats, max_sw_per_period, t_tol, h_floor,

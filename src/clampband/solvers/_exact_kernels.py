@@ -1176,11 +1176,64 @@ def _minimal_period(xs, spp, k, scale, tol):
     return k
 
 
+@numba.njit(cache=True)
+def _predicted(D, F, x, k, T, omega, newton_tol, max_newton, max_sw_per_period, spp, t_tol,
+               h_floor, max_steps_per_period, stats, xk, M, scale):
+    """Newton on the ``k T`` map from ``x`` (the previous frequency's orbit), no settling.
+
+    Returns ``(found, k, residual, iterations, periods, multipliers, have_sample, ts, xs,
+    codes, x_end, sample_stats)``; ``found`` only for a converged, stable orbit. Fills
+    ``xk``, ``M`` and ``scale`` (from ``x``); a kernel error is not found (its record is
+    dropped: the settled path starts again from ``x``).
+    """
+    starts = _mat(_ONE, _N4)
+    for r in range(4):
+        starts[0, r] = x[r]
+    sc = scales(D, starts, omega)
+    _copy_vec(scale, sc)
+    err = _filled(_N4, np.nan)
+    mult = _cvec(_N4)
+    ts = _vec(_NONE)
+    xs = _mat(_NONE, _N4)
+    codes = _ivec(_NONE)
+    xend = _vec(_N4)
+    st0 = new_stats()
+    nw, its, res, code = newton(D, F, x, k, T, scale, stats, newton_tol, max_newton,
+                                max_sw_per_period, t_tol, h_floor, max_steps_per_period, xk, M,
+                                err)
+    periods = k * (its + 1)
+    if code != OK or nw == NW_FAIL:
+        return False, k, res, its, periods, mult, False, ts, xs, codes, xend, st0
+    have_sample = False
+    if nw == NW_UNVERIFIED:
+        ts, xs, codes, xend, M2, code = sample(D, F, xk, k, T, spp, st0, _TRUE,
+                                               max_sw_per_period, t_tol, h_floor,
+                                               max_steps_per_period, err)
+        if code != OK:
+            return False, k, res, its, periods, mult, False, ts, xs, codes, xend, st0
+        _copy_mat(M, M2)
+        have_sample = True
+        res = _scaled_max(xend, xk, scale)
+        if not res < newton_tol:
+            return False, k, res, its, periods, mult, False, ts, xs, codes, xend, st0
+    mult = multipliers(M)
+    for i in range(4):
+        if abs(mult[i]) >= 1.0:
+            return False, k, res, its, periods, mult, False, ts, xs, codes, xend, st0
+    return True, k, res, its, periods, mult, have_sample, ts, xs, codes, xend, st0
+
+
 @numba.njit(cache=True, nogil=True)
-def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_period, spp,
-                 settle_periods, detect_tol, retry_periods, max_retries, t_tol, h_floor,
+def steady_point(D, omega, T, x0, xp, k_hint, kmax, newton_tol, max_newton, max_sw_per_period,
+                 spp, settle_periods, detect_tol, retry_periods, max_retries, t_tol, h_floor,
                  max_steps_per_period, max_steps):
     """The whole stepped-sine steady state of one frequency (see ``exact.steady_state``).
+
+    ``k_hint > 0``: ``x0`` is the previous frequency's period-``k_hint`` orbit and ``xp``
+    its predicted state here (a stepped sine's predictor). Newton on the ``k_hint T`` map
+    starts from ``xp`` first, and a stable orbit it reaches is taken without settling;
+    anything else (no convergence, an unstable orbit, a kernel error) falls back to the
+    settled path from ``x0``.
 
     Returns a tuple ``(outcome, k, x0, mult, kres, nk, tried, ntried, periods,
     newton_its, res, closure, scale, stats, st0, err, ts, xs, codes)``:
@@ -1227,7 +1280,16 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
     xend = _vec(_N4)
     k = 1
     n_settle = settle_periods
-    for _attempt in range(max_retries + 1):
+    if k_hint > 0 and k_hint <= kmax:
+        found, k, res, newton_its, periods, mult, have_sample, ts, xs, codes, xend, st0 = \
+            _predicted(D, F, xp, k_hint, T, omega, newton_tol, max_newton, max_sw_per_period,
+                       spp, t_tol, h_floor, max_steps_per_period, stats, xk, M, scale)
+        if not found:
+            k = 1  # (the work counters keep the predictor's periods and iterations)
+            res = np.nan
+            for i in range(4):
+                mult[i] = 0.0
+    for _attempt in range(max_retries + 1 if not found else 0):
         starts = _mat(n_settle + 1, _N4)
         st, done, code = advance_periods(
             D, F, st, x, 0.0, n_settle, T, starts, stats, max_sw_per_period, t_tol, h_floor,
@@ -1377,3 +1439,73 @@ def steady_point(D, omega, T, x0, kmax, newton_tol, max_newton, max_sw_per_perio
             codes[i] = -1
     return (outcome, 1, x, mult, kres, nk, tried, ntried, periods, newton_its, res, np.nan,
             scale, stats, st0, err, ts, xs, codes)
+
+
+@numba.njit(cache=True)
+def _at_zh(D, zh):
+    """``D`` at the base amplitude ``zh`` (the modal data do not depend on it)."""
+    return SysData(zh, D.zr0, D.A, D.b, D.B, D.BV, D.LAM, D.LABS, D.LABS2, D.W, D.V, D.VI,
+                   D.XC, D.EVL, D.EVC, D.EVZ, D.EVZV, D.NEV, D.LV, D.G0c, D.lf, D.FR, D.PM)
+
+
+@numba.njit(cache=True)
+def _line(xs, k):
+    """``2/n`` times the DFT line ``k`` of the payload displacement ``xs[:, 0]`` (the
+    FFT line of :func:`clampband.analysis.harmonics.fundamental`)."""
+    n = xs.shape[0]
+    acc = 0j
+    for j in range(n):
+        a = -2.0 * math.pi * k * j / n
+        acc += xs[j, 0] * complex(math.cos(a), math.sin(a))
+    return 2.0 * acc / n
+
+
+@numba.njit(cache=True, nogil=True)
+def stepped_lines(D, freqs, zhs, start, x, hist_x, hist_k, hist_f, lines, ks, orbits, kmax,
+                  newton_tol, max_newton, max_sw_per_period, spp, settle_periods, detect_tol,
+                  retry_periods, max_retries, t_tol, h_floor, max_steps_per_period, max_steps):
+    """A stepped sine in one call: the points ``start, start + 1, ...`` of ``freqs`` (Hz,
+    in the stepping order) at the base amplitudes ``zhs`` (m), each by
+    :func:`steady_point` from the last one's orbit with its predictor, as
+    ``ExactSolver.solve_after`` makes it.
+
+    ``x`` is the state the first point starts from; ``hist_x[0]``, ``hist_k[0]``,
+    ``hist_f[0]`` the previous point's orbit, period and frequency (``k = 0``: none), and
+    ``[1]`` the one before it (updated in place). Fills ``lines[i]`` (the payload
+    displacement's line at the excitation frequency), ``ks[i]`` and ``orbits[i]`` (the
+    orbit's state at phase 0) of each periodic point, and returns the index of the first
+    point that is not periodic (for the caller's full treatment: flip search,
+    classification), or ``freqs.size``.
+    """
+    n = freqs.shape[0]
+    xp = _vec(_N4)
+    for i in range(start, n):
+        f = freqs[i]
+        k = hist_k[0]
+        for r in range(4):
+            xp[r] = x[r]
+        if k > 0 and hist_k[1] == k and hist_f[1] != hist_f[0]:
+            s = (f - hist_f[0]) / (hist_f[0] - hist_f[1])
+            for r in range(4):
+                xp[r] = x[r] + s * (x[r] - hist_x[1, r])
+        omega = 2.0 * math.pi * f
+        out = steady_point(_at_zh(D, zhs[i]), omega, 1.0 / f, x, xp, k, kmax, newton_tol,
+                           max_newton, max_sw_per_period, spp, settle_periods, detect_tol,
+                           retry_periods, max_retries, t_tol, h_floor, max_steps_per_period,
+                           max_steps)
+        if out[0] != PT_PERIODIC:
+            return i
+        kk = out[1]
+        xk = out[2]
+        lines[i] = _line(out[17], kk)
+        ks[i] = kk
+        for r in range(4):
+            orbits[i, r] = xk[r]
+            hist_x[1, r] = hist_x[0, r]
+            hist_x[0, r] = xk[r]
+            x[r] = xk[r]
+        hist_k[1] = hist_k[0]
+        hist_k[0] = kk
+        hist_f[1] = hist_f[0]
+        hist_f[0] = f
+    return n

@@ -281,6 +281,21 @@ class SteadyStateSolver:
         """The steady state at ``frequency_hz`` (Hz), starting from ``x0`` (default rest)."""
         raise NotImplementedError
 
+    def at_excitation(self, excitation) -> SteadyStateSolver:
+        """This solver, its options unchanged, for its system under another excitation (a
+        HarmonicBase or an amplitude ``Z_H`` in m): what a stepped sine at a constant
+        acceleration or under a spec needs at each frequency. A solver whose set-up does
+        not depend on the amplitude overrides this to share it."""
+        return type(self)(self.system, excitation, **self.options)
+
+    def solve_after(self, frequency_hz: float, previous: SteadyState,
+                    earlier: SteadyState | None = None) -> SteadyState:
+        """The next point of a stepped sine: the steady state at ``frequency_hz`` started
+        where ``previous`` (the last frequency's point) left the response
+        (:func:`carried_state`). A solver that can also use the previous orbits as a
+        predictor (``earlier``: the point before ``previous``) overrides this."""
+        return self.solve(frequency_hz, carried_state(previous))
+
     def simulate(self, schedule, x0=None, samples_per_period: int = 64):
         """A time history under ``schedule``, a list of ``(frequency_hz, duration_s)``.
 
@@ -294,6 +309,20 @@ class SteadyStateSolver:
 
     def warm_up(self, frequency_hz: float) -> None:
         """Compile what :meth:`solve` needs (before forking workers); default nothing."""
+
+
+def carried_state(ss: SteadyState) -> np.ndarray | None:
+    """The state a stepped sine carries to the next frequency, or None (restart from rest).
+
+    A converged point hands on its orbit's state at phase 0; a failed one the
+    last finite state of its trajectory, so the sweep goes on where the
+    response was (as a shaker would); a diverged one restarts from rest.
+    """
+    x = np.asarray(ss.x0, dtype=float)
+    if x.ndim == 1 and x.size >= 2 and np.all(np.isfinite(x)) \
+            and ss.status is not Status.DIVERGED:
+        return x
+    return None
 
 
 def resolve_problem(cls, system, excitation):

@@ -108,6 +108,7 @@ Unknown keys and values out of range are refused (:class:`~clampband.errors.Inpu
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -131,9 +132,12 @@ from .base import (
     Status,
     SteadyState,
     SteadyStateSolver,
+    carried_state,
     check_settings,
     register,
+    resolve_problem,
 )
+from .blas import OneBlasThread
 
 #: total bounded steps of one call (a baseline sweep point takes at most ~1e5: measured
 #: over 20-600 Hz; the per-period bound max_steps_per_period stays the grazing guard)
@@ -562,6 +566,14 @@ def _check_x0(x0, model) -> np.ndarray:
     return x
 
 
+def _light_state(x0, k, frequency_hz) -> SteadyState:
+    """A periodic point of the compiled stepping loop as :meth:`ExactSolver.solve_after`
+    reads its predecessors (its frequency, period and state at phase 0; no samples)."""
+    return SteadyState(frequency_hz=float(frequency_hz), period_multiple=int(k),
+                       t=np.empty(0), x=np.empty((0, 4)), x0=np.array(x0, float),
+                       status=Status.PERIODIC)
+
+
 def steady_state(system: DynamicSystem, frequency_hz: float, x0: np.ndarray | None = None,
                  settings: dict | None = None) -> SteadyState:
     """``ExactSolver(system, **settings).solve(frequency_hz, x0)``: see :class:`ExactSolver`."""
@@ -634,6 +646,85 @@ class ExactSolver(SteadyStateSolver):
             self._general = AssembledExact(self.system, self.excitation, self.options)
             self._model = None
 
+    def at_excitation(self, excitation) -> ExactSolver:
+        """This solver under another excitation (see the base); Eq. (22)'s modal data do
+        not depend on the amplitude, so the new solver shares them (no new set-up)."""
+        if self._general is not None:
+            return super().at_excitation(excitation)
+        new = copy.copy(self)
+        new.system, new.excitation = resolve_problem(type(self), self.system, excitation)
+        new._model = self._model._at_amplitude(new.system)
+        return new
+
+    def payload_lines(self, freqs, amplitudes_m, x0=None):
+        """A stepped sine over ``freqs`` (Hz, in the stepping order) at the base amplitudes
+        ``amplitudes_m`` (m, one per frequency), from ``x0`` (default rest): the payload
+        acceleration's complex line at each excitation frequency (m/s^2,
+        :func:`clampband.sine.stepped.payload_line`; NaN where no periodic steady state)
+        and the period multiple (0 there).
+
+        The points are those :func:`clampband.analysis.stepping.stepped_sine` gives with
+        :meth:`solve_after`, stepped in compiled code for Eq. (22): one call runs the
+        points until one is not periodic, which :meth:`solve_after` then solves (with
+        its flip search and classification), and the next call goes on from there. An
+        identification evaluates this tens of thousands of times; the compiled loop holds
+        no GIL, so threads share the work.
+        """
+        freqs = np.ascontiguousarray(freqs, dtype=float)
+        zhs = np.ascontiguousarray(np.broadcast_to(np.asarray(amplitudes_m, float),
+                                                   freqs.shape))
+        n = freqs.size
+        w2 = (2.0 * np.pi * freqs) ** 2
+        lines = np.full(n, complex(math.nan, math.nan))
+        ks = np.zeros(n, np.int64)
+        orbits = np.zeros((n, 4))
+        previous = earlier = None
+        x = x0
+        i = 0
+        while i < n:
+            if self._general is None:
+                start = i
+                i = self._compiled_lines(freqs, zhs, i, x, previous, earlier, lines, ks,
+                                         orbits)
+                lines[start:i] *= -w2[start:i]
+                if i > start:
+                    before = previous
+                    previous = _light_state(orbits[i - 1], ks[i - 1], freqs[i - 1])
+                    earlier = (_light_state(orbits[i - 2], ks[i - 2], freqs[i - 2])
+                               if i - start >= 2 else before)
+                    x = orbits[i - 1].copy()
+                if i >= n:
+                    break
+            # a point the compiled loop leaves (or the general path): one by one
+            solver = self.at_excitation(float(zhs[i]))
+            f = float(freqs[i])
+            ss = (solver.solve(f, x) if previous is None
+                  else solver.solve_after(f, previous, earlier))
+            if ss.ok:
+                ks[i] = ss.period_multiple
+                lines[i] = -w2[i] * K._line(np.ascontiguousarray(ss.x, float),
+                                            int(ss.period_multiple))
+            earlier, previous = previous, ss
+            x = carried_state(ss)
+            i += 1
+        return lines, ks
+
+    def _compiled_lines(self, freqs, zhs, start, x, previous, earlier, lines, ks, orbits):
+        """:func:`_exact_kernels.stepped_lines` from point ``start``; returns where it
+        stopped."""
+        hist_x = np.zeros((2, 4))
+        hist_k = np.zeros(2, np.int64)
+        hist_f = np.zeros(2)
+        for j, ss in enumerate((previous, earlier)):
+            if ss is not None and ss.ok:
+                hist_x[j], hist_k[j] = ss.x0, ss.period_multiple
+            if ss is not None:
+                hist_f[j] = ss.frequency_hz
+        xs = np.array(self._model.rest if x is None else x, float)
+        with OneBlasThread():
+            return int(K.stepped_lines(self._model.D, freqs, zhs, start, xs, hist_x, hist_k,
+                                       hist_f, lines, ks, orbits, *self._args))
+
     def simulate(self, schedule, x0=None, samples_per_period: int = 64):
         """Exact time history under ``(frequency_hz, duration_s)`` steps (see the base)."""
         if self._general is not None:
@@ -684,14 +775,40 @@ class ExactSolver(SteadyStateSolver):
         """The stable steady state at ``frequency_hz`` from ``x0`` (phase 0; default rest)."""
         if self._general is not None:
             return self._general.solve(frequency_hz, x0)
+        return self._solve(frequency_hz, x0)
+
+    def solve_after(self, frequency_hz: float, previous: SteadyState,
+                    earlier: SteadyState | None = None) -> SteadyState:
+        """The next point of a stepped sine (see the base): Newton on the previous
+        orbit's period starts from that orbit first (extrapolated through ``earlier``,
+        the point before it, when both are orbits of that period), and a stable orbit
+        it reaches is the point (the response stays on its branch, as the settled
+        trajectory would); else the settled path from the previous state, as
+        :meth:`solve`."""
+        x = carried_state(previous)
+        k = int(previous.period_multiple) if previous.ok and x is not None else 0
+        xp = x
+        if k and earlier is not None and earlier.ok and earlier.period_multiple == k \
+                and earlier.frequency_hz != previous.frequency_hz \
+                and np.shape(earlier.x0) == np.shape(x):
+            s = (frequency_hz - previous.frequency_hz) / (previous.frequency_hz
+                                                          - earlier.frequency_hz)
+            xp = x + s * (x - np.asarray(earlier.x0, float))
+        if self._general is not None:
+            return self._general.solve(frequency_hz, x, k, xp)
+        return self._solve(frequency_hz, x, k, xp)
+
+    def _solve(self, frequency_hz: float, x0, k_hint: int = 0, xp=None) -> SteadyState:
         s = self.options
         model = self._model
         f = V.frequency("frequency_hz", frequency_hz)
         T = 1.0 / f
         omega = 2.0 * math.pi * f
         x = _check_x0(x0, model)
+        xp = x if xp is None else np.asarray(xp, float)
         (outcome, k, xk, mult, kres, nk, tried, ntried, periods, newton_its, res, closure, _scale,
-         stats, st0, err, ts, xs, codes) = K.steady_point(model.D, omega, T, x, *self._args)
+         stats, st0, err, ts, xs, codes) = K.steady_point(model.D, omega, T, x, xp, int(k_hint),
+                                                          *self._args)
         k = int(k)
         periods = int(periods)
         if outcome == K.PT_PERIODIC:

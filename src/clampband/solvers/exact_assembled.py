@@ -488,18 +488,21 @@ class AssembledExact:
         )
 
     # --- the solver's methods --------------------------------------------------------
-    def solve(self, frequency_hz: float, x0=None) -> SteadyState:
-        """The stable steady state at ``frequency_hz`` from ``x0`` (see :class:`ExactSolver`)."""
+    def solve(self, frequency_hz: float, x0=None, k_hint: int = 0, xp=None) -> SteadyState:
+        """The stable steady state at ``frequency_hz`` from ``x0`` (see :class:`ExactSolver`);
+        ``k_hint > 0``: Newton on that period starts from the predictor ``xp`` first (see
+        :meth:`ExactSolver.solve_after`)."""
         with OneBlasThread():
-            return self._solve(frequency_hz, x0)
+            return self._solve(frequency_hz, x0, k_hint, xp)
 
-    def _solve(self, frequency_hz, x0):
+    def _solve(self, frequency_hz, x0, k_hint=0, xp=None):
         s = self.s
         f = V.frequency("frequency_hz", frequency_hz)
         T = 1.0 / f
         omega = 2.0 * math.pi * f
         x = self.check_x0(x0)
-        out = self.model.call(G.steady_point, omega, T, x, *_point_args(s))
+        xp = x if xp is None else np.asarray(xp, float)
+        out = self.model.call(G.steady_point, omega, T, x, xp, int(k_hint), *_point_args(s))
         (outcome, k, xk, mult, kres, nk, tried, ntried, periods, newton_its, res, closure, _sc,
          stats, st0, err, ts, xs, codes) = out
         k = int(k)
