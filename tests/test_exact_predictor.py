@@ -139,3 +139,12 @@ def test_the_stepped_sine_stays_on_the_branch_the_trajectory_stays_on():
     orbit = pts[-1].x0
     assert min(np.max(np.abs(end - orbit) / scale),
                np.max(np.abs(starts[-2] - orbit) / scale)) < 1e-5
+
+
+def test_the_compiled_loop_takes_eq22_only():
+    from clampband.errors import InputError
+    from clampband.structures.coupling import coupled_system
+
+    cm = coupled_system(presets.get("baseline"), "two-mass", None)
+    with pytest.raises(InputError, match="payload_lines takes Eq. \\(22\\)"):
+        EXACT(cm.system, 1e-3).payload_lines([100.0, 101.0], 1e-3)

@@ -670,6 +670,9 @@ class ExactSolver(SteadyStateSolver):
         identification evaluates this tens of thousands of times; the compiled loop holds
         no GIL, so threads share the work.
         """
+        if self._general is not None:
+            raise InputError("payload_lines takes Eq. (22) (a DynamicSystem, whose payload "
+                             "is z); for an assembled system step it with stepped_sine")
         freqs = np.ascontiguousarray(freqs, dtype=float)
         zhs = np.ascontiguousarray(np.broadcast_to(np.asarray(amplitudes_m, float),
                                                    freqs.shape))
@@ -682,20 +685,18 @@ class ExactSolver(SteadyStateSolver):
         x = x0
         i = 0
         while i < n:
-            if self._general is None:
-                start = i
-                i = self._compiled_lines(freqs, zhs, i, x, previous, earlier, lines, ks,
-                                         orbits)
-                lines[start:i] *= -w2[start:i]
-                if i > start:
-                    before = previous
-                    previous = _light_state(orbits[i - 1], ks[i - 1], freqs[i - 1])
-                    earlier = (_light_state(orbits[i - 2], ks[i - 2], freqs[i - 2])
-                               if i - start >= 2 else before)
-                    x = orbits[i - 1].copy()
-                if i >= n:
-                    break
-            # a point the compiled loop leaves (or the general path): one by one
+            start = i
+            i = self._compiled_lines(freqs, zhs, i, x, previous, earlier, lines, ks, orbits)
+            lines[start:i] *= -w2[start:i]
+            if i > start:
+                before = previous
+                previous = _light_state(orbits[i - 1], ks[i - 1], freqs[i - 1])
+                earlier = (_light_state(orbits[i - 2], ks[i - 2], freqs[i - 2])
+                           if i - start >= 2 else before)
+                x = orbits[i - 1].copy()
+            if i >= n:
+                break
+            # a point that is not periodic: the full treatment, then on from there
             solver = self.at_excitation(float(zhs[i]))
             f = float(freqs[i])
             ss = (solver.solve(f, x) if previous is None
