@@ -1442,6 +1442,21 @@ def steady_point(D, omega, T, x0, xp, k_hint, kmax, newton_tol, max_newton, max_
 
 
 @numba.njit(cache=True)
+def predictor(x, x_before, k, k_before, f_prev, f_before, f, out):
+    """The stepped sine's start at ``f`` (into ``out``): the previous orbit ``x`` (period
+    ``k``, at ``f_prev``) extrapolated linearly through the one before it (``x_before``,
+    ``k_before``, ``f_before``) when both have the same period ``k > 0``; else ``x``.
+    One home for both paths: ``ExactSolver.solve_after`` and :func:`stepped_lines`."""
+    n = x.shape[0]
+    for r in range(n):
+        out[r] = x[r]
+    if k > 0 and k_before == k and f_before != f_prev:
+        s = (f - f_prev) / (f_prev - f_before)
+        for r in range(n):
+            out[r] = x[r] + s * (x[r] - x_before[r])
+
+
+@numba.njit(cache=True)
 def _at_zh(D, zh):
     """``D`` at the base amplitude ``zh`` (the modal data do not depend on it)."""
     return SysData(zh, D.zr0, D.A, D.b, D.B, D.BV, D.LAM, D.LABS, D.LABS2, D.W, D.V, D.VI,
@@ -1482,12 +1497,7 @@ def stepped_lines(D, freqs, zhs, start, x, hist_x, hist_k, hist_f, lines, ks, or
     for i in range(start, n):
         f = freqs[i]
         k = hist_k[0]
-        for r in range(4):
-            xp[r] = x[r]
-        if k > 0 and hist_k[1] == k and hist_f[1] != hist_f[0]:
-            s = (f - hist_f[0]) / (hist_f[0] - hist_f[1])
-            for r in range(4):
-                xp[r] = x[r] + s * (x[r] - hist_x[1, r])
+        predictor(x, hist_x[1], k, hist_k[1], hist_f[0], hist_f[1], f, xp)
         omega = 2.0 * math.pi * f
         out = steady_point(_at_zh(D, zhs[i]), omega, 1.0 / f, x, xp, k, kmax, newton_tol,
                            max_newton, max_sw_per_period, spp, settle_periods, detect_tol,

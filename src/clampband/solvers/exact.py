@@ -789,12 +789,14 @@ class ExactSolver(SteadyStateSolver):
         x = carried_state(previous)
         k = int(previous.period_multiple) if previous.ok and x is not None else 0
         xp = x
-        if k and earlier is not None and earlier.ok and earlier.period_multiple == k \
-                and earlier.frequency_hz != previous.frequency_hz \
-                and np.shape(earlier.x0) == np.shape(x):
-            s = (frequency_hz - previous.frequency_hz) / (previous.frequency_hz
-                                                          - earlier.frequency_hz)
-            xp = x + s * (x - np.asarray(earlier.x0, float))
+        if k:
+            same = (earlier is not None and earlier.ok
+                    and np.shape(earlier.x0) == np.shape(x))
+            xp = np.empty_like(x)
+            K.predictor(x, np.asarray(earlier.x0, float) if same else x, np.int64(k),
+                        np.int64(earlier.period_multiple if same else 0),
+                        float(previous.frequency_hz),
+                        float(earlier.frequency_hz) if same else 0.0, float(frequency_hz), xp)
         if self._general is not None:
             return self._general.solve(frequency_hz, x, k, xp)
         return self._solve(frequency_hz, x, k, xp)
