@@ -4,8 +4,9 @@ Run by hand: ``python benchmarks/no_failed_points.py [--cases presets,studies,..
 
 Per case it prints the points computed, how many failed (each names its reason: not
 periodic within the bound, too many contact/friction switches, no convergence), how many
-were named not periodic by their evidence (quasi-periodic, still transient at the bound:
-not failures), and the wall time. The goal is 0 failed everywhere.
+were named not periodic by their evidence (quasi-periodic, chaotic, still transient at
+the bound: not failures, each counted by name), and the wall time. The goal is 0 failed
+everywhere.
 
 Cases (``--cases``, comma-separated; default ``presets,studies``):
 
@@ -18,8 +19,6 @@ Cases (``--cases``, comma-separated; default ``presets,studies``):
 * ``structures``: the shipped axial structure examples as payloads, one on the adapter
   example (20-600 Hz every 5 Hz, up).
 
-Chaos is not named yet (``solvers/nonperiodic.py`` says why): a chaotic response counts
-as failed (``not periodic within the bound``) here.
 """
 
 from __future__ import annotations

@@ -120,7 +120,10 @@ def test_shoot_and_simulate_on_the_assembly(eq22):
     t, xs, fs, codes = gen.simulate(schedule, samples_per_period=64)
     t2, xs2, fs2, codes2 = EXACT(ds).simulate(schedule, samples_per_period=64)
     assert np.array_equal(t, t2) and np.array_equal(fs, fs2)
-    assert np.all(np.abs(xs - xs2) <= 1e-9 * np.abs(xs2).max(axis=0))
+    # the general path ends a bracketed root with a Newton step (to rounding); the Eq. (22)
+    # kernels stop at t_tol = 1e-13 s, a switch's timing that moves the flange's velocity
+    # by up to 5e-9 of its scale (measured) after a switch with a jump in acceleration
+    assert np.all(np.abs(xs - xs2) <= 1e-8 * np.abs(xs2).max(axis=0))
     assert np.array_equal(codes, codes2)
 
 

@@ -93,3 +93,105 @@ def test_lyapunov_of_a_linear_map_is_its_spectral_radius():
     lam, quarters = NP.lyapunov([M] * 4000, np.ones(4), 0.01)
     assert lam * 0.01 == pytest.approx(math.log(0.9), rel=1e-2)
     assert np.allclose(quarters[1:] * 0.01, math.log(0.9), rtol=1e-6)
+
+
+# --- chaos: Shaw and Holmes's piecewise-linear oscillator -------------------------------
+
+def _bilinear(beta, zeta):
+    """``x'' + 2 zeta x' + x + (beta - 1) x H(-x) = sin(w t)`` (Shaw and Holmes, J. Sound
+    Vib. 90, 1983): one DOF whose clamp band element, with no wedge force, is a spring of
+    stiffness ``beta - 1`` in contact (``x <= 0``)."""
+    from clampband.model.joint import ClampBandJoint
+    from clampband.model.structure import LinearStructure
+    from clampband.model.system import MechanicalSystem
+
+    j = ClampBandJoint(dof="u", k_p=beta - 1.0, damping_closed=0.0, lever=1.0, half_ps=0.0,
+                       alpha_rad=math.radians(15.0), mu=0.0, eps=1e-6, preload_moment=0.0)
+    st = LinearStructure(M=[[1.0]], C=[[2.0 * zeta]], K=[[1.0]], base=[1.0], dof_names=("u",))
+    return MechanicalSystem(st, (j,), name="bilinear oscillator")
+
+
+W_CHAOS = 2.7  # rad/s, stiffness ratio 100, zeta = 0.01: inside the chaotic band 2.67-2.79
+
+
+@pytest.fixture(scope="module")
+def chaotic():
+    system = _bilinear(100.0, 0.01)
+    solver = EXACT(system, HarmonicBase(1.0))
+    return system, solver, solver.solve(W_CHAOS / (2.0 * math.pi))
+
+
+def test_a_chaotic_oscillator_is_named_chaotic(chaotic):
+    _system, _solver, ss = chaotic
+    assert ss.status is Status.CHAOTIC, (ss.status, ss.message)
+    assert not ss.status.failed and not ss.ok and ss.period_multiple == 0
+    lam = ss.extra["lyapunov_per_s"]
+    assert lam / (W_CHAOS / (2.0 * math.pi)) > NP.CHAOS_PER_PERIOD
+    assert ss.extra["lyapunov_spread_per_s"] < lam  # every quarter positive
+    assert "chaotic: largest Lyapunov exponent" in ss.message
+
+
+def test_its_exponent_agrees_with_benettin_on_the_time_integrator(chaotic):
+    """Independent: two nearby trajectories of the time integrator (Rosenbrock steps with
+    located contact events; no variational equations, no saltation matrices), their
+    distance renormalised each period. A chaotic exponent's finite-time estimate spreads
+    (blocks of 4000 periods: 3 % here), so both runs are long: 20000 exact periods, 4000
+    integrated ones."""
+    from clampband.solvers import time_integration as TI
+    from clampband.solvers.exact_assembled import _new_stats
+
+    system, solver, ss = chaotic
+    f = W_CHAOS / (2.0 * math.pi)
+    gp, stats = solver._general, _new_stats()
+    x = ss.x0
+    scale = gp.scales(np.vstack([x, gp.map(x, 1, f, stats)[0]]), f)
+    tangent, logs = NP.Tangent(scale), []
+    for _ in range(20000):
+        x, M = gp.map(x, 1, f, stats)
+        logs.append(tangent.push(M))
+    exact, _q = NP.exponent(logs, 1.0 / f)
+
+    plant = TI.Plant(system, 1.0)
+    s = TI.check_time_settings(dict(rtol=1e-8, atol=1e-8, scheme="rodas4"))
+    d0 = 1e-8
+    a = TI.Integrator(plant, f, ss.x0, s)
+    b = TI.Integrator(plant, f, ss.x0 + d0 * scale / math.sqrt(2.0), s)
+    logs = []
+    for _ in range(4000):
+        a.run(1)
+        b.run(1)
+        d = (b.y - a.y) / scale
+        n = float(np.linalg.norm(d))
+        logs.append(math.log(n / d0))
+        b.y, b.t = a.y + (d0 / n) * d * scale, a.t
+        b.closed = plant.closed(b.y)
+    integrated = float(np.mean(logs)) * f
+    assert exact > 0.0 and integrated > 0.0
+    assert exact == pytest.approx(integrated, rel=0.10), (exact / f, integrated / f)
+
+
+def test_the_exponent_of_a_stable_orbit_is_negative_and_its_multiplier_s():
+    """On a stable period-1 orbit Benettin's exponent is log |m_max| / T (its Floquet
+    multipliers), and negative."""
+    from clampband.solvers.exact_assembled import _new_stats
+
+    solver = EXACT(_bilinear(100.0, 0.01), HarmonicBase(1.0))
+    f = 2.0 / (2.0 * math.pi)
+    ss = solver.solve(f)
+    assert ss.ok and ss.period_multiple == 1 and ss.stable
+    gp, stats = solver._general, _new_stats()
+    x = ss.x0
+    scale = gp.scales(np.vstack([x, gp.map(x, 1, f, stats)[0]]), f)
+    tangent = NP.Tangent(scale)
+    logs = [tangent.push(gp.map(x, 1, f, stats)[1]) for _ in range(400)]
+    lam, quarters = NP.exponent(logs, 1.0 / f)
+    assert lam < 0.0 and np.all(quarters < 0.0)
+    assert lam / f == pytest.approx(math.log(ss.floquet_max_abs), rel=2e-2)
+
+
+def test_a_sweep_counts_chaotic_points_apart():
+    solver = EXACT(_bilinear(100.0, 0.01), HarmonicBase(1.0))
+    w = np.array([2.0, 2.7, 2.75])
+    statuses = [s.status for s in stepped_sine(solver, w / (2.0 * math.pi))]
+    assert statuses == [Status.PERIODIC, Status.CHAOTIC, Status.CHAOTIC]
+    assert not any(s.failed for s in statuses)

@@ -87,10 +87,13 @@ def test_exact_step_budget():
 
 
 def test_exact_failed_point_has_no_period():
-    # xi = 0, mu = 0: no stable orbit found at 250 Hz (was returned with period 1)
+    # xi = 0, mu = 0: no stable orbit at 250 Hz (was returned with period 1). The orbit
+    # Newton finds is neutral (|m| = 1 - 7.5e-15), not an attractor; the trajectory is
+    # chaotic (a conservative system: 1 per period over 2000 periods)
     undamped = DynamicSystem.from_params(JointParameters().replace(xi=0.0, mu=0.0))
     ss = exact.steady_state(undamped, 250.0, None, {"max_retries": 0})
-    assert ss.status in (Status.NO_CONVERGENCE, Status.NOT_PERIODIC)
+    assert ss.status in (Status.NO_CONVERGENCE, Status.NOT_PERIODIC, Status.CHAOTIC)
+    assert ss.period_multiple == 0 and not ss.ok
     check_contract(ss)
     assert ss.extra["diagnostic_samples"]
 

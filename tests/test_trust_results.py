@@ -7,6 +7,7 @@ jumps and bifurcations do not depend on the frequency grid.
 """
 
 import json
+import math
 import subprocess
 import sys
 
@@ -41,7 +42,16 @@ def _cli(args, capsys):
     return code, out, err
 
 
-def test_failed_sweep_points_carry_no_numbers(tmp_path, capsys):
+@pytest.fixture
+def no_chaos_verdict(monkeypatch):
+    """The undamped, frictionless joint's points are chaotic (a conservative system: about
+    1 per period); with the chaos verdict off they stay the failed points these tests need."""
+    from clampband.solvers import nonperiodic
+
+    monkeypatch.setattr(nonperiodic, "CHAOS_PER_PERIOD", math.inf)
+
+
+def test_failed_sweep_points_carry_no_numbers(tmp_path, capsys, no_chaos_verdict):
     out_nc = tmp_path / "o.nc"
     code, out, err = _cli(["frf", "--freqs", "100,200", "--direction", "up", "--method",
                            "exact", *UNDAMPED, "--json", "--out", str(out_nc), "--quiet"],
@@ -66,7 +76,7 @@ def test_failed_sweep_points_carry_no_numbers(tmp_path, capsys):
     assert ds.attrs["failed_points"] == 2
 
 
-def test_failed_point_summary_text_names_no_resonance(capsys):
+def test_failed_point_summary_text_names_no_resonance(capsys, no_chaos_verdict):
     code, out, err = _cli(["frf", "--freqs", "100,200", "--direction", "up", "--method",
                            "exact", *UNDAMPED, "--quiet"], capsys)
     assert code == 1
@@ -155,7 +165,10 @@ def test_converged_points_are_orbits_failed_ones_say_why(f, xi, mu):
         # an orbit: the exact trajectory from x0 (no Newton, no sampling of the solver)
         # comes back to x0 after its k periods, and its amplitude is the one reported
         k = ss.period_multiple
-        t, x, _ = exact.simulate(system, f, ss.x0, k / f, samples_per_period=64)
+        # on the solver's own sample grid: 64 samples a period would miss the peak by up
+        # to 1 - cos(pi / 64) = 1.2e-3 (f = 122 Hz, xi = 0.01, mu = 0.125: 1.07e-3)
+        t, x, _ = exact.simulate(system, f, ss.x0, k / f,
+                                 samples_per_period=len(ss.t) // k)
         scale = np.abs(ss.x).max(axis=0)
         assert np.abs((x[-1] - ss.x0) / scale).max() < 1e-6 * max(1.0, ss.floquet_max_abs)
         assert sm.amplitude == pytest.approx(0.5 * np.ptp(x[:, 0]), rel=1e-3)
@@ -164,7 +177,7 @@ def test_converged_points_are_orbits_failed_ones_say_why(f, xi, mu):
         # no numbers, and a reason
         assert ss.status in (Status.NO_CONVERGENCE, Status.DIVERGED, Status.NOT_PERIODIC,
                              Status.TOO_MANY_SWITCHES, Status.QUASI_PERIODIC,
-                             Status.TRANSIENT), ss.status
+                             Status.CHAOTIC, Status.TRANSIENT), ss.status
         assert ss.message.strip()
         assert np.isnan(sm.amplitude) and sm.harmonics_z == []
 

@@ -76,6 +76,7 @@ from ._exact_kernels import (  # the shared allocation helpers and constants
     S_STEPS,
     S_STICKS,
     S_SWITCHES,
+    STABLE_BELOW,
     TRY_NEWTON,
     TRY_UNSTABLE,
     _cmat,
@@ -105,6 +106,9 @@ ensure_lapack()
 _RGEEV = _LAPACK().numba_ez_rgeev(_nbtypes.float64)
 _KIND_D = ord("d")
 _JOB_N = ord("N")
+#: a segment with ``tau max|lambda|`` below this is stepped by its Taylor series (two
+#: terms: the third is ``(tau |lambda|)^3 / 6``, below 2e-16)
+TAYLOR_REL = 1e-5
 
 _NO_EVENT = np.int64(-1)
 _NONE = np.int64(0)
@@ -408,7 +412,14 @@ def _safe_step(d, p, L1, L2):
 @numba.njit(cache=True)
 def _locate(s, ev, ia, aco, acoabs, ta, tb, te, t_tol, omega, LAM, W, LABS, LABS2, G0c, HG,
             HABS, E, Em, off):
-    """Root of g in [ta, tb] with g(tb) >= 0 (Newton kept inside the bracket)."""
+    """Root of g in [ta, tb] with g(tb) >= 0 (Newton kept inside the bracket).
+
+    A bracket that closes to ``t_tol`` ends with a Newton step inside it: near a tangency
+    (a contact closing at a speed 1e-5 of its scale) the bracket's end is up to ``t_tol``
+    from the root, and the state after the switch would carry that timing's error, which
+    changes from one call to the next with the iterations (noise in the period map that
+    held Newton at 1e-7 of the scale on 8 sectors).
+    """
     lo, hi = ta, tb
     t = 0.5 * (lo + hi)
     for _ in range(ROOT_ITERATIONS):
@@ -418,8 +429,12 @@ def _locate(s, ev, ia, aco, acoabs, ta, tb, te, t_tol, omega, LAM, W, LABS, LABS
             lo = t
         else:
             hi = t
-        if hi - lo <= t_tol or (gp != 0.0 and abs(g) <= 0.5 * abs(gp) * t_tol):
-            return max(t, lo) if g >= 0.0 else min(t + abs(g / gp), hi) if gp != 0.0 else hi
+        if gp != 0.0 and abs(g) <= 0.5 * abs(gp) * t_tol:
+            return min(t + abs(g / gp), hi) if g < 0.0 else max(t - g / gp, lo)
+        if hi - lo <= t_tol:
+            if gp != 0.0:
+                return min(max(t - g / gp, lo), hi)
+            return hi
         tn = t - g / gp if gp != 0.0 else 0.5 * (lo + hi)
         if not (lo < tn < hi):
             tn = 0.5 * (lo + hi)
@@ -455,6 +470,24 @@ def _field(s, x, t, omega, ZH, T, out):
         acc = T.BC[s, r] + T.BZ[s, r] * zh + T.BZV[s, r] * zhd + T.BZA[s, r] * zhdd
         for c in range(N):
             acc += T.A[s, r, c] * x[c]
+        out[r] = acc
+
+
+@numba.njit(cache=True)
+def _field_rate(s, fx, t, omega, ZH, T, out):
+    """The vector field's time derivative along the motion at ``t``, ``A f + b'``, from
+    the field ``fx`` there."""
+    N = fx.shape[0]
+    sn = math.sin(omega * t)
+    cn = math.cos(omega * t)
+    w = omega
+    zhd = ZH * w * cn
+    zhdd = -ZH * w * w * sn
+    zhddd = -ZH * w * w * w * cn
+    for r in range(N):
+        acc = T.BZ[s, r] * zhd + T.BZV[s, r] * zhdd + T.BZA[s, r] * zhddd
+        for c in range(N):
+            acc += T.A[s, r, c] * fx[c]
         out[r] = acc
 
 
@@ -748,6 +781,10 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
                 acoabs[ia, i] = abs(a)
         # the modal form's rounding at the start, against the state and its field
         _field(s, x, te, omega, ZH, T, fx)
+        lmax = 0.0
+        for i in range(N):
+            if LABS[s, i] > lmax:
+                lmax = LABS[s, i]
         _modal_exp(s, 0.0, LAM, W, Ev, Em)
         cw = math.cos(omega * te)
         sw = math.sin(omega * te)
@@ -825,7 +862,10 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
                     trans = gp / L1 if L1 > 0.0 else 1.0
                     if trans < stats[S_MINTRANS]:
                         stats[S_MINTRANS] = trans
-                    if tc + tr < best_t:
+                    # events within t_tol of each other are one instant: the lowest
+                    # element goes first (the elements of a symmetric pair of sectors
+                    # switch together, in an order rounding would otherwise pick)
+                    if tc + tr < best_t - t_tol:
                         best_t = tc + tr
                         iev = ia
                     continue
@@ -855,7 +895,7 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
                 if g >= 0.0:
                     tr = _locate(s, ev, ia, aco, acoabs, tc, tp, te, t_tol, omega, LAM, W,
                                  LABS, LABS2, G0c, HG, HABS, Ep, Epm, off)
-                    if tr < best_t:
+                    if tr < best_t - t_tol:  # the lowest element of one instant first
                         best_t = tr
                         iev = ia
             if iev >= 0:
@@ -917,9 +957,23 @@ def advance(D, T, F, cs, x, t, t_stop, want_phi, phi, ts, j, dt_s, xs, codes, st
                     for e in range(m):
                         codes[j, e] = cs[e]
                     j += 1
-        _eval_state(s, q, te, t_ev, omega, LAM, W, V, T.VR, T.VM, XC, XH, Es, xe)
-        for r in range(N):
-            x[r] = xe[r]
+        tau = t_ev - te
+        if tau * lmax < TAYLOR_REL:
+            # a segment far shorter than the state's fastest mode (one between the
+            # switches of a symmetric pair of sectors, some 1e-13 s): its Taylor series
+            # from the state, exact to rounding, instead of the modal sums, whose
+            # rounding with ill-conditioned modes (8 and 16 sectors) is that of the
+            # largest modal coordinates: an element's velocity just set to 0 read -7e-12
+            # m/s after such a segment, and two elements switched back and forth
+            # thousands of times; elsewhere the noise it left, amplified by near-tangent
+            # closings, held Newton at 1e-7 of the scale
+            _field_rate(s, fx, te, omega, ZH, T, xe)
+            for r in range(N):
+                x[r] += tau * (fx[r] + 0.5 * tau * xe[r])
+        else:
+            _eval_state(s, q, te, t_ev, omega, LAM, W, V, T.VR, T.VM, XC, XH, Es, xe)
+            for r in range(N):
+                x[r] = xe[r]
         if want_phi:
             _segment_phi(s, t_ev - te, LAM, W, V, VI, T.VR, T.VM, T.VIR, T.VIM, T.RM, phi)
         t = t_ev
@@ -1373,7 +1427,7 @@ def _predicted(D, T, F, x, k, Tp, omega, newton_tol, max_newton, max_sw_per_peri
         if not res < newton_tol:
             return (False, res, its, periods, mult, M, False, ts, xs, codes, xend, st0, OK)
     mult = multipliers(M)
-    found = _max_abs(mult) < 1.0
+    found = _max_abs(mult) < STABLE_BELOW
     return found, res, its, periods, mult, M, found and have_sample, ts, xs, codes, xend, st0, OK
 
 
@@ -1521,7 +1575,7 @@ def steady_point(D, T, nslots, omega, Tp, x0, xp, k_hint, kmax, newton_tol, max_
                 continue
             mult = multipliers(M)
             mabs = _max_abs(mult)
-            if mabs >= 1.0:
+            if mabs >= STABLE_BELOW:
                 tried[ntried, 0] = TRY_UNSTABLE
                 tried[ntried, 1] = k
                 tried[ntried, 2] = mabs

@@ -95,6 +95,10 @@ GRAZE_TRANS = 1e-6
 ZERO_EIG_REL = 1e-9  # |lambda| below this times the largest: an exact zero (stick modes)
 PAIR_REL = 1e-12  # two eigenvalues within this of conjugate are made a conjugate pair
 UNSTABLE_REL = 1e-9  # Re(lambda) above this times max |lambda|: an unstable contact state
+#: an orbit is stable (an attractor) when its largest multiplier's modulus is below this:
+#: one within rounding of the unit circle is neutral, not stable (an undamped joint's orbit,
+#: |m| = 1 - 7.5e-15 at 250 Hz, is not what a stepped sine settles on)
+STABLE_BELOW = 1.0 - 1e-12
 MODE_ORDER_WEIGHT = 1e3  # mode ordering: by |lambda| first, then the sign of Im, of Re
 DECAYED_EXPONENT = -60.0  # a mode decayed below e^-60 is dropped without calling exp
 ROOT_ITERATIONS = 200  # safeguarded Newton-bisection iterations locating a switch
@@ -1218,7 +1222,7 @@ def _predicted(D, F, x, k, T, omega, newton_tol, max_newton, max_sw_per_period, 
             return False, k, res, its, periods, mult, False, ts, xs, codes, xend, st0
     mult = multipliers(M)
     for i in range(4):
-        if abs(mult[i]) >= 1.0:
+        if abs(mult[i]) >= STABLE_BELOW:
             return False, k, res, its, periods, mult, False, ts, xs, codes, xend, st0
     return True, k, res, its, periods, mult, have_sample, ts, xs, codes, xend, st0
 
@@ -1372,7 +1376,7 @@ def steady_point(D, omega, T, x0, xp, k_hint, kmax, newton_tol, max_newton, max_
             mabs = 0.0
             for i in range(4):
                 mabs = max(mabs, abs(mult[i]))
-            if mabs >= 1.0:
+            if mabs >= STABLE_BELOW:
                 tried[ntried, 0] = TRY_UNSTABLE
                 tried[ntried, 1] = k
                 tried[ntried, 2] = mabs

@@ -37,16 +37,17 @@ class Status(enum.Enum):
     # last, so that the earlier members keep their codes in saved files
     QUASI_PERIODIC = "quasi-periodic"
     TRANSIENT = "still transient at the bound"
+    CHAOTIC = "chaotic"
 
     @property
     def failed(self) -> bool:
         """True for a numerical failure; False for a periodic steady state and for a
-        response classified as not periodic (quasi-periodic, still transient)."""
+        response classified as not periodic (quasi-periodic, chaotic, still transient)."""
         return self is not Status.PERIODIC and self not in CLASSIFIED
 
 
 #: the statuses of responses classified as not periodic (their values are not steady states)
-CLASSIFIED = (Status.QUASI_PERIODIC, Status.TRANSIENT)
+CLASSIFIED = (Status.QUASI_PERIODIC, Status.CHAOTIC, Status.TRANSIENT)
 
 
 @dataclass

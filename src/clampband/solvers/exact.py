@@ -532,7 +532,7 @@ def _shoot_stable(model, y, k, f, s, scale, avoid, periods, stats):
         return None  # fell back onto the unstable orbit
     mult = np.linalg.eigvals(phi)
     mabs = float(np.max(np.abs(mult)))
-    if not mabs < 1.0:
+    if not mabs < K.STABLE_BELOW:
         return None
     # the orbit's own period: it may close after a divisor of k
     for kd in range(1, k):

@@ -64,6 +64,16 @@ CLUSTER_REL = 1e-10
 #: defective
 DEFECTIVE_REL = 1e-8
 
+#: Newton's residual (scaled) below which a stalled Newton may be at the map's noise floor
+NOISE_RESIDUAL_MAX = 1e-6
+#: a residual at most this times the measured noise is the noise floor
+NOISE_FACTOR = 10.0
+#: perturbations, and their size (of the scale), that measure the map's noise
+NOISE_PROBES = 4
+NOISE_PROBE = 1e-12
+#: Newton iterations from the settled state (the best is kept)
+NOISE_NEWTON = 8
+
 _ERR_STATUS = {K.ERR_SWITCHES: Status.TOO_MANY_SWITCHES, K.ERR_STEPS: Status.NO_CONVERGENCE,
                K.ERR_NONFINITE: Status.DIVERGED, K.ERR_BUDGET: Status.BUDGET_EXHAUSTED}
 
@@ -534,6 +544,10 @@ class AssembledExact:
                     msgs.append(f"k={int(kk)}: unstable orbit, max |multiplier| = {val:.4g}")
             message = (f"no stable periodic orbit with k <= {kmax} after {periods} periods: "
                        + "; ".join(msgs[-kmax:]))
+        if outcome == K.PT_NO_CONVERGENCE:
+            found = self._at_noise_floor(np.asarray(xk, float), f, tried[:ntried], periods)
+            if found is not None:
+                return found
         if outcome != K.PT_KERNEL_ERROR and s["flip_search"]:
             found = self._flip_orbit(np.asarray(xk, float), f, periods)
             if found is not None:
@@ -551,6 +565,72 @@ class AssembledExact:
                            status=status, message=message, transient_time=periods * T,
                            periods_used=periods, stable=None, floquet_max_abs=None,
                            extra=extra)
+
+    def _at_noise_floor(self, x, f, tried, periods):
+        """The stable orbit whose Newton stalls at the period map's noise floor, or None.
+
+        With ill-conditioned modes (8 and 16 identical sectors: condition numbers 1e6 to
+        3e11) the map's rounding, amplified by the near-tangent contact closings of a
+        sector that creeps shut, is noise of some 1e-8 to 1e-6 of the state's scale: a
+        perturbation of 1e-14 moves ``P(x)`` by that much, away from its linearisation.
+        Newton cannot go below it, so the kernel's ``newton_tol`` (1e-9) is never met.
+        Here Newton is repeated from the settled state ``x``, on each period the kernel
+        tried (best residual first), keeping its best iterate; the orbit is accepted
+        when that residual is at most :data:`NOISE_FACTOR` times the noise measured
+        around it (:data:`NOISE_PROBES` perturbations of :data:`NOISE_PROBE` of the
+        scale) and below :data:`NOISE_RESIDUAL_MAX`, and its multipliers are inside the
+        unit circle, and it is not a shorter orbit repeated to within ten times the
+        noise. ``extra`` then gives the residual, the noise, and the bound
+        ``residual / (1 - max|multiplier|)`` on the distance to the true orbit.
+        """
+        s = self.s
+        cands = sorted((float(val), int(kk)) for kind, kk, val, _its in tried
+                       if kind == K.TRY_NEWTON and float(val) < NOISE_RESIDUAL_MAX)
+        stats = _new_stats(min(int(s["max_steps"]), FLIP_STEP_BUDGET))
+        rng = np.random.default_rng(0)
+        for _val, k in cands:
+            try:
+                y = x.copy()
+                xe, M = self.map(y, k, f, stats)
+                scale = self.scales(np.vstack([y, xe]), f)
+                best = None
+                for _ in range(NOISE_NEWTON):
+                    res = float(np.max(np.abs(xe - y) / scale))
+                    if best is None or res < best[0]:
+                        best = (res, y.copy(), xe.copy(), M.copy())
+                    y = y - np.linalg.solve(M - np.eye(len(y)), xe - y)
+                    xe, M = self.map(y, k, f, stats)
+                res, y, xe, M = best
+                if not res < NOISE_RESIDUAL_MAX:
+                    continue
+                noise = 0.0
+                for _ in range(NOISE_PROBES):
+                    d = NOISE_PROBE * scale * rng.standard_normal(len(y))
+                    xd, _Md = self.map(y + d, k, f, stats)
+                    noise = max(noise, float(np.max(np.abs(xd - xe - M @ d) / scale)))
+                if not res <= NOISE_FACTOR * noise:
+                    continue
+                st0 = _new_stats(max(stats[K.S_BUDGET] - stats[K.S_STEPS], 1.0))
+                ts, xs, codes, _xend, phi = self.sample(y, k, f, st0, True)
+            except (KernelError, np.linalg.LinAlgError):
+                continue
+            mult = np.linalg.eigvals(phi)
+            mabs = float(np.max(np.abs(mult)))
+            # a shorter orbit run k/d times repeats to within the noise, not to Newton's
+            # tolerance
+            rep = max(repeat_tolerance(s), NOISE_FACTOR * noise)
+            spp = int(s["samples_per_period"])
+            if not mabs < K.STABLE_BELOW or G._minimal_period(xs, spp, k, scale, rep) < k:
+                continue
+            extra = dict(self._orbit_extra(mult, st0, xs, codes, k), newton_iterations=NOISE_NEWTON,
+                         newton_residual=res, map_noise=noise,
+                         orbit_error_bound=res / (1.0 - mabs), closure=res, k_residuals={},
+                         steps=int(stats[K.S_STEPS]), found_by="Newton at the map's noise floor")
+            return SteadyState(frequency_hz=f, period_multiple=k, t=ts, x=xs, x0=y,
+                               status=Status.PERIODIC, transient_time=periods / f,
+                               periods_used=periods + k, stable=True, floquet_max_abs=mabs,
+                               extra=extra)
+        return None
 
     def _flip_orbit(self, x, f, periods):
         """The stable period-2k orbit beside an unstable period-k one (see exact._flip_orbit)."""
@@ -601,7 +681,7 @@ class AssembledExact:
             return None
         mult = np.linalg.eigvals(phi)
         mabs = float(np.max(np.abs(mult)))
-        if not mabs < 1.0:
+        if not mabs < K.STABLE_BELOW:
             return None
         for kd in range(1, k):
             if k % kd == 0:

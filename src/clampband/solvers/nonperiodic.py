@@ -1,4 +1,4 @@
-"""What a response that is not periodic is: quasi-periodic, or still transient.
+"""What a response that is not periodic is: quasi-periodic, chaotic, or still transient.
 
 Where the exact solver finds no stable periodic orbit (``k <= kmax``, after its
 retries and the flip search), the trajectory is followed further on its one-period
@@ -19,13 +19,20 @@ and saltation matrices) the solver gives with each period. The evidence:
 The verdicts: **quasi-periodic** where ``|lambda T|`` is below :data:`NEUTRAL_PER_PERIOD`
 over the run and four times that in each quarter (a zero exponent: the tangent along the
 curve neither grows nor decays, its log-stretch sum stays bounded) and the points circle
-a hole; **still transient** where every quarter's
-exponent is clearly negative (the trajectory still converges to something the solver
-did not reach). Anything else stays unclassified (not periodic within the bound), and
-so does a positive exponent: over this run a chaotic transient that settles onto a
-long-period orbit after 1000-2000 periods (Shaw and Holmes's piecewise-linear oscillator,
-beta = 30, zeta = 0.02, near w = 2.7) looks like chaos, so chaos is not named yet.
+a hole; **chaotic** where the exponent is positive beyond that band in every quarter of
+the run and then of a longer confirmation run (:data:`CHAOS_PERIODS` more periods, the
+tangent carried on): a chaotic *transient* looks chaotic over a short run and then falls
+onto an orbit (Shaw and Holmes's piecewise-linear oscillator, stiffness ratio 30,
+zeta = 0.02, w = 2.69: positive over 400 periods, -0.05 to -0.03 per period in the
+quarters of the 2000 after), so a short run alone names nothing; **still transient**
+where every quarter's exponent is clearly negative (the trajectory still converges to
+something the solver did not reach), over the first run or over the confirmation run
+after a chaotic transient. Anything else stays unclassified (not periodic within the
+bound). A chaotic transient longer than both runs is named chaotic: the verdict holds
+for the periods it gives (Shaw and Holmes's oscillator at w = 2.70 falls onto an orbit
+after some 3000 periods).
 """
+
 
 from __future__ import annotations
 
@@ -51,6 +58,44 @@ HOLE_MIN = 0.05
 #: are a periodic orbit: the solver's failure to converge on it is numerical, not named here
 RECURRENCE_MAX = 64
 RECURRENCE_TOL = 1e-6
+#: periods of the confirmation run of a positive exponent (its quarters: 500 periods each,
+#: where a chaotic transient of Shaw and Holmes's oscillator ends after 1000-2000)
+CHAOS_PERIODS = 2000
+#: ``lambda T`` over the confirmation run above this (and every quarter above
+#: :data:`NEUTRAL_PER_PERIOD`): chaotic. Twice the neutral band: a zero exponent's
+#: finite-time estimate does not reach it
+CHAOS_PER_PERIOD = 0.02
+
+
+class Tangent:
+    """Benettin's tangent vector, carried period by period in the state's scaled units.
+
+    ``scale`` is the state's scale (the tangent is carried in ``x / scale``): :meth:`push`
+    applies one period's Jacobian ``M`` (state units), renormalises, and returns the
+    log-stretch (NaN where the stretch is not finite or zero).
+    """
+
+    def __init__(self, scale):
+        self.s = np.asarray(scale, float)
+        self.v = np.ones(len(self.s)) / math.sqrt(len(self.s))
+
+    def push(self, M) -> float:
+        v = (np.asarray(M, float) * self.s[None, :] / self.s[:, None]) @ self.v  # S^-1 M S
+        n = float(np.linalg.norm(v))
+        if not (n > 0.0 and math.isfinite(n)):
+            return math.nan
+        self.v = v / n
+        return math.log(n)
+
+
+def exponent(logs, T: float) -> tuple[float, np.ndarray]:
+    """The largest Lyapunov exponent (1/s) of a run's log-stretches per period ``T`` (s),
+    and the estimates of the run's four quarters (1/s); NaN where a stretch is."""
+    logs = np.asarray(logs, float)
+    if not np.all(np.isfinite(logs)):
+        return float("nan"), np.full(4, np.nan)
+    quarters = np.array([q.mean() for q in np.array_split(logs, 4)]) / T
+    return float(logs.mean()) / T, quarters
 
 
 def lyapunov(matrices, scale, T: float) -> tuple[float, np.ndarray]:
@@ -60,19 +105,13 @@ def lyapunov(matrices, scale, T: float) -> tuple[float, np.ndarray]:
     ``matrices`` are ``M_n`` in the state's units, ``scale`` the state's scale (the
     tangent is carried in ``x / scale``), ``T`` the period (s).
     """
-    s = np.asarray(scale, float)
-    v = np.ones(len(s)) / math.sqrt(len(s))
+    tangent = Tangent(scale)
     logs = []
     for M in matrices:
-        v = (np.asarray(M, float) * s[None, :] / s[:, None]) @ v  # S^-1 M S
-        n = float(np.linalg.norm(v))
-        if not (n > 0.0 and math.isfinite(n)):
-            return float("nan"), np.full(4, np.nan)
-        logs.append(math.log(n))
-        v /= n
-    logs = np.asarray(logs)
-    quarters = np.array([q.mean() for q in np.array_split(logs, 4)]) / T
-    return float(logs.mean()) / T, quarters
+        logs.append(tangent.push(M))
+        if not math.isfinite(logs[-1]):
+            break
+    return exponent(logs, T)
 
 
 def rotation(points, scale) -> tuple[float, float, float]:
@@ -109,26 +148,27 @@ def classify(one_period, x, scale, T: float):
 
     Returns
     -------
-    ``(status, message, evidence)``: a :class:`Status` (QUASI_PERIODIC or TRANSIENT, or
-    None when the evidence does not settle it), a one-line message, and
+    ``(status, message, evidence)``: a :class:`Status` (QUASI_PERIODIC, CHAOTIC or
+    TRANSIENT, or None when the evidence does not settle it), a one-line message, and
     a dict (``lyapunov_per_s``, ``lyapunov_spread_per_s``, ``rotation_number``,
     ``circling``, ``poincare_points``, ``periods``).
     """
     x = np.array(x, float)
     for _ in range(SETTLE_PERIODS):
         x, _M = one_period(x)
-    points, mats = [x.copy()], []
+    points, logs = [x.copy()], []
+    tangent = Tangent(scale)
     for _ in range(EVIDENCE_PERIODS):
         x, M = one_period(x)
         points.append(x.copy())
-        mats.append(M)
+        logs.append(tangent.push(M))
     points = np.asarray(points)
     scaled = points / np.asarray(scale, float)
     for p in range(1, RECURRENCE_MAX + 1):
         if np.max(np.abs(scaled[-p:] - scaled[-2 * p:-p])) < RECURRENCE_TOL:
             return None, (f"the trajectory repeats after {p} periods (a periodic orbit "
                           "Newton did not close)"), {}
-    lam, quarters = lyapunov(mats, scale, T)
+    lam, quarters = exponent(logs, T)
     rho, circling, hole = rotation(points, scale)
     spread = float(np.ptp(quarters))
     ev = dict(lyapunov_per_s=lam, lyapunov_spread_per_s=spread, rotation_number=rho,
@@ -144,8 +184,37 @@ def classify(one_period, x, scale, T: float):
         return (Status.QUASI_PERIODIC, f"quasi-periodic (a torus): Poincaré points circle "
                 f"a closed curve, rotation number {abs(rho):.4f} per period, largest "
                 f"Lyapunov exponent {lam:.3g} 1/s ({lt:.2g} per period)", ev)
+    if np.all(qt > NEUTRAL_PER_PERIOD):
+        return _confirmed_chaos(one_period, x, tangent, T, ev)
     if np.all(qt < -NEUTRAL_PER_PERIOD):
         return (Status.TRANSIENT, f"still transient at the bound: the trajectory converges "
                 f"(largest Lyapunov exponent {lam:.3g} 1/s, {lt:.2g} per period) but no "
                 "periodic orbit was reached", ev)
     return None, "", ev
+
+
+def _confirmed_chaos(one_period, x, tangent: Tangent, T: float, ev: dict):
+    """The verdict on a positive exponent: chaotic if it stays positive in every quarter
+    of :data:`CHAOS_PERIODS` more periods (the tangent carried on), else none (a chaotic
+    transient that ended). The evidence becomes the confirmation run's."""
+    logs, points = [], []
+    for i in range(CHAOS_PERIODS):
+        x, M = one_period(x)
+        logs.append(tangent.push(M))
+        if i >= CHAOS_PERIODS - EVIDENCE_PERIODS - 1:
+            points.append(x.copy())
+    lam, quarters = exponent(logs, T)
+    lt, qt = lam * T, quarters * T
+    ev.update(lyapunov_per_s=lam, lyapunov_spread_per_s=float(np.ptp(quarters)),
+              poincare_points=np.asarray(points), periods=ev["periods"] + CHAOS_PERIODS)
+    lo, hi = float(np.min(qt)), float(np.max(qt))
+    if math.isfinite(lt) and lt > CHAOS_PER_PERIOD and lo > NEUTRAL_PER_PERIOD:
+        return (Status.CHAOTIC, f"chaotic: largest Lyapunov exponent {lam:.3g} 1/s "
+                f"({lt:.2g} per period, {lo:.2g} to {hi:.2g} in the quarters of "
+                f"{CHAOS_PERIODS} periods), positive throughout", ev)
+    fell = (f"chaotic for {EVIDENCE_PERIODS} periods, then the exponent fell ({lo:.2g} to "
+            f"{hi:.2g} per period in the quarters of {CHAOS_PERIODS} more)")
+    if math.isfinite(lt) and hi < -NEUTRAL_PER_PERIOD:
+        return (Status.TRANSIENT, f"still transient at the bound: {fell}, the trajectory "
+                "converges but no periodic orbit was reached", ev)
+    return None, f"{fell}: a chaotic transient", ev
