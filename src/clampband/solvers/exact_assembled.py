@@ -611,7 +611,7 @@ class AssembledExact:
                 if not res <= NOISE_FACTOR * noise:
                     continue
                 st0 = _new_stats(max(stats[K.S_BUDGET] - stats[K.S_STEPS], 1.0))
-                ts, xs, codes, _xend, phi = self.sample(y, k, f, st0, True)
+                ts, xs, codes, xend, phi = self.sample(y, k, f, st0, True)
             except (KernelError, np.linalg.LinAlgError):
                 continue
             mult = np.linalg.eigvals(phi)
@@ -624,7 +624,8 @@ class AssembledExact:
                 continue
             extra = dict(self._orbit_extra(mult, st0, xs, codes, k), newton_iterations=NOISE_NEWTON,
                          newton_residual=res, map_noise=noise,
-                         orbit_error_bound=res / (1.0 - mabs), closure=res, k_residuals={},
+                         orbit_error_bound=res / (1.0 - mabs),
+                         closure=float(np.max(np.abs(xend - y) / scale)), k_residuals={},
                          steps=int(stats[K.S_STEPS]), found_by="Newton at the map's noise floor")
             return SteadyState(frequency_hz=f, period_multiple=k, t=ts, x=xs, x0=y,
                                status=Status.PERIODIC, transient_time=periods / f,
